@@ -1,0 +1,164 @@
+use serde::{Deserialize, Serialize};
+
+use super::{FuzzyError, FuzzyRule, FuzzySystem, Membership};
+
+/// A fuzzy system as a scene file writes it (DESIGN §2).
+///
+/// ```
+/// use bevy_fuzzy_swarm::fuzzy::FuzzySpec;
+///
+/// let spec: FuzzySpec = ron::from_str(
+///     "Peaks(input: [-90.0, -30.0, 0.0, 20.0, 80.0], output: [-15.0, -5.0, 0.0, 5.0, 15.0])",
+/// )
+/// .unwrap();
+/// assert_eq!(spec.build().unwrap().eval(50.0), 10.0);
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum FuzzySpec {
+    /// Triangular sets peaking at the strictly increasing `input` values, each reaching zero
+    /// at its neighbours' peaks, with shoulders outside `[input[0], input[m-1]]`; rule `k`
+    /// outputs `output[k]`.
+    Peaks {
+        /// Peak positions `u^k`, strictly increasing.
+        input: Vec<f32>,
+        /// Consequents `a^k`, one per peak.
+        output: Vec<f32>,
+    },
+    /// Shorthand for `sets` evenly spaced peaks over `input` with evenly spaced consequents
+    /// over `output` (the first peak gets `output.0`, the last `output.1`).
+    Uniform {
+        /// Number of sets (at least 2).
+        sets: usize,
+        /// `(first peak, last peak)`.
+        input: (f32, f32),
+        /// `(first consequent, last consequent)`.
+        output: (f32, f32),
+    },
+}
+
+impl FuzzySpec {
+    /// Validates the spec and builds the evaluator.
+    pub fn build(&self) -> Result<Peaks, FuzzyError> {
+        match self {
+            FuzzySpec::Peaks { input, output } => Peaks::new(input.clone(), output.clone()),
+            &FuzzySpec::Uniform { sets, input, output } => {
+                if sets < 2 {
+                    return Err(FuzzyError::TooFewSets { count: sets });
+                }
+                for (what, (lo, hi)) in [("input", input), ("output", output)] {
+                    for (index, value) in [lo, hi].into_iter().enumerate() {
+                        if !value.is_finite() {
+                            return Err(FuzzyError::NonFinite { what, index, value });
+                        }
+                    }
+                }
+                if input.0 >= input.1 {
+                    return Err(FuzzyError::EmptyRange { what: "input", lo: input.0, hi: input.1 });
+                }
+                let spaced = |(lo, hi): (f32, f32)| -> Vec<f32> {
+                    let last = (sets - 1) as f32;
+                    (0..sets).map(|k| lo + (hi - lo) * (k as f32 / last)).collect()
+                };
+                Peaks::new(spaced(input), spaced(output))
+            }
+        }
+    }
+}
+
+/// The fast path: a partition of triangles peaking at `u^1 < … < u^m` (DESIGN §2 `Peaks`).
+///
+/// With weighted-average defuzzification (eq. 6) at most two neighbouring sets fire, their
+/// degrees sum to one, and `f` is the paper's segment linearization
+/// `f(u) = ((a^{k+1} − a^k) u + a^k u^{k+1} − a^{k+1} u^k) / (u^{k+1} − u^k)` on
+/// `[u^k, u^{k+1}]`, saturating at `a^1` and `a^m` outside the peaks.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Peaks {
+    input: Vec<f32>,
+    output: Vec<f32>,
+}
+
+impl Peaks {
+    /// Builds the partition, checking at least two peaks, equal lengths, finite numbers and
+    /// strictly increasing peaks.
+    pub fn new(input: Vec<f32>, output: Vec<f32>) -> Result<Self, FuzzyError> {
+        if input.len() != output.len() {
+            return Err(FuzzyError::LengthMismatch { input: input.len(), output: output.len() });
+        }
+        if input.len() < 2 {
+            return Err(FuzzyError::TooFewSets { count: input.len() });
+        }
+        for (what, values) in [("input", &input), ("output", &output)] {
+            if let Some((index, &value)) = values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                return Err(FuzzyError::NonFinite { what, index, value });
+            }
+        }
+        if let Some(index) = (1..input.len()).find(|&k| input[k] <= input[k - 1]) {
+            return Err(FuzzyError::NotIncreasing {
+                index,
+                previous: input[index - 1],
+                value: input[index],
+            });
+        }
+        Ok(Self { input, output })
+    }
+
+    /// The peaks `u^k`.
+    pub fn input(&self) -> &[f32] {
+        &self.input
+    }
+
+    /// The consequents `a^k`.
+    pub fn output(&self) -> &[f32] {
+        &self.output
+    }
+
+    /// The input domain `[u^1, u^m]` (outside it the output saturates).
+    pub fn domain(&self) -> (f32, f32) {
+        (self.input[0], self.input[self.input.len() - 1])
+    }
+
+    /// The output range `[min a, max a]`, which bounds every value of [`eval`](Self::eval).
+    pub fn range(&self) -> (f32, f32) {
+        self.output
+            .iter()
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &a| (lo.min(a), hi.max(a)))
+    }
+
+    /// Evaluates `f(u)` (eq. 6 on this partition). ±∞ saturate; NaN gives 0 (no force), as
+    /// the general evaluator's "no set fires".
+    #[inline]
+    pub fn eval(&self, u: f32) -> f32 {
+        if u.is_nan() {
+            return 0.0;
+        }
+        let m = self.input.len();
+        let u = u.clamp(self.input[0], self.input[m - 1]);
+        // Segment k ∈ [0, m-2]: the number of interior peaks at or below u (branch-free count).
+        let k = self.input[1..m - 1].iter().map(|&p| usize::from(p <= u)).sum::<usize>();
+        let (u0, u1) = (self.input[k], self.input[k + 1]);
+        let t = (u - u0) / (u1 - u0);
+        self.output[k] * (1.0 - t) + self.output[k + 1] * t
+    }
+
+    /// The input sets: a left shoulder, triangles, a right shoulder.
+    pub fn sets(&self) -> impl Iterator<Item = Membership> + '_ {
+        let m = self.input.len();
+        let u = &self.input;
+        (0..m).map(move |k| match k {
+            0 => Membership::LeftShoulder { top_end: u[0], right: u[1] },
+            k if k == m - 1 => Membership::RightShoulder { left: u[m - 2], top_start: u[m - 1] },
+            k => Membership::Triangle { left: u[k - 1], peak: u[k], right: u[k + 1] },
+        })
+    }
+
+    /// The same partition as a general [`FuzzySystem`] (the reference evaluator).
+    pub fn to_system(&self) -> FuzzySystem {
+        let rules = self
+            .sets()
+            .zip(&self.output)
+            .map(|(input, &output)| FuzzyRule { input, output })
+            .collect();
+        FuzzySystem::new(rules, 0.0).expect("a validated Peaks partition is a valid system")
+    }
+}

@@ -1,0 +1,209 @@
+use approx::assert_relative_eq;
+use proptest::prelude::*;
+
+use super::*;
+
+fn reference() -> Peaks {
+    FuzzySpec::Uniform { sets: 5, input: (-100.0, 100.0), output: (-20.0, 20.0) }.build().unwrap()
+}
+
+#[test]
+fn uniform_reference_values_of_design() {
+    let f = reference();
+    assert_eq!(f.input(), &[-100.0, -50.0, 0.0, 50.0, 100.0]);
+    assert_eq!(f.output(), &[-20.0, -10.0, 0.0, 10.0, 20.0]);
+    assert_relative_eq!(f.eval(-75.0), -15.0);
+    assert_relative_eq!(f.eval(33.0), 6.6, epsilon = 1e-5);
+    assert_relative_eq!(f.eval(130.0), 20.0);
+    assert_relative_eq!(f.eval(-1e30), -20.0);
+    assert_relative_eq!(f.eval(f32::INFINITY), 20.0);
+}
+
+#[test]
+fn non_uniform_partition_by_hand() {
+    // Peaks -90, -30, 0, 20, 80 with consequents -15, -5, 0, 5, 15.
+    let f =
+        Peaks::new(vec![-90.0, -30.0, 0.0, 20.0, 80.0], vec![-15.0, -5.0, 0.0, 5.0, 15.0]).unwrap();
+    let general = f.to_system();
+    // (u, by hand): -60 is halfway from -90 to -30: (-15 - 5)/2; -10 is 2/3 of the way from
+    // -30 to 0: -5/3; 10 is halfway from 0 to 20: 2.5; 50 halfway from 20 to 80: 10;
+    // 35 a quarter of the way from 20 to 80: 5 + 10/4; outside: shoulders.
+    let cases = [
+        (-200.0, -15.0),
+        (-90.0, -15.0),
+        (-60.0, -10.0),
+        (-30.0, -5.0),
+        (-10.0, -5.0 / 3.0),
+        (0.0, 0.0),
+        (10.0, 2.5),
+        (35.0, 7.5),
+        (50.0, 10.0),
+        (80.0, 15.0),
+        (1000.0, 15.0),
+    ];
+    for (u, expected) in cases {
+        assert_relative_eq!(f.eval(u), expected, epsilon = 1e-5);
+        assert_relative_eq!(general.eval(u), expected, epsilon = 1e-5);
+    }
+}
+
+#[test]
+fn segment_linearization_formula_matches() {
+    // The paper's closed form for segment k: ((a1 - a0) u + a0 u1 - a1 u0) / (u1 - u0).
+    let f = Peaks::new(
+        vec![-32.0, -16.0, -6.0, 0.0, 6.0, 16.0, 32.0],
+        vec![-60.0, -30.0, -10.0, 0.0, 4.0, 8.0, 12.0],
+    )
+    .unwrap();
+    let (u, a) = (f.input(), f.output());
+    for k in 0..u.len() - 1 {
+        for s in 0..=10 {
+            let x = u[k] + (u[k + 1] - u[k]) * s as f32 / 10.0;
+            let paper =
+                ((a[k + 1] - a[k]) * x + a[k] * u[k + 1] - a[k + 1] * u[k]) / (u[k + 1] - u[k]);
+            assert_relative_eq!(f.eval(x), paper, epsilon = 1e-4);
+        }
+    }
+}
+
+#[test]
+fn validation_errors_are_typed() {
+    assert_eq!(Peaks::new(vec![0.0], vec![1.0]), Err(FuzzyError::TooFewSets { count: 1 }));
+    assert_eq!(
+        Peaks::new(vec![0.0, 1.0], vec![1.0]),
+        Err(FuzzyError::LengthMismatch { input: 2, output: 1 })
+    );
+    assert_eq!(
+        Peaks::new(vec![0.0, 2.0, 2.0], vec![0.0, 1.0, 2.0]),
+        Err(FuzzyError::NotIncreasing { index: 2, previous: 2.0, value: 2.0 })
+    );
+    assert!(matches!(
+        Peaks::new(vec![0.0, f32::NAN], vec![0.0, 1.0]),
+        Err(FuzzyError::NonFinite { what: "input", index: 1, .. })
+    ));
+    assert!(matches!(
+        Peaks::new(vec![0.0, 1.0], vec![f32::INFINITY, 1.0]),
+        Err(FuzzyError::NonFinite { what: "output", index: 0, .. })
+    ));
+    assert!(matches!(
+        FuzzySpec::Uniform { sets: 3, input: (5.0, 5.0), output: (0.0, 1.0) }.build(),
+        Err(FuzzyError::EmptyRange { what: "input", .. })
+    ));
+    assert!(matches!(
+        FuzzySpec::Uniform { sets: 1, input: (0.0, 5.0), output: (0.0, 1.0) }.build(),
+        Err(FuzzyError::TooFewSets { count: 1 })
+    ));
+    let degenerate =
+        FuzzyRule { input: Membership::Triangle { left: 1.0, peak: 0.0, right: 2.0 }, output: 0.0 };
+    let fine =
+        FuzzyRule { input: Membership::RightShoulder { left: 0.0, top_start: 1.0 }, output: 1.0 };
+    assert!(matches!(
+        FuzzySystem::new(vec![fine, degenerate], 0.0),
+        Err(FuzzyError::DegenerateSet { index: 1, .. })
+    ));
+    let point =
+        FuzzyRule { input: Membership::Triangle { left: 1.0, peak: 1.0, right: 1.0 }, output: 0.0 };
+    assert!(matches!(
+        FuzzySystem::new(vec![fine, point], 0.0),
+        Err(FuzzyError::DegenerateSet { index: 1, .. })
+    ));
+    // Every error is a plain sentence.
+    assert!(
+        FuzzyError::NotIncreasing { index: 2, previous: 2.0, value: 2.0 }
+            .to_string()
+            .contains("strictly increasing")
+    );
+}
+
+#[test]
+fn general_system_with_trapezoids_and_no_fire_value() {
+    let rules = vec![
+        FuzzyRule {
+            input: Membership::Trapezoid { left: 0.0, left_top: 1.0, right_top: 2.0, right: 3.0 },
+            output: 10.0,
+        },
+        FuzzyRule {
+            input: Membership::Triangle { left: 5.0, peak: 6.0, right: 7.0 },
+            output: 20.0,
+        },
+    ];
+    let f = FuzzySystem::new(rules, -1.0).unwrap();
+    assert_relative_eq!(f.eval(1.5), 10.0);
+    assert_relative_eq!(f.eval(6.5), 20.0);
+    // In the gap between the sets nothing fires: the documented no-fire value.
+    assert_relative_eq!(f.eval(4.0), -1.0);
+    assert_relative_eq!(f.eval(f32::NAN), -1.0);
+    // Overlapping sets average by degree: at 2.5 the trapezoid fires 0.5, nothing else.
+    assert_relative_eq!(f.eval(2.5), 10.0);
+}
+
+#[test]
+fn nan_input_gives_no_force() {
+    assert_eq!(reference().eval(f32::NAN), 0.0);
+}
+
+#[test]
+fn spec_reads_from_ron_and_rejects_unknown_fields() {
+    let spec: FuzzySpec =
+        ron::from_str("Uniform(sets: 4, input: (0.0, 600.0), output: (0.0, 40.0))").unwrap();
+    assert_relative_eq!(spec.build().unwrap().eval(300.0), 20.0);
+    assert!(
+        ron::from_str::<FuzzySpec>(
+            "Uniform(sets: 4, input: (0.0, 1.0), output: (0.0, 1.0), extra: 1)"
+        )
+        .is_err()
+    );
+}
+
+/// A random Peaks partition: 2 to 9 strictly increasing peaks and finite consequents.
+fn partition() -> impl Strategy<Value = Peaks> {
+    (2usize..10)
+        .prop_flat_map(|m| {
+            (
+                -1000.0f32..1000.0,
+                prop::collection::vec(0.01f32..300.0, m - 1),
+                prop::collection::vec(-500.0f32..500.0, m),
+            )
+        })
+        .prop_map(|(start, gaps, output)| {
+            let mut input = vec![start];
+            for gap in gaps {
+                input.push(input.last().unwrap() + gap);
+            }
+            Peaks::new(input, output).unwrap()
+        })
+}
+
+proptest! {
+    #[test]
+    fn fast_path_equals_general_evaluator(f in partition(), s in -0.5f32..1.5) {
+        let (lo, hi) = f.domain();
+        let u = lo + (hi - lo) * s;
+        let general = f.to_system();
+        let scale = f.range().1.abs().max(f.range().0.abs()).max(1.0);
+        prop_assert!((f.eval(u) - general.eval(u)).abs() <= 1e-4 * scale,
+            "u = {u}: fast {} vs general {}", f.eval(u), general.eval(u));
+    }
+
+    #[test]
+    fn output_stays_within_consequents(f in partition(), u in prop::num::f32::ANY) {
+        let (lo, hi) = f.range();
+        let y = f.eval(u);
+        prop_assert!(y.is_finite());
+        prop_assert!(y >= lo - 1e-3 && y <= hi + 1e-3 || (u.is_nan() && y == 0.0));
+    }
+
+    #[test]
+    fn output_is_continuous(f in partition(), s in -0.5f32..1.5) {
+        // Lipschitz with the steepest segment's slope: a small step in u moves f little.
+        let (lo, hi) = f.domain();
+        let u = lo + (hi - lo) * s;
+        let (inp, out) = (f.input(), f.output());
+        let slope = (0..inp.len() - 1)
+            .map(|k| ((out[k + 1] - out[k]) / (inp[k + 1] - inp[k])).abs())
+            .fold(0.0f32, f32::max);
+        let h = 1e-3 * (hi - lo).max(1.0);
+        let jump = (f.eval(u + h) - f.eval(u)).abs();
+        prop_assert!(jump <= slope * h * 1.01 + 1e-3, "jump {jump} over h {h}, slope {slope}");
+    }
+}

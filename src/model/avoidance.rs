@@ -1,0 +1,94 @@
+use nalgebra::SVector;
+use serde::{Deserialize, Serialize};
+
+use super::{AvoidanceController, SwarmDisc, axis, direction, effective_distance};
+
+/// Which side two swarms pass each other on.
+///
+/// Facing the other swarm, each swarm steps to its own right (`Right`, the default, like road
+/// traffic that keeps right) or to its own left (`Left`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Passing {
+    /// Keep right: `t = (−n_y, n_x)`, a quarter turn counter-clockwise of `n`.
+    #[default]
+    Right,
+    /// Keep left: `t = (n_y, −n_x)`, a quarter turn clockwise of `n`.
+    Left,
+}
+
+/// The unit tangent `t_ij` of eq. 17 for the normal `n_ij` (pointing away from the other
+/// swarm).
+///
+/// In 2-D, `Right` turns `n` a quarter turn counter-clockwise, `(−n_y, n_x)`: a swarm facing
+/// the other one (along `−n`) steps to its right. In 3-D, `t = up × n` with `up = +z` (for
+/// `Right`), the same quarter turn about the vertical, so a 3-D scene in the plane `z = 0`
+/// moves exactly as the 2-D one; where `n` is vertical that cross product vanishes and `t` is
+/// `±y`. In 1-D there is no side to step to and `t = 0`; beyond 3-D the first three
+/// components are used.
+pub fn tangent<const D: usize>(n: &SVector<f32, D>, passing: Passing) -> SVector<f32, D> {
+    let mut t = SVector::<f32, D>::zeros();
+    if D >= 2 {
+        t[0] = -n[1];
+        t[1] = n[0];
+        if D >= 3 {
+            let planar = (t[0] * t[0] + t[1] * t[1]).sqrt();
+            if planar > 1e-6 {
+                t[0] /= planar;
+                t[1] /= planar;
+            } else {
+                t[0] = 0.0;
+                t[1] = if n[2] >= 0.0 { 1.0 } else { -1.0 };
+            }
+        }
+    }
+    match passing {
+        Passing::Right => t,
+        Passing::Left => -t,
+    }
+}
+
+/// The avoidance force of swarm `own` against swarm `other` (eq. 15–17).
+///
+/// `u = d − d*` with `d` the [`effective_distance`]; where `u ≥ 0` there is no force.
+/// Otherwise `f = −F_av(u) · (n + t)` with `n = (c_own − c_other)/|c_own − c_other|` and `t`
+/// from [`tangent`]. Where the centroids coincide `n` is `fallback_normal` (which
+/// [`avoidance_forces`] sets to `±` the first axis, opposite for the two swarms).
+///
+/// **Deviation from the paper.** Eq. 17 multiplies the output `F_av(u) ≤ 0` by `n + t`,
+/// which would pull the swarms *towards* each other; we negate it so the force points away
+/// from the other swarm, plus the side step.
+pub fn avoidance_force<const D: usize>(
+    own: &SwarmDisc<D>,
+    other: &SwarmDisc<D>,
+    controller: &AvoidanceController,
+    fallback_normal: SVector<f32, D>,
+) -> SVector<f32, D> {
+    let u = effective_distance(own, other) - controller.safe_distance;
+    if u.is_nan() || u >= 0.0 {
+        return SVector::zeros();
+    }
+    let n = direction(&other.centroid, &own.centroid).map_or(fallback_normal, |(unit, _)| unit);
+    (n + tangent(&n, controller.passing)) * -controller.system.eval(u)
+}
+
+/// The total avoidance force on each swarm (eq. 18): `out[i] = Σ_{j≠i} f_ij`, each swarm
+/// with its own controller. `discs`, `controllers` and `out` are indexed alike (the shortest
+/// of them bounds the work); the sum runs in index order, so it is deterministic.
+///
+/// Every robot of swarm `i` receives `out[i]`, so a formation moves as one.
+pub fn avoidance_forces<const D: usize>(
+    discs: &[SwarmDisc<D>],
+    controllers: &[&AvoidanceController],
+    out: &mut [SVector<f32, D>],
+) {
+    let n = discs.len().min(controllers.len()).min(out.len());
+    for i in 0..n {
+        out[i] = SVector::zeros();
+        for j in 0..n {
+            if i != j {
+                let fallback = if i < j { axis(0) } else { -axis::<D>(0) };
+                out[i] += avoidance_force(&discs[i], &discs[j], controllers[i], fallback);
+            }
+        }
+    }
+}

@@ -1,0 +1,102 @@
+//! The paper's force model (§2.2) as pure functions over positions.
+//!
+//! Everything here is written over nalgebra's [`SVector<f32, D>`](nalgebra::SVector), so it
+//! holds in the paper's `n` dimensions; the plugin calls it with `D = 2`. Functions take
+//! slices of positions and write into caller-owned output slices: nothing allocates per call.
+//!
+//! | paper | here |
+//! |---|---|
+//! | eq. 4–7, internal force | [`internal_forces`] |
+//! | eq. 8–9, goal force | [`goal_force`] |
+//! | eq. 10–12, centroid and swarm radius | [`centroid`], [`swarm_radius`], [`SwarmDisc`] |
+//! | eq. 13–14, effective distance | [`effective_distance`] (deviates, see there) |
+//! | eq. 15–18, avoidance force | [`avoidance_force`], [`avoidance_forces`] (eq. 17 deviates) |
+//! | eq. 1–3, commanded velocity | [`commanded_velocity`] |
+//!
+//! Degenerate geometry never yields a NaN: coincident robots or centroids get a fixed,
+//! documented direction, a robot at its goal gets no goal force, a one-robot swarm has
+//! radius 0, an empty swarm has no disc. Any finite input gives a finite output.
+//!
+//! This module knows nothing of Bevy.
+
+mod avoidance;
+mod controllers;
+mod geometry;
+mod internal;
+
+pub use avoidance::{Passing, avoidance_force, avoidance_forces, tangent};
+pub use controllers::{AvoidanceController, GoalController, InternalController};
+pub use geometry::{SwarmDisc, centroid, effective_distance, swarm_radius};
+pub use internal::internal_forces;
+
+use nalgebra::SVector;
+
+/// The paper's goal force (eq. 8–9): `F_goal(|p_goal − p|)` along the unit vector from `p`
+/// to the goal. A robot exactly at its goal gets no force (there is no direction to pull in).
+pub fn goal_force<const D: usize>(
+    position: &SVector<f32, D>,
+    goal: &SVector<f32, D>,
+    controller: &GoalController,
+) -> SVector<f32, D> {
+    match direction(position, goal) {
+        Some((unit, distance)) => unit * controller.system.eval(distance),
+        None => SVector::zeros(),
+    }
+}
+
+/// The commanded velocity (eq. 1–3): `f_int + f_goal + f_swarm`, its length clamped to
+/// `max_speed` (a negative or NaN `max_speed` is taken as 0).
+pub fn commanded_velocity<const D: usize>(
+    internal: &SVector<f32, D>,
+    goal: &SVector<f32, D>,
+    swarm: &SVector<f32, D>,
+    max_speed: f32,
+) -> SVector<f32, D> {
+    let max_speed = if max_speed > 0.0 { max_speed } else { 0.0 };
+    let sum = internal + goal + swarm;
+    match direction(&SVector::zeros(), &sum) {
+        Some((unit, speed)) => unit * speed.min(max_speed),
+        None => SVector::zeros(),
+    }
+}
+
+/// Unit vector and distance from `from` to `to`, or `None` where they coincide (or an
+/// input is not finite). Falls back to `f64` when the `f32` difference overflows, so any
+/// finite input gives a finite direction and a distance saturated at `f32::MAX`.
+#[inline]
+pub(crate) fn direction<const D: usize>(
+    from: &SVector<f32, D>,
+    to: &SVector<f32, D>,
+) -> Option<(SVector<f32, D>, f32)> {
+    let offset = to - from;
+    let distance = offset.norm();
+    if distance > 0.0 && distance.is_finite() {
+        let unit = offset / distance;
+        if unit.iter().all(|c| c.is_finite()) {
+            return Some((unit, distance));
+        }
+    }
+    if distance == 0.0 {
+        return None;
+    }
+    let offset = to.cast::<f64>() - from.cast::<f64>();
+    let distance = offset.norm();
+    if distance > 0.0 && distance.is_finite() {
+        Some(((offset / distance).cast::<f32>(), distance.min(f64::from(f32::MAX)) as f32))
+    } else {
+        None
+    }
+}
+
+/// The `axis`-th unit vector (a fixed direction for degenerate geometry).
+#[inline]
+pub(crate) fn axis<const D: usize>(axis: usize) -> SVector<f32, D> {
+    let mut v = SVector::zeros();
+    if D > axis {
+        v[axis] = 1.0;
+    }
+    v
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,308 @@
+use approx::assert_relative_eq;
+use nalgebra::{SVector, Vector2, Vector3};
+use proptest::prelude::*;
+
+use super::*;
+use crate::fuzzy::{FuzzySpec, Peaks};
+
+fn peaks(input: &[f32], output: &[f32]) -> Peaks {
+    Peaks::new(input.to_vec(), output.to_vec()).unwrap()
+}
+
+fn internal(normalize: bool) -> InternalController {
+    InternalController {
+        desired_distance: 40.0,
+        system: peaks(
+            &[-32.0, -16.0, -6.0, 0.0, 6.0, 16.0, 32.0],
+            &[-60.0, -30.0, -10.0, 0.0, 4.0, 8.0, 12.0],
+        ),
+        normalize,
+    }
+}
+
+fn goal() -> GoalController {
+    GoalController {
+        system: FuzzySpec::Uniform { sets: 4, input: (0.0, 600.0), output: (0.0, 40.0) }
+            .build()
+            .unwrap(),
+    }
+}
+
+fn avoidance(passing: Passing) -> AvoidanceController {
+    AvoidanceController {
+        safe_distance: 100.0,
+        system: peaks(&[-100.0, -50.0, -20.0, 0.0], &[-80.0, -40.0, -12.0, 0.0]),
+        passing,
+    }
+}
+
+/// Embeds planar points in D dimensions (z = 0 and beyond).
+fn lift<const D: usize>(p: [f32; 2]) -> SVector<f32, D> {
+    let mut v = SVector::zeros();
+    v[0] = p[0];
+    v[1] = p[1];
+    v
+}
+
+fn finite<const D: usize>(v: &SVector<f32, D>) -> bool {
+    v.iter().all(|c| c.is_finite())
+}
+
+// ---- tests written once, run in 2-D and 3-D ----
+
+fn internal_forces_sum_to_zero<const D: usize>(points: &[[f32; 2]]) {
+    let positions: Vec<SVector<f32, D>> = points.iter().map(|&p| lift(p)).collect();
+    let mut out = vec![SVector::<f32, D>::zeros(); positions.len()];
+    internal_forces(&positions, &internal(false), &mut out);
+    let sum: SVector<f32, D> = out.iter().sum();
+    let scale: f32 = out.iter().map(|f| f.norm()).sum::<f32>().max(1.0);
+    assert!(sum.norm() <= 1e-5 * scale, "sum {sum:?}");
+}
+
+fn internal_pair_attracts_and_repels<const D: usize>() {
+    let c = internal(false);
+    let mut out = [SVector::<f32, D>::zeros(); 2];
+    // 60 apart: e = 20 > 0, attraction F_int(20) = 8 + 4·(4/16) = 9.
+    internal_forces(&[lift::<D>([0.0, 0.0]), lift::<D>([60.0, 0.0])], &c, &mut out);
+    assert_relative_eq!(out[0], lift::<D>([9.0, 0.0]), epsilon = 1e-4);
+    assert_relative_eq!(out[1], lift::<D>([-9.0, 0.0]), epsilon = 1e-4);
+    // 30 apart: e = -10, repulsion F_int(-10) = -10 - 20·(4/10) = -18.
+    internal_forces(&[lift::<D>([0.0, 0.0]), lift::<D>([0.0, 30.0])], &c, &mut out);
+    assert_relative_eq!(out[0], lift::<D>([0.0, -18.0]), epsilon = 1e-4);
+    // At the desired distance: no force.
+    internal_forces(&[lift::<D>([0.0, 0.0]), lift::<D>([40.0, 0.0])], &c, &mut out);
+    assert_relative_eq!(out[0].norm(), 0.0, epsilon = 1e-5);
+}
+
+fn coincident_robots_are_pushed_apart<const D: usize>() {
+    let mut out = [SVector::<f32, D>::zeros(); 3];
+    let p = lift::<D>([5.0, 5.0]);
+    internal_forces(&[p, p, p], &internal(true), &mut out);
+    assert!(out.iter().all(finite));
+    // Robot 0 is pushed one way along x, robot 2 the other, robot 1 balanced.
+    assert!(out[0][0] < 0.0 && out[2][0] > 0.0);
+    assert_relative_eq!(out[1].norm(), 0.0, epsilon = 1e-5);
+}
+
+fn normalisation_divides_by_n_minus_one<const D: usize>() {
+    let positions: Vec<SVector<f32, D>> =
+        [[0.0, 0.0], [70.0, 0.0], [0.0, 55.0], [31.0, 29.0]].iter().map(|&p| lift(p)).collect();
+    let (mut raw, mut normalized) =
+        (vec![SVector::<f32, D>::zeros(); 4], vec![SVector::<f32, D>::zeros(); 4]);
+    internal_forces(&positions, &internal(false), &mut raw);
+    internal_forces(&positions, &internal(true), &mut normalized);
+    for (r, n) in raw.iter().zip(&normalized) {
+        assert_relative_eq!(*r / 3.0, *n, epsilon = 1e-5);
+    }
+}
+
+fn goal_force_points_to_goal<const D: usize>() {
+    let g = goal();
+    let at = lift::<D>([100.0, 100.0]);
+    assert_eq!(goal_force(&at, &at, &g), SVector::<f32, D>::zeros());
+    let f = goal_force(&lift::<D>([100.0, 100.0]), &lift::<D>([400.0, 500.0]), &g);
+    // Distance 500: F_goal(500) = 40·(500/600); direction (0.6, 0.8).
+    let magnitude = 40.0 * 500.0 / 600.0;
+    assert_relative_eq!(f, lift::<D>([0.6 * magnitude, 0.8 * magnitude]), epsilon = 1e-3);
+}
+
+fn effective_distance_is_symmetric_gap<const D: usize>() {
+    let a = SwarmDisc { centroid: lift::<D>([0.0, 0.0]), radius: 30.0, robot_radius: 8.0 };
+    let b = SwarmDisc { centroid: lift::<D>([300.0, 400.0]), radius: 50.0, robot_radius: 10.0 };
+    assert_relative_eq!(effective_distance(&a, &b), 500.0 - 38.0 - 60.0);
+    assert_eq!(effective_distance(&a, &b), effective_distance(&b, &a));
+}
+
+fn head_on_swarms_repel_and_keep_right<const D: usize>(passing: Passing) {
+    // Swarm 0 on the left heading +x, swarm 1 on the right heading -x; gap 60 < d* = 100.
+    let discs = [
+        SwarmDisc { centroid: lift::<D>([0.0, 0.0]), radius: 40.0, robot_radius: 8.0 },
+        SwarmDisc { centroid: lift::<D>([156.0, 0.0]), radius: 40.0, robot_radius: 8.0 },
+    ];
+    let c = avoidance(passing);
+    let mut out = [SVector::<f32, D>::zeros(); 2];
+    avoidance_forces(&discs, &[&c, &c], &mut out);
+    assert_relative_eq!(out[0], -out[1], epsilon = 1e-5);
+    // u = 60 - 100 = -40: F_av(-40) = -12 - 28·(20/30); pushed apart along x.
+    let f = 12.0 + 28.0 * 20.0 / 30.0;
+    let side = match passing {
+        Passing::Right => -f, // swarm 0 faces +x: its right is -y
+        Passing::Left => f,
+    };
+    assert_relative_eq!(out[0], lift::<D>([-f, side]), epsilon = 1e-3);
+    assert!(out[0][0] < 0.0 && out[1][0] > 0.0);
+}
+
+fn far_swarms_feel_nothing<const D: usize>() {
+    let a = SwarmDisc { centroid: lift::<D>([0.0, 0.0]), radius: 40.0, robot_radius: 8.0 };
+    let b = SwarmDisc { centroid: lift::<D>([500.0, 0.0]), radius: 40.0, robot_radius: 8.0 };
+    assert_eq!(
+        avoidance_force(&a, &b, &avoidance(Passing::Right), lift::<D>([1.0, 0.0])),
+        SVector::<f32, D>::zeros()
+    );
+}
+
+fn coincident_centroids_are_finite_and_opposite<const D: usize>() {
+    let d = SwarmDisc { centroid: lift::<D>([10.0, 10.0]), radius: 0.0, robot_radius: 8.0 };
+    let c = avoidance(Passing::Right);
+    let mut out = [SVector::<f32, D>::zeros(); 2];
+    avoidance_forces(&[d, d], &[&c, &c], &mut out);
+    assert!(out.iter().all(finite));
+    assert!(out[0].norm() > 0.0);
+    assert_relative_eq!(out[0], -out[1]);
+}
+
+fn geometry_of_small_swarms<const D: usize>() {
+    assert_eq!(centroid::<D>(&[]), None);
+    assert_eq!(SwarmDisc::<D>::new(&[], 8.0), None);
+    let one = SwarmDisc::new(&[lift::<D>([3.0, 4.0])], 8.0).unwrap();
+    assert_eq!(one.radius, 0.0);
+    assert_eq!(one.centroid, lift::<D>([3.0, 4.0]));
+    let square: Vec<SVector<f32, D>> =
+        [[0.0, 0.0], [2.0, 0.0], [0.0, 2.0], [2.0, 2.0]].iter().map(|&p| lift(p)).collect();
+    let disc = SwarmDisc::new(&square, 1.0).unwrap();
+    assert_relative_eq!(disc.centroid, lift::<D>([1.0, 1.0]));
+    assert_relative_eq!(disc.radius, 2.0f32.sqrt());
+    assert_relative_eq!(disc.outer_radius(), 2.0f32.sqrt() + 1.0);
+}
+
+fn commanded_velocity_is_clamped<const D: usize>() {
+    let v = commanded_velocity(
+        &lift::<D>([30.0, 0.0]),
+        &lift::<D>([0.0, 40.0]),
+        &lift::<D>([0.0, 0.0]),
+        60.0,
+    );
+    assert_relative_eq!(v, lift::<D>([30.0, 40.0]));
+    let v = commanded_velocity(
+        &lift::<D>([300.0, 0.0]),
+        &lift::<D>([0.0, 400.0]),
+        &lift::<D>([0.0, 0.0]),
+        60.0,
+    );
+    assert_relative_eq!(v, lift::<D>([36.0, 48.0]), epsilon = 1e-4);
+    assert_eq!(
+        commanded_velocity(
+            &lift::<D>([1.0, 0.0]),
+            &lift::<D>([0.0, 0.0]),
+            &lift::<D>([0.0, 0.0]),
+            -5.0
+        ),
+        SVector::<f32, D>::zeros()
+    );
+}
+
+macro_rules! in_2d_and_3d {
+    ($($name:ident => $body:expr;)*) => {
+        mod in_2d {
+            use super::*;
+            $(#[test] fn $name() { const D: usize = 2; $body })*
+        }
+        mod in_3d {
+            use super::*;
+            $(#[test] fn $name() { const D: usize = 3; $body })*
+        }
+    };
+}
+
+in_2d_and_3d! {
+    internal_forces_of_a_swarm_sum_to_zero => internal_forces_sum_to_zero::<D>(&[
+        [0.0, 0.0], [35.0, 2.0], [80.0, -10.0], [10.0, 90.0], [44.0, 44.0], [45.0, 44.5],
+    ]);
+    internal_pair_attracts_beyond_and_repels_within_desired_distance => internal_pair_attracts_and_repels::<D>();
+    coincident_robots_get_a_fixed_direction => coincident_robots_are_pushed_apart::<D>();
+    normalisation_divides_the_sum_by_n_minus_one => normalisation_divides_by_n_minus_one::<D>();
+    goal_force_points_to_goal_and_vanishes_there => goal_force_points_to_goal::<D>();
+    effective_distance_is_the_symmetric_gap_between_discs => effective_distance_is_symmetric_gap::<D>();
+    head_on_swarms_are_pushed_apart_and_keep_right => head_on_swarms_repel_and_keep_right::<D>(Passing::Right);
+    head_on_swarms_keep_left_when_asked => head_on_swarms_repel_and_keep_right::<D>(Passing::Left);
+    swarms_beyond_the_safe_distance_feel_no_avoidance => far_swarms_feel_nothing::<D>();
+    coincident_centroids_give_finite_opposite_forces => coincident_centroids_are_finite_and_opposite::<D>();
+    centroid_and_radius_of_empty_one_robot_and_square_swarms => geometry_of_small_swarms::<D>();
+    commanded_velocity_is_clamped_to_max_speed => commanded_velocity_is_clamped::<D>();
+}
+
+#[test]
+fn three_d_in_the_plane_moves_exactly_as_two_d() {
+    let planar = [[0.0, 0.0], [37.0, 5.0], [12.0, 60.0], [-20.0, 33.0]];
+    let p2: Vec<Vector2<f32>> = planar.iter().map(|&p| lift(p)).collect();
+    let p3: Vec<Vector3<f32>> = planar.iter().map(|&p| lift(p)).collect();
+    let (mut f2, mut f3) = (vec![Vector2::zeros(); 4], vec![Vector3::zeros(); 4]);
+    internal_forces(&p2, &internal(false), &mut f2);
+    internal_forces(&p3, &internal(false), &mut f3);
+    for (a, b) in f2.iter().zip(&f3) {
+        assert_relative_eq!(a.x, b.x, epsilon = 1e-5);
+        assert_relative_eq!(a.y, b.y, epsilon = 1e-5);
+        assert_eq!(b.z, 0.0);
+    }
+    let n = Vector2::new(0.6, 0.8);
+    let t3 = tangent(&Vector3::new(0.6, 0.8, 0.0), Passing::Right);
+    assert_relative_eq!(tangent(&n, Passing::Right), Vector2::new(t3.x, t3.y));
+    // A vertical normal still gets a unit side step.
+    assert_relative_eq!(tangent(&Vector3::new(0.0, 0.0, 1.0), Passing::Right).norm(), 1.0);
+}
+
+// ---- properties: finite in, finite out ----
+
+fn any_finite() -> impl Strategy<Value = f32> {
+    prop_oneof![
+        -2000.0f32..2000.0,
+        prop::num::f32::NORMAL,
+        Just(f32::MAX),
+        Just(-f32::MAX),
+        Just(0.0f32),
+    ]
+}
+
+fn points(max: usize) -> impl Strategy<Value = Vec<[f32; 2]>> {
+    prop::collection::vec([any_finite(), any_finite()], 0..max)
+}
+
+proptest! {
+    #[test]
+    fn model_is_finite_for_any_finite_input(
+        a in points(8),
+        b in points(8),
+        g in [any_finite(), any_finite()],
+        radius in 0.0f32..50.0,
+    ) {
+        let pa: Vec<Vector2<f32>> = a.iter().map(|&p| lift(p)).collect();
+        let pb: Vec<Vector2<f32>> = b.iter().map(|&p| lift(p)).collect();
+        let mut out = vec![Vector2::zeros(); pa.len()];
+        internal_forces(&pa, &internal(true), &mut out);
+        prop_assert!(out.iter().all(finite));
+        internal_forces(&pa, &internal(false), &mut out);
+        prop_assert!(out.iter().all(finite));
+        for p in &pa {
+            prop_assert!(finite(&goal_force(p, &lift(g), &goal())));
+        }
+        let discs: Vec<SwarmDisc<2>> =
+            [SwarmDisc::new(&pa, radius), SwarmDisc::new(&pb, radius)].into_iter().flatten().collect();
+        for d in &discs {
+            prop_assert!(finite(&d.centroid) && d.radius.is_finite() && d.radius >= 0.0);
+        }
+        let c = avoidance(Passing::Right);
+        let mut forces = vec![Vector2::zeros(); discs.len()];
+        avoidance_forces(&discs, &vec![&c; discs.len()], &mut forces);
+        prop_assert!(forces.iter().all(finite));
+        let v = commanded_velocity(&out.first().copied().unwrap_or_default(), &lift(g), &forces.first().copied().unwrap_or_default(), 60.0);
+        prop_assert!(finite(&v) && v.norm() <= 60.0 + 1e-3);
+    }
+
+    #[test]
+    fn internal_forces_sum_to_zero_for_any_swarm(a in prop::collection::vec([-500.0f32..500.0, -500.0f32..500.0], 1..12)) {
+        internal_forces_sum_to_zero::<2>(&a);
+        internal_forces_sum_to_zero::<3>(&a);
+    }
+
+    #[test]
+    fn effective_distance_is_symmetric(
+        ca in [any_finite(), any_finite()], cb in [any_finite(), any_finite()],
+        ra in 0.0f32..500.0, rb in 0.0f32..500.0,
+    ) {
+        let a = SwarmDisc { centroid: lift::<2>(ca), radius: ra, robot_radius: 8.0 };
+        let b = SwarmDisc { centroid: lift::<2>(cb), radius: rb, robot_radius: 10.0 };
+        prop_assert_eq!(effective_distance(&a, &b), effective_distance(&b, &a));
+        prop_assert!(!effective_distance(&a, &b).is_nan());
+    }
+}
