@@ -2,5 +2,22 @@
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
+pub mod defaults;
 pub mod fuzzy;
+pub mod harness;
 pub mod model;
+pub mod plugin;
+
+/// The types a Bevy app needs: `use bevy_fuzzy_swarm::prelude::*;`.
+pub mod prelude {
+    pub use crate::fuzzy::{FuzzySpec, Peaks};
+    pub use crate::model::{
+        AvoidanceController, GoalController, InternalController, Passing, SwarmControllers,
+    };
+    pub use crate::plugin::{
+        Actuation, Clearance, ContactCandidates, ContactCounts, ContactEnded, ContactEpisode,
+        ContactKind, ContactLedger, ContactSettings, ContactStarted, FuzzySwarmPlugin, MemberOf,
+        NonFiniteForces, Obstacle, Robot, RobotForces, SpawnSwarm, Swarm, SwarmArrived, SwarmClock,
+        SwarmMembers, SwarmSpec, SwarmState, SwarmSystems, Wall,
+    };
+}

@@ -30,3 +30,21 @@ pub struct AvoidanceController {
     /// Which side a swarm steps to when it meets another.
     pub passing: Passing,
 }
+
+/// The three controllers that steer one swarm.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SwarmControllers {
+    /// Formation keeping (eq. 4–7).
+    pub internal: InternalController,
+    /// Goal attraction (eq. 8–9).
+    pub goal: GoalController,
+    /// Inter-swarm avoidance (eq. 15–18).
+    pub avoidance: AvoidanceController,
+}
+
+impl Default for SwarmControllers {
+    /// The crate's tuned defaults (see [`crate::defaults`] for how they were chosen).
+    fn default() -> Self {
+        crate::defaults::controllers()
+    }
+}

@@ -25,7 +25,7 @@ mod geometry;
 mod internal;
 
 pub use avoidance::{Passing, avoidance_force, avoidance_forces, tangent};
-pub use controllers::{AvoidanceController, GoalController, InternalController};
+pub use controllers::{AvoidanceController, GoalController, InternalController, SwarmControllers};
 pub use geometry::{SwarmDisc, centroid, effective_distance, swarm_radius};
 pub use internal::internal_forces;
 

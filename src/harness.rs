@@ -1,0 +1,179 @@
+//! A headless app for tests and batch runs: Rapier and the swarm plugin with a fixed step,
+//! no window, one `update()` per physics step.
+//!
+//! This is what the crate's own integration tests use; use it for yours.
+//!
+//! ```
+//! use bevy::prelude::*;
+//! use bevy_fuzzy_swarm::harness::SwarmTestApp;
+//! use bevy_fuzzy_swarm::prelude::*;
+//!
+//! let mut sim = SwarmTestApp::new(0.02);
+//! let red = sim.spawn_swarm(
+//!     SwarmSpec::new("red", Vec2::new(400.0, 0.0)).with_positions([Vec2::ZERO, Vec2::new(0.0, 40.0)]),
+//! );
+//! sim.run(100); // two simulated seconds
+//! assert_eq!(sim.ledger().counts.total(), 0);
+//! assert!(sim.state(red).centroid.x > 0.0);
+//! ```
+
+use std::time::Duration;
+
+use bevy::prelude::*;
+use bevy::time::TimeUpdateStrategy;
+use bevy_rapier2d::prelude::*;
+use bevy_rapier2d::rapier::dynamics::IntegrationParameters;
+
+use crate::prelude::*;
+
+/// A headless Bevy app with `MinimalPlugins`, `TransformPlugin`, Rapier (zero gravity,
+/// `TimestepMode::Fixed`) and [`FuzzySwarmPlugin`], where each [`step`](Self::step) is one
+/// physics step.
+pub struct SwarmTestApp {
+    /// The app, for anything the helpers don't cover.
+    pub app: App,
+    ready: bool,
+}
+
+/// Rapier's length unit for scenes in the paper's units (a 1200 × 1200 field, robots of
+/// radius 6–12): ten scene units to the metre. It scales Rapier's tolerances (prediction
+/// distance `0.002 × 10`, allowed penetration `0.001 × 10`) and its speed limit
+/// (`400 × 10` units/s).
+pub const LENGTH_UNIT: f32 = 10.0;
+
+/// Builds the headless app the harness and the runner use: zero gravity,
+/// [`LENGTH_UNIT`], one fixed physics step of `dt` (in `substeps`) per update.
+pub fn headless_app(dt: f32, substeps: usize, plugin: FuzzySwarmPlugin) -> App {
+    let mut app = App::new();
+    app.add_plugins((MinimalPlugins, TransformPlugin))
+        .add_plugins(RapierPhysicsPlugin::<NoUserData>::default().with_custom_initialization(
+            RapierContextInitialization::InitializeDefaultRapierContext {
+                integration_parameters: IntegrationParameters {
+                    length_unit: LENGTH_UNIT,
+                    ..default()
+                },
+                rapier_configuration: RapierConfiguration {
+                    gravity: Vec2::ZERO,
+                    ..RapierConfiguration::new(LENGTH_UNIT)
+                },
+            },
+        ))
+        .add_plugins(plugin)
+        .insert_resource(TimestepMode::Fixed { dt, substeps })
+        // One update is `dt` of virtual time and exactly one fixed pass, so Bevy clears
+        // messages every update (it waits for a fixed pass before clearing them).
+        .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f32(dt)))
+        .insert_resource(Time::<Fixed>::from_seconds(f64::from(dt)));
+    app
+}
+
+impl SwarmTestApp {
+    /// A headless app stepping `dt` seconds per update, with the default plugin.
+    pub fn new(dt: f32) -> Self {
+        Self::with_plugin(dt, FuzzySwarmPlugin::default())
+    }
+
+    /// A headless app with a configured plugin.
+    pub fn with_plugin(dt: f32, plugin: FuzzySwarmPlugin) -> Self {
+        Self { app: headless_app(dt, 1, plugin), ready: false }
+    }
+
+    /// The world.
+    pub fn world(&self) -> &World {
+        self.app.world()
+    }
+
+    /// The world, mutably.
+    pub fn world_mut(&mut self) -> &mut World {
+        self.app.world_mut()
+    }
+
+    /// Spawns a swarm.
+    pub fn spawn_swarm(&mut self, spec: SwarmSpec) -> Entity {
+        self.app.world_mut().spawn_swarm(spec)
+    }
+
+    /// Spawns a fixed circular obstacle.
+    pub fn spawn_circle_obstacle(&mut self, center: Vec2, radius: f32) -> Entity {
+        self.app
+            .world_mut()
+            .spawn((
+                Obstacle,
+                RigidBody::Fixed,
+                Collider::ball(radius),
+                Transform::from_xyz(center.x, center.y, 0.0),
+            ))
+            .id()
+    }
+
+    /// Spawns a fixed wall: an axis-aligned box of `size` centred at `center`.
+    pub fn spawn_wall(&mut self, center: Vec2, size: Vec2) -> Entity {
+        self.app
+            .world_mut()
+            .spawn((
+                Wall,
+                RigidBody::Fixed,
+                Collider::cuboid(size.x / 2.0, size.y / 2.0),
+                Transform::from_xyz(center.x, center.y, 0.0),
+            ))
+            .id()
+    }
+
+    /// One physics step.
+    pub fn step(&mut self) {
+        if !self.ready {
+            self.app.finish();
+            self.app.cleanup();
+            self.ready = true;
+        }
+        self.app.update();
+    }
+
+    /// `n` physics steps.
+    pub fn run(&mut self, n: usize) {
+        for _ in 0..n {
+            self.step();
+        }
+    }
+
+    /// Steps until `done` holds or `max_steps` have run; returns whether it held.
+    pub fn run_until(&mut self, max_steps: usize, mut done: impl FnMut(&World) -> bool) -> bool {
+        for _ in 0..max_steps {
+            self.step();
+            if done(self.world()) {
+                return true;
+            }
+        }
+        false
+    }
+
+    /// The contact ledger.
+    pub fn ledger(&self) -> &ContactLedger {
+        self.world().resource::<ContactLedger>()
+    }
+
+    /// What the plugin computed for a swarm.
+    pub fn state(&self, swarm: Entity) -> SwarmState {
+        *self.world().get::<SwarmState>(swarm).expect("not a swarm entity")
+    }
+
+    /// The swarm's robots, in joining order.
+    pub fn robots(&self, swarm: Entity) -> Vec<Entity> {
+        self.world().get::<SwarmMembers>(swarm).map(|m| m.robots().to_vec()).unwrap_or_default()
+    }
+
+    /// A robot's position.
+    pub fn position(&self, robot: Entity) -> Vec2 {
+        self.world().get::<Transform>(robot).expect("not a robot").translation.truncate()
+    }
+
+    /// A robot's velocity.
+    pub fn velocity(&self, robot: Entity) -> Vec2 {
+        self.world().get::<Velocity>(robot).expect("not a robot").linear
+    }
+
+    /// The simulated clock.
+    pub fn clock(&self) -> SwarmClock {
+        *self.world().resource::<SwarmClock>()
+    }
+}

@@ -1,0 +1,151 @@
+use bevy::ecs::lifecycle::HookContext;
+use bevy::ecs::world::DeferredWorld;
+use bevy::prelude::*;
+use bevy::reflect::impl_reflect_opaque;
+use bevy_rapier2d::prelude::*;
+
+use crate::model::SwarmControllers;
+
+impl_reflect_opaque!((in bevy_fuzzy_swarm::model) SwarmControllers(Debug, Clone));
+
+/// A swarm: its goal and the fuzzy controllers that steer its robots.
+///
+/// Robots join a swarm through the [`MemberOf`] relationship; the swarm entity then holds
+/// them in [`SwarmMembers`], in the order they joined (which fixes the order forces are
+/// summed in, so runs are deterministic). Despawning a swarm despawns its robots.
+#[derive(Component, Reflect, Debug, Clone)]
+#[reflect(Component)]
+#[require(SwarmState, Name::new("swarm"))]
+pub struct Swarm {
+    /// Where the swarm's robots are attracted to (eq. 8).
+    pub goal: Vec2,
+    /// The swarm has arrived once its centroid is within this distance of the goal.
+    pub arrival_radius: f32,
+    /// Internal, goal and avoidance controllers (the desired distance and the passing side
+    /// live in them).
+    pub controllers: SwarmControllers,
+}
+
+/// What the plugin computed for a swarm this step (read-only for users).
+#[derive(Component, Reflect, Debug, Clone, Copy, Default, PartialEq)]
+#[reflect(Component, Default)]
+pub struct SwarmState {
+    /// The centroid `c_s` (eq. 10), or the goal while the swarm has no robots.
+    pub centroid: Vec2,
+    /// The swarm radius `R_s` (eq. 12), between robot centres.
+    pub radius: f32,
+    /// The largest robot radius in the swarm.
+    pub robot_radius: f32,
+    /// Robots in the swarm.
+    pub robots: usize,
+    /// The avoidance force every robot of the swarm receives (eq. 18).
+    pub avoidance: Vec2,
+    /// Simulated time of arrival, once the centroid has come within the arrival radius.
+    pub arrived_at: Option<f32>,
+}
+
+/// Membership of a robot in a [`Swarm`] (a Bevy relationship, like `ChildOf`).
+#[derive(Component, Reflect, Debug, Clone, Copy, PartialEq, Eq)]
+#[reflect(Component)]
+#[relationship(relationship_target = SwarmMembers)]
+pub struct MemberOf(pub Entity);
+
+/// The robots of a swarm, in the order they joined (the target of [`MemberOf`]).
+#[derive(Component, Reflect, Debug, Default)]
+#[reflect(Component)]
+#[relationship_target(relationship = MemberOf, linked_spawn)]
+pub struct SwarmMembers(Vec<Entity>);
+
+impl SwarmMembers {
+    /// The member robots, in joining order.
+    pub fn robots(&self) -> &[Entity] {
+        &self.0
+    }
+}
+
+/// A robot: a rotation-locked dynamic disc driven by its swarm's fuzzy forces.
+///
+/// Spawning `(Robot { .. }, MemberOf(swarm), Transform)` is enough: the rigid body, a
+/// `Collider::ball(radius)` with the given mass, collision events, zero gravity and an
+/// [`ExternalForce`] come with it.
+#[derive(Component, Reflect, Debug, Clone, Copy, PartialEq)]
+#[reflect(Component, Default)]
+#[component(on_insert = Robot::attach_body)]
+#[require(
+    RigidBody::Dynamic,
+    Velocity,
+    ExternalForce,
+    LockedAxes::ROTATION_LOCKED,
+    ActiveEvents::COLLISION_EVENTS,
+    GravityScale(0.0),
+    Sleeping::disabled(),
+    RobotForces,
+    Transform
+)]
+pub struct Robot {
+    /// Radius of the robot's disc.
+    pub radius: f32,
+    /// Mass of the robot.
+    pub mass: f32,
+    /// The commanded velocity is clamped to this speed (eq. 3).
+    pub max_speed: f32,
+    /// The actuator's force limit (`Tracking` actuation).
+    pub max_force: f32,
+    /// The time constant `τ` with which `Tracking` actuation follows the commanded velocity.
+    pub response_time: f32,
+    /// Rapier linear damping of the body (what `Direct` actuation balances against).
+    pub linear_damping: f32,
+}
+
+impl Default for Robot {
+    fn default() -> Self {
+        Self {
+            radius: 8.0,
+            mass: 1.0,
+            max_speed: 60.0,
+            max_force: 400.0,
+            response_time: 0.1,
+            linear_damping: 0.0,
+        }
+    }
+}
+
+impl Robot {
+    fn attach_body(mut world: DeferredWorld, context: HookContext) {
+        let Some(&robot) = world.get::<Robot>(context.entity) else { return };
+        world.commands().entity(context.entity).insert((
+            Collider::ball(robot.radius),
+            ColliderMassProperties::Mass(robot.mass),
+            Damping { linear_damping: robot.linear_damping, angular_damping: 0.0 },
+        ));
+    }
+}
+
+/// The forces the plugin computed for a robot this step (read-only, for debugging and
+/// drawing).
+#[derive(Component, Reflect, Debug, Clone, Copy, Default, PartialEq)]
+#[reflect(Component, Default)]
+pub struct RobotForces {
+    /// Internal force `f_int` (eq. 7).
+    pub internal: Vec2,
+    /// Goal force `f_goal` (eq. 9).
+    pub goal: Vec2,
+    /// Avoidance force `f_swarm` (eq. 18).
+    pub swarm: Vec2,
+    /// Commanded velocity (eq. 3, clamped to `max_speed`).
+    pub commanded: Vec2,
+    /// The force written to Rapier's [`ExternalForce`].
+    pub applied: Vec2,
+}
+
+/// Marks a fixed collider as a wall (world bound): robot contacts with it are `wall`
+/// contacts. Any other non-robot collider counts as an obstacle.
+#[derive(Component, Reflect, Debug, Clone, Copy, Default)]
+#[reflect(Component, Default)]
+pub struct Wall;
+
+/// Marks a fixed collider as an obstacle (for drawing and reports; contacts with any
+/// non-robot, non-wall collider count as obstacle contacts).
+#[derive(Component, Reflect, Debug, Clone, Copy, Default)]
+#[reflect(Component, Default)]
+pub struct Obstacle;

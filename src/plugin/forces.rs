@@ -1,0 +1,191 @@
+//! The swarm systems that run before the physics step: geometry, forces, actuation.
+
+use bevy::prelude::*;
+use bevy_rapier2d::prelude::*;
+use nalgebra::Vector2;
+
+use super::{Actuation, MemberOf, Robot, RobotForces, Swarm, SwarmClock, SwarmMembers, SwarmState};
+use crate::model::{self, AvoidanceController, SwarmDisc};
+
+/// Sent the first time a swarm's centroid comes within its arrival radius of its goal.
+#[derive(Message, Debug, Clone, Copy, PartialEq)]
+pub struct SwarmArrived {
+    /// The swarm entity.
+    pub swarm: Entity,
+    /// The step after which it had arrived.
+    pub step: u64,
+    /// Simulated time of arrival.
+    pub time: f32,
+}
+
+/// Counts robots whose computed force was not finite (and was replaced by zero).
+#[derive(Resource, Reflect, Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[reflect(Resource)]
+pub struct NonFiniteForces {
+    /// How many times a robot's force was zeroed because it was NaN or infinite.
+    pub zeroed: u64,
+}
+
+#[inline]
+fn to_na(v: Vec2) -> Vector2<f32> {
+    Vector2::new(v.x, v.y)
+}
+
+#[inline]
+fn to_vec2(v: Vector2<f32>) -> Vec2 {
+    Vec2::new(v.x, v.y)
+}
+
+/// Reused buffers, so the per-step systems allocate nothing once warm.
+#[derive(Default)]
+pub(crate) struct Scratch {
+    positions: Vec<Vector2<f32>>,
+    internal: Vec<Vector2<f32>>,
+    swarms: Vec<Entity>,
+    discs: Vec<SwarmDisc<2>>,
+    avoidance: Vec<Vector2<f32>>,
+}
+
+/// Swarm geometry (eq. 10–12) and arrival.
+pub(crate) fn update_geometry(
+    mut swarms: Query<(Entity, &Swarm, Option<&SwarmMembers>, &mut SwarmState)>,
+    robots: Query<(&Transform, &Robot), With<MemberOf>>,
+    clock: Res<SwarmClock>,
+    mut arrived: MessageWriter<SwarmArrived>,
+    mut scratch: Local<Scratch>,
+) {
+    for (entity, swarm, members, mut state) in &mut swarms {
+        scratch.positions.clear();
+        let mut robot_radius = 0.0f32;
+        for &robot in members.map_or(&[][..], SwarmMembers::robots) {
+            if let Ok((transform, r)) = robots.get(robot) {
+                scratch.positions.push(to_na(transform.translation.truncate()));
+                robot_radius = robot_radius.max(r.radius);
+            }
+        }
+        let disc = SwarmDisc::new(&scratch.positions, robot_radius);
+        state.robots = scratch.positions.len();
+        state.avoidance = Vec2::ZERO;
+        state.robot_radius = robot_radius;
+        (state.centroid, state.radius) =
+            disc.map_or((swarm.goal, 0.0), |d| (to_vec2(d.centroid), d.radius));
+        if state.arrived_at.is_none()
+            && disc.is_some()
+            && state.centroid.distance(swarm.goal) <= swarm.arrival_radius
+        {
+            state.arrived_at = Some(clock.seconds());
+            arrived.write(SwarmArrived { swarm: entity, step: clock.step, time: clock.seconds() });
+        }
+    }
+}
+
+/// The three fuzzy forces and the commanded velocity of every robot (eq. 3–18).
+///
+/// Swarms are visited in entity order and robots in joining order, so every sum runs in a
+/// fixed order. After arrival a swarm holds at its goal: every robot then gets the goal
+/// force of the centroid, so the formation stays put instead of collapsing onto the goal.
+pub(crate) fn compute_forces(
+    mut swarms: Query<(Entity, &Swarm, Option<&SwarmMembers>, &mut SwarmState)>,
+    mut robots: Query<(&Transform, &Robot, &mut RobotForces)>,
+    mut scratch: Local<Scratch>,
+) {
+    let scratch = &mut *scratch;
+    scratch.swarms.clear();
+    scratch.swarms.extend(swarms.iter().filter(|(_, _, _, s)| s.robots > 0).map(|(e, ..)| e));
+    scratch.swarms.sort_unstable();
+    scratch.discs.clear();
+    let mut controllers: Vec<&AvoidanceController> = Vec::with_capacity(scratch.swarms.len());
+    for &entity in &scratch.swarms {
+        let (_, swarm, _, state) = swarms.get(entity).expect("listed above");
+        scratch.discs.push(SwarmDisc {
+            centroid: to_na(state.centroid),
+            radius: state.radius,
+            robot_radius: state.robot_radius,
+        });
+        controllers.push(&swarm.controllers.avoidance);
+    }
+    scratch.avoidance.resize(scratch.swarms.len(), Vector2::zeros());
+    model::avoidance_forces(&scratch.discs, &controllers, &mut scratch.avoidance);
+    drop(controllers);
+
+    for (k, &entity) in scratch.swarms.iter().enumerate() {
+        let (_, swarm, members, state) = swarms.get(entity).expect("listed above");
+        let Some(members) = members else { continue };
+        let avoidance = scratch.avoidance[k];
+        scratch.positions.clear();
+        scratch.positions.extend(
+            members
+                .robots()
+                .iter()
+                .filter_map(|&r| robots.get(r).ok())
+                .map(|(t, ..)| to_na(t.translation.truncate())),
+        );
+        scratch.internal.resize(scratch.positions.len(), Vector2::zeros());
+        model::internal_forces(
+            &scratch.positions,
+            &swarm.controllers.internal,
+            &mut scratch.internal,
+        );
+        let goal = to_na(swarm.goal);
+        let held = state
+            .arrived_at
+            .map(|_| model::goal_force(&to_na(state.centroid), &goal, &swarm.controllers.goal));
+        let mut i = 0;
+        for &robot in members.robots() {
+            let Ok((transform, r, mut forces)) = robots.get_mut(robot) else { continue };
+            let p = to_na(transform.translation.truncate());
+            let f_goal =
+                held.unwrap_or_else(|| model::goal_force(&p, &goal, &swarm.controllers.goal));
+            let f_int = scratch.internal[i];
+            let v = model::commanded_velocity(&f_int, &f_goal, &avoidance, r.max_speed);
+            forces.internal = to_vec2(f_int);
+            forces.goal = to_vec2(f_goal);
+            forces.swarm = to_vec2(avoidance);
+            forces.commanded = to_vec2(v);
+            i += 1;
+        }
+    }
+    for (&entity, &avoidance) in scratch.swarms.iter().zip(&scratch.avoidance) {
+        if let Ok((.., mut state)) = swarms.get_mut(entity) {
+            state.avoidance = to_vec2(avoidance);
+        }
+    }
+}
+
+/// Writes Rapier's [`ExternalForce`] from the commanded velocity (DESIGN §3).
+///
+/// `Tracking`: `F = clamp(m · (v_cmd − v) / τ, max_force)`, with `τ` no shorter than the step
+/// (a shorter one would overshoot in one explicit step). `Direct { gain }`:
+/// `F = gain · v_cmd`. A non-finite force is replaced by zero and counted in
+/// [`NonFiniteForces`].
+pub(crate) fn actuate(
+    actuation: Res<Actuation>,
+    timestep: Res<TimestepMode>,
+    mut robots: Query<(&Robot, &mut RobotForces, &Velocity, &mut ExternalForce)>,
+    mut non_finite: ResMut<NonFiniteForces>,
+) {
+    let dt = match *timestep {
+        TimestepMode::Fixed { dt, .. } | TimestepMode::Interpolated { dt, .. } => dt,
+        TimestepMode::Variable { max_dt, .. } => max_dt,
+    };
+    for (robot, mut forces, velocity, mut external) in &mut robots {
+        let force = match *actuation {
+            Actuation::Tracking => {
+                let tau = robot.response_time.max(dt);
+                let f = robot.mass * (forces.commanded - velocity.linear) / tau;
+                f.clamp_length_max(robot.max_force.max(0.0))
+            }
+            Actuation::Direct { gain } => gain * forces.commanded,
+        };
+        let force = if force.is_finite() {
+            force
+        } else {
+            non_finite.zeroed += 1;
+            Vec2::ZERO
+        };
+        forces.applied = force;
+        if external.force != force || external.torque != 0.0 {
+            *external = ExternalForce { force, torque: 0.0 };
+        }
+    }
+}

@@ -1,0 +1,214 @@
+//! [`FuzzySwarmPlugin`]: the paper's fuzzy forces on Rapier rigid bodies, and true contacts.
+//!
+//! # Example
+//!
+//! ```
+//! use bevy::prelude::*;
+//! use bevy_fuzzy_swarm::prelude::*;
+//! use bevy_rapier2d::prelude::*;
+//!
+//! let mut app = App::new();
+//! app.add_plugins((MinimalPlugins, TransformPlugin))
+//!     .add_plugins(RapierPhysicsPlugin::<NoUserData>::default())
+//!     .add_plugins(FuzzySwarmPlugin::default())
+//!     .insert_resource(TimestepMode::Fixed { dt: 0.02, substeps: 1 });
+//! let swarm = app.world_mut().spawn_swarm(
+//!     SwarmSpec::new("red", Vec2::new(500.0, 0.0))
+//!         .with_positions([Vec2::new(0.0, 0.0), Vec2::new(40.0, 0.0), Vec2::new(20.0, 35.0)]),
+//! );
+//! app.finish();
+//! app.cleanup();
+//! for _ in 0..50 {
+//!     app.update(); // one physics step of 0.02 s
+//! }
+//! let ledger = app.world().resource::<ContactLedger>();
+//! assert_eq!(ledger.counts.total(), 0);
+//! assert!(app.world().get::<SwarmState>(swarm).unwrap().centroid.x > 20.0);
+//! ```
+//!
+//! # Scheduling
+//!
+//! The plugin runs in Rapier's schedule (`PostUpdate` unless you move both with
+//! [`FuzzySwarmPlugin::in_schedule`] / [`RapierPhysicsPlugin::in_schedule`]), in the chained
+//! [`SwarmSystems`] sets: `Geometry`, `Forces` and `Actuate` before
+//! [`PhysicsSet::SyncBackend`], `Contacts` after [`PhysicsSet::Writeback`]. With
+//! `TimestepMode::Fixed` every run of that schedule is one physics step of `dt`.
+//!
+//! # Related types
+//!
+//! [`Swarm`], [`Robot`], [`MemberOf`], [`SwarmMembers`], [`SwarmState`], [`RobotForces`],
+//! [`ContactLedger`], [`ContactSettings`], [`SwarmArrived`], [`ContactStarted`],
+//! [`ContactEnded`], [`Actuation`], [`SwarmClock`].
+
+mod components;
+mod contacts;
+mod forces;
+mod spawn;
+
+use bevy::ecs::intern::Interned;
+use bevy::ecs::message::MessageRegistry;
+use bevy::ecs::schedule::ScheduleLabel;
+use bevy::prelude::*;
+use bevy_rapier2d::pipeline::ContactForceEvent;
+use bevy_rapier2d::prelude::*;
+
+pub use components::{
+    MemberOf, Obstacle, Robot, RobotForces, Swarm, SwarmMembers, SwarmState, Wall,
+};
+pub use contacts::{
+    Clearance, ContactCandidates, ContactCounts, ContactEnded, ContactEpisode, ContactKind,
+    ContactLedger, ContactSettings, ContactStarted,
+};
+pub use forces::{NonFiniteForces, SwarmArrived};
+pub use spawn::{SpawnSwarm, SwarmSpec};
+
+/// How the commanded velocity becomes a force on the rigid body (DESIGN §3).
+#[derive(Resource, Reflect, Debug, Clone, Copy, Default, PartialEq)]
+#[reflect(Resource, Default)]
+pub enum Actuation {
+    /// `ExternalForce = clamp(m · (v_cmd − v) / τ, max_force)`: the body follows the
+    /// paper's first-order model (eq. 2) with time constant `τ` and a real force limit.
+    #[default]
+    Tracking,
+    /// `ExternalForce = gain · v_cmd`, against the robot's linear damping (with
+    /// `linear_damping = gain / mass` the body settles at `v_cmd`).
+    Direct {
+        /// Force per unit of commanded velocity.
+        gain: f32,
+    },
+}
+
+/// Steps and simulated time, advanced once per physics step (after Rapier's writeback).
+#[derive(Resource, Reflect, Debug, Clone, Copy, Default, PartialEq)]
+#[reflect(Resource, Default)]
+pub struct SwarmClock {
+    /// Physics steps taken.
+    pub step: u64,
+    /// Simulated seconds (accumulated in `f64`).
+    pub time: f64,
+}
+
+impl SwarmClock {
+    /// Simulated seconds as `f32`.
+    pub fn seconds(&self) -> f32 {
+        self.time as f32
+    }
+}
+
+/// The plugin's system sets, chained in this order in Rapier's schedule.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SwarmSystems {
+    /// Swarm centroids and radii (eq. 10–12), arrival.
+    Geometry,
+    /// Internal, goal and avoidance forces, commanded velocity (eq. 3–18).
+    Forces,
+    /// `ExternalForce` from the commanded velocity.
+    Actuate,
+    /// After the step: the clock, true contacts, clearance.
+    Contacts,
+}
+
+/// Drives [`Swarm`]s of [`Robot`]s with the paper's fuzzy forces and keeps the
+/// [`ContactLedger`]. Add it with (before or after) `RapierPhysicsPlugin`, in the same
+/// schedule.
+#[derive(Debug, Clone)]
+pub struct FuzzySwarmPlugin {
+    schedule: Interned<dyn ScheduleLabel>,
+    actuation: Actuation,
+}
+
+impl Default for FuzzySwarmPlugin {
+    fn default() -> Self {
+        Self { schedule: PostUpdate.intern(), actuation: Actuation::Tracking }
+    }
+}
+
+impl FuzzySwarmPlugin {
+    /// Runs the swarm systems in `schedule` (it must be Rapier's; default `PostUpdate`).
+    pub fn in_schedule(mut self, schedule: impl ScheduleLabel) -> Self {
+        self.schedule = schedule.intern();
+        self
+    }
+
+    /// Runs in `FixedUpdate`, matching `RapierPhysicsPlugin::in_fixed_schedule()`.
+    pub fn in_fixed_schedule(self) -> Self {
+        self.in_schedule(FixedUpdate)
+    }
+
+    /// Chooses the actuation (default [`Actuation::Tracking`]).
+    pub fn with_actuation(mut self, actuation: Actuation) -> Self {
+        self.actuation = actuation;
+        self
+    }
+}
+
+/// Registers Rapier's messages exactly once with Bevy's message updates, so they are
+/// cleared every frame: `RapierPhysicsPlugin` only inserts the storage, which would
+/// otherwise grow for the whole run.
+fn register_message_updates<M: Message>(app: &mut App) {
+    let world = app.world_mut();
+    MessageRegistry::deregister_messages::<M>(world);
+    MessageRegistry::register_message::<M>(world);
+}
+
+impl Plugin for FuzzySwarmPlugin {
+    fn build(&self, app: &mut App) {
+        register_message_updates::<CollisionEvent>(app);
+        register_message_updates::<ContactForceEvent>(app);
+        register_message_updates::<MassModifiedEvent>(app);
+        app.register_type::<Swarm>()
+            .register_type::<SwarmState>()
+            .register_type::<MemberOf>()
+            .register_type::<SwarmMembers>()
+            .register_type::<Robot>()
+            .register_type::<RobotForces>()
+            .register_type::<Wall>()
+            .register_type::<Obstacle>()
+            .register_type::<ContactLedger>()
+            .register_type::<ContactSettings>()
+            .register_type::<Actuation>()
+            .register_type::<SwarmClock>()
+            .register_type::<NonFiniteForces>()
+            .insert_resource(self.actuation)
+            .init_resource::<SwarmClock>()
+            .init_resource::<ContactLedger>()
+            .init_resource::<ContactSettings>()
+            .init_resource::<NonFiniteForces>()
+            .init_resource::<ContactCandidates>()
+            .init_resource::<TimestepMode>()
+            .add_message::<SwarmArrived>()
+            .add_message::<ContactStarted>()
+            .add_message::<ContactEnded>()
+            .configure_sets(
+                self.schedule,
+                (SwarmSystems::Geometry, SwarmSystems::Forces, SwarmSystems::Actuate)
+                    .chain()
+                    .before(PhysicsSet::SyncBackend),
+            )
+            .configure_sets(self.schedule, SwarmSystems::Contacts.after(PhysicsSet::Writeback))
+            .add_systems(
+                self.schedule,
+                (
+                    forces::update_geometry.in_set(SwarmSystems::Geometry),
+                    forces::compute_forces.in_set(SwarmSystems::Forces),
+                    forces::actuate.in_set(SwarmSystems::Actuate),
+                    (advance_clock, contacts::account_contacts, contacts::measure_clearance)
+                        .chain()
+                        .in_set(SwarmSystems::Contacts),
+                ),
+            );
+    }
+}
+
+/// One physics step has been taken.
+fn advance_clock(mut clock: ResMut<SwarmClock>, timestep: Res<TimestepMode>, time: Res<Time>) {
+    let dt = match *timestep {
+        TimestepMode::Fixed { dt, .. } => dt,
+        TimestepMode::Interpolated { dt, .. } => dt,
+        TimestepMode::Variable { max_dt, time_scale, .. } => {
+            (time.delta_secs() * time_scale).min(max_dt)
+        }
+    };
+    clock.step += 1;
+    clock.time += f64::from(dt);
+}

@@ -1,0 +1,113 @@
+use bevy::prelude::*;
+
+use super::{MemberOf, Robot, Swarm};
+use crate::model::SwarmControllers;
+
+/// A swarm to spawn from code: name, goal, controllers, robot and start positions.
+///
+/// ```
+/// use bevy::prelude::*;
+/// use bevy_fuzzy_swarm::prelude::*;
+///
+/// let mut world = World::new();
+/// let swarm = world.spawn_swarm(
+///     SwarmSpec::new("blue", Vec2::new(100.0, 900.0))
+///         .with_robot(Robot { radius: 6.0, ..default() })
+///         .with_positions((0..5).map(|i| Vec2::new(100.0 + 30.0 * i as f32, 100.0))),
+/// );
+/// assert_eq!(world.get::<SwarmMembers>(swarm).unwrap().robots().len(), 5);
+/// ```
+#[derive(Debug, Clone)]
+pub struct SwarmSpec {
+    /// The swarm's [`Name`].
+    pub name: String,
+    /// Its goal.
+    pub goal: Vec2,
+    /// Its arrival radius.
+    pub arrival_radius: f32,
+    /// Its controllers.
+    pub controllers: SwarmControllers,
+    /// The robot every member is.
+    pub robot: Robot,
+    /// Start positions, one robot each, in joining order.
+    pub positions: Vec<Vec2>,
+}
+
+impl SwarmSpec {
+    /// A swarm with the crate's default robot and controllers and no robots yet.
+    pub fn new(name: impl Into<String>, goal: Vec2) -> Self {
+        Self {
+            name: name.into(),
+            goal,
+            arrival_radius: crate::defaults::ARRIVAL_RADIUS,
+            controllers: SwarmControllers::default(),
+            robot: Robot::default(),
+            positions: Vec::new(),
+        }
+    }
+
+    /// Sets the start positions (one robot each).
+    pub fn with_positions(mut self, positions: impl IntoIterator<Item = Vec2>) -> Self {
+        self.positions = positions.into_iter().collect();
+        self
+    }
+
+    /// Sets the robot every member is.
+    pub fn with_robot(mut self, robot: Robot) -> Self {
+        self.robot = robot;
+        self
+    }
+
+    /// Sets the controllers.
+    pub fn with_controllers(mut self, controllers: SwarmControllers) -> Self {
+        self.controllers = controllers;
+        self
+    }
+
+    /// Sets the arrival radius.
+    pub fn with_arrival_radius(mut self, arrival_radius: f32) -> Self {
+        self.arrival_radius = arrival_radius;
+        self
+    }
+
+    fn swarm(&self) -> (Swarm, Name) {
+        let swarm = Swarm {
+            goal: self.goal,
+            arrival_radius: self.arrival_radius,
+            controllers: self.controllers.clone(),
+        };
+        (swarm, Name::new(self.name.clone()))
+    }
+
+    fn robot_at(&self, swarm: Entity, p: Vec2) -> impl Bundle {
+        (self.robot, MemberOf(swarm), Transform::from_xyz(p.x, p.y, 0.0))
+    }
+}
+
+/// Spawns a [`SwarmSpec`]: the swarm entity, then its robots in order. Implemented for
+/// [`World`] and [`Commands`].
+pub trait SpawnSwarm {
+    /// Spawns the swarm and its robots; returns the swarm entity.
+    fn spawn_swarm(&mut self, spec: SwarmSpec) -> Entity;
+}
+
+impl SpawnSwarm for World {
+    fn spawn_swarm(&mut self, spec: SwarmSpec) -> Entity {
+        let swarm = self.spawn(spec.swarm()).id();
+        for &p in &spec.positions {
+            self.spawn(spec.robot_at(swarm, p));
+        }
+        self.flush();
+        swarm
+    }
+}
+
+impl SpawnSwarm for Commands<'_, '_> {
+    fn spawn_swarm(&mut self, spec: SwarmSpec) -> Entity {
+        let swarm = self.spawn(spec.swarm()).id();
+        for &p in &spec.positions {
+            self.spawn(spec.robot_at(swarm, p));
+        }
+        swarm
+    }
+}

@@ -1,0 +1,294 @@
+//! Headless ECS tests of the plugin: forces on Rapier bodies and true contacts.
+
+use bevy::prelude::*;
+use bevy_fuzzy_swarm::fuzzy::Peaks;
+use bevy_fuzzy_swarm::harness::SwarmTestApp;
+use bevy_fuzzy_swarm::prelude::*;
+use bevy_rapier2d::prelude::*;
+
+const DT: f32 = 0.02;
+
+/// A compact grid of `n` robots centred at `center`.
+fn grid(center: Vec2, n: usize, spacing: f32) -> Vec<Vec2> {
+    let side = (n as f32).sqrt().ceil() as usize;
+    let offset = (side as f32 - 1.0) * spacing / 2.0;
+    (0..n)
+        .map(|k| center + Vec2::new((k % side) as f32, (k / side) as f32) * spacing - offset)
+        .collect()
+}
+
+fn no_avoidance() -> SwarmControllers {
+    let mut c = SwarmControllers::default();
+    c.avoidance.system = Peaks::new(vec![-100.0, 0.0], vec![0.0, 0.0]).unwrap();
+    c
+}
+
+/// Two swarms of nine that swap sides along y = 600.
+fn head_on(controllers: SwarmControllers) -> (SwarmTestApp, Entity, Entity) {
+    let mut sim = SwarmTestApp::new(DT);
+    let west = sim.spawn_swarm(
+        SwarmSpec::new("west", Vec2::new(1000.0, 600.0))
+            .with_controllers(controllers.clone())
+            .with_positions(grid(Vec2::new(200.0, 600.0), 9, 40.0)),
+    );
+    let east = sim.spawn_swarm(
+        SwarmSpec::new("east", Vec2::new(200.0, 600.0))
+            .with_controllers(controllers)
+            .with_positions(grid(Vec2::new(1000.0, 600.0), 9, 40.0)),
+    );
+    (sim, west, east)
+}
+
+fn arrived(sim: &SwarmTestApp, swarm: Entity) -> bool {
+    sim.state(swarm).arrived_at.is_some()
+}
+
+#[test]
+fn head_on_swarms_with_avoidance_pass_without_contact_and_arrive() {
+    let (mut sim, west, east) = head_on(SwarmControllers::default());
+    sim.run((90.0 / DT) as usize);
+    let ledger = sim.ledger();
+    assert_eq!(ledger.counts.inter, 0, "episodes: {:?}", ledger.episodes);
+    assert_eq!(ledger.counts.total(), 0, "episodes: {:?}", ledger.episodes);
+    assert!(arrived(&sim, west) && arrived(&sim, east));
+    let clearance = ledger.min_clearance.unwrap();
+    assert!(clearance.value > 8.0, "min clearance {clearance:?}");
+}
+
+#[test]
+fn head_on_swarms_without_avoidance_collide_and_every_episode_is_inter() {
+    let (mut sim, west, east) = head_on(no_avoidance());
+    sim.run((40.0 / DT) as usize);
+    let ledger = sim.ledger();
+    assert!(ledger.counts.inter > 0);
+    for episode in ledger.episodes.iter().filter(|e| e.kind == ContactKind::Inter) {
+        let pair = (episode.swarm, episode.other_swarm.unwrap());
+        assert!(pair == (west, east) || pair == (east, west), "{episode:?}");
+    }
+    assert_eq!(ledger.swarm_counts(west).inter, ledger.counts.inter);
+    assert_eq!(ledger.swarm_counts(east).inter, ledger.counts.inter);
+    assert!(ledger.min_clearance.unwrap().value <= 0.0);
+}
+
+/// Two robots of radius 8 in two force-free swarms; the first starts with `velocity`.
+fn two_free_robots(
+    a_at: Vec2,
+    b_at: Vec2,
+    velocity: Vec2,
+    restitution: f32,
+) -> (SwarmTestApp, Entity, Entity) {
+    let mut sim = SwarmTestApp::with_plugin(
+        DT,
+        FuzzySwarmPlugin::default().with_actuation(Actuation::Direct { gain: 0.0 }),
+    );
+    let a = sim.spawn_swarm(SwarmSpec::new("a", a_at).with_positions([a_at]));
+    let b = sim.spawn_swarm(SwarmSpec::new("b", b_at).with_positions([b_at]));
+    let (ra, rb) = (sim.robots(a)[0], sim.robots(b)[0]);
+    for robot in [ra, rb] {
+        sim.world_mut().entity_mut(robot).insert((
+            Restitution { coefficient: restitution, combine_rule: CoefficientCombineRule::Max },
+            Friction { coefficient: 0.0, combine_rule: CoefficientCombineRule::Min },
+        ));
+    }
+    sim.world_mut().get_mut::<Velocity>(ra).unwrap().linear = velocity;
+    (sim, ra, rb)
+}
+
+/// Counts Rapier's own `Started` events, to show the near miss is one Rapier reports.
+#[derive(Resource, Default)]
+struct RapierStarted(usize);
+
+fn count_started(mut events: MessageReader<CollisionEvent>, mut count: ResMut<RapierStarted>) {
+    count.0 += events.read().filter(|e| matches!(e, CollisionEvent::Started(..))).count();
+}
+
+#[test]
+fn fast_near_miss_reported_speculatively_by_rapier_is_not_a_contact() {
+    // Robot a flies diagonally past b at 1,800 units/s (36 units a step). On its straight
+    // path the centres would pass 17.6 apart (a gap of 1.6); one step starts 3 units before
+    // the closest point, where the velocity, linearised along the normal, predicts a touch
+    // within the step. With soft CCD Rapier keeps that speculative contact and raises
+    // `Started`, but the discs never touch.
+    let b = Vec2::new(200.0, 200.0);
+    let along = Vec2::new(1.0, 1.0).normalize();
+    let closest = b + Vec2::new(-1.0, 1.0).normalize() * 17.6;
+    let (mut sim, ra, rb) =
+        two_free_robots(closest - along * (3.0 + 36.0 * 4.0), b, along * 1800.0, 0.0);
+    for robot in [ra, rb] {
+        sim.world_mut().entity_mut(robot).insert(SoftCcd { prediction: 60.0 });
+    }
+    sim.app
+        .init_resource::<RapierStarted>()
+        .add_systems(PostUpdate, count_started.after(PhysicsSet::Writeback));
+    let mut min_gap = f32::INFINITY;
+    for _ in 0..10 {
+        sim.step();
+        min_gap = min_gap.min(sim.position(ra).distance(sim.position(rb)) - 16.0);
+    }
+    assert!(sim.world().resource::<RapierStarted>().0 > 0, "Rapier raised no Started event");
+    assert!(min_gap > 0.5, "the discs came within {min_gap}");
+    assert_eq!(sim.ledger().counts.total(), 0, "{:?}", sim.ledger().episodes);
+    assert!(sim.ledger().episodes.is_empty());
+    // The clearance saw the near miss.
+    let clearance = sim.ledger().min_clearance.unwrap();
+    assert!(clearance.exact && clearance.value > 0.5 && clearance.value < 10.0, "{clearance:?}");
+}
+
+#[test]
+fn real_touch_is_exactly_one_episode_with_start_and_end() {
+    // a moves at 100 units/s towards b, 34 units of gap away: touch at t = 0.34 s.
+    let (mut sim, ra, rb) =
+        two_free_robots(Vec2::ZERO, Vec2::new(50.0, 0.0), Vec2::new(100.0, 0.0), 1.0);
+    sim.run(60);
+    let ledger = sim.ledger();
+    assert_eq!(ledger.counts.inter, 1, "{:?}", ledger.episodes);
+    assert_eq!(ledger.episodes.len(), 1);
+    let episode = &ledger.episodes[0];
+    assert_eq!((episode.robot, episode.other), (ra.min(rb), ra.max(rb)));
+    assert!((16..=19).contains(&episode.start_step), "{episode:?}");
+    let end = episode.end_step.expect("the robots bounced apart");
+    assert!(end > episode.start_step && end <= episode.start_step + 3, "{episode:?}");
+    assert!((episode.start_time - episode.start_step as f32 * DT).abs() < 1e-4);
+    // Elastic bounce: a stopped, b carries on.
+    assert!(sim.velocity(rb).x > 90.0 && sim.velocity(ra).x.abs() < 10.0);
+}
+
+#[test]
+fn settled_swarm_has_no_intra_contact() {
+    let mut sim = SwarmTestApp::new(DT);
+    let swarm =
+        sim.spawn_swarm(SwarmSpec::new("settled", Vec2::new(600.0, 600.0)).with_positions(grid(
+            Vec2::new(600.0, 600.0),
+            16,
+            40.0,
+        )));
+    sim.run((30.0 / DT) as usize);
+    assert_eq!(sim.ledger().counts.intra, 0, "{:?}", sim.ledger().episodes);
+    assert!(arrived(&sim, swarm));
+    // Still a formation: nobody wandered off.
+    assert!(sim.state(swarm).radius < 150.0);
+}
+
+#[test]
+fn robot_driven_into_wall_and_obstacle_gives_one_episode_each() {
+    let mut sim = SwarmTestApp::new(DT);
+    let wall = sim.spawn_wall(Vec2::new(300.0, 100.0), Vec2::new(20.0, 200.0));
+    let obstacle = sim.spawn_circle_obstacle(Vec2::new(300.0, 500.0), 30.0);
+    let to_wall = sim.spawn_swarm(
+        SwarmSpec::new("to wall", Vec2::new(600.0, 100.0))
+            .with_positions([Vec2::new(100.0, 100.0)]),
+    );
+    let to_obstacle = sim.spawn_swarm(
+        SwarmSpec::new("to obstacle", Vec2::new(600.0, 500.0))
+            .with_positions([Vec2::new(100.0, 500.0)]),
+    );
+    sim.run((20.0 / DT) as usize);
+    let ledger = sim.ledger();
+    assert_eq!(ledger.counts.wall, 1, "{:?}", ledger.episodes);
+    assert_eq!(ledger.counts.obstacle, 1, "{:?}", ledger.episodes);
+    assert_eq!(ledger.counts.total(), 2);
+    let by_kind = |kind| ledger.episodes.iter().find(|e| e.kind == kind).unwrap();
+    assert_eq!(by_kind(ContactKind::Wall).other, wall);
+    assert_eq!(by_kind(ContactKind::Wall).swarm, to_wall);
+    assert_eq!(by_kind(ContactKind::Obstacle).other, obstacle);
+    assert_eq!(by_kind(ContactKind::Obstacle).swarm, to_obstacle);
+    // Still pressed against them.
+    assert_eq!(ledger.active().count(), 2);
+}
+
+#[test]
+fn twenty_thousand_steps_of_contacts_keep_message_and_plugin_buffers_flat() {
+    // A robot bounces elastically between two walls: a contact every few steps.
+    let mut sim = SwarmTestApp::with_plugin(
+        DT,
+        FuzzySwarmPlugin::default().with_actuation(Actuation::Direct { gain: 0.0 }),
+    );
+    sim.spawn_wall(Vec2::new(-10.0, 0.0), Vec2::new(20.0, 100.0));
+    sim.spawn_wall(Vec2::new(110.0, 0.0), Vec2::new(20.0, 100.0));
+    let swarm =
+        sim.spawn_swarm(SwarmSpec::new("ball", Vec2::ZERO).with_positions([Vec2::new(50.0, 0.0)]));
+    let robot = sim.robots(swarm)[0];
+    sim.world_mut()
+        .entity_mut(robot)
+        .insert(Restitution { coefficient: 1.0, combine_rule: CoefficientCombineRule::Max });
+    sim.world_mut().get_mut::<Velocity>(robot).unwrap().linear = Vec2::new(400.0, 0.0);
+    let (mut max_messages, mut max_candidates) = (0, 0);
+    for _ in 0..20_000 {
+        sim.step();
+
+        max_messages = max_messages.max(sim.world().resource::<Messages<CollisionEvent>>().len());
+        max_candidates = max_candidates.max(sim.world().resource::<ContactCandidates>().len());
+    }
+    let walls = sim.ledger().counts.wall;
+    assert!(walls > 1000, "only {walls} wall episodes");
+    assert_eq!(sim.ledger().episodes.len() as u32, walls, "one record per episode, not per step");
+    assert!(max_messages <= 4, "Rapier's message storage grew to {max_messages}");
+    assert!(max_candidates <= 2, "watched pairs grew to {max_candidates}");
+}
+
+fn positions_after(steps: usize) -> Vec<u32> {
+    let (mut sim, west, east) = head_on(SwarmControllers::default());
+    sim.run(steps);
+    [west, east]
+        .iter()
+        .flat_map(|&s| sim.robots(s))
+        .flat_map(|r| {
+            let p = sim.position(r);
+            [p.x.to_bits(), p.y.to_bits()]
+        })
+        .collect()
+}
+
+#[test]
+fn two_runs_of_the_same_setup_give_bit_identical_positions() {
+    assert_eq!(positions_after(1500), positions_after(1500));
+}
+
+#[test]
+fn tracking_actuation_reaches_commanded_velocity_within_a_few_tau_and_respects_max_force() {
+    let mut sim = SwarmTestApp::new(DT);
+    let robot = Robot { response_time: 0.1, max_force: 300.0, mass: 2.0, ..default() };
+    let swarm = sim.spawn_swarm(
+        SwarmSpec::new("solo", Vec2::new(5000.0, 0.0))
+            .with_robot(robot)
+            .with_positions([Vec2::ZERO]),
+    );
+    let id = sim.robots(swarm)[0];
+    let mut max_force = 0.0f32;
+    for _ in 0..(5.0 * 0.1 / DT) as usize {
+        sim.step();
+        max_force = max_force.max(sim.world().get::<ExternalForce>(id).unwrap().force.length());
+    }
+    let commanded = sim.world().get::<RobotForces>(id).unwrap().commanded;
+    assert!(commanded.length() > 30.0);
+    let v = sim.velocity(id);
+    assert!((v - commanded).length() < 0.02 * commanded.length(), "v {v} vs commanded {commanded}");
+    assert!(max_force <= 300.0 + 1e-3, "force reached {max_force}");
+}
+
+#[test]
+fn arrival_is_announced_once_and_the_swarm_holds_at_its_goal() {
+    #[derive(Resource, Default)]
+    struct Arrivals(Vec<SwarmArrived>);
+    let mut sim = SwarmTestApp::new(DT);
+    sim.app.init_resource::<Arrivals>().add_systems(
+        PostUpdate,
+        (|mut r: MessageReader<SwarmArrived>, mut a: ResMut<Arrivals>| {
+            a.0.extend(r.read().copied())
+        })
+        .after(SwarmSystems::Contacts),
+    );
+    let goal = Vec2::new(400.0, 300.0);
+    let swarm = sim.spawn_swarm(SwarmSpec::new("s", goal).with_positions(grid(
+        Vec2::new(100.0, 300.0),
+        4,
+        40.0,
+    )));
+    sim.run((40.0 / DT) as usize);
+    let arrivals = &sim.world().resource::<Arrivals>().0;
+    assert_eq!(arrivals.len(), 1);
+    assert_eq!(arrivals[0].swarm, swarm);
+    let state = sim.state(swarm);
+    assert!(state.centroid.distance(goal) < 30.0, "{state:?}");
+    assert_eq!(sim.robots(swarm).len(), 4, "nothing is despawned");
+}
