@@ -3,13 +3,20 @@
 //! The paper gives no numbers. These are in scene units (the paper's 1200 × 1200 field,
 //! robots of radius 6–12) and seconds.
 //!
-//! - Internal: desired distance 40 (five radii of an 8-unit robot); strong repulsion when
-//!   robots come closer than the desired distance, gentle attraction beyond it, normalised
-//!   by `N − 1` so the same curve holds for 5 or 30 robots.
+//! - Internal: desired distance 40 (five radii of an 8-unit robot), normalised by `N − 1` so
+//!   one curve holds for 5 or 30 robots. Attraction saturates at 10 beyond the desired
+//!   distance, while repulsion grows steeply inside it (−150 at 28, −1200 at 16 between
+//!   centres): one near neighbour outweighs the pull of all the others, which is what keeps
+//!   large swarms free of intra-swarm contacts. (The DESIGN example curve, unnormalised with
+//!   repulsion of only −60, let 12-robot grids collapse into contact while settling.)
 //! - Goal: rises with distance to 40 units/s at 600 units, so a swarm crosses the field
 //!   in about a minute and slows as it arrives.
 //! - Avoidance: acts below a safe gap of 100 between the swarms' covering discs, and
 //!   grows to 80 units/s (above the goal speed) when they nearly touch.
+//!
+//! Chosen by running every scene in `scenes/` (2 to 8 swarms of 5 to 25 robots, radii 6 to
+//! 10, swarms of different sizes) with `fuzzy-swarm run`: all pass, the smallest inter-swarm
+//! clearance staying above one robot radius (`tests/scenes.rs` asserts both).
 
 use crate::fuzzy::Peaks;
 use crate::model::{
@@ -26,10 +33,10 @@ pub fn internal() -> InternalController {
     InternalController {
         desired_distance: 40.0,
         system: peaks(
-            &[-32.0, -16.0, -6.0, 0.0, 6.0, 16.0, 32.0],
-            &[-60.0, -30.0, -10.0, 0.0, 4.0, 8.0, 12.0],
+            &[-24.0, -18.0, -12.0, -6.0, 0.0, 10.0, 30.0],
+            &[-1200.0, -500.0, -150.0, -20.0, 0.0, 6.0, 10.0],
         ),
-        normalize: false,
+        normalize: true,
     }
 }
 

@@ -7,6 +7,8 @@ pub mod fuzzy;
 pub mod harness;
 pub mod model;
 pub mod plugin;
+pub mod report;
+pub mod scene;
 
 /// The types a Bevy app needs: `use bevy_fuzzy_swarm::prelude::*;`.
 pub mod prelude {

@@ -1,0 +1,12 @@
+//! Running a scene headless and what comes out of it (DESIGN §7): metrics computed during
+//! the run, `report.json`, `trajectories.csv` and the plots.
+
+mod metrics;
+mod plots;
+mod write;
+
+pub use metrics::{
+    ClearanceReport, EpisodeReport, Report, RunOptions, RunOutput, SwarmReport, Verdict, run_scene,
+};
+pub use plots::{plot_metrics, plot_snapshots, plot_trajectories};
+pub use write::write_outputs;

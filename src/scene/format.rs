@@ -1,0 +1,216 @@
+//! The scene file format (DESIGN §6), as serde reads it. Every optional field defaults;
+//! unknown fields are errors.
+
+use serde::{Deserialize, Serialize};
+
+use crate::fuzzy::FuzzySpec;
+use crate::model::Passing;
+
+/// A scene file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    /// Scene name.
+    pub name: String,
+    /// What the scene shows, and its expected verdict when it is not a pass.
+    #[serde(default)]
+    pub description: String,
+    /// The field.
+    #[serde(default)]
+    pub world: WorldSpec,
+    /// Time stepping.
+    #[serde(default)]
+    pub time: TimeSpec,
+    /// Drives every random choice.
+    #[serde(default)]
+    pub seed: u64,
+    /// Robot parameters for every swarm (field by field over the defaults).
+    #[serde(default)]
+    pub robot: RobotSpec,
+    /// Controllers for every swarm (field by field over the defaults).
+    #[serde(default)]
+    pub controllers: ControllersSpec,
+    /// The swarms.
+    pub swarms: Vec<SwarmFile>,
+    /// Fixed obstacles.
+    #[serde(default)]
+    pub obstacles: Vec<ObstacleSpec>,
+}
+
+/// The field: `size` (width, height) with the origin at the lower-left corner.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WorldSpec {
+    /// Width and height.
+    pub size: (f32, f32),
+    /// Adds the four bounds as walls.
+    pub walls: bool,
+}
+
+impl Default for WorldSpec {
+    fn default() -> Self {
+        Self { size: (1200.0, 1200.0), walls: true }
+    }
+}
+
+/// Time stepping and recording.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TimeSpec {
+    /// Seconds per physics step.
+    pub dt: f32,
+    /// Rapier substeps per step.
+    pub substeps: usize,
+    /// Simulated seconds to run.
+    pub duration: f32,
+    /// Settling time: formation distortion is measured against the shape at this time.
+    pub settle: f32,
+    /// Trajectories are recorded every this many steps.
+    pub record_every: usize,
+}
+
+impl Default for TimeSpec {
+    fn default() -> Self {
+        Self { dt: 0.02, substeps: 1, duration: 120.0, settle: 5.0, record_every: 10 }
+    }
+}
+
+/// Robot parameters; each omitted field keeps the value below it (swarm over scene over
+/// the crate's defaults).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RobotSpec {
+    /// Disc radius.
+    pub radius: Option<f32>,
+    /// Mass.
+    pub mass: Option<f32>,
+    /// Speed limit of the commanded velocity.
+    pub max_speed: Option<f32>,
+    /// Actuator force limit.
+    pub max_force: Option<f32>,
+    /// Tracking time constant `τ`.
+    pub response_time: Option<f32>,
+}
+
+/// Controller overrides, system by system and field by field.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllersSpec {
+    /// Formation keeping.
+    pub internal: InternalSpec,
+    /// Goal attraction.
+    pub goal: GoalSpec,
+    /// Inter-swarm avoidance.
+    pub avoidance: AvoidanceSpec,
+}
+
+/// Internal-force overrides.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct InternalSpec {
+    /// `σ*`.
+    pub desired_distance: Option<f32>,
+    /// Divide the sum by `N − 1`.
+    pub normalize: Option<bool>,
+    /// `F_int`.
+    pub sets: Option<FuzzySpec>,
+}
+
+/// Goal-force overrides.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GoalSpec {
+    /// Arrival radius.
+    pub arrival_radius: Option<f32>,
+    /// `F_goal`.
+    pub sets: Option<FuzzySpec>,
+}
+
+/// Avoidance overrides.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AvoidanceSpec {
+    /// `d*`.
+    pub safe_distance: Option<f32>,
+    /// Passing side.
+    pub passing: Option<Passing>,
+    /// `F_av`.
+    pub sets: Option<FuzzySpec>,
+}
+
+/// One swarm of a scene file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SwarmFile {
+    /// Unique name.
+    pub name: String,
+    /// Number of robots.
+    pub robots: usize,
+    /// Start layout.
+    pub spawn: Spawn,
+    /// Goal position.
+    pub goal: (f32, f32),
+    /// Colour, `"#rrggbb"`.
+    #[serde(default)]
+    pub color: Option<String>,
+    /// Robot overrides for this swarm.
+    #[serde(default)]
+    pub robot: RobotSpec,
+    /// Controller overrides for this swarm.
+    #[serde(default)]
+    pub controllers: ControllersSpec,
+}
+
+/// Start layouts.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum Spawn {
+    /// A square-ish grid, row by row from the lower left.
+    Grid {
+        /// Centre of the grid.
+        center: (f32, f32),
+        /// Distance between neighbours.
+        spacing: f32,
+    },
+    /// A deterministic sunflower (Vogel) disc.
+    Disc {
+        /// Centre.
+        center: (f32, f32),
+        /// Radius of the disc of robot centres.
+        radius: f32,
+    },
+    /// Seeded random positions in a disc, no two closer than three radii.
+    Random {
+        /// Centre.
+        center: (f32, f32),
+        /// Radius of the disc of robot centres.
+        radius: f32,
+    },
+    /// Explicit positions, one per robot.
+    Points(Vec<(f32, f32)>),
+}
+
+/// Fixed obstacles.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum ObstacleSpec {
+    /// A disc.
+    Circle {
+        /// Centre.
+        center: (f32, f32),
+        /// Radius.
+        radius: f32,
+    },
+    /// A rectangle.
+    Rect {
+        /// Centre.
+        center: (f32, f32),
+        /// Width and height.
+        size: (f32, f32),
+        /// Rotation in degrees, counter-clockwise.
+        #[serde(default)]
+        angle: f32,
+    },
+    /// A convex polygon.
+    Polygon(Vec<(f32, f32)>),
+}

@@ -1,0 +1,56 @@
+//! Scene files (DESIGN §6): the RON format, its validation, and spawning a scene into a
+//! Bevy [`World`](bevy::prelude::World) through the plugin.
+//!
+//! # Example
+//!
+//! ```
+//! use bevy_fuzzy_swarm::scene::Scene;
+//!
+//! let scene = Scene::parse(
+//!     r#"(name: "pair", swarms: [
+//!         (name: "a", robots: 4, spawn: Grid(center: (200.0, 600.0), spacing: 40.0), goal: (1000.0, 600.0)),
+//!         (name: "b", robots: 4, spawn: Disc(center: (1000.0, 600.0), radius: 30.0), goal: (200.0, 600.0)),
+//!     ])"#,
+//!     "pair.ron",
+//! )
+//! .unwrap();
+//! assert_eq!(scene.swarms[1].positions.len(), 4);
+//! assert_eq!(scene.time.dt, 0.02); // defaulted
+//! ```
+
+mod error;
+mod format;
+mod layout;
+mod resolve;
+mod spawn;
+
+pub use error::{Problem, SceneError};
+pub use format::{
+    AvoidanceSpec, ControllersSpec, GoalSpec, InternalSpec, ObstacleSpec, RobotSpec, SceneFile,
+    Spawn, SwarmFile, TimeSpec, WorldSpec,
+};
+pub use resolve::{DEFAULT_MAX_ROBOTS, Scene, SceneSwarm};
+pub use spawn::spawn_scene;
+
+/// A deterministic 64-bit generator (SplitMix64) for seeded spawns.
+#[derive(Debug, Clone)]
+pub(crate) struct SplitMix64(u64);
+
+impl SplitMix64 {
+    pub(crate) fn new(seed: u64) -> Self {
+        Self(seed)
+    }
+
+    pub(crate) fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in `[0, 1)`.
+    pub(crate) fn unit(&mut self) -> f32 {
+        (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
+    }
+}

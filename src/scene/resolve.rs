@@ -1,0 +1,628 @@
+//! From a parsed [`SceneFile`] to a validated [`Scene`]: defaults and overrides applied,
+//! every problem collected.
+
+use std::path::Path;
+
+use bevy::math::Vec2;
+
+use super::layout;
+use super::{
+    ControllersSpec, ObstacleSpec, Problem, RobotSpec, SceneError, SceneFile, SplitMix64, TimeSpec,
+    WorldSpec,
+};
+use crate::fuzzy::FuzzySpec;
+use crate::model::SwarmControllers;
+use crate::plugin::Robot;
+
+/// The most robots a scene may have unless the caller allows more.
+pub const DEFAULT_MAX_ROBOTS: usize = 20_000;
+
+/// A validated scene, with defaults and overrides applied and start positions laid out.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    /// Scene name.
+    pub name: String,
+    /// Description.
+    pub description: String,
+    /// The field.
+    pub world: WorldSpec,
+    /// Time stepping.
+    pub time: TimeSpec,
+    /// The seed.
+    pub seed: u64,
+    /// The swarms.
+    pub swarms: Vec<SceneSwarm>,
+    /// The obstacles.
+    pub obstacles: Vec<ObstacleSpec>,
+}
+
+/// One swarm of a validated scene.
+#[derive(Debug, Clone)]
+pub struct SceneSwarm {
+    /// Name.
+    pub name: String,
+    /// RGB colour.
+    pub color: [u8; 3],
+    /// Goal.
+    pub goal: Vec2,
+    /// Arrival radius.
+    pub arrival_radius: f32,
+    /// The robot every member is.
+    pub robot: Robot,
+    /// Controllers after defaults and overrides.
+    pub controllers: SwarmControllers,
+    /// Start positions.
+    pub positions: Vec<Vec2>,
+}
+
+/// A qualitative palette for swarms without a colour (the paper's figures use these hues).
+const PALETTE: [[u8; 3]; 8] = [
+    [0xd6, 0x27, 0x28],
+    [0x1f, 0x77, 0xb4],
+    [0x2c, 0xa0, 0x2c],
+    [0xff, 0x7f, 0x0e],
+    [0x94, 0x67, 0xbd],
+    [0x8c, 0x56, 0x4b],
+    [0xe3, 0x77, 0xc2],
+    [0x17, 0xbe, 0xcf],
+];
+
+struct Checker<'a> {
+    text: &'a str,
+    problems: Vec<Problem>,
+}
+
+impl Checker<'_> {
+    /// Records a problem, locating `key` in the file (after `anchor`, the swarm's name, when
+    /// given) to report a line.
+    fn problem(&mut self, anchor: Option<&str>, key: &str, field: String, message: String) {
+        let start = anchor.and_then(|a| self.text.find(&format!("\"{a}\""))).unwrap_or(0);
+        let at = self.text[start..]
+            .find(&format!("{key}:"))
+            .map(|i| start + i)
+            .or(anchor.map(|_| start));
+        let (line, column) = match at {
+            Some(at) => {
+                let before = &self.text[..at];
+                let line = before.matches('\n').count() + 1;
+                let column = at - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+                (Some(line), Some(column))
+            }
+            None => (None, None),
+        };
+        self.problems.push(Problem { line, column, field, message });
+    }
+
+    fn positive(&mut self, anchor: Option<&str>, path: &str, key: &str, value: f32) {
+        if !value.is_finite() {
+            self.problem(anchor, key, path.into(), format!("must be a finite number, got {value}"));
+        } else if value <= 0.0 {
+            self.problem(anchor, key, path.into(), format!("must be greater than 0, got {value}"));
+        }
+    }
+
+    fn finite(&mut self, anchor: Option<&str>, path: &str, key: &str, values: &[f32]) {
+        if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+            self.problem(anchor, key, path.into(), format!("must be finite numbers, got {v}"));
+        }
+    }
+}
+
+fn merge_robot(base: Robot, spec: &RobotSpec) -> Robot {
+    Robot {
+        radius: spec.radius.unwrap_or(base.radius),
+        mass: spec.mass.unwrap_or(base.mass),
+        max_speed: spec.max_speed.unwrap_or(base.max_speed),
+        max_force: spec.max_force.unwrap_or(base.max_force),
+        response_time: spec.response_time.unwrap_or(base.response_time),
+        linear_damping: base.linear_damping,
+    }
+}
+
+/// Applies overrides over `base`; a fuzzy system that fails to build is a problem.
+fn merge_controllers(
+    base: &(SwarmControllers, f32),
+    spec: &ControllersSpec,
+    anchor: Option<&str>,
+    prefix: &str,
+    checker: &mut Checker,
+) -> (SwarmControllers, f32) {
+    let (mut c, mut arrival) = base.clone();
+    let build = |sets: &Option<FuzzySpec>, system: &str, checker: &mut Checker| {
+        sets.as_ref().and_then(|s| match s.build() {
+            Ok(p) => Some(p),
+            Err(e) => {
+                let path = format!("{prefix}controllers.{system}.sets");
+                checker.problem(anchor, "sets", path, e.to_string());
+                None
+            }
+        })
+    };
+    if let Some(p) = build(&spec.internal.sets, "internal", checker) {
+        c.internal.system = p;
+    }
+    if let Some(p) = build(&spec.goal.sets, "goal", checker) {
+        c.goal.system = p;
+    }
+    if let Some(p) = build(&spec.avoidance.sets, "avoidance", checker) {
+        c.avoidance.system = p;
+    }
+    if let Some(d) = spec.internal.desired_distance {
+        checker.positive(
+            anchor,
+            &format!("{prefix}controllers.internal.desired_distance"),
+            "desired_distance",
+            d,
+        );
+        c.internal.desired_distance = d;
+    }
+    if let Some(n) = spec.internal.normalize {
+        c.internal.normalize = n;
+    }
+    if let Some(r) = spec.goal.arrival_radius {
+        checker.positive(
+            anchor,
+            &format!("{prefix}controllers.goal.arrival_radius"),
+            "arrival_radius",
+            r,
+        );
+        arrival = r;
+    }
+    if let Some(d) = spec.avoidance.safe_distance {
+        let path = format!("{prefix}controllers.avoidance.safe_distance");
+        if !d.is_finite() || d < 0.0 {
+            checker.problem(
+                anchor,
+                "safe_distance",
+                path,
+                format!("must be a finite number ≥ 0, got {d}"),
+            );
+        }
+        c.avoidance.safe_distance = d;
+    }
+    if let Some(p) = spec.avoidance.passing {
+        c.avoidance.passing = p;
+    }
+    (c, arrival)
+}
+
+fn parse_color(text: &str) -> Option<[u8; 3]> {
+    let hex = text.strip_prefix('#')?;
+    if hex.len() != 6 || !hex.is_ascii() {
+        return None;
+    }
+    let byte = |i: usize| u8::from_str_radix(&hex[i..i + 2], 16).ok();
+    Some([byte(0)?, byte(2)?, byte(4)?])
+}
+
+fn convex(points: &[(f32, f32)]) -> bool {
+    let n = points.len();
+    let mut sign = 0.0f32;
+    for i in 0..n {
+        let (a, b, c) = (points[i], points[(i + 1) % n], points[(i + 2) % n]);
+        let cross = (b.0 - a.0) * (c.1 - b.1) - (b.1 - a.1) * (c.0 - b.0);
+        if cross.abs() > 1e-6 {
+            if sign != 0.0 && cross.signum() != sign {
+                return false;
+            }
+            sign = cross.signum();
+        }
+    }
+    sign != 0.0
+}
+
+impl Scene {
+    /// Reads and validates a scene file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Scene, SceneError> {
+        Self::load_with_limit(path, DEFAULT_MAX_ROBOTS)
+    }
+
+    /// Reads and validates a scene file allowing at most `max_robots` robots.
+    pub fn load_with_limit(path: impl AsRef<Path>, max_robots: usize) -> Result<Scene, SceneError> {
+        let path = path.as_ref();
+        let bytes = std::fs::read(path).map_err(|e| {
+            SceneError::single(
+                path,
+                Problem {
+                    line: None,
+                    column: None,
+                    field: String::new(),
+                    message: format!("cannot read the file: {e}"),
+                },
+            )
+        })?;
+        let text = String::from_utf8(bytes).map_err(|e| {
+            SceneError::single(
+                path,
+                Problem {
+                    line: None,
+                    column: None,
+                    field: String::new(),
+                    message: format!(
+                        "is not UTF-8 text (byte {} is invalid): not a scene file",
+                        e.utf8_error().valid_up_to()
+                    ),
+                },
+            )
+        })?;
+        Self::parse_with_limit(&text, path, max_robots)
+    }
+
+    /// Parses and validates scene text; `file` names it in errors.
+    pub fn parse(text: &str, file: impl AsRef<Path>) -> Result<Scene, SceneError> {
+        Self::parse_with_limit(text, file, DEFAULT_MAX_ROBOTS)
+    }
+
+    /// [`parse`](Self::parse) with a robot limit.
+    pub fn parse_with_limit(
+        text: &str,
+        file: impl AsRef<Path>,
+        max_robots: usize,
+    ) -> Result<Scene, SceneError> {
+        let file = file.as_ref();
+        if text.trim().is_empty() {
+            return Err(SceneError::single(
+                file,
+                Problem {
+                    line: Some(1),
+                    column: Some(1),
+                    field: String::new(),
+                    message: "the file is empty: a scene needs at least `name` and `swarms`".into(),
+                },
+            ));
+        }
+        // Optional fields are written bare (`radius: 10.0`, not `Some(10.0)`).
+        let options = ron::Options::default()
+            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
+        let parsed: SceneFile = options.from_str(text).map_err(|e| {
+            SceneError::single(
+                file,
+                Problem {
+                    line: Some(e.span.start.line),
+                    column: Some(e.span.start.col),
+                    field: String::new(),
+                    message: e.code.to_string(),
+                },
+            )
+        })?;
+        Self::resolve(parsed, text, file, max_robots)
+    }
+
+    fn resolve(
+        f: SceneFile,
+        text: &str,
+        file: &Path,
+        max_robots: usize,
+    ) -> Result<Scene, SceneError> {
+        let mut ck = Checker { text, problems: Vec::new() };
+        let (w, h) = f.world.size;
+        ck.positive(None, "world.size", "size", w);
+        ck.positive(None, "world.size", "size", h);
+        ck.positive(None, "time.dt", "dt", f.time.dt);
+        ck.positive(None, "time.duration", "duration", f.time.duration);
+        if !(f.time.settle.is_finite() && f.time.settle >= 0.0) {
+            ck.problem(
+                None,
+                "settle",
+                "time.settle".into(),
+                format!("must be a finite number ≥ 0, got {}", f.time.settle),
+            );
+        }
+        if f.time.substeps == 0 {
+            ck.problem(None, "substeps", "time.substeps".into(), "must be at least 1".into());
+        }
+        if f.time.record_every == 0 {
+            ck.problem(
+                None,
+                "record_every",
+                "time.record_every".into(),
+                "must be at least 1".into(),
+            );
+        }
+        if f.name.trim().is_empty() {
+            ck.problem(None, "name", "name".into(), "must not be empty".into());
+        }
+        if f.swarms.is_empty() {
+            ck.problem(None, "swarms", "swarms".into(), "a scene needs at least one swarm".into());
+        }
+        let total: usize = f.swarms.iter().map(|s| s.robots).sum();
+        if total > max_robots {
+            ck.problem(
+                None,
+                "swarms",
+                "swarms".into(),
+                format!("{total} robots in all, more than the limit of {max_robots}"),
+            );
+        }
+
+        let base_robot = merge_robot(crate::defaults::robot(), &f.robot);
+        let base = (crate::defaults::controllers(), crate::defaults::ARRIVAL_RADIUS);
+        let base = merge_controllers(&base, &f.controllers, None, "", &mut ck);
+        let mut rng = SplitMix64::new(f.seed);
+        let mut swarms = Vec::with_capacity(f.swarms.len());
+        for (i, s) in f.swarms.iter().enumerate() {
+            let anchor = Some(s.name.as_str());
+            let prefix = format!("swarms[{i}].");
+            if s.name.trim().is_empty() {
+                ck.problem(None, "name", format!("{prefix}name"), "must not be empty".into());
+            } else if f.swarms[..i].iter().any(|o| o.name == s.name) {
+                ck.problem(
+                    anchor,
+                    "name",
+                    format!("{prefix}name"),
+                    format!("the name \"{}\" is used by another swarm", s.name),
+                );
+            }
+            if s.robots == 0 {
+                ck.problem(
+                    anchor,
+                    "robots",
+                    format!("{prefix}robots"),
+                    "a swarm needs at least one robot".into(),
+                );
+            }
+            let robot = merge_robot(base_robot, &s.robot);
+            for (key, value) in [
+                ("radius", robot.radius),
+                ("mass", robot.mass),
+                ("max_speed", robot.max_speed),
+                ("max_force", robot.max_force),
+                ("response_time", robot.response_time),
+            ] {
+                let overridden = s.robot_field(key);
+                let path = if overridden {
+                    format!("{prefix}robot.{key}")
+                } else {
+                    format!("robot.{key}")
+                };
+                ck.positive(if overridden { anchor } else { None }, &path, key, value);
+            }
+            let (controllers, arrival_radius) =
+                merge_controllers(&base, &s.controllers, anchor, &prefix, &mut ck);
+            let goal = Vec2::from(s.goal);
+            ck.finite(anchor, &format!("{prefix}goal"), "goal", &[goal.x, goal.y]);
+            if goal.is_finite() && !(0.0..=w).contains(&goal.x) | !(0.0..=h).contains(&goal.y) {
+                ck.problem(
+                    anchor,
+                    "goal",
+                    format!("{prefix}goal"),
+                    format!("({}, {}) is outside the world (0..{w}, 0..{h})", goal.x, goal.y),
+                );
+            }
+            let color = match &s.color {
+                None => PALETTE[i % PALETTE.len()],
+                Some(text) => parse_color(text).unwrap_or_else(|| {
+                    ck.problem(
+                        anchor,
+                        "color",
+                        format!("{prefix}color"),
+                        format!("\"{text}\" is not a colour of the form \"#rrggbb\""),
+                    );
+                    [0, 0, 0]
+                }),
+            };
+            let spawn_ok = match &s.spawn {
+                super::Spawn::Grid { center, spacing } => {
+                    ck.finite(
+                        anchor,
+                        &format!("{prefix}spawn.center"),
+                        "center",
+                        &[center.0, center.1],
+                    );
+                    ck.positive(anchor, &format!("{prefix}spawn.spacing"), "spacing", *spacing);
+                    spacing.is_finite() && *spacing > 0.0
+                }
+                super::Spawn::Disc { center, radius } | super::Spawn::Random { center, radius } => {
+                    ck.finite(
+                        anchor,
+                        &format!("{prefix}spawn.center"),
+                        "center",
+                        &[center.0, center.1],
+                    );
+                    ck.positive(anchor, &format!("{prefix}spawn.radius"), "radius", *radius);
+                    radius.is_finite() && *radius > 0.0
+                }
+                super::Spawn::Points(points) => {
+                    let flat: Vec<f32> = points.iter().flat_map(|p| [p.0, p.1]).collect();
+                    ck.finite(anchor, &format!("{prefix}spawn"), "spawn", &flat);
+                    flat.iter().all(|v| v.is_finite())
+                }
+            };
+            let positions =
+                if spawn_ok && s.robots > 0 && s.robots <= max_robots && robot.radius > 0.0 {
+                    match layout::positions(&s.spawn, s.robots, robot.radius, &mut rng) {
+                        Ok(p) => p,
+                        Err(message) => {
+                            ck.problem(anchor, "spawn", format!("{prefix}spawn"), message);
+                            Vec::new()
+                        }
+                    }
+                } else {
+                    Vec::new()
+                };
+            swarms.push(SceneSwarm {
+                name: s.name.clone(),
+                color,
+                goal,
+                arrival_radius,
+                robot,
+                controllers,
+                positions,
+            });
+        }
+        for (i, o) in f.obstacles.iter().enumerate() {
+            let path = format!("obstacles[{i}]");
+            match o {
+                ObstacleSpec::Circle { center, radius } => {
+                    ck.finite(None, &path, "obstacles", &[center.0, center.1]);
+                    ck.positive(None, &format!("{path}.radius"), "obstacles", *radius);
+                }
+                ObstacleSpec::Rect { center, size, angle } => {
+                    ck.finite(None, &path, "obstacles", &[center.0, center.1, *angle]);
+                    ck.positive(None, &format!("{path}.size"), "obstacles", size.0);
+                    ck.positive(None, &format!("{path}.size"), "obstacles", size.1);
+                }
+                ObstacleSpec::Polygon(points) => {
+                    let flat: Vec<f32> = points.iter().flat_map(|p| [p.0, p.1]).collect();
+                    ck.finite(None, &path, "obstacles", &flat);
+                    if points.len() < 3 || !convex(points) {
+                        ck.problem(
+                            None,
+                            "obstacles",
+                            path,
+                            "a polygon needs at least 3 points in convex order".into(),
+                        );
+                    }
+                }
+            }
+        }
+        check_spawn_overlaps(&swarms, &f.world, &f.obstacles, &mut ck);
+        if ck.problems.is_empty() {
+            Ok(Scene {
+                name: f.name,
+                description: f.description,
+                world: f.world,
+                time: f.time,
+                seed: f.seed,
+                swarms,
+                obstacles: f.obstacles,
+            })
+        } else {
+            ck.problems.sort_by_key(|p| (p.line.is_none(), p.line, p.column));
+            Err(SceneError { file: file.to_path_buf(), problems: ck.problems })
+        }
+    }
+
+    /// Total robots.
+    pub fn robot_count(&self) -> usize {
+        self.swarms.iter().map(|s| s.positions.len()).sum()
+    }
+
+    /// Physics steps in `time.duration`.
+    pub fn steps(&self) -> u64 {
+        (f64::from(self.time.duration) / f64::from(self.time.dt)).round() as u64
+    }
+}
+
+impl super::SwarmFile {
+    fn robot_field(&self, key: &str) -> bool {
+        let r = &self.robot;
+        match key {
+            "radius" => r.radius.is_some(),
+            "mass" => r.mass.is_some(),
+            "max_speed" => r.max_speed.is_some(),
+            "max_force" => r.max_force.is_some(),
+            _ => r.response_time.is_some(),
+        }
+    }
+}
+
+/// Robots that start overlapping each other, a wall, or an obstacle, or outside the world.
+fn check_spawn_overlaps(
+    swarms: &[SceneSwarm],
+    world: &WorldSpec,
+    obstacles: &[ObstacleSpec],
+    ck: &mut Checker,
+) {
+    let (w, h) = world.size;
+    // Sort by x and sweep: only robots within two radii in x can overlap.
+    let mut all: Vec<(usize, usize, Vec2, f32)> = swarms
+        .iter()
+        .enumerate()
+        .flat_map(|(s, sw)| {
+            sw.positions.iter().enumerate().map(move |(k, &p)| (s, k, p, sw.robot.radius))
+        })
+        .collect();
+    let max_r = all.iter().map(|e| e.3).fold(0.0f32, f32::max);
+    all.sort_by(|a, b| a.2.x.total_cmp(&b.2.x));
+    let mut reported = 0;
+    for i in 0..all.len() {
+        let (s, k, p, r) = all[i];
+        let name = swarms[s].name.as_str();
+        if p.x - r < 0.0 || p.y - r < 0.0 || p.x + r > w || p.y + r > h {
+            let what = if world.walls {
+                "overlaps a wall or lies outside the world"
+            } else {
+                "lies outside the world"
+            };
+            ck.problem(
+                Some(name),
+                "spawn",
+                format!("swarms[{s}].spawn"),
+                format!("robot {k} at ({:.1}, {:.1}) {what} (0..{w}, 0..{h})", p.x, p.y),
+            );
+            reported += 1;
+        }
+        for obstacle in obstacles {
+            if obstacle_gap(obstacle, p) < r {
+                ck.problem(
+                    Some(name),
+                    "spawn",
+                    format!("swarms[{s}].spawn"),
+                    format!("robot {k} at ({:.1}, {:.1}) overlaps an obstacle", p.x, p.y),
+                );
+                reported += 1;
+            }
+        }
+        for &(s2, k2, q, r2) in all[i + 1..].iter().take_while(|e| e.2.x - p.x < r + max_r) {
+            if p.distance(q) < r + r2 {
+                ck.problem(Some(name), "spawn", format!("swarms[{s}].spawn"), format!(
+                    "robot {k} of \"{name}\" at ({:.1}, {:.1}) overlaps robot {k2} of \"{}\" at ({:.1}, {:.1})",
+                    p.x, p.y, swarms[s2].name, q.x, q.y
+                ));
+                reported += 1;
+            }
+        }
+        if reported >= 20 {
+            ck.problem(
+                None,
+                "swarms",
+                "swarms".into(),
+                "more overlapping robots not listed".into(),
+            );
+            break;
+        }
+    }
+}
+
+/// Distance from `p` to an obstacle's boundary (negative inside).
+pub(crate) fn obstacle_gap(obstacle: &ObstacleSpec, p: Vec2) -> f32 {
+    match obstacle {
+        &ObstacleSpec::Circle { center, radius } => p.distance(Vec2::from(center)) - radius,
+        &ObstacleSpec::Rect { center, size, angle } => {
+            let local = Vec2::from_angle(-angle.to_radians()).rotate(p - Vec2::from(center));
+            let q = local.abs() - Vec2::from(size) / 2.0;
+            q.max(Vec2::ZERO).length() + q.x.max(q.y).min(0.0)
+        }
+        ObstacleSpec::Polygon(points) => {
+            // Signed distance to a convex polygon: the largest signed edge distance, or the
+            // distance to the boundary outside.
+            let n = points.len();
+            if n < 3 {
+                return f32::INFINITY;
+            }
+            let area: f32 = (0..n)
+                .map(|i| points[i].0 * points[(i + 1) % n].1 - points[(i + 1) % n].0 * points[i].1)
+                .sum();
+            let orient = area.signum();
+            let mut inside = true;
+            let mut best = f32::INFINITY;
+            let mut max_edge = f32::NEG_INFINITY;
+            for i in 0..n {
+                let a = Vec2::from(points[i]);
+                let b = Vec2::from(points[(i + 1) % n]);
+                let e = b - a;
+                let normal = Vec2::new(e.y, -e.x).normalize_or_zero() * orient;
+                let d = (p - a).dot(normal);
+                max_edge = max_edge.max(d);
+                if d > 0.0 {
+                    inside = false;
+                }
+                let t =
+                    ((p - a).dot(e) / e.length_squared().max(f32::MIN_POSITIVE)).clamp(0.0, 1.0);
+                best = best.min(p.distance(a + e * t));
+            }
+            if inside { max_edge } else { best }
+        }
+    }
+}

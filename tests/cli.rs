@@ -1,0 +1,165 @@
+//! The `fuzzy-swarm` command line as a process: exit codes, outputs, bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_fuzzy-swarm"))
+}
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("fuzzy-swarm-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn text(o: &Output) -> String {
+    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+}
+
+/// A short two-swarm scene, passing unless `extra` breaks it.
+const SMALL: &str = r#"(
+    name: "small",
+    time: (duration: 4.0),
+    swarms: [
+        (name: "a", robots: 3, spawn: Grid(center: (200.0, 200.0), spacing: 40.0), goal: (1000.0, 1000.0)),
+        (name: "b", robots: 3, spawn: Grid(center: (1000.0, 1000.0), spacing: 40.0), goal: (200.0, 200.0)),
+    ],
+)"#;
+
+fn write(dir: &Path, name: &str, contents: &[u8]) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, contents).unwrap();
+    path
+}
+
+#[test]
+fn run_writes_report_trajectories_and_plots_and_is_deterministic() {
+    let dir = temp("run");
+    let scene = write(&dir, "small.ron", SMALL.as_bytes());
+    let mut reports = Vec::new();
+    for out in ["out1", "out2"] {
+        let o = bin()
+            .args(["run", scene.to_str().unwrap(), "--out"])
+            .arg(dir.join(out))
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+        assert!(text(&o).contains("small: a"), "{}", text(&o));
+        let run = dir.join(out).join("small");
+        reports.push(std::fs::read(run.join("report.json")).unwrap());
+        let csv = std::fs::read_to_string(run.join("trajectories.csv")).unwrap();
+        assert!(csv.starts_with("t,swarm,robot,x,y,vx,vy\n"));
+        for png in ["trajectories.png", "snapshots.png", "metrics.png"] {
+            let bytes = std::fs::read(run.join(png)).unwrap();
+            assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{png}");
+            let (w, h) = (
+                u32::from_be_bytes(bytes[16..20].try_into().unwrap()),
+                u32::from_be_bytes(bytes[20..24].try_into().unwrap()),
+            );
+            assert!(w >= 600 && h >= 300, "{png} is {w}x{h}");
+        }
+    }
+    assert_eq!(reports[0], reports[1], "report.json differs between two runs");
+    let report: serde_json::Value = serde_json::from_slice(&reports[0]).unwrap();
+    for key in [
+        "scene",
+        "seed",
+        "steps",
+        "dt",
+        "simulated_seconds",
+        "verdict",
+        "swarms",
+        "min_clearance",
+        "contacts",
+    ] {
+        assert!(report.get(key).is_some(), "report.json has no {key}");
+    }
+    assert_eq!(report["steps"], 200);
+}
+
+#[test]
+fn strict_exits_1_when_the_verdict_fails() {
+    let dir = temp("strict");
+    // Four seconds is too short to arrive: the verdict fails.
+    let scene = write(&dir, "small.ron", SMALL.as_bytes());
+    let o = bin()
+        .args(["run", "--strict", "--quiet", scene.to_str().unwrap(), "--out"])
+        .arg(dir.join("o"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let o = bin()
+        .args(["run", "--quiet", scene.to_str().unwrap(), "--out"])
+        .arg(dir.join("o"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    assert_eq!(bin().output().unwrap().status.code(), Some(2));
+    assert_eq!(bin().args(["run"]).output().unwrap().status.code(), Some(2));
+    assert_eq!(bin().args(["frobnicate"]).output().unwrap().status.code(), Some(2));
+    let o = bin().args(["run", "scenes/three_swarms.ron", "--duration", "-3"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+}
+
+#[test]
+fn check_reports_every_shipped_scene_valid() {
+    let mut files: Vec<PathBuf> =
+        std::fs::read_dir("scenes").unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    let o = bin().arg("check").args(&files).output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert_eq!(String::from_utf8_lossy(&o.stdout).matches(": ok").count(), files.len());
+}
+
+/// Each bad file: exit 2 from `check` and from `run`, a message with the expected words, no
+/// panic or backtrace, and `run` writes nothing.
+#[test]
+fn bad_scene_files_exit_2_with_a_clear_message() {
+    let dir = temp("bad");
+    let cases: Vec<(&str, Vec<u8>, &[&str])> = vec![
+        ("malformed.ron", b"(name: \"x\", swarms: [\n  (name: \"a\", robots: 3,,\n])".to_vec(), &["line 2"]),
+        ("unknown_field.ron", SMALL.replace("time: (duration: 4.0)", "time: (duraton: 4.0)").into_bytes(), &["line 3", "duraton"]),
+        ("negative_radius.ron", SMALL.replace("name: \"small\",", "name: \"small\", robot: (radius: -2.0),").into_bytes(), &["robot.radius", "greater than 0"]),
+        ("peaks_out_of_order.ron", SMALL.replace("name: \"small\",", "name: \"small\", controllers: (goal: (sets: Peaks(input: [0.0, 300.0, 200.0], output: [0.0, 1.0, 2.0]))),").into_bytes(), &["controllers.goal.sets", "strictly increasing"]),
+        ("overlapping.ron", SMALL.replace("spacing: 40.0), goal: (1000.0", "spacing: 5.0), goal: (1000.0").into_bytes(), &["swarms[0].spawn", "overlaps robot"]),
+        ("goal_outside.ron", SMALL.replace("goal: (1000.0, 1000.0)", "goal: (5000.0, 1000.0)").into_bytes(), &["swarms[0].goal", "outside the world"]),
+        ("nan.ron", SMALL.replace("spacing: 40.0), goal: (1000.0", "spacing: NaN), goal: (1000.0").into_bytes(), &["swarms[0].spawn.spacing", "finite"]),
+        ("empty.ron", Vec::new(), &["empty"]),
+        ("garbage.ron", vec![0xff, 0xfe, 0x00, 0x13, 0x88, 0x01, 0xc3], &["not UTF-8"]),
+    ];
+    for (name, contents, expected) in cases {
+        let path = write(&dir, name, &contents);
+        for command in ["check", "run"] {
+            let out = dir.join(format!("out-{name}"));
+            let o = bin().arg(command).arg(&path).arg("--out").arg(&out).output();
+            let o = if command == "check" {
+                bin().arg(command).arg(&path).output().unwrap()
+            } else {
+                o.unwrap()
+            };
+            let message = text(&o);
+            assert_eq!(o.status.code(), Some(2), "{command} {name}: {message}");
+            assert!(
+                !message.contains("panicked") && !message.contains("RUST_BACKTRACE"),
+                "{name}: {message}"
+            );
+            assert!(
+                message.contains(name),
+                "{name}: the message does not name the file: {message}"
+            );
+            for word in expected {
+                assert!(
+                    message.contains(word),
+                    "{command} {name}: expected {word:?} in: {message}"
+                );
+            }
+            assert!(!out.exists(), "{name}: run wrote output for a bad scene");
+        }
+    }
+}

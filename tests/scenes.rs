@@ -1,0 +1,62 @@
+//! Every scene in `scenes/` runs headless and meets the verdict its description states.
+
+use std::path::Path;
+
+use bevy_fuzzy_swarm::report::{RunOptions, run_scene};
+use bevy_fuzzy_swarm::scene::Scene;
+
+fn expected_to_pass(scene: &Scene) -> bool {
+    !scene.description.contains("expected NOT to pass")
+}
+
+fn check(file: &str) {
+    let scene = Scene::load(Path::new("scenes").join(file)).unwrap();
+    let run = run_scene(&scene, &RunOptions::default());
+    let v = &run.report.verdict;
+    if expected_to_pass(&scene) {
+        assert!(v.passed, "{file}: {v:?}\n{:#?}", run.report.swarms);
+        // Margin: the swarms stayed at least a robot radius apart.
+        let clearance = run.report.min_clearance.as_ref().map_or(f32::INFINITY, |c| c.value);
+        let radius = scene.swarms.iter().map(|s| s.robot.radius).fold(0.0, f32::max);
+        assert!(clearance >= radius, "{file}: min clearance {clearance} below a radius");
+    } else {
+        assert!(!v.passed, "{file} passed but its description says it must not");
+        assert!(v.inter_swarm_contacts > 0, "{file}: {v:?}");
+        assert!(
+            run.report
+                .contacts
+                .iter()
+                .any(|e| e.kind == bevy_fuzzy_swarm::plugin::ContactKind::Inter)
+        );
+    }
+}
+
+macro_rules! scene_tests {
+    ($($name:ident => $file:literal,)*) => {
+        $(#[test] fn $name() { check($file); })*
+
+        #[test]
+        fn every_scene_file_has_a_test() {
+            let mut files: Vec<String> = std::fs::read_dir("scenes").unwrap()
+                .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .filter(|f| f.ends_with(".ron"))
+                .collect();
+            files.sort();
+            let mut tested = vec![$($file.to_string()),*];
+            tested.sort();
+            assert_eq!(files, tested);
+        }
+    };
+}
+
+scene_tests! {
+    three_swarms => "three_swarms.ron",
+    three_swarms_no_avoidance => "three_swarms_no_avoidance.ron",
+    two_swarms_head_on => "two_swarms_head_on.ron",
+    four_way_intersection => "four_way_intersection.ron",
+    swarms_2 => "swarms_2.ron",
+    swarms_4 => "swarms_4.ron",
+    swarms_6 => "swarms_6.ron",
+    swarms_8 => "swarms_8.ron",
+    drone_show => "drone_show.ron",
+}
