@@ -25,7 +25,7 @@ enum Command {
         /// Scene files (RON).
         #[arg(required = true)]
         scenes: Vec<PathBuf>,
-        /// Output folder; each scene writes to DIR/<scene file stem>/.
+        /// Output folder; each scene writes to DIR/STEM/, STEM being the scene file name without `.ron`.
         #[arg(long, default_value = "runs")]
         out: PathBuf,
         /// Replace the scene's seed.
