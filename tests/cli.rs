@@ -163,3 +163,35 @@ fn bad_scene_files_exit_2_with_a_clear_message() {
         }
     }
 }
+
+#[test]
+fn seed_flag_replaces_the_scene_seed_and_lays_out_random_spawns_anew() {
+    let dir = temp("seed");
+    let scene = SMALL.replace(
+        "spawn: Grid(center: (200.0, 200.0), spacing: 40.0)",
+        "spawn: Random(center: (200.0, 200.0), radius: 60.0)",
+    );
+    let scene = write(&dir, "small.ron", scene.as_bytes());
+    let csv = |seed: &str, out: &str| {
+        let o = bin()
+            .args([
+                "run",
+                "--quiet",
+                "--duration",
+                "0.2",
+                "--seed",
+                seed,
+                scene.to_str().unwrap(),
+                "--out",
+            ])
+            .arg(dir.join(out))
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+        let report = std::fs::read_to_string(dir.join(out).join("small/report.json")).unwrap();
+        assert!(report.contains(&format!("\"seed\": {seed}")), "{report}");
+        std::fs::read_to_string(dir.join(out).join("small/trajectories.csv")).unwrap()
+    };
+    assert_eq!(csv("5", "a"), csv("5", "b"));
+    assert_ne!(csv("5", "c"), csv("6", "d"));
+}

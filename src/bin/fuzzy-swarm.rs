@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use std::sync::OnceLock;
 
 use bevy_fuzzy_swarm::report::{RunOptions, run_scene, write_outputs};
-use bevy_fuzzy_swarm::scene::Scene;
+use bevy_fuzzy_swarm::scene::{DEFAULT_MAX_ROBOTS, Scene};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -50,23 +50,7 @@ enum Command {
 }
 
 fn load(path: &Path, seed: Option<u64>) -> Result<Scene, String> {
-    match seed {
-        None => Scene::load(path).map_err(|e| e.to_string()),
-        Some(seed) => {
-            // The seed lays out Random spawns, so re-validate with it.
-            let text = std::fs::read_to_string(path)
-                .map_err(|e| format!("{}: cannot read the file: {e}", path.display()))?;
-            let options = ron::Options::default()
-                .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
-            let mut file: bevy_fuzzy_swarm::scene::SceneFile = match options.from_str(&text) {
-                Ok(f) => f,
-                Err(_) => return Scene::load(path).map_err(|e| e.to_string()),
-            };
-            file.seed = seed;
-            let text = options.to_string(&file).map_err(|e| e.to_string())?;
-            Scene::parse(&text, path).map_err(|e| e.to_string())
-        }
-    }
+    Scene::load_with(path, DEFAULT_MAX_ROBOTS, seed).map_err(|e| e.to_string())
 }
 
 static BAR: OnceLock<ProgressBar> = OnceLock::new();

@@ -219,6 +219,16 @@ impl Scene {
 
     /// Reads and validates a scene file allowing at most `max_robots` robots.
     pub fn load_with_limit(path: impl AsRef<Path>, max_robots: usize) -> Result<Scene, SceneError> {
+        Self::load_with(path, max_robots, None)
+    }
+
+    /// Reads and validates a scene file, with `seed` (when given) replacing the file's seed
+    /// before the seeded spawns are laid out.
+    pub fn load_with(
+        path: impl AsRef<Path>,
+        max_robots: usize,
+        seed: Option<u64>,
+    ) -> Result<Scene, SceneError> {
         let path = path.as_ref();
         let bytes = std::fs::read(path).map_err(|e| {
             SceneError::single(
@@ -245,7 +255,7 @@ impl Scene {
                 },
             )
         })?;
-        Self::parse_with_limit(&text, path, max_robots)
+        Self::parse_with(&text, path, max_robots, seed)
     }
 
     /// Parses and validates scene text; `file` names it in errors.
@@ -258,6 +268,15 @@ impl Scene {
         text: &str,
         file: impl AsRef<Path>,
         max_robots: usize,
+    ) -> Result<Scene, SceneError> {
+        Self::parse_with(text, file, max_robots, None)
+    }
+
+    fn parse_with(
+        text: &str,
+        file: impl AsRef<Path>,
+        max_robots: usize,
+        seed: Option<u64>,
     ) -> Result<Scene, SceneError> {
         let file = file.as_ref();
         if text.trim().is_empty() {
@@ -274,7 +293,7 @@ impl Scene {
         // Optional fields are written bare (`radius: 10.0`, not `Some(10.0)`).
         let options = ron::Options::default()
             .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
-        let parsed: SceneFile = options.from_str(text).map_err(|e| {
+        let mut parsed: SceneFile = options.from_str(text).map_err(|e| {
             SceneError::single(
                 file,
                 Problem {
@@ -285,6 +304,9 @@ impl Scene {
                 },
             )
         })?;
+        if let Some(seed) = seed {
+            parsed.seed = seed;
+        }
         Self::resolve(parsed, text, file, max_robots)
     }
 
