@@ -195,3 +195,42 @@ fn seed_flag_replaces_the_scene_seed_and_lays_out_random_spawns_anew() {
     assert_eq!(csv("5", "a"), csv("5", "b"));
     assert_ne!(csv("5", "c"), csv("6", "d"));
 }
+
+#[test]
+fn controllers_tabulates_and_plots_every_system_a_scene_uses() {
+    let dir = temp("controllers");
+    // Swarm b overrides its avoidance system; a uses the scene's.
+    let scene = SMALL.replace(
+        "goal: (200.0, 200.0)),",
+        "goal: (200.0, 200.0), controllers: (avoidance: (sets: Peaks(input: [-80.0, -10.0, 0.0], output: [-50.0, -5.0, 0.0])))),",
+    );
+    let scene = write(&dir, "small.ron", scene.as_bytes());
+    let o = bin()
+        .args(["controllers", scene.to_str().unwrap(), "--out"])
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let csv = std::fs::read_to_string(dir.join("out/small/controllers.csv")).unwrap();
+    assert!(csv.starts_with("swarm,system,u,f\n"));
+    let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    let owners: std::collections::BTreeSet<(&str, &str)> =
+        rows.iter().map(|r| (r[0], r[1])).collect();
+    let expected =
+        [("b", "avoidance"), ("scene", "avoidance"), ("scene", "goal"), ("scene", "internal")];
+    assert_eq!(owners.into_iter().collect::<Vec<_>>(), expected);
+    let b: Vec<(f32, f32)> = rows
+        .iter()
+        .filter(|r| r[0] == "b")
+        .map(|r| (r[2].parse().unwrap(), r[3].parse().unwrap()))
+        .collect();
+    // A quarter of the domain [-80, 0] beyond either side, every peak, and the curve itself.
+    assert_eq!(b.first().unwrap().0, -100.0);
+    assert_eq!(b.last().unwrap().0, 20.0);
+    for (u, f) in [(-80.0, -50.0), (-10.0, -5.0), (0.0, 0.0)] {
+        assert!(b.contains(&(u, f)), "peak ({u}, {f}) missing");
+    }
+    assert!(b.contains(&(-100.0, -50.0)) && b.contains(&(20.0, 0.0)), "shoulders");
+    let png = std::fs::read(dir.join("out/small/controllers.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+}

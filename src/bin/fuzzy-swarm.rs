@@ -5,7 +5,10 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::OnceLock;
 
-use bevy_fuzzy_swarm::report::{RunOptions, run_scene, write_outputs};
+use bevy_fuzzy_swarm::report::{
+    RunOptions, controllers_csv, plot_controllers, run_scene, scene_controllers, write_files,
+    write_outputs,
+};
 use bevy_fuzzy_swarm::scene::{DEFAULT_MAX_ROBOTS, Scene};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -41,6 +44,14 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Plot and tabulate the scene's fuzzy systems (controllers.png, controllers.csv).
+    Controllers {
+        /// Scene file (RON).
+        scene: PathBuf,
+        /// Output folder; writes DIR/STEM/controllers.png and controllers.csv.
+        #[arg(long, default_value = "runs")]
+        out: PathBuf,
+    },
     /// Validate scenes only.
     Check {
         /// Scene files (RON).
@@ -51,6 +62,10 @@ enum Command {
 
 fn load(path: &Path, seed: Option<u64>) -> Result<Scene, String> {
     Scene::load_with(path, DEFAULT_MAX_ROBOTS, seed).map_err(|e| e.to_string())
+}
+
+fn stem_of(path: &Path) -> String {
+    path.file_stem().map_or("scene".into(), |s| s.to_string_lossy().into_owned())
 }
 
 static BAR: OnceLock<ProgressBar> = OnceLock::new();
@@ -84,6 +99,41 @@ fn main() -> ExitCode {
                 }
             }
             if bad { ExitCode::from(2) } else { ExitCode::SUCCESS }
+        }
+        Command::Controllers { scene: path, out } => {
+            let scene = match Scene::load(&path) {
+                Ok(scene) => scene,
+                Err(e) => {
+                    eprintln!("{e}");
+                    return ExitCode::from(2);
+                }
+            };
+            let curves = scene_controllers(&scene);
+            let stem = stem_of(&path);
+            let written = write_files(&out, &stem, |dir| {
+                std::fs::write(dir.join("controllers.csv"), controllers_csv(&curves))?;
+                plot_controllers(&dir.join("controllers.png"), &curves)
+                    .map_err(|e| std::io::Error::other(e.to_string()))
+            });
+            match written {
+                Ok(dir) => {
+                    for c in &curves {
+                        let (lo, hi) = c.peaks.domain();
+                        println!(
+                            "{}: {} {} sets over [{lo}, {hi}]",
+                            c.owner,
+                            c.system,
+                            c.peaks.input().len()
+                        );
+                    }
+                    println!("-> {}", dir.display());
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: cannot write the controllers of {}: {e}", path.display());
+                    ExitCode::from(2)
+                }
+            }
         }
         Command::Run { scenes, out, seed, duration, strict, quiet } => {
             if let Some(d) = duration.filter(|d| !(d.is_finite() && *d > 0.0)) {

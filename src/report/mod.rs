@@ -1,12 +1,16 @@
 //! Running a scene headless and what comes out of it (DESIGN §7): metrics computed during
 //! the run, `report.json`, `trajectories.csv` and the plots.
 
+mod controllers;
 mod metrics;
 mod plots;
 mod write;
 
+pub use controllers::{
+    ControllerCurve, controllers_csv, plot_controllers, sample_inputs, scene_controllers,
+};
 pub use metrics::{
     ClearanceReport, EpisodeReport, Report, RunOptions, RunOutput, SwarmReport, Verdict, run_scene,
 };
 pub use plots::{plot_metrics, plot_snapshots, plot_trajectories};
-pub use write::write_outputs;
+pub use write::{write_files, write_outputs};

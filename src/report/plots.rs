@@ -10,10 +10,10 @@ use plotters::prelude::*;
 use super::RunOutput;
 use crate::scene::{ObstacleSpec, Scene};
 
-const FONT: &str = "sans-serif";
+pub(crate) const FONT: &str = "sans-serif";
 static REGISTER_FONT: Once = Once::new();
 
-fn register_font() {
+pub(crate) fn register_font() {
     REGISTER_FONT.call_once(|| {
         let bytes = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
         // The bundled font is valid; if registration failed, text would be missing, not wrong.

@@ -8,14 +8,24 @@ use crate::scene::Scene;
 
 /// Writes `report.json`, `trajectories.csv` and the three plots to `out/<stem>/`.
 ///
-/// Everything is written into a temporary folder beside it first and renamed into place at
-/// the end, so a failed run leaves nothing half-written. An existing `out/<stem>/` from an
-/// earlier run is replaced.
+/// See [`write_files`] for how nothing is left half-written.
 pub fn write_outputs(
     out: &Path,
     stem: &str,
     scene: &Scene,
     run: &RunOutput,
+) -> std::io::Result<PathBuf> {
+    write_files(out, stem, |dir| write_all(dir, scene, run))
+}
+
+/// Runs `write` on a fresh temporary folder beside `out/<stem>/`, then moves each file it
+/// wrote into `out/<stem>/` (created if needed) and removes the temporary folder. If `write`
+/// fails nothing is moved, so a failed run leaves nothing half-written; files of other names
+/// already in `out/<stem>/` are left alone.
+pub fn write_files(
+    out: &Path,
+    stem: &str,
+    write: impl FnOnce(&Path) -> std::io::Result<()>,
 ) -> std::io::Result<PathBuf> {
     fs::create_dir_all(out)?;
     let target = out.join(stem);
@@ -24,15 +34,18 @@ pub fn write_outputs(
         fs::remove_dir_all(&temp)?;
     }
     fs::create_dir_all(&temp)?;
-    let result = write_all(&temp, scene, run);
-    if let Err(e) = result {
+    if let Err(e) = write(&temp) {
         let _ = fs::remove_dir_all(&temp);
         return Err(e);
     }
-    if target.exists() {
-        fs::remove_dir_all(&target)?;
+    fs::create_dir_all(&target)?;
+    let mut names: Vec<_> =
+        fs::read_dir(&temp)?.map(|e| e.map(|e| e.file_name())).collect::<Result<_, _>>()?;
+    names.sort();
+    for name in names {
+        fs::rename(temp.join(&name), target.join(&name))?;
     }
-    fs::rename(&temp, &target)?;
+    fs::remove_dir(&temp)?;
     Ok(target)
 }
 

@@ -30,6 +30,9 @@ pub struct Scene {
     pub time: TimeSpec,
     /// The seed.
     pub seed: u64,
+    /// The scene-level controllers (the crate's defaults under the scene's overrides);
+    /// swarms may override them further.
+    pub controllers: SwarmControllers,
     /// The swarms.
     pub swarms: Vec<SceneSwarm>,
     /// The obstacles.
@@ -506,6 +509,7 @@ impl Scene {
                 world: f.world,
                 time: f.time,
                 seed: f.seed,
+                controllers: base.0,
                 swarms,
                 obstacles: f.obstacles,
             })

@@ -1,0 +1,126 @@
+//! `fuzzy-swarm controllers`: a scene's fuzzy systems as a table and a picture.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use super::plots::{FONT, PlotResult, register_font};
+use crate::fuzzy::Peaks;
+use crate::scene::Scene;
+
+/// One fuzzy system of a scene: who uses it, which system it is, and its partition.
+#[derive(Debug, Clone)]
+pub struct ControllerCurve {
+    /// `scene` for the scene-level system, or the name of a swarm that overrides it.
+    pub owner: String,
+    /// `internal`, `goal` or `avoidance`.
+    pub system: &'static str,
+    /// The partition.
+    pub peaks: Peaks,
+}
+
+/// The systems a scene uses after defaults and overrides: the scene-level three, then one
+/// for every swarm whose system differs from the scene's.
+pub fn scene_controllers(scene: &Scene) -> Vec<ControllerCurve> {
+    let systems = |c: &crate::model::SwarmControllers| {
+        [
+            ("internal", c.internal.system.clone()),
+            ("goal", c.goal.system.clone()),
+            ("avoidance", c.avoidance.system.clone()),
+        ]
+    };
+    let base = systems(&scene.controllers);
+    let mut curves: Vec<ControllerCurve> = base
+        .iter()
+        .map(|(system, peaks)| ControllerCurve {
+            owner: "scene".into(),
+            system,
+            peaks: peaks.clone(),
+        })
+        .collect();
+    for swarm in &scene.swarms {
+        for ((system, peaks), (_, scene_peaks)) in
+            systems(&swarm.controllers).into_iter().zip(&base)
+        {
+            if &peaks != scene_peaks {
+                curves.push(ControllerCurve { owner: swarm.name.clone(), system, peaks });
+            }
+        }
+    }
+    curves
+}
+
+/// The inputs a curve is tabulated at: 201 evenly spaced over the domain widened by a
+/// quarter on either side, plus every peak, in increasing order.
+pub fn sample_inputs(peaks: &Peaks) -> Vec<f32> {
+    let (lo, hi) = peaks.domain();
+    let margin = (hi - lo) / 4.0;
+    let (a, b) = (lo - margin, hi + margin);
+    let mut u: Vec<f32> = (0..=200).map(|k| a + (b - a) * k as f32 / 200.0).collect();
+    u.extend_from_slice(peaks.input());
+    u.sort_by(f32::total_cmp);
+    u.dedup();
+    u
+}
+
+/// `controllers.csv`: `swarm,system,u,f`.
+pub fn controllers_csv(curves: &[ControllerCurve]) -> String {
+    let mut out = String::from("swarm,system,u,f\n");
+    for c in curves {
+        for u in sample_inputs(&c.peaks) {
+            out.push_str(&format!("{},{},{u},{}\n", c.owner, c.system, c.peaks.eval(u)));
+        }
+    }
+    out
+}
+
+/// `controllers.png`: for each system, its input sets (as in the paper's Figures 1, 3 and 5)
+/// above its transfer curve `f(u)`.
+pub fn plot_controllers(path: &Path, curves: &[ControllerCurve]) -> PlotResult {
+    register_font();
+    let columns = curves.len().max(1);
+    let root = BitMapBackend::new(path, (380 * columns as u32, 600)).into_drawing_area();
+    root.fill(&WHITE)?;
+    for (area, c) in root.split_evenly((1, columns)).iter().zip(curves) {
+        let (top, bottom) = area.split_vertically(280);
+        let u = sample_inputs(&c.peaks);
+        let (a, b) = (u[0], u[u.len() - 1]);
+        let title = format!("{} · {}", c.owner, c.system);
+        let mut sets = ChartBuilder::on(&top)
+            .caption(format!("{title}: input sets"), (FONT, 15))
+            .margin(8)
+            .x_label_area_size(24)
+            .y_label_area_size(36)
+            .build_cartesian_2d(a..b, 0f32..1.05)?;
+        sets.configure_mesh().label_style((FONT, 11)).y_desc("μ").draw()?;
+        for (k, set) in c.peaks.sets().enumerate() {
+            let colour = Palette99::pick(k).to_rgba();
+            sets.draw_series(LineSeries::new(
+                u.iter().map(|&x| (x, set.degree(x))),
+                colour.stroke_width(2),
+            ))?;
+        }
+        let (lo, hi) = c.peaks.range();
+        let pad = ((hi - lo) * 0.08).max(1e-3);
+        let mut curve = ChartBuilder::on(&bottom)
+            .caption(format!("{title}: f(u)"), (FONT, 15))
+            .margin(8)
+            .x_label_area_size(28)
+            .y_label_area_size(44)
+            .build_cartesian_2d(a..b, (lo - pad)..(hi + pad))?;
+        curve.configure_mesh().label_style((FONT, 11)).x_desc("u").draw()?;
+        curve.draw_series(LineSeries::new(
+            u.iter().map(|&x| (x, c.peaks.eval(x))),
+            BLACK.stroke_width(2),
+        ))?;
+        curve.draw_series(
+            c.peaks
+                .input()
+                .iter()
+                .zip(c.peaks.output())
+                .map(|(&x, &y)| Circle::new((x, y), 3, RED.filled())),
+        )?;
+    }
+    root.present()?;
+    Ok(())
+}
