@@ -3,7 +3,8 @@
 //! The paper gives no numbers. These are in scene units (the paper's 1200 × 1200 field,
 //! robots of radius 6–12) and seconds.
 //!
-//! - Internal: desired distance 40 (five radii of an 8-unit robot), normalised by `N − 1` so
+//! - Internal: desired distance five robot radii (40 for the default robot; a scene that gives
+//!   `desired_distance` fixes it instead), normalised by `N − 1` so
 //!   one curve holds for 5 or 30 robots. Attraction saturates at 10 beyond the desired
 //!   distance, while repulsion grows steeply inside it (−150 at 28, −1200 at 16 between
 //!   centres): one near neighbour outweighs the pull of all the others, which is what keeps
@@ -28,10 +29,21 @@ fn peaks(input: &[f32], output: &[f32]) -> Peaks {
     Peaks::new(input.to_vec(), output.to_vec()).expect("the default partitions are valid")
 }
 
-/// The default internal (formation) controller.
+/// Robot centres sit this many radii apart in a settled formation, unless a scene sets
+/// `desired_distance`.
+pub const DESIRED_DISTANCE_IN_RADII: f32 = 5.0;
+
+/// The default desired distance `σ*` for robots of `radius`: five radii (40 for the default
+/// robot), so the gap kept between neighbours, and the room the repulsion has to act in,
+/// grows with the robots.
+pub fn desired_distance(radius: f32) -> f32 {
+    DESIRED_DISTANCE_IN_RADII * radius
+}
+
+/// The default internal (formation) controller (for the default robot).
 pub fn internal() -> InternalController {
     InternalController {
-        desired_distance: 40.0,
+        desired_distance: desired_distance(Robot::default().radius),
         system: peaks(
             &[-24.0, -18.0, -12.0, -6.0, 0.0, 10.0, 30.0],
             &[-1200.0, -500.0, -150.0, -20.0, 0.0, 6.0, 10.0],

@@ -402,8 +402,14 @@ impl Scene {
                 };
                 ck.positive(if overridden { anchor } else { None }, &path, key, value);
             }
-            let (controllers, arrival_radius) =
+            let (mut controllers, arrival_radius) =
                 merge_controllers(&base, &s.controllers, anchor, &prefix, &mut ck);
+            if f.controllers.internal.desired_distance.is_none()
+                && s.controllers.internal.desired_distance.is_none()
+            {
+                controllers.internal.desired_distance =
+                    crate::defaults::desired_distance(robot.radius);
+            }
             let goal = Vec2::from(s.goal);
             ck.finite(anchor, &format!("{prefix}goal"), "goal", &[goal.x, goal.y]);
             if goal.is_finite() && !(0.0..=w).contains(&goal.x) | !(0.0..=h).contains(&goal.y) {
