@@ -4,10 +4,11 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::OnceLock;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use bevy_fuzzy_swarm::report::{
-    RunOptions, controllers_csv, plot_controllers, run_scene, scene_controllers, write_files,
-    write_outputs,
+    RunOptions, controllers_csv, plot_controllers, remove_partial_output, run_scene,
+    scene_controllers, write_files, write_outputs,
 };
 use bevy_fuzzy_swarm::scene::{DEFAULT_MAX_ROBOTS, Scene};
 use clap::{Parser, Subcommand};
@@ -43,6 +44,15 @@ enum Command {
         /// Print nothing but errors.
         #[arg(long)]
         quiet: bool,
+        /// Overwrite files in the output folder that fuzzy-swarm did not write.
+        #[arg(long)]
+        force: bool,
+        /// Refuse scenes with more robots than this.
+        #[arg(long, default_value_t = DEFAULT_MAX_ROBOTS)]
+        max_robots: usize,
+        /// Refuse runs of more physics steps than this.
+        #[arg(long, default_value_t = DEFAULT_MAX_STEPS)]
+        max_steps: u64,
     },
     /// Plot and tabulate the scene's fuzzy systems (controllers.png, controllers.csv).
     Controllers {
@@ -51,17 +61,29 @@ enum Command {
         /// Output folder; writes DIR/STEM/controllers.png and controllers.csv.
         #[arg(long, default_value = "runs")]
         out: PathBuf,
+        /// Overwrite files in the output folder that fuzzy-swarm did not write.
+        #[arg(long)]
+        force: bool,
     },
     /// Validate scenes only.
     Check {
         /// Scene files (RON).
         #[arg(required = true)]
         scenes: Vec<PathBuf>,
+        /// Refuse scenes with more robots than this.
+        #[arg(long, default_value_t = DEFAULT_MAX_ROBOTS)]
+        max_robots: usize,
     },
 }
 
-fn load(path: &Path, seed: Option<u64>) -> Result<Scene, String> {
-    Scene::load_with(path, DEFAULT_MAX_ROBOTS, seed).map_err(|e| e.to_string())
+/// The most physics steps one run may take unless `--max-steps` allows more.
+const DEFAULT_MAX_STEPS: u64 = 10_000_000;
+
+/// Set by Ctrl-C: the run stops after the current step and writes nothing.
+static STOP: AtomicBool = AtomicBool::new(false);
+
+fn load(path: &Path, seed: Option<u64>, max_robots: usize) -> Result<Scene, String> {
+    Scene::load_with(path, max_robots, seed).map_err(|e| e.to_string())
 }
 
 fn stem_of(path: &Path) -> String {
@@ -81,11 +103,19 @@ fn progress(step: u64, total: u64) {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // Ctrl-C: stop the run; a write in progress is removed so nothing is half-written.
+    let _ = ctrlc::set_handler(|| {
+        if STOP.swap(true, Ordering::SeqCst) {
+            remove_partial_output();
+            std::process::exit(130);
+        }
+        remove_partial_output();
+    });
     match cli.command {
-        Command::Check { scenes } => {
+        Command::Check { scenes, max_robots } => {
             let mut bad = false;
             for path in &scenes {
-                match Scene::load(path) {
+                match Scene::load_with_limit(path, max_robots) {
                     Ok(scene) => println!(
                         "{}: ok ({} swarms, {} robots)",
                         path.display(),
@@ -100,7 +130,7 @@ fn main() -> ExitCode {
             }
             if bad { ExitCode::from(2) } else { ExitCode::SUCCESS }
         }
-        Command::Controllers { scene: path, out } => {
+        Command::Controllers { scene: path, out, force } => {
             let scene = match Scene::load(&path) {
                 Ok(scene) => scene,
                 Err(e) => {
@@ -110,7 +140,7 @@ fn main() -> ExitCode {
             };
             let curves = scene_controllers(&scene);
             let stem = stem_of(&path);
-            let written = write_files(&out, &stem, |dir| {
+            let written = write_files(&out, &stem, force, |dir| {
                 std::fs::write(dir.join("controllers.csv"), controllers_csv(&curves))?;
                 plot_controllers(&dir.join("controllers.png"), &curves)
                     .map_err(|e| std::io::Error::other(e.to_string()))
@@ -135,7 +165,17 @@ fn main() -> ExitCode {
                 }
             }
         }
-        Command::Run { scenes, out, seed, duration, strict, quiet } => {
+        Command::Run {
+            scenes,
+            out,
+            seed,
+            duration,
+            strict,
+            quiet,
+            force,
+            max_robots,
+            max_steps,
+        } => {
             if let Some(d) = duration.filter(|d| !(d.is_finite() && *d > 0.0)) {
                 eprintln!("error: --duration must be a positive number of seconds, got {d}");
                 return ExitCode::from(2);
@@ -144,8 +184,22 @@ fn main() -> ExitCode {
             let mut loaded = Vec::new();
             let mut bad = false;
             for path in &scenes {
-                match load(path, seed) {
-                    Ok(scene) => loaded.push((path, scene)),
+                match load(path, seed, max_robots) {
+                    Ok(scene) => {
+                        let steps = (f64::from(duration.unwrap_or(scene.time.duration))
+                            / f64::from(scene.time.dt))
+                        .round();
+                        if steps > max_steps as f64 {
+                            eprintln!(
+                                "{}: {steps} physics steps (duration / dt) is more than the limit of {max_steps}; \
+                                 shorten `time.duration`, lengthen `time.dt`, or pass --max-steps",
+                                path.display()
+                            );
+                            bad = true;
+                        } else {
+                            loaded.push((path, scene));
+                        }
+                    }
                     Err(e) => {
                         eprintln!("{e}");
                         bad = true;
@@ -169,13 +223,20 @@ fn main() -> ExitCode {
                     );
                     bar.set_message(stem.clone());
                 }
-                let options =
-                    RunOptions { duration, progress: show_bar.then_some(progress as fn(u64, u64)) };
+                let options = RunOptions {
+                    duration,
+                    progress: show_bar.then_some(progress as fn(u64, u64)),
+                    stop: Some(&STOP),
+                };
                 let run = run_scene(&scene, &options);
                 if let Some(bar) = BAR.get() {
                     bar.finish_and_clear();
                 }
-                let dir = match write_outputs(&out, &stem, &scene, &run) {
+                if run.interrupted {
+                    eprintln!("interrupted: {} was not written", out.join(&stem).display());
+                    return ExitCode::from(130);
+                }
+                let dir = match write_outputs(&out, &stem, force, &scene, &run) {
                     Ok(dir) => dir,
                     Err(e) => {
                         eprintln!("error: cannot write the outputs of {}: {e}", path.display());

@@ -46,6 +46,24 @@ pub(crate) struct Scratch {
     avoidance: Vec<Vector2<f32>>,
 }
 
+/// Gives continuous collision detection to robots fast enough to cross half their radius in
+/// one step, so they cannot tunnel through each other or a wall.
+pub(crate) fn enable_ccd_for_fast_robots(
+    mut commands: Commands,
+    robots: Query<(Entity, &Robot), Added<Robot>>,
+    timestep: Res<TimestepMode>,
+) {
+    let dt = match *timestep {
+        TimestepMode::Fixed { dt, .. } | TimestepMode::Interpolated { dt, .. } => dt,
+        TimestepMode::Variable { max_dt, .. } => max_dt,
+    };
+    for (entity, robot) in &robots {
+        if robot.max_speed * dt > 0.5 * robot.radius {
+            commands.entity(entity).insert(Ccd::enabled());
+        }
+    }
+}
+
 /// Swarm geometry (eq. 10–12) and arrival.
 pub(crate) fn update_geometry(
     mut swarms: Query<(Entity, &Swarm, Option<&SwarmMembers>, &mut SwarmState)>,

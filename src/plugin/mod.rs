@@ -98,7 +98,7 @@ impl SwarmClock {
 /// The plugin's system sets, chained in this order in Rapier's schedule.
 #[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum SwarmSystems {
-    /// Swarm centroids and radii (eq. 10–12), arrival.
+    /// Swarm centroids and radii (eq. 10–12), arrival; CCD for robots fast enough to tunnel.
     Geometry,
     /// Internal, goal and avoidance forces, commanded velocity (eq. 3–18).
     Forces,
@@ -189,7 +189,8 @@ impl Plugin for FuzzySwarmPlugin {
             .add_systems(
                 self.schedule,
                 (
-                    forces::update_geometry.in_set(SwarmSystems::Geometry),
+                    (forces::enable_ccd_for_fast_robots, forces::update_geometry)
+                        .in_set(SwarmSystems::Geometry),
                     forces::compute_forces.in_set(SwarmSystems::Forces),
                     forces::actuate.in_set(SwarmSystems::Actuate),
                     (advance_clock, contacts::account_contacts, contacts::measure_clearance)

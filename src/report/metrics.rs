@@ -15,6 +15,9 @@ pub struct RunOptions {
     pub duration: Option<f32>,
     /// Called after every step with (steps done, steps in all).
     pub progress: Option<fn(u64, u64)>,
+    /// When set (by a Ctrl-C handler, say), the run stops after the current step and
+    /// returns with [`RunOutput::interrupted`] set.
+    pub stop: Option<&'static std::sync::atomic::AtomicBool>,
 }
 
 /// The verdict of a run.
@@ -112,6 +115,8 @@ pub struct Report {
     pub min_clearance: Option<ClearanceReport>,
     /// Every contact episode.
     pub contacts: Vec<EpisodeReport>,
+    /// Times a robot's force came out NaN or infinite and was replaced by zero.
+    pub non_finite_forces: u64,
 }
 
 /// Everything a run produced.
@@ -127,6 +132,8 @@ pub struct RunOutput {
     pub series: Vec<(f32, Option<f32>, Vec<f32>)>,
     /// Centroid path per swarm (at recorded steps).
     pub centroid_paths: Vec<Vec<Vec2>>,
+    /// The run was stopped before its end (its outputs should not be written).
+    pub interrupted: bool,
 }
 
 struct SwarmTrack {
@@ -221,11 +228,13 @@ pub fn run_scene(scene: &Scene, options: &RunOptions) -> RunOutput {
             swarms: Vec::new(),
             min_clearance: None,
             contacts: Vec::new(),
+            non_finite_forces: 0,
         },
         trajectories: Vec::new(),
         snapshots: Vec::new(),
         series: Vec::new(),
         centroid_paths: vec![Vec::new(); tracks.len()],
+        interrupted: false,
     };
     let mut positions: Vec<Vec2> = Vec::new();
     for step in 0..=steps {
@@ -233,6 +242,10 @@ pub fn run_scene(scene: &Scene, options: &RunOptions) -> RunOutput {
             app.update();
             if let Some(progress) = options.progress {
                 progress(step, steps);
+            }
+            if options.stop.is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed)) {
+                out.interrupted = true;
+                return out;
             }
         }
         let t = (step as f64 * f64::from(scene.time.dt)) as f32;
@@ -310,6 +323,7 @@ pub fn run_scene(scene: &Scene, options: &RunOptions) -> RunOutput {
         });
     }
     let c = ledger.counts;
+    out.report.non_finite_forces = world.resource::<crate::plugin::NonFiniteForces>().zeroed;
     out.report.simulated_seconds = world.resource::<crate::plugin::SwarmClock>().seconds();
     out.report.verdict = Verdict {
         all_arrived,

@@ -13,4 +13,4 @@ pub use metrics::{
     ClearanceReport, EpisodeReport, Report, RunOptions, RunOutput, SwarmReport, Verdict, run_scene,
 };
 pub use plots::{plot_metrics, plot_snapshots, plot_trajectories};
-pub use write::{write_files, write_outputs};
+pub use write::{MANIFEST, remove_partial_output, write_files, write_outputs};

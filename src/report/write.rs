@@ -1,30 +1,51 @@
 use std::fs;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 use super::plots::PlotResult;
 use super::{RunOutput, plot_metrics, plot_snapshots, plot_trajectories};
 use crate::scene::Scene;
 
+/// The temporary folder being written now, so an interrupt can remove it.
+static PARTIAL: Mutex<Option<PathBuf>> = Mutex::new(None);
+
+/// The file in each output folder that lists the files `fuzzy-swarm` wrote there.
+pub const MANIFEST: &str = ".fuzzy-swarm";
+
+/// Removes the temporary folder of a write in progress, if any (for a Ctrl-C handler).
+pub fn remove_partial_output() {
+    if let Ok(mut partial) = PARTIAL.lock()
+        && let Some(dir) = partial.take()
+    {
+        let _ = fs::remove_dir_all(dir);
+    }
+}
+
 /// Writes `report.json`, `trajectories.csv` and the three plots to `out/<stem>/`.
 ///
-/// See [`write_files`] for how nothing is left half-written.
+/// See [`write_files`] for how nothing is left half-written or overwritten by surprise.
 pub fn write_outputs(
     out: &Path,
     stem: &str,
+    force: bool,
     scene: &Scene,
     run: &RunOutput,
 ) -> std::io::Result<PathBuf> {
-    write_files(out, stem, |dir| write_all(dir, scene, run))
+    write_files(out, stem, force, |dir| write_all(dir, scene, run))
 }
 
 /// Runs `write` on a fresh temporary folder beside `out/<stem>/`, then moves each file it
-/// wrote into `out/<stem>/` (created if needed) and removes the temporary folder. If `write`
-/// fails nothing is moved, so a failed run leaves nothing half-written; files of other names
-/// already in `out/<stem>/` are left alone.
+/// wrote into `out/<stem>/` (created if needed) and removes the temporary folder.
+///
+/// - If `write` fails, nothing is moved: a failed run leaves nothing half-written.
+/// - A file already in `out/<stem>/` is replaced only if an earlier run wrote it (it is
+///   listed in the folder's [`MANIFEST`]) or `force` is set; otherwise nothing is moved and
+///   the error says which file is in the way. Files of other names are left alone.
 pub fn write_files(
     out: &Path,
     stem: &str,
+    force: bool,
     write: impl FnOnce(&Path) -> std::io::Result<()>,
 ) -> std::io::Result<PathBuf> {
     fs::create_dir_all(out)?;
@@ -34,19 +55,52 @@ pub fn write_files(
         fs::remove_dir_all(&temp)?;
     }
     fs::create_dir_all(&temp)?;
-    if let Err(e) = write(&temp) {
-        let _ = fs::remove_dir_all(&temp);
-        return Err(e);
+    if let Ok(mut partial) = PARTIAL.lock() {
+        *partial = Some(temp.clone());
     }
-    fs::create_dir_all(&target)?;
-    let mut names: Vec<_> =
-        fs::read_dir(&temp)?.map(|e| e.map(|e| e.file_name())).collect::<Result<_, _>>()?;
+    let result = write(&temp).and_then(|()| publish(&temp, &target, force));
+    if let Ok(mut partial) = PARTIAL.lock() {
+        *partial = None;
+    }
+    let _ = fs::remove_dir_all(&temp);
+    result.map(|()| target)
+}
+
+fn publish(temp: &Path, target: &Path, force: bool) -> std::io::Result<()> {
+    if target.exists() && !target.is_dir() {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::AlreadyExists,
+            format!("{} exists and is not a folder", target.display()),
+        ));
+    }
+    let manifest = target.join(MANIFEST);
+    let mut ours: Vec<String> = fs::read_to_string(&manifest)
+        .map(|t| t.lines().map(str::to_owned).collect())
+        .unwrap_or_default();
+    let mut names: Vec<String> = fs::read_dir(temp)?
+        .map(|e| e.map(|e| e.file_name().to_string_lossy().into_owned()))
+        .collect::<Result<_, _>>()?;
     names.sort();
-    for name in names {
-        fs::rename(temp.join(&name), target.join(&name))?;
+    if !force
+        && let Some(name) = names.iter().find(|n| target.join(n).exists() && !ours.contains(n))
+    {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::AlreadyExists,
+            format!(
+                "{} exists and was not written by fuzzy-swarm; pass --force to overwrite it",
+                target.join(name).display()
+            ),
+        ));
     }
-    fs::remove_dir(&temp)?;
-    Ok(target)
+    fs::create_dir_all(target)?;
+    for name in &names {
+        fs::rename(temp.join(name), target.join(name))?;
+        if !ours.contains(name) {
+            ours.push(name.clone());
+        }
+    }
+    ours.sort();
+    fs::write(manifest, ours.join("\n") + "\n")
 }
 
 fn write_all(dir: &Path, scene: &Scene, run: &RunOutput) -> std::io::Result<()> {

@@ -14,6 +14,10 @@ use crate::fuzzy::FuzzySpec;
 use crate::model::SwarmControllers;
 use crate::plugin::Robot;
 
+/// The largest scene file read (a scene that size would already be far beyond the robot
+/// limit).
+pub const MAX_FILE_BYTES: u64 = 16 * 1024 * 1024;
+
 /// The most robots a scene may have unless the caller allows more.
 pub const DEFAULT_MAX_ROBOTS: usize = 20_000;
 
@@ -233,6 +237,22 @@ impl Scene {
         seed: Option<u64>,
     ) -> Result<Scene, SceneError> {
         let path = path.as_ref();
+        if let Ok(meta) = std::fs::metadata(path)
+            && meta.len() > MAX_FILE_BYTES
+        {
+            return Err(SceneError::single(
+                path,
+                Problem {
+                    line: None,
+                    column: None,
+                    field: String::new(),
+                    message: format!(
+                        "is {} bytes, more than the {MAX_FILE_BYTES} bytes (16 MiB) a scene file may have",
+                        meta.len()
+                    ),
+                },
+            ));
+        }
         let bytes = std::fs::read(path).map_err(|e| {
             SceneError::single(
                 path,
@@ -505,6 +525,16 @@ impl Scene {
                         );
                     }
                 }
+            }
+        }
+        for (i, swarm) in swarms.iter().enumerate() {
+            if f.obstacles.iter().any(|o| obstacle_gap(o, swarm.goal) < 0.0) {
+                ck.problem(
+                    Some(&swarm.name),
+                    "goal",
+                    format!("swarms[{i}].goal"),
+                    format!("({}, {}) is inside an obstacle", swarm.goal.x, swarm.goal.y),
+                );
             }
         }
         check_spawn_overlaps(&swarms, &f.world, &f.obstacles, &mut ck);
