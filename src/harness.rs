@@ -19,6 +19,7 @@
 
 use std::time::Duration;
 
+use bevy::ecs::schedule::SingleThreadedExecutor;
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
 use bevy_rapier2d::prelude::*;
@@ -41,9 +42,27 @@ pub struct SwarmTestApp {
 /// (`400 × 10` units/s).
 pub const LENGTH_UNIT: f32 = 10.0;
 
+/// Applies `edit` to every schedule a frame of `MinimalPlugins` runs.
+fn for_each_frame_schedule(app: &mut App, mut edit: impl FnMut(&mut Schedule)) {
+    app.edit_schedule(First, &mut edit)
+        .edit_schedule(PreUpdate, &mut edit)
+        .edit_schedule(RunFixedMainLoop, &mut edit)
+        .edit_schedule(FixedUpdate, &mut edit)
+        .edit_schedule(Update, &mut edit)
+        .edit_schedule(PostUpdate, &mut edit)
+        .edit_schedule(Last, &mut edit);
+}
+
 /// Builds the headless app the harness and the runner use: zero gravity,
 /// [`LENGTH_UNIT`], one fixed physics step of `dt` (in `substeps`) per update.
 pub fn headless_app(dt: f32, substeps: usize, plugin: FuzzySwarmPlugin) -> App {
+    let mut app = headless_physics_app(dt, substeps);
+    app.add_plugins(plugin);
+    app
+}
+
+/// [`headless_app`] without the swarm plugin: bare Rapier, for comparisons.
+pub fn headless_physics_app(dt: f32, substeps: usize) -> App {
     let mut app = App::new();
     app.add_plugins((MinimalPlugins, TransformPlugin))
         .add_plugins(RapierPhysicsPlugin::<NoUserData>::default().with_custom_initialization(
@@ -58,12 +77,18 @@ pub fn headless_app(dt: f32, substeps: usize, plugin: FuzzySwarmPlugin) -> App {
                 },
             },
         ))
-        .add_plugins(plugin)
         .insert_resource(TimestepMode::Fixed { dt, substeps })
         // One update is `dt` of virtual time and exactly one fixed pass, so Bevy clears
         // messages every update (it waits for a fixed pass before clearing them).
         .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f32(dt)))
         .insert_resource(Time::<Fixed>::from_seconds(f64::from(dt)));
+    // A step of a few hundred robots is far shorter than the multi-threaded executor's
+    // hand-offs between threads (measured: 1.1 ms a step for the 33-robot paper scene, 0.12 ms
+    // single-threaded), so every schedule of the frame runs on the calling thread. The task
+    // pools keep their threads for the systems' own parallel loops.
+    for_each_frame_schedule(&mut app, |s| {
+        s.set_executor(SingleThreadedExecutor::new());
+    });
     app
 }
 

@@ -47,6 +47,9 @@ enum Command {
         /// Overwrite files in the output folder that fuzzy-swarm did not write.
         #[arg(long)]
         force: bool,
+        /// Write timings.json (wall time per phase) beside the report and print the shares.
+        #[arg(long)]
+        timings: bool,
         /// Refuse scenes with more robots than this.
         #[arg(long, default_value_t = DEFAULT_MAX_ROBOTS)]
         max_robots: usize,
@@ -173,6 +176,7 @@ fn main() -> ExitCode {
             strict,
             quiet,
             force,
+            timings,
             max_robots,
             max_steps,
         } => {
@@ -227,6 +231,7 @@ fn main() -> ExitCode {
                     duration,
                     progress: show_bar.then_some(progress as fn(u64, u64)),
                     stop: Some(&STOP),
+                    timings,
                 };
                 let run = run_scene(&scene, &options);
                 if let Some(bar) = BAR.get() {
@@ -243,6 +248,23 @@ fn main() -> ExitCode {
                         return ExitCode::from(2);
                     }
                 };
+                if let Some(t) = &run.timings
+                    && !quiet
+                {
+                    let share = |x: f64| 100.0 * x / t.wall_seconds.max(1e-9);
+                    println!(
+                        "{}: {} steps in {:.2} s ({:.0} steps/s, {:.1}x real time): swarm forces {:.1} %, physics {:.1} %, contacts {:.1} %, other {:.1} %",
+                        scene.name,
+                        t.steps,
+                        t.wall_seconds,
+                        t.steps as f64 / t.wall_seconds.max(1e-9),
+                        run.report.simulated_seconds as f64 / t.wall_seconds.max(1e-9),
+                        share(t.sets.swarm_forces),
+                        share(t.sets.physics),
+                        share(t.sets.contacts),
+                        share(t.sets.other),
+                    );
+                }
                 let v = &run.report.verdict;
                 failed |= !v.passed;
                 if !quiet {

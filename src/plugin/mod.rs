@@ -44,6 +44,7 @@ mod components;
 mod contacts;
 mod forces;
 mod spawn;
+mod timings;
 
 use bevy::ecs::intern::Interned;
 use bevy::ecs::message::MessageRegistry;
@@ -61,6 +62,7 @@ pub use contacts::{
 };
 pub use forces::{NonFiniteForces, SwarmArrived};
 pub use spawn::{SpawnSwarm, SwarmSpec};
+pub use timings::{StepTimings, StepTimingsPlugin};
 
 /// How the commanded velocity becomes a force on the rigid body (DESIGN §3).
 #[derive(Resource, Reflect, Debug, Clone, Copy, Default, PartialEq)]

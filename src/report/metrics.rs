@@ -18,6 +18,32 @@ pub struct RunOptions {
     /// When set (by a Ctrl-C handler, say), the run stops after the current step and
     /// returns with [`RunOutput::interrupted`] set.
     pub stop: Option<&'static std::sync::atomic::AtomicBool>,
+    /// Measure where the time goes ([`RunOutput::timings`]).
+    pub timings: bool,
+}
+
+/// `timings.json`: wall seconds per phase (never part of the deterministic report).
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Timings {
+    /// Steps run.
+    pub steps: u64,
+    /// Wall seconds of the whole run loop.
+    pub wall_seconds: f64,
+    /// Wall seconds per phase.
+    pub sets: TimingSets,
+}
+
+/// Wall seconds spent in each phase.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct TimingSets {
+    /// The swarm systems before the step (geometry, forces, actuation).
+    pub swarm_forces: f64,
+    /// Contact accounting and clearance.
+    pub contacts: f64,
+    /// Rapier's sets.
+    pub physics: f64,
+    /// Everything else: Bevy's frame, the runner's recording.
+    pub other: f64,
 }
 
 /// The verdict of a run.
@@ -134,6 +160,8 @@ pub struct RunOutput {
     pub centroid_paths: Vec<Vec<Vec2>>,
     /// The run was stopped before its end (its outputs should not be written).
     pub interrupted: bool,
+    /// Where the time went, when asked for.
+    pub timings: Option<Timings>,
 }
 
 struct SwarmTrack {
@@ -175,6 +203,9 @@ pub fn run_scene(scene: &Scene, options: &RunOptions) -> RunOutput {
     let duration = options.duration.unwrap_or(scene.time.duration);
     let steps = (f64::from(duration) / f64::from(scene.time.dt)).round() as u64;
     let mut app = headless_app(scene.time.dt, scene.time.substeps, FuzzySwarmPlugin::default());
+    if options.timings {
+        app.add_plugins(crate::plugin::StepTimingsPlugin::default());
+    }
     let swarm_entities = spawn_scene(app.world_mut(), scene);
     app.finish();
     app.cleanup();
@@ -235,8 +266,10 @@ pub fn run_scene(scene: &Scene, options: &RunOptions) -> RunOutput {
         series: Vec::new(),
         centroid_paths: vec![Vec::new(); tracks.len()],
         interrupted: false,
+        timings: None,
     };
     let mut positions: Vec<Vec2> = Vec::new();
+    let started = std::time::Instant::now();
     for step in 0..=steps {
         if step > 0 {
             app.update();
@@ -303,7 +336,22 @@ pub fn run_scene(scene: &Scene, options: &RunOptions) -> RunOutput {
         }
     }
 
+    let wall = started.elapsed().as_secs_f64();
     let world = app.world();
+    if let Some(t) = world.get_resource::<crate::plugin::StepTimings>() {
+        let (s, c, p) =
+            (t.swarm_forces.as_secs_f64(), t.contacts.as_secs_f64(), t.physics.as_secs_f64());
+        out.timings = Some(Timings {
+            steps,
+            wall_seconds: wall,
+            sets: TimingSets {
+                swarm_forces: s,
+                contacts: c,
+                physics: p,
+                other: (wall - s - c - p).max(0.0),
+            },
+        });
+    }
     let ledger = world.resource::<ContactLedger>();
     let mut all_arrived = true;
     for (s, track) in tracks.iter().enumerate() {

@@ -10,7 +10,8 @@ pub use controllers::{
     ControllerCurve, controllers_csv, plot_controllers, sample_inputs, scene_controllers,
 };
 pub use metrics::{
-    ClearanceReport, EpisodeReport, Report, RunOptions, RunOutput, SwarmReport, Verdict, run_scene,
+    ClearanceReport, EpisodeReport, Report, RunOptions, RunOutput, SwarmReport, TimingSets,
+    Timings, Verdict, run_scene,
 };
 pub use plots::{plot_metrics, plot_snapshots, plot_trajectories};
 pub use write::{MANIFEST, remove_partial_output, write_files, write_outputs};

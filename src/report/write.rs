@@ -118,5 +118,9 @@ fn write_all(dir: &Path, scene: &Scene, run: &RunOutput) -> std::io::Result<()> 
     plot("trajectories.png", plot_trajectories)?;
     plot("snapshots.png", plot_snapshots)?;
     plot("metrics.png", plot_metrics)?;
+    if let Some(timings) = &run.timings {
+        let json = serde_json::to_string_pretty(timings).map_err(std::io::Error::other)?;
+        fs::write(dir.join("timings.json"), json + "\n")?;
+    }
     Ok(())
 }

@@ -1,0 +1,216 @@
+//! Throughput of every hot path (DESIGN §9): `cargo bench --bench swarm`.
+//!
+//! Besides criterion's timings, the step benchmarks print the swarm systems' share of the
+//! step and the ratio to a bare Rapier step with the same bodies, measured in the same run;
+//! `scaling` prints step time against robot and swarm counts.
+
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+use bevy::prelude::*;
+use bevy_fuzzy_swarm::fuzzy::Peaks;
+use bevy_fuzzy_swarm::harness::{headless_app, headless_physics_app};
+use bevy_fuzzy_swarm::model::internal_forces;
+use bevy_fuzzy_swarm::plugin::{FuzzySwarmPlugin, StepTimings, StepTimingsPlugin};
+use bevy_fuzzy_swarm::report::{RunOptions, run_scene};
+use bevy_fuzzy_swarm::scene::{Scene, spawn_scene};
+use bevy_rapier2d::prelude::*;
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use nalgebra::Vector2;
+
+fn seven_sets() -> Peaks {
+    Peaks::new(
+        vec![-32.0, -16.0, -6.0, 0.0, 6.0, 16.0, 32.0],
+        vec![-60.0, -30.0, -10.0, 0.0, 4.0, 8.0, 12.0],
+    )
+    .unwrap()
+}
+
+fn fuzzy(c: &mut Criterion) {
+    let f = seven_sets();
+    let general = f.to_system();
+    let inputs: Vec<f32> = (0..1024).map(|k| -40.0 + 80.0 * k as f32 / 1024.0).collect();
+    let mut g = c.benchmark_group("fuzzy_eval_7_sets");
+    g.throughput(Throughput::Elements(inputs.len() as u64));
+    g.bench_function("peaks_fast_path", |b| {
+        b.iter(|| inputs.iter().map(|&u| f.eval(black_box(u))).sum::<f32>())
+    });
+    g.bench_function("general_evaluator", |b| {
+        b.iter(|| inputs.iter().map(|&u| general.eval(black_box(u))).sum::<f32>())
+    });
+    g.finish();
+}
+
+fn internal(c: &mut Criterion) {
+    let n = 1000;
+    let side = 32;
+    let positions: Vec<Vector2<f32>> =
+        (0..n).map(|k| Vector2::new((k % side) as f32 * 38.0, (k / side) as f32 * 41.0)).collect();
+    let controller = bevy_fuzzy_swarm::defaults::internal();
+    let mut out = vec![Vector2::zeros(); n];
+    let mut g = c.benchmark_group("internal_force");
+    g.throughput(Throughput::Elements((n * (n - 1) / 2) as u64));
+    g.bench_function("one_swarm_of_1000_pairs", |b| {
+        b.iter(|| internal_forces(black_box(&positions), &controller, &mut out))
+    });
+    g.finish();
+}
+
+/// `swarms` swarms of `per` robots (radius 5, 30 apart) in a ring, each heading across.
+fn ring_scene(swarms: usize, per: usize) -> Scene {
+    let side = (per as f32).sqrt().ceil();
+    let ring = (swarms as f32 * side * 30.0 * 1.6 / std::f32::consts::TAU).max(side * 30.0) + 100.0;
+    let size = 2.0 * ring + side * 30.0 + 200.0;
+    let mut text = format!(
+        "(name: \"ring\", world: (size: ({size}, {size})), robot: (radius: 5.0), \
+         controllers: (internal: (desired_distance: 30.0)), swarms: ["
+    );
+    for i in 0..swarms {
+        let a = Vec2::from_angle(i as f32 * std::f32::consts::TAU / swarms as f32);
+        let (c, g) = (Vec2::splat(size / 2.0) + a * ring, Vec2::splat(size / 2.0) - a * ring);
+        text += &format!(
+            "(name: \"s{i}\", robots: {per}, spawn: Grid(center: ({}, {}), spacing: 30.0), goal: ({}, {})),",
+            c.x, c.y, g.x, g.y
+        );
+    }
+    Scene::parse_with_limit(&(text + "])"), "ring.ron", 100_000).unwrap()
+}
+
+fn swarm_app(scene: &Scene) -> App {
+    let mut app = headless_app(scene.time.dt, 1, FuzzySwarmPlugin::default());
+    app.add_plugins(StepTimingsPlugin::default());
+    spawn_scene(app.world_mut(), scene);
+    app.finish();
+    app.cleanup();
+    app
+}
+
+/// The same bodies as `scene`'s robots, with a constant force and no swarm systems.
+fn bare_app(scene: &Scene) -> App {
+    let mut app = headless_physics_app(scene.time.dt, 1);
+    for swarm in &scene.swarms {
+        for p in &swarm.positions {
+            app.world_mut().spawn((
+                RigidBody::Dynamic,
+                Collider::ball(swarm.robot.radius),
+                ColliderMassProperties::Mass(swarm.robot.mass),
+                LockedAxes::ROTATION_LOCKED,
+                GravityScale(0.0),
+                ActiveEvents::COLLISION_EVENTS,
+                Sleeping::disabled(),
+                Velocity::default(),
+                ExternalForce { force: Vec2::new(10.0, 0.0), torque: 0.0 },
+                Transform::from_xyz(p.x, p.y, 0.0),
+            ));
+        }
+    }
+    app.finish();
+    app.cleanup();
+    app
+}
+
+fn time_steps(app: &mut App, steps: usize) -> Duration {
+    let start = Instant::now();
+    for _ in 0..steps {
+        app.update();
+    }
+    start.elapsed()
+}
+
+fn report_shares(label: &str, scene: &Scene) {
+    let mut app = swarm_app(scene);
+    let mut bare = bare_app(scene);
+    time_steps(&mut app, 20);
+    time_steps(&mut bare, 20);
+    app.world_mut().insert_resource(StepTimings::default());
+    let steps = 100;
+    let full = time_steps(&mut app, steps);
+    let t = *app.world().resource::<StepTimings>();
+    let bare_time = time_steps(&mut bare, steps);
+    let per = |d: Duration| d.as_secs_f64() * 1e3 / steps as f64;
+    let swarm = t.swarm_forces + t.contacts;
+    println!(
+        "{label}: whole step {:.3} ms ({:.0} steps/s), swarm systems {:.3} ms = {:.1} % (forces {:.3}, contacts {:.3}), \
+         physics {:.3} ms; bare Rapier step {:.3} ms; ratio {:.2}",
+        per(full),
+        steps as f64 / full.as_secs_f64(),
+        per(swarm),
+        100.0 * swarm.as_secs_f64() / full.as_secs_f64(),
+        per(t.swarm_forces),
+        per(t.contacts),
+        per(t.physics),
+        per(bare_time),
+        full.as_secs_f64() / bare_time.as_secs_f64(),
+    );
+}
+
+fn full_step(c: &mut Criterion) {
+    let mut g = c.benchmark_group("full_step");
+    g.sample_size(10).measurement_time(Duration::from_secs(4));
+    for (swarms, per) in [(10, 100), (10, 400), (10, 1000), (100, 100), (3, 12)] {
+        let scene = ring_scene(swarms, per);
+        let label = format!("{swarms}x{per}");
+        report_shares(&label, &scene);
+        let mut app = swarm_app(&scene);
+        g.bench_with_input(BenchmarkId::new("swarm", &label), &(), |b, ()| b.iter(|| app.update()));
+        let mut bare = bare_app(&scene);
+        g.bench_with_input(BenchmarkId::new("bare_rapier", &label), &(), |b, ()| {
+            b.iter(|| bare.update())
+        });
+    }
+    g.finish();
+}
+
+fn runner(c: &mut Criterion) {
+    let mut scene = Scene::load("scenes/three_swarms.ron").unwrap();
+    scene.time.duration = 20.0;
+    let mut g = c.benchmark_group("runner");
+    g.sample_size(10);
+    // Elements are simulated seconds: criterion's "elem/s" is simulated seconds per second.
+    g.throughput(Throughput::Elements(20));
+    g.bench_function("three_swarms_simulated_seconds", |b| {
+        b.iter(|| run_scene(&scene, &RunOptions::default()))
+    });
+    g.finish();
+}
+
+/// Step time against robot count (10 swarms) and against swarm count (4,000 robots).
+fn scaling(_: &mut Criterion) {
+    println!("\nscaling: robots in 10 swarms -> ms per step (swarm forces, contacts, physics)");
+    for robots in [1_000, 2_000, 4_000, 10_000] {
+        let mut app = swarm_app(&ring_scene(10, robots / 10));
+        time_steps(&mut app, 10);
+        app.world_mut().insert_resource(StepTimings::default());
+        let full = time_steps(&mut app, 50);
+        let t = *app.world().resource::<StepTimings>();
+        let ms = |d: Duration| d.as_secs_f64() * 1e3 / 50.0;
+        println!(
+            "| {robots:>6} | {:>7.3} | {:>7.3} | {:>7.3} | {:>7.3} |",
+            ms(full),
+            ms(t.swarm_forces),
+            ms(t.contacts),
+            ms(t.physics)
+        );
+    }
+    println!(
+        "\nscaling: swarms of 4,000 robots in all -> ms per step (swarm forces, contacts, physics)"
+    );
+    for swarms in [4, 10, 40, 100] {
+        let mut app = swarm_app(&ring_scene(swarms, 4_000 / swarms));
+        time_steps(&mut app, 10);
+        app.world_mut().insert_resource(StepTimings::default());
+        let full = time_steps(&mut app, 50);
+        let t = *app.world().resource::<StepTimings>();
+        let ms = |d: Duration| d.as_secs_f64() * 1e3 / 50.0;
+        println!(
+            "| {swarms:>6} | {:>7.3} | {:>7.3} | {:>7.3} | {:>7.3} |",
+            ms(full),
+            ms(t.swarm_forces),
+            ms(t.contacts),
+            ms(t.physics)
+        );
+    }
+}
+
+criterion_group!(benches, fuzzy, internal, full_step, runner, scaling);
+criterion_main!(benches);

@@ -1,0 +1,86 @@
+//! Where a step's time goes: the swarm systems, Rapier, the contact accounting.
+
+use std::time::{Duration, Instant};
+
+use bevy::ecs::intern::Interned;
+use bevy::ecs::schedule::ScheduleLabel;
+use bevy::prelude::*;
+use bevy_rapier2d::prelude::PhysicsSet;
+
+use super::SwarmSystems;
+
+/// Wall time spent per phase of the physics step, accumulated over the run. Insert
+/// [`StepTimingsPlugin`] to fill it.
+#[derive(Resource, Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepTimings {
+    /// Steps measured.
+    pub steps: u64,
+    /// Geometry, forces and actuation (`SwarmSystems::Geometry..=Actuate`).
+    pub swarm_forces: Duration,
+    /// Rapier's sets (`PhysicsSet::SyncBackend..=Writeback`).
+    pub physics: Duration,
+    /// Contact accounting and clearance (`SwarmSystems::Contacts`).
+    pub contacts: Duration,
+    mark: Option<Instant>,
+}
+
+/// Measures [`StepTimings`] with marker systems between the sets (the sets are chained, so
+/// the markers bracket them exactly). Add it after `FuzzySwarmPlugin`, in the same schedule.
+#[derive(Debug, Clone)]
+pub struct StepTimingsPlugin {
+    schedule: Interned<dyn ScheduleLabel>,
+}
+
+impl Default for StepTimingsPlugin {
+    fn default() -> Self {
+        Self { schedule: PostUpdate.intern() }
+    }
+}
+
+impl StepTimingsPlugin {
+    /// Measures in `schedule` (the one the physics runs in).
+    pub fn in_schedule(schedule: impl ScheduleLabel) -> Self {
+        Self { schedule: schedule.intern() }
+    }
+}
+
+fn lap(timings: &mut StepTimings) -> Duration {
+    let now = Instant::now();
+    let elapsed = timings.mark.map_or(Duration::ZERO, |m| now - m);
+    timings.mark = Some(now);
+    elapsed
+}
+
+fn start_swarm(mut t: ResMut<StepTimings>) {
+    lap(&mut t);
+}
+
+fn end_swarm(mut t: ResMut<StepTimings>) {
+    let elapsed = lap(&mut t);
+    t.swarm_forces += elapsed;
+}
+
+fn end_physics(mut t: ResMut<StepTimings>) {
+    let elapsed = lap(&mut t);
+    t.physics += elapsed;
+}
+
+fn end_contacts(mut t: ResMut<StepTimings>) {
+    let elapsed = lap(&mut t);
+    t.contacts += elapsed;
+    t.steps += 1;
+}
+
+impl Plugin for StepTimingsPlugin {
+    fn build(&self, app: &mut App) {
+        app.init_resource::<StepTimings>().add_systems(
+            self.schedule,
+            (
+                start_swarm.before(SwarmSystems::Geometry),
+                end_swarm.after(SwarmSystems::Actuate).before(PhysicsSet::SyncBackend),
+                end_physics.after(PhysicsSet::Writeback).before(SwarmSystems::Contacts),
+                end_contacts.after(SwarmSystems::Contacts),
+            ),
+        );
+    }
+}
