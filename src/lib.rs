@@ -19,7 +19,8 @@ pub mod prelude {
     pub use crate::plugin::{
         Actuation, Clearance, ContactCandidates, ContactCounts, ContactEnded, ContactEpisode,
         ContactKind, ContactLedger, ContactSettings, ContactStarted, FuzzySwarmPlugin, MemberOf,
-        NonFiniteForces, Obstacle, Robot, RobotForces, SpawnSwarm, StepTimings, StepTimingsPlugin,
-        Swarm, SwarmArrived, SwarmClock, SwarmMembers, SwarmSpec, SwarmState, SwarmSystems, Wall,
+        NonFiniteForces, Obstacle, OrcaSettings, Robot, RobotForces, SpawnSwarm, StepTimings,
+        StepTimingsPlugin, Swarm, SwarmArrived, SwarmClock, SwarmController, SwarmMembers,
+        SwarmSpec, SwarmState, SwarmSystems, Wall,
     };
 }

@@ -7,8 +7,8 @@ use std::sync::OnceLock;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use bevy_fuzzy_swarm::report::{
-    RunOptions, controllers_csv, plot_controllers, remove_partial_output, run_scene,
-    scene_controllers, write_files, write_outputs,
+    RunOptions, compare_markdown, compare_row, controllers_csv, parse_controller, plot_controllers,
+    remove_partial_output, run_scene, scene_controllers, write_files, write_outputs,
 };
 use bevy_fuzzy_swarm::scene::{DEFAULT_MAX_ROBOTS, Scene};
 use clap::{Parser, Subcommand};
@@ -50,6 +50,9 @@ enum Command {
         /// Write timings.json (wall time per phase) beside the report and print the shares.
         #[arg(long)]
         timings: bool,
+        /// Replace the scene's controller: fuzzy, orca, or none (goal force only).
+        #[arg(long, value_parser = ["fuzzy", "orca", "none"])]
+        controller: Option<String>,
         /// Refuse scenes with more robots than this.
         #[arg(long, default_value_t = DEFAULT_MAX_ROBOTS)]
         max_robots: usize,
@@ -62,6 +65,21 @@ enum Command {
         /// Scene file (RON).
         scene: PathBuf,
         /// Output folder; writes DIR/STEM/controllers.png and controllers.csv.
+        #[arg(long, default_value = "runs")]
+        out: PathBuf,
+        /// Overwrite files in the output folder that fuzzy-swarm did not write.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Run every controller on every scene; write compare.md and compare.json.
+    Compare {
+        /// Scene files (RON).
+        #[arg(required = true)]
+        scenes: Vec<PathBuf>,
+        /// Controllers to compare, comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "fuzzy,orca,none", value_parser = ["fuzzy", "orca", "none"])]
+        controllers: Vec<String>,
+        /// Output folder for compare.md and compare.json.
         #[arg(long, default_value = "runs")]
         out: PathBuf,
         /// Overwrite files in the output folder that fuzzy-swarm did not write.
@@ -115,6 +133,59 @@ fn main() -> ExitCode {
         remove_partial_output();
     });
     match cli.command {
+        Command::Compare { scenes, controllers, out, force } => {
+            let mut loaded = Vec::new();
+            for path in &scenes {
+                match Scene::load(path) {
+                    Ok(scene) => loaded.push((stem_of(path), scene)),
+                    Err(e) => {
+                        eprintln!("{e}");
+                        return ExitCode::from(2);
+                    }
+                }
+            }
+            let mut rows = Vec::new();
+            for (stem, scene) in &loaded {
+                for name in &controllers {
+                    let Some(controller) = parse_controller(name) else { continue };
+                    let row = compare_row(stem, scene, controller);
+                    println!(
+                        "{stem} / {name}: {} (inter {}, intra {}, obstacle {}, wall {})",
+                        if row.passed { "passed" } else { "not passed" },
+                        row.inter,
+                        row.intra,
+                        row.obstacle,
+                        row.wall
+                    );
+                    rows.push(row);
+                }
+            }
+            let json = match serde_json::to_string_pretty(&rows) {
+                Ok(json) => json,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(2);
+                }
+            };
+            // compare.md and compare.json go straight into DIR.
+            let parent =
+                out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+            let name = out.file_name().map_or("runs".into(), |n| n.to_string_lossy().into_owned());
+            let written = write_files(parent, &name, force, |dir| {
+                std::fs::write(dir.join("compare.md"), compare_markdown(&rows))?;
+                std::fs::write(dir.join("compare.json"), json + "\n")
+            });
+            match written {
+                Ok(dir) => {
+                    println!("-> {}", dir.display());
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: cannot write the comparison: {e}");
+                    ExitCode::from(2)
+                }
+            }
+        }
         Command::Check { scenes, max_robots } => {
             let mut bad = false;
             for path in &scenes {
@@ -177,9 +248,11 @@ fn main() -> ExitCode {
             quiet,
             force,
             timings,
+            controller,
             max_robots,
             max_steps,
         } => {
+            let controller = controller.as_deref().and_then(parse_controller);
             if let Some(d) = duration.filter(|d| !(d.is_finite() && *d > 0.0)) {
                 eprintln!("error: --duration must be a positive number of seconds, got {d}");
                 return ExitCode::from(2);
@@ -232,6 +305,7 @@ fn main() -> ExitCode {
                     progress: show_bar.then_some(progress as fn(u64, u64)),
                     stop: Some(&STOP),
                     timings,
+                    controller,
                 };
                 let run = run_scene(&scene, &options);
                 if let Some(bar) = BAR.get() {

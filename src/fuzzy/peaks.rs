@@ -66,6 +66,33 @@ impl FuzzySpec {
     }
 }
 
+/// The most segments a [`Ramps`] holds (partitions of up to nine peaks).
+pub const RAMPS: usize = 8;
+
+/// A [`Peaks`] curve written as a sum of ramps,
+/// `f(u) = a^1 + Σ_k s_k · min(max(u − u^k, 0), u^{k+1} − u^k)` with `s_k` the slope of
+/// segment `k`: the same piecewise-linear function (up to rounding) with no segment lookup
+/// and no branch, so a loop over many inputs vectorises. Unused segments have zero width.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ramps {
+    base: f32,
+    start: [f32; RAMPS],
+    width: [f32; RAMPS],
+    slope: [f32; RAMPS],
+}
+
+impl Ramps {
+    /// `f(u)`; a NaN input gives `f(u^1)`.
+    #[inline(always)]
+    pub fn eval(&self, u: f32) -> f32 {
+        let mut f = self.base;
+        for k in 0..RAMPS {
+            f += self.slope[k] * (u - self.start[k]).max(0.0).min(self.width[k]);
+        }
+        f
+    }
+}
+
 /// The fast path: a partition of triangles peaking at `u^1 < … < u^m` (DESIGN §2 `Peaks`).
 ///
 /// With weighted-average defuzzification (eq. 6) at most two neighbouring sets fire, their
@@ -139,6 +166,28 @@ impl Peaks {
         let (u0, u1) = (self.input[k], self.input[k + 1]);
         let t = (u - u0) / (u1 - u0);
         self.output[k] * (1.0 - t) + self.output[k + 1] * t
+    }
+
+    /// The same curve as a sum of ramps ([`Ramps`]), for loops that evaluate it many times;
+    /// `None` beyond [`RAMPS`]` + 1` peaks.
+    pub fn ramps(&self) -> Option<Ramps> {
+        let m = self.input.len();
+        if m > RAMPS + 1 {
+            return None;
+        }
+        let mut r = Ramps {
+            base: self.output[0],
+            start: [0.0; RAMPS],
+            width: [0.0; RAMPS],
+            slope: [0.0; RAMPS],
+        };
+        for k in 0..m - 1 {
+            let width = self.input[k + 1] - self.input[k];
+            r.start[k] = self.input[k];
+            r.width[k] = width;
+            r.slope[k] = (self.output[k + 1] - self.output[k]) / width;
+        }
+        Some(r)
     }
 
     /// The input sets: a left shoulder, triangles, a right shoulder.

@@ -1,6 +1,7 @@
 use nalgebra::SVector;
 
 use super::{InternalController, axis, direction};
+use crate::fuzzy::Ramps;
 
 /// The internal force on every robot of one swarm (eq. 4–7), written into `out` (which must
 /// be as long as `positions`; any extra entries are left untouched).
@@ -18,18 +19,60 @@ pub fn internal_forces<const D: usize>(
     out: &mut [SVector<f32, D>],
 ) {
     let n = positions.len().min(out.len());
-    out[..n].fill(SVector::zeros());
-    for i in 0..n {
+    let (positions, out) = (&positions[..n], &mut out[..n]);
+    out.fill(SVector::zeros());
+    // Coordinates this small cannot overflow `f32` in a squared distance.
+    let sane = positions.iter().all(|p| p.iter().all(|c| c.abs() < 1e15));
+    match controller.system.ramps() {
+        Some(ramps) if sane => pairs_fast(positions, &ramps, controller.desired_distance, out),
+        _ => pairs_robust(positions, controller, out),
+    }
+    if controller.normalize && n > 1 {
+        let scale = 1.0 / (n - 1) as f32;
+        out.iter_mut().for_each(|f| *f *= scale);
+    }
+}
+
+/// The pair loop for ordinary coordinates: branch-free (the curve as a sum of ramps, the
+/// coincident case as a select), so the inner loop vectorises.
+fn pairs_fast<const D: usize>(
+    positions: &[SVector<f32, D>],
+    ramps: &Ramps,
+    desired: f32,
+    out: &mut [SVector<f32, D>],
+) {
+    for i in 0..positions.len() {
         let pi = positions[i];
-        for j in i + 1..n {
+        let (head, tail) = out.split_at_mut(i + 1);
+        let mut sum = SVector::<f32, D>::zeros();
+        for (pj, fj) in positions[i + 1..].iter().zip(tail.iter_mut()) {
+            let offset = pj - pi;
+            let d2 = offset.norm_squared();
+            let d = d2.sqrt();
+            let f = ramps.eval(d - desired);
+            let coincident = d2 == 0.0;
+            let mut force = offset * if coincident { 0.0 } else { f / d };
+            force[0] += if coincident { f } else { 0.0 };
+            sum += force;
+            *fj -= force;
+        }
+        head[i] += sum;
+    }
+}
+
+/// The pair loop for any finite coordinates (directions in `f64` where `f32` overflows).
+fn pairs_robust<const D: usize>(
+    positions: &[SVector<f32, D>],
+    controller: &InternalController,
+    out: &mut [SVector<f32, D>],
+) {
+    for i in 0..positions.len() {
+        let pi = positions[i];
+        for j in i + 1..positions.len() {
             let (unit, distance) = direction(&pi, &positions[j]).unwrap_or((axis(0), 0.0));
             let f = unit * controller.system.eval(distance - controller.desired_distance);
             out[i] += f;
             out[j] -= f;
         }
-    }
-    if controller.normalize && n > 1 {
-        let scale = 1.0 / (n - 1) as f32;
-        out[..n].iter_mut().for_each(|f| *f *= scale);
     }
 }

@@ -290,6 +290,33 @@ proptest! {
     }
 
     #[test]
+    fn internal_forces_equal_the_pairwise_definition(a in prop::collection::vec([-500.0f32..500.0, -500.0f32..500.0], 1..40)) {
+        // eq. 4-7 written out directly, with the reference evaluator.
+        let c = internal(false);
+        let general = c.system.to_system();
+        let p: Vec<Vector2<f32>> = a.iter().map(|&q| lift(q)).collect();
+        let mut out = vec![Vector2::zeros(); p.len()];
+        internal_forces(&p, &c, &mut out);
+        for i in 0..p.len() {
+            let mut f = Vector2::zeros();
+            for j in 0..p.len() {
+                let d = (p[j] - p[i]).norm();
+                if i != j && d > 0.0 {
+                    f += (p[j] - p[i]) / d * general.eval(d - c.desired_distance);
+                }
+            }
+            prop_assert!((f - out[i]).norm() <= 1e-3 * (1.0 + f.norm()), "robot {i}: {f:?} vs {:?}", out[i]);
+        }
+    }
+
+    #[test]
+    fn ramps_equal_the_segment_lookup(u in -100.0f32..100.0) {
+        let f = internal(false).system;
+        let r = f.ramps().unwrap();
+        prop_assert!((r.eval(u) - f.eval(u)).abs() <= 1e-3);
+    }
+
+    #[test]
     fn internal_forces_sum_to_zero_for_any_swarm(a in prop::collection::vec([-500.0f32..500.0, -500.0f32..500.0], 1..12)) {
         internal_forces_sum_to_zero::<2>(&a);
         internal_forces_sum_to_zero::<3>(&a);

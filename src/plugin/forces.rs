@@ -4,7 +4,10 @@ use bevy::prelude::*;
 use bevy_rapier2d::prelude::*;
 use nalgebra::Vector2;
 
-use super::{Actuation, MemberOf, Robot, RobotForces, Swarm, SwarmClock, SwarmMembers, SwarmState};
+use super::{
+    Actuation, MemberOf, Robot, RobotForces, Swarm, SwarmClock, SwarmController, SwarmMembers,
+    SwarmState,
+};
 use crate::model::{self, AvoidanceController, SwarmDisc};
 
 /// Sent the first time a swarm's centroid comes within its arrival radius of its goal.
@@ -105,9 +108,15 @@ pub(crate) fn update_geometry(
 pub(crate) fn compute_forces(
     mut swarms: Query<(Entity, &Swarm, Option<&SwarmMembers>, &mut SwarmState)>,
     mut robots: Query<(&Transform, &Robot, &mut RobotForces)>,
+    controller: Res<SwarmController>,
     mut scratch: Local<Scratch>,
 ) {
     let scratch = &mut *scratch;
+    let (formation, fuzzy_avoidance) = match *controller {
+        SwarmController::Fuzzy => (true, true),
+        SwarmController::Orca(_) => (true, false),
+        SwarmController::GoalOnly => (false, false),
+    };
     scratch.swarms.clear();
     scratch.swarms.extend(swarms.iter().filter(|(_, _, _, s)| s.robots > 0).map(|(e, ..)| e));
     scratch.swarms.sort_unstable();
@@ -122,8 +131,11 @@ pub(crate) fn compute_forces(
         });
         controllers.push(&swarm.controllers.avoidance);
     }
+    scratch.avoidance.clear();
     scratch.avoidance.resize(scratch.swarms.len(), Vector2::zeros());
-    model::avoidance_forces(&scratch.discs, &controllers, &mut scratch.avoidance);
+    if fuzzy_avoidance {
+        model::avoidance_forces(&scratch.discs, &controllers, &mut scratch.avoidance);
+    }
     drop(controllers);
 
     for (k, &entity) in scratch.swarms.iter().enumerate() {
@@ -138,12 +150,15 @@ pub(crate) fn compute_forces(
                 .filter_map(|&r| robots.get(r).ok())
                 .map(|(t, ..)| to_na(t.translation.truncate())),
         );
+        scratch.internal.clear();
         scratch.internal.resize(scratch.positions.len(), Vector2::zeros());
-        model::internal_forces(
-            &scratch.positions,
-            &swarm.controllers.internal,
-            &mut scratch.internal,
-        );
+        if formation {
+            model::internal_forces(
+                &scratch.positions,
+                &swarm.controllers.internal,
+                &mut scratch.internal,
+            );
+        }
         let goal = to_na(swarm.goal);
         let held = state
             .arrived_at

@@ -43,6 +43,7 @@
 mod components;
 mod contacts;
 mod forces;
+mod orca;
 mod spawn;
 mod timings;
 
@@ -61,6 +62,7 @@ pub use contacts::{
     ContactLedger, ContactSettings, ContactStarted,
 };
 pub use forces::{NonFiniteForces, SwarmArrived};
+pub use orca::{OrcaSettings, SwarmController};
 pub use spawn::{SpawnSwarm, SwarmSpec};
 pub use timings::{StepTimings, StepTimingsPlugin};
 
@@ -173,6 +175,8 @@ impl Plugin for FuzzySwarmPlugin {
             .register_type::<NonFiniteForces>()
             .insert_resource(self.actuation)
             .init_resource::<SwarmClock>()
+            .init_resource::<SwarmController>()
+            .register_type::<SwarmController>()
             .init_resource::<ContactLedger>()
             .init_resource::<ContactSettings>()
             .init_resource::<NonFiniteForces>()
@@ -193,7 +197,9 @@ impl Plugin for FuzzySwarmPlugin {
                 (
                     (forces::enable_ccd_for_fast_robots, forces::update_geometry)
                         .in_set(SwarmSystems::Geometry),
-                    forces::compute_forces.in_set(SwarmSystems::Forces),
+                    (forces::compute_forces, orca::orca_velocities)
+                        .chain()
+                        .in_set(SwarmSystems::Forces),
                     forces::actuate.in_set(SwarmSystems::Actuate),
                     (advance_clock, contacts::account_contacts, contacts::measure_clearance)
                         .chain()

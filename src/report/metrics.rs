@@ -20,6 +20,8 @@ pub struct RunOptions {
     pub stop: Option<&'static std::sync::atomic::AtomicBool>,
     /// Measure where the time goes ([`RunOutput::timings`]).
     pub timings: bool,
+    /// Replaces the scene's controller.
+    pub controller: Option<crate::plugin::SwarmController>,
 }
 
 /// `timings.json`: wall seconds per phase (never part of the deterministic report).
@@ -207,6 +209,9 @@ pub fn run_scene(scene: &Scene, options: &RunOptions) -> RunOutput {
         app.add_plugins(crate::plugin::StepTimingsPlugin::default());
     }
     let swarm_entities = spawn_scene(app.world_mut(), scene);
+    if let Some(controller) = options.controller {
+        app.world_mut().insert_resource(controller);
+    }
     app.finish();
     app.cleanup();
 

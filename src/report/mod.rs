@@ -1,11 +1,13 @@
 //! Running a scene headless and what comes out of it (DESIGN §7): metrics computed during
 //! the run, `report.json`, `trajectories.csv` and the plots.
 
+mod compare;
 mod controllers;
 mod metrics;
 mod plots;
 mod write;
 
+pub use compare::{CompareRow, compare_markdown, compare_row, controller_name, parse_controller};
 pub use controllers::{
     ControllerCurve, controllers_csv, plot_controllers, sample_inputs, scene_controllers,
 };

@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::fuzzy::FuzzySpec;
 use crate::model::Passing;
+use crate::plugin::SwarmController;
 
 /// A scene file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -35,6 +36,10 @@ pub struct SceneFile {
     /// Fixed obstacles.
     #[serde(default)]
     pub obstacles: Vec<ObstacleSpec>,
+    /// What steers the robots around each other: `Fuzzy` (default), `Orca(..)` or
+    /// `GoalOnly`.
+    #[serde(default)]
+    pub controller: SwarmController,
 }
 
 /// The field: `size` (width, height) with the origin at the lower-left corner.

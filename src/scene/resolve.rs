@@ -12,7 +12,7 @@ use super::{
 };
 use crate::fuzzy::FuzzySpec;
 use crate::model::SwarmControllers;
-use crate::plugin::Robot;
+use crate::plugin::{Robot, SwarmController};
 
 /// The largest scene file read (a scene that size would already be far beyond the robot
 /// limit).
@@ -41,6 +41,8 @@ pub struct Scene {
     pub swarms: Vec<SceneSwarm>,
     /// The obstacles.
     pub obstacles: Vec<ObstacleSpec>,
+    /// What steers the robots around each other.
+    pub controller: SwarmController,
 }
 
 /// One swarm of a validated scene.
@@ -315,7 +317,9 @@ impl Scene {
         }
         // Optional fields are written bare (`radius: 10.0`, not `Some(10.0)`).
         let options = ron::Options::default()
-            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
+            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+            // `Orca(time_horizon: 3.0)` rather than `Orca((time_horizon: 3.0))`.
+            .with_default_extension(ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES);
         let mut parsed: SceneFile = options.from_str(text).map_err(|e| {
             SceneError::single(
                 file,
@@ -548,6 +552,7 @@ impl Scene {
                 controllers: base.0,
                 swarms,
                 obstacles: f.obstacles,
+                controller: f.controller,
             })
         } else {
             ck.problems.sort_by_key(|p| (p.line.is_none(), p.line, p.column));

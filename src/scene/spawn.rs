@@ -8,7 +8,7 @@ use crate::plugin::{Obstacle, SpawnSwarm, SwarmSpec, Wall};
 const WALL_THICKNESS: f32 = 50.0;
 
 /// Spawns a scene into `world`: walls, obstacles, then the swarms in file order. Returns the
-/// swarm entities in file order. The app needs `FuzzySwarmPlugin` and Rapier to run it.
+/// swarm entities in file order, and sets the scene's [`SwarmController`](crate::plugin::SwarmController). The app needs `FuzzySwarmPlugin` and Rapier to run it.
 ///
 /// ```
 /// use bevy::prelude::*;
@@ -24,6 +24,7 @@ const WALL_THICKNESS: f32 = 50.0;
 /// assert_eq!(swarms.len(), 1);
 /// ```
 pub fn spawn_scene(world: &mut World, scene: &Scene) -> Vec<Entity> {
+    world.insert_resource(scene.controller);
     let (w, h) = scene.world.size;
     if scene.world.walls {
         let t = WALL_THICKNESS;

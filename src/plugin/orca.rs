@@ -1,0 +1,123 @@
+//! The baseline: ORCA (optimal reciprocal collision avoidance, via `dodgy_2d`) in place of
+//! the fuzzy inter-swarm avoidance.
+
+use std::borrow::Cow;
+
+use bevy::prelude::*;
+use bevy_rapier2d::parry::shape::Ball;
+use bevy_rapier2d::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::{Robot, RobotForces};
+
+/// ORCA's parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Reflect, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OrcaSettings {
+    /// How far ahead (seconds) collisions with other robots are considered.
+    pub time_horizon: f32,
+    /// Robots whose centres are within this distance are neighbours.
+    pub neighbor_distance: f32,
+}
+
+impl Default for OrcaSettings {
+    fn default() -> Self {
+        Self { time_horizon: 2.0, neighbor_distance: 120.0 }
+    }
+}
+
+/// What steers the robots around each other: the paper's fuzzy avoidance (default), ORCA,
+/// or nothing (goal force only), for comparisons on the same scenes.
+#[derive(Resource, Debug, Clone, Copy, Default, PartialEq, Reflect, Serialize, Deserialize)]
+#[reflect(Resource, Default)]
+pub enum SwarmController {
+    /// Internal + goal + fuzzy avoidance forces (eq. 3).
+    #[default]
+    Fuzzy,
+    /// ORCA: the preferred velocity is the fuzzy internal plus goal velocity, and ORCA picks
+    /// the nearest velocity that avoids every neighbouring robot (of any swarm) for
+    /// `time_horizon` seconds.
+    Orca(OrcaSettings),
+    /// The goal force only: no formation keeping, no avoidance.
+    GoalOnly,
+}
+
+fn glam_29(v: Vec2) -> dodgy_2d::Vec2 {
+    dodgy_2d::Vec2::new(v.x, v.y)
+}
+
+/// Replaces each robot's commanded velocity by ORCA's avoiding velocity (runs after the
+/// fuzzy forces, before actuation, only under [`SwarmController::Orca`]).
+///
+/// Neighbours come from Rapier's broad phase (a ball query of `neighbor_distance`),
+/// sorted by entity so the result does not depend on the query's order. `dodgy_2d` picks a
+/// random direction for two agents at the same point; a neighbour exactly on top of a
+/// robot is moved a thousandth of a unit along `x` (away from the smaller entity) first, so
+/// the choice is deterministic.
+pub(crate) fn orca_velocities(
+    controller: Res<SwarmController>,
+    timestep: Res<TimestepMode>,
+    context: ReadRapierContext,
+    mut robots: Query<(Entity, &Transform, &Velocity, &Robot, &mut RobotForces)>,
+    mut neighbours: Local<Vec<(Entity, dodgy_2d::Agent)>>,
+) {
+    let SwarmController::Orca(settings) = *controller else { return };
+    let Ok(context) = context.single() else { return };
+    let dt = match *timestep {
+        TimestepMode::Fixed { dt, .. } | TimestepMode::Interpolated { dt, .. } => dt,
+        TimestepMode::Variable { max_dt, .. } => max_dt,
+    };
+    let agent = |t: &Transform, v: &Velocity, r: &Robot| dodgy_2d::Agent {
+        position: glam_29(t.translation.truncate()),
+        velocity: glam_29(v.linear),
+        radius: r.radius,
+        avoidance_responsibility: 1.0,
+    };
+    let options = dodgy_2d::AvoidanceOptions {
+        obstacle_margin: 0.0,
+        time_horizon: settings.time_horizon,
+        obstacle_time_horizon: settings.time_horizon,
+    };
+    let ball = Ball::new(settings.neighbor_distance);
+    let mut commanded = Vec::with_capacity(robots.iter().len());
+    for (entity, transform, velocity, robot, forces) in robots.iter() {
+        let me = agent(transform, velocity, robot);
+        let position = transform.translation.truncate();
+        neighbours.clear();
+        let hits: Vec<Entity> = context.with_query_pipeline(QueryFilter::default(), |q| {
+            q.intersect_shape(position, 0.0, &ball).collect()
+        });
+        for other in hits {
+            if other == entity {
+                continue;
+            }
+            if let Ok((_, t, v, r, _)) = robots.get(other) {
+                let mut a = agent(t, v, r);
+                if a.position == me.position {
+                    let away = if other > entity { 1e-3 } else { -1e-3 };
+                    a.position.x += away;
+                }
+                neighbours.push((other, a));
+            }
+        }
+        neighbours.sort_by_key(|(e, _)| *e);
+        let cows: Vec<Cow<'_, dodgy_2d::Agent>> =
+            neighbours.iter().map(|(_, a)| Cow::Borrowed(a)).collect();
+        let v = me.compute_avoiding_velocity(
+            &cows,
+            &[],
+            glam_29(forces.commanded),
+            robot.max_speed,
+            dt,
+            &options,
+        );
+        let v = Vec2::new(v.x, v.y);
+        commanded.push((entity, if v.is_finite() { v } else { Vec2::ZERO }));
+    }
+    for (entity, v) in commanded {
+        if let Ok((.., mut forces)) = robots.get_mut(entity) {
+            forces.swarm = v - forces.commanded;
+            forces.commanded = v;
+        }
+    }
+}

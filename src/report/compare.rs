@@ -1,0 +1,111 @@
+//! `fuzzy-swarm compare`: every controller on every scene, side by side.
+
+use serde::Serialize;
+
+use super::{RunOptions, run_scene};
+use crate::plugin::{OrcaSettings, SwarmController};
+use crate::scene::Scene;
+
+/// A controller as the command line names it: `fuzzy`, `orca` or `none`.
+pub fn parse_controller(name: &str) -> Option<SwarmController> {
+    match name {
+        "fuzzy" => Some(SwarmController::Fuzzy),
+        "orca" => Some(SwarmController::Orca(OrcaSettings::default())),
+        "none" => Some(SwarmController::GoalOnly),
+        _ => None,
+    }
+}
+
+/// The command-line name of a controller.
+pub fn controller_name(controller: &SwarmController) -> &'static str {
+    match controller {
+        SwarmController::Fuzzy => "fuzzy",
+        SwarmController::Orca(_) => "orca",
+        SwarmController::GoalOnly => "none",
+    }
+}
+
+/// One row of the comparison: one scene run with one controller.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct CompareRow {
+    /// Scene file stem.
+    pub scene: String,
+    /// `fuzzy`, `orca` or `none`.
+    pub controller: String,
+    /// The verdict passed.
+    pub passed: bool,
+    /// Inter-swarm contact episodes.
+    pub inter: u32,
+    /// Intra-swarm contact episodes.
+    pub intra: u32,
+    /// Obstacle contact episodes.
+    pub obstacle: u32,
+    /// Wall contact episodes.
+    pub wall: u32,
+    /// Smallest inter-swarm clearance.
+    pub min_clearance: Option<f32>,
+    /// Arrival time of each swarm (null: never).
+    pub arrived_at: Vec<Option<f32>>,
+    /// Largest formation distortion of any swarm.
+    pub max_formation_distortion: f32,
+    /// Mean centroid path length over the swarms.
+    pub mean_path_length: f32,
+    /// Physics steps per wall-clock second (the one number here that varies between runs).
+    pub steps_per_second: f64,
+}
+
+/// Runs `scene` with `controller` and summarises it.
+pub fn compare_row(stem: &str, scene: &Scene, controller: SwarmController) -> CompareRow {
+    let start = std::time::Instant::now();
+    let run =
+        run_scene(scene, &RunOptions { controller: Some(controller), ..RunOptions::default() });
+    let wall = start.elapsed().as_secs_f64();
+    let r = &run.report;
+    let n = r.swarms.len().max(1) as f32;
+    CompareRow {
+        scene: stem.to_owned(),
+        controller: controller_name(&controller).to_owned(),
+        passed: r.verdict.passed,
+        inter: r.verdict.inter_swarm_contacts,
+        intra: r.verdict.intra_swarm_contacts,
+        obstacle: r.verdict.obstacle_contacts,
+        wall: r.verdict.wall_contacts,
+        min_clearance: r.min_clearance.as_ref().map(|c| c.value),
+        arrived_at: r.swarms.iter().map(|s| s.arrived_at).collect(),
+        max_formation_distortion: r
+            .swarms
+            .iter()
+            .map(|s| s.max_formation_distortion)
+            .fold(0.0, f32::max),
+        mean_path_length: r.swarms.iter().map(|s| s.path_length).sum::<f32>() / n,
+        steps_per_second: r.steps as f64 / wall.max(1e-9),
+    }
+}
+
+/// `compare.md`: the rows as a Markdown table.
+pub fn compare_markdown(rows: &[CompareRow]) -> String {
+    let mut md = String::from(
+        "| scene | controller | passed | inter | intra | obstacle | wall | min clearance | arrivals (s) | max distortion | mean path | steps/s |\n\
+         |---|---|---|---:|---:|---:|---:|---:|---|---:|---:|---:|\n",
+    );
+    for r in rows {
+        let arrivals: Vec<String> =
+            r.arrived_at.iter().map(|a| a.map_or("never".into(), |t| format!("{t:.1}"))).collect();
+        md += &format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.3} | {:.0} | {:.0} |\n",
+            r.scene,
+            r.controller,
+            if r.passed { "yes" } else { "no" },
+            r.inter,
+            r.intra,
+            r.obstacle,
+            r.wall,
+            r.min_clearance.map_or("-".into(), |c| format!("{c:.1}")),
+            arrivals.join(", "),
+            r.max_formation_distortion,
+            r.mean_path_length,
+            r.steps_per_second,
+        );
+    }
+    md
+}

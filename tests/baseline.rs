@@ -1,0 +1,119 @@
+//! The ORCA baseline and `fuzzy-swarm compare`.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use bevy_fuzzy_swarm::plugin::{OrcaSettings, SwarmController};
+use bevy_fuzzy_swarm::report::{RunOptions, run_scene};
+use bevy_fuzzy_swarm::scene::Scene;
+
+fn scenes() -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> =
+        std::fs::read_dir("scenes").unwrap().map(|e| e.unwrap().path()).collect();
+    files.sort();
+    files
+}
+
+fn report(scene: &Scene, controller: SwarmController) -> String {
+    let run =
+        run_scene(scene, &RunOptions { controller: Some(controller), ..RunOptions::default() });
+    assert_eq!(run.report.steps, scene.steps(), "ran to the end");
+    serde_json::to_string_pretty(&run.report).unwrap()
+}
+
+#[test]
+fn orca_runs_every_scene_to_the_end_deterministically() {
+    let orca = SwarmController::Orca(OrcaSettings::default());
+    for path in scenes() {
+        let mut scene = Scene::load(&path).unwrap();
+        scene.time.duration = scene.time.duration.min(40.0);
+        let first = report(&scene, orca);
+        assert_eq!(first, report(&scene, orca), "{}: two ORCA runs differ", path.display());
+        assert!(!first.contains("NaN"));
+    }
+}
+
+#[test]
+fn goal_only_collides_on_the_head_on_scene_and_fuzzy_does_not() {
+    let scene = Scene::load("scenes/two_swarms_head_on.ron").unwrap();
+    let run = |c| {
+        run_scene(&scene, &RunOptions { controller: Some(c), ..RunOptions::default() })
+            .report
+            .verdict
+    };
+    assert!(run(SwarmController::GoalOnly).inter_swarm_contacts > 0);
+    let fuzzy = run(SwarmController::Fuzzy);
+    assert_eq!(fuzzy.inter_swarm_contacts, 0);
+    assert!(fuzzy.passed);
+}
+
+#[test]
+fn the_scene_file_chooses_the_controller() {
+    let text = std::fs::read_to_string("scenes/two_swarms_head_on.ron").unwrap();
+    let text = text.replacen("swarms: [", "controller: GoalOnly, swarms: [", 1);
+    let scene = Scene::parse(&text, "head_on_goal_only.ron").unwrap();
+    assert_eq!(scene.controller, SwarmController::GoalOnly);
+    let v = run_scene(&scene, &RunOptions::default()).report.verdict;
+    assert!(v.inter_swarm_contacts > 0);
+    let orca = text.replace("controller: GoalOnly", "controller: Orca(time_horizon: 3.0)");
+    let scene = Scene::parse(&orca, "head_on_orca.ron").unwrap();
+    assert_eq!(
+        scene.controller,
+        SwarmController::Orca(OrcaSettings { time_horizon: 3.0, ..OrcaSettings::default() })
+    );
+}
+
+#[test]
+fn compare_writes_one_row_per_scene_and_controller() {
+    let out = std::env::temp_dir().join(format!("fuzzy-swarm-compare-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let dir = out.join("scenes");
+    std::fs::create_dir_all(&dir).unwrap();
+    let short = |name: &str| {
+        let text = std::fs::read_to_string(Path::new("scenes").join(name)).unwrap();
+        let text = text.replace("time: (duration: 100.0)", "time: (duration: 5.0)");
+        let path = dir.join(name);
+        std::fs::write(&path, text.replace("time: (duration: 120.0)", "time: (duration: 5.0)"))
+            .unwrap();
+        path
+    };
+    let files = [short("two_swarms_head_on.ron"), short("swarms_2.ron")];
+    let o = Command::new(env!("CARGO_BIN_EXE_fuzzy-swarm"))
+        .arg("compare")
+        .args(&files)
+        .args(["--controllers", "fuzzy,orca,none", "--out"])
+        .arg(out.join("cmp"))
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("cmp/compare.json")).unwrap())
+            .unwrap();
+    let rows = json.as_array().unwrap();
+    assert_eq!(rows.len(), 6);
+    let mut pairs: Vec<(String, String)> = rows
+        .iter()
+        .map(|r| (r["scene"].as_str().unwrap().into(), r["controller"].as_str().unwrap().into()))
+        .collect();
+    pairs.sort();
+    let mut expected = Vec::new();
+    for scene in ["swarms_2", "two_swarms_head_on"] {
+        for c in ["fuzzy", "none", "orca"] {
+            expected.push((scene.to_string(), c.to_string()));
+        }
+    }
+    assert_eq!(pairs, expected);
+    let md = std::fs::read_to_string(out.join("cmp/compare.md")).unwrap();
+    assert_eq!(
+        md.lines()
+            .filter(|l| l.starts_with("| two_swarms_head_on") || l.starts_with("| swarms_2"))
+            .count(),
+        6
+    );
+}
