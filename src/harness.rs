@@ -56,32 +56,56 @@ fn for_each_frame_schedule(app: &mut App, mut edit: impl FnMut(&mut Schedule)) {
 /// Builds the headless app the harness and the runner use: zero gravity,
 /// [`LENGTH_UNIT`], one fixed physics step of `dt` (in `substeps`) per update.
 pub fn headless_app(dt: f32, substeps: usize, plugin: FuzzySwarmPlugin) -> App {
-    let mut app = headless_physics_app(dt, substeps);
+    headless_app_with_threads(dt, substeps, plugin, None)
+}
+
+/// [`headless_app`] with `threads` compute threads (`None`: one per core) for the swarm
+/// systems' parallel loops. Bevy's pools are per process: the first app of a process fixes
+/// them.
+pub fn headless_app_with_threads(
+    dt: f32,
+    substeps: usize,
+    plugin: FuzzySwarmPlugin,
+    threads: Option<usize>,
+) -> App {
+    let mut app = physics_app(dt, substeps, threads);
     app.add_plugins(plugin);
     app
 }
 
 /// [`headless_app`] without the swarm plugin: bare Rapier, for comparisons.
 pub fn headless_physics_app(dt: f32, substeps: usize) -> App {
+    physics_app(dt, substeps, None)
+}
+
+fn physics_app(dt: f32, substeps: usize, threads: Option<usize>) -> App {
     let mut app = App::new();
-    app.add_plugins((MinimalPlugins, TransformPlugin))
-        .add_plugins(RapierPhysicsPlugin::<NoUserData>::default().with_custom_initialization(
-            RapierContextInitialization::InitializeDefaultRapierContext {
-                integration_parameters: IntegrationParameters {
-                    length_unit: LENGTH_UNIT,
-                    ..default()
-                },
-                rapier_configuration: RapierConfiguration {
-                    gravity: Vec2::ZERO,
-                    ..RapierConfiguration::new(LENGTH_UNIT)
-                },
+    // Bevy's default gives IO and async compute a thread each first, which on two cores
+    // leaves compute one: give compute a thread per core (or `threads`).
+    let compute = threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .max(1);
+    let mut pools = TaskPoolOptions::default();
+    pools.compute.min_threads = compute;
+    pools.compute.max_threads = compute;
+    app.add_plugins((
+        MinimalPlugins.set(TaskPoolPlugin { task_pool_options: pools }),
+        TransformPlugin,
+    ))
+    .add_plugins(RapierPhysicsPlugin::<NoUserData>::default().with_custom_initialization(
+        RapierContextInitialization::InitializeDefaultRapierContext {
+            integration_parameters: IntegrationParameters { length_unit: LENGTH_UNIT, ..default() },
+            rapier_configuration: RapierConfiguration {
+                gravity: Vec2::ZERO,
+                ..RapierConfiguration::new(LENGTH_UNIT)
             },
-        ))
-        .insert_resource(TimestepMode::Fixed { dt, substeps })
-        // One update is `dt` of virtual time and exactly one fixed pass, so Bevy clears
-        // messages every update (it waits for a fixed pass before clearing them).
-        .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f32(dt)))
-        .insert_resource(Time::<Fixed>::from_seconds(f64::from(dt)));
+        },
+    ))
+    .insert_resource(TimestepMode::Fixed { dt, substeps })
+    // One update is `dt` of virtual time and exactly one fixed pass, so Bevy clears
+    // messages every update (it waits for a fixed pass before clearing them).
+    .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f32(dt)))
+    .insert_resource(Time::<Fixed>::from_seconds(f64::from(dt)));
     // A step of a few hundred robots is far shorter than the multi-threaded executor's
     // hand-offs between threads (measured: 1.1 ms a step for the 33-robot paper scene, 0.12 ms
     // single-threaded), so every schedule of the frame runs on the calling thread. The task

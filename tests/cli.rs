@@ -234,3 +234,28 @@ fn controllers_tabulates_and_plots_every_system_a_scene_uses() {
     let png = std::fs::read(dir.join("out/small/controllers.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
 }
+
+/// Spreading the internal forces over the task pool changes no bit: a scene big enough to
+/// go parallel gives the same report with one thread and with two.
+#[test]
+fn report_is_byte_identical_with_one_and_two_threads() {
+    let dir = temp("threads");
+    let scene = r#"(name: "big", world: (size: (2000.0, 2000.0)), time: (duration: 1.0), robot: (radius: 5.0),
+        controllers: (internal: (desired_distance: 30.0)),
+        swarms: [
+            (name: "a", robots: 400, spawn: Grid(center: (500.0, 1000.0), spacing: 30.0), goal: (1500.0, 1000.0)),
+            (name: "b", robots: 400, spawn: Grid(center: (1500.0, 1000.0), spacing: 30.0), goal: (500.0, 1000.0)),
+        ])"#;
+    let scene = write(&dir, "big.ron", scene.as_bytes());
+    let report = |threads: &str| {
+        let out = dir.join(format!("t{threads}"));
+        let o = bin()
+            .args(["run", "--quiet", "--threads", threads, scene.to_str().unwrap(), "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+        std::fs::read(out.join("big/report.json")).unwrap()
+    };
+    assert_eq!(report("1"), report("2"));
+}

@@ -50,6 +50,10 @@ enum Command {
         /// Write timings.json (wall time per phase) beside the report and print the shares.
         #[arg(long)]
         timings: bool,
+        /// Threads for Bevy's task pools (default: one per core); the report is the same for
+        /// any count.
+        #[arg(long)]
+        threads: Option<usize>,
         /// Replace the scene's controller: fuzzy, orca, or none (goal force only).
         #[arg(long, value_parser = ["fuzzy", "orca", "none"])]
         controller: Option<String>,
@@ -249,6 +253,7 @@ fn main() -> ExitCode {
             force,
             timings,
             controller,
+            threads,
             max_robots,
             max_steps,
         } => {
@@ -306,6 +311,7 @@ fn main() -> ExitCode {
                     stop: Some(&STOP),
                     timings,
                     controller,
+                    threads,
                 };
                 let run = run_scene(&scene, &options);
                 if let Some(bar) = BAR.get() {

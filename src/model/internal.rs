@@ -33,8 +33,31 @@ pub fn internal_forces<const D: usize>(
     }
 }
 
+/// Pairs evaluated side by side in [`pairs_fast`]: each lane keeps its own running sum, so
+/// the loop vectorises without reordering any single sum (the lanes are added in a fixed
+/// order at the end, so results do not depend on the machine).
+const LANES: usize = 8;
+
+/// `f_ij` for one pair with the curve as ramps; coincident robots use the first axis.
+#[inline(always)]
+fn pair_force<const D: usize>(
+    pi: &SVector<f32, D>,
+    pj: &SVector<f32, D>,
+    ramps: &Ramps,
+    desired: f32,
+) -> SVector<f32, D> {
+    let offset = pj - pi;
+    let d2 = offset.norm_squared();
+    let d = d2.sqrt();
+    let f = ramps.eval(d - desired);
+    let coincident = d2 == 0.0;
+    let mut force = offset * if coincident { 0.0 } else { f / d };
+    force[0] += if coincident { f } else { 0.0 };
+    force
+}
+
 /// The pair loop for ordinary coordinates: branch-free (the curve as a sum of ramps, the
-/// coincident case as a select), so the inner loop vectorises.
+/// coincident case as a select) and [`LANES`] pairs at a time, so it vectorises.
 fn pairs_fast<const D: usize>(
     positions: &[SVector<f32, D>],
     ramps: &Ramps,
@@ -44,17 +67,24 @@ fn pairs_fast<const D: usize>(
     for i in 0..positions.len() {
         let pi = positions[i];
         let (head, tail) = out.split_at_mut(i + 1);
+        let mut lanes = [SVector::<f32, D>::zeros(); LANES];
+        let mut p_chunks = positions[i + 1..].chunks_exact(LANES);
+        let mut f_chunks = tail.chunks_exact_mut(LANES);
+        for (pc, fc) in (&mut p_chunks).zip(&mut f_chunks) {
+            for l in 0..LANES {
+                let force = pair_force(&pi, &pc[l], ramps, desired);
+                lanes[l] += force;
+                fc[l] -= force;
+            }
+        }
         let mut sum = SVector::<f32, D>::zeros();
-        for (pj, fj) in positions[i + 1..].iter().zip(tail.iter_mut()) {
-            let offset = pj - pi;
-            let d2 = offset.norm_squared();
-            let d = d2.sqrt();
-            let f = ramps.eval(d - desired);
-            let coincident = d2 == 0.0;
-            let mut force = offset * if coincident { 0.0 } else { f / d };
-            force[0] += if coincident { f } else { 0.0 };
+        for (pj, fj) in p_chunks.remainder().iter().zip(f_chunks.into_remainder()) {
+            let force = pair_force(&pi, pj, ramps, desired);
             sum += force;
             *fj -= force;
+        }
+        for lane in lanes {
+            sum += lane;
         }
         head[i] += sum;
     }

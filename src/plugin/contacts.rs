@@ -397,6 +397,18 @@ pub(crate) struct ClearanceGrid {
     found: BTreeMap<Entity, (f32, Entity, Entity)>,
     /// Swarms that have robots this step.
     swarms: Vec<Entity>,
+    /// The disc covering each swarm this step.
+    discs: Vec<Disc>,
+}
+
+/// A swarm's covering disc, accumulated from its robots.
+struct Disc {
+    swarm: Entity,
+    sum: bevy::math::DVec2,
+    count: usize,
+    center: Vec2,
+    radius: f32,
+    robot_radius: f32,
 }
 
 /// Measures the minimum inter-swarm clearance after the step with a uniform grid (cells of
@@ -434,8 +446,46 @@ pub(crate) fn measure_clearance(
     if !(cell.is_finite() && cell > 0.0) {
         return;
     }
-    // Beyond the neighbouring cells centres are more than `cell` apart.
-    let bound = cell - 2.0 * max_radius;
+    // The discs covering each swarm (robots were pushed swarm by swarm). A robot farther
+    // than the horizon from every other swarm's disc has no pair within the horizon: only
+    // the others go into the grid, so swarms far apart cost one pass over the robots.
+    grid.discs.clear();
+    for e in &grid.entries {
+        match grid.discs.last_mut() {
+            Some(d) if d.swarm == e.swarm => {
+                d.sum += e.position.as_dvec2();
+                d.count += 1;
+                d.robot_radius = d.robot_radius.max(e.radius);
+            }
+            _ => grid.discs.push(Disc {
+                swarm: e.swarm,
+                sum: e.position.as_dvec2(),
+                count: 1,
+                center: Vec2::ZERO,
+                radius: 0.0,
+                robot_radius: e.radius,
+            }),
+        }
+    }
+    for d in &mut grid.discs {
+        d.center = (d.sum / d.count as f64).as_vec2();
+    }
+    for e in &grid.entries {
+        if let Some(d) = grid.discs.iter_mut().find(|d| d.swarm == e.swarm) {
+            d.radius = d.radius.max(e.position.distance(d.center));
+        }
+    }
+    let discs = &grid.discs;
+    grid.entries.retain(|e| {
+        discs.iter().any(|d| {
+            d.swarm != e.swarm
+                && e.position.distance(d.center) - d.radius - d.robot_radius - e.radius < horizon
+        })
+    });
+    // Every pair not found below is more than the horizon apart: pairs beyond the
+    // neighbouring cells have centres more than `cell` apart, and robots left out of the grid
+    // are farther than the horizon from every other swarm.
+    let bound = horizon;
     let cell_of = |p: Vec2| {
         let c = (p / cell).floor();
         (c.x.clamp(-1e9, 1e9) as i32, c.y.clamp(-1e9, 1e9) as i32)
@@ -475,7 +525,7 @@ pub(crate) fn measure_clearance(
             }
         }
     }
-    grid.swarms.extend(grid.entries.iter().map(|e| e.swarm));
+    grid.swarms.extend(grid.discs.iter().map(|d| d.swarm));
     grid.swarms.sort_unstable();
     grid.swarms.dedup();
     if grid.swarms.len() < 2 {

@@ -1,6 +1,7 @@
 //! The swarm systems that run before the physics step: geometry, forces, actuation.
 
 use bevy::prelude::*;
+use bevy::tasks::ComputeTaskPool;
 use bevy_rapier2d::prelude::*;
 use nalgebra::Vector2;
 
@@ -43,11 +44,17 @@ fn to_vec2(v: Vector2<f32>) -> Vec2 {
 #[derive(Default)]
 pub(crate) struct Scratch {
     positions: Vec<Vector2<f32>>,
-    internal: Vec<Vector2<f32>>,
+    /// Per swarm (in `swarms` order): robot positions and internal forces.
+    swarm_positions: Vec<Vec<Vector2<f32>>>,
+    swarm_internal: Vec<Vec<Vector2<f32>>>,
     swarms: Vec<Entity>,
     discs: Vec<SwarmDisc<2>>,
     avoidance: Vec<Vector2<f32>>,
 }
+
+/// Below this many internal-force pairs in all, the swarms are computed on the calling
+/// thread (the task pool's hand-off costs more than it saves).
+const PARALLEL_PAIRS: usize = 100_000;
 
 /// Gives continuous collision detection to robots fast enough to cross half their radius in
 /// one step, so they cannot tunnel through each other or a wall.
@@ -138,27 +145,56 @@ pub(crate) fn compute_forces(
     }
     drop(controllers);
 
+    // Internal forces (eq. 4-7): each swarm on its own, the large ones spread over the
+    // compute task pool. Each swarm's sum runs in a fixed order on one thread, so the result
+    // does not depend on how many threads there are.
+    let count = scratch.swarms.len();
+    scratch.swarm_positions.resize_with(count, Vec::new);
+    scratch.swarm_internal.resize_with(count, Vec::new);
+    let mut pairs = 0usize;
     for (k, &entity) in scratch.swarms.iter().enumerate() {
-        let (_, swarm, members, state) = swarms.get(entity).expect("listed above");
-        let Some(members) = members else { continue };
-        let avoidance = scratch.avoidance[k];
-        scratch.positions.clear();
-        scratch.positions.extend(
+        let (_, _, members, _) = swarms.get(entity).expect("listed above");
+        let positions = &mut scratch.swarm_positions[k];
+        positions.clear();
+        positions.extend(
             members
-                .robots()
+                .map_or(&[][..], SwarmMembers::robots)
                 .iter()
                 .filter_map(|&r| robots.get(r).ok())
                 .map(|(t, ..)| to_na(t.translation.truncate())),
         );
-        scratch.internal.clear();
-        scratch.internal.resize(scratch.positions.len(), Vector2::zeros());
-        if formation {
-            model::internal_forces(
-                &scratch.positions,
-                &swarm.controllers.internal,
-                &mut scratch.internal,
-            );
+        scratch.swarm_internal[k].clear();
+        scratch.swarm_internal[k].resize(positions.len(), Vector2::zeros());
+        pairs += positions.len() * positions.len().saturating_sub(1) / 2;
+    }
+    if formation {
+        let jobs =
+            scratch.swarms.iter().zip(&scratch.swarm_positions).zip(&mut scratch.swarm_internal);
+        let controller_of =
+            |e: Entity| &swarms.get(e).expect("listed above").1.controllers.internal;
+        match ComputeTaskPool::try_get().filter(|p| p.thread_num() > 1 && pairs >= PARALLEL_PAIRS) {
+            Some(pool) => {
+                pool.scope(|scope| {
+                    for ((&entity, positions), out) in jobs {
+                        let controller = controller_of(entity);
+                        scope.spawn(
+                            async move { model::internal_forces(positions, controller, out) },
+                        );
+                    }
+                });
+            }
+            None => {
+                for ((&entity, positions), out) in jobs {
+                    model::internal_forces(positions, controller_of(entity), out);
+                }
+            }
         }
+    }
+
+    for (k, &entity) in scratch.swarms.iter().enumerate() {
+        let (_, swarm, members, state) = swarms.get(entity).expect("listed above");
+        let Some(members) = members else { continue };
+        let avoidance = scratch.avoidance[k];
         let goal = to_na(swarm.goal);
         let held = state
             .arrived_at
@@ -169,7 +205,7 @@ pub(crate) fn compute_forces(
             let p = to_na(transform.translation.truncate());
             let f_goal =
                 held.unwrap_or_else(|| model::goal_force(&p, &goal, &swarm.controllers.goal));
-            let f_int = scratch.internal[i];
+            let f_int = scratch.swarm_internal[k][i];
             let v = model::commanded_velocity(&f_int, &f_goal, &avoidance, r.max_speed);
             forces.internal = to_vec2(f_int);
             forces.goal = to_vec2(f_goal);

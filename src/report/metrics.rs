@@ -2,7 +2,6 @@ use bevy::prelude::*;
 use bevy_rapier2d::prelude::Velocity;
 use serde::Serialize;
 
-use crate::harness::headless_app;
 use crate::plugin::{
     ContactCounts, ContactKind, ContactLedger, FuzzySwarmPlugin, SwarmMembers, SwarmState,
 };
@@ -22,6 +21,9 @@ pub struct RunOptions {
     pub timings: bool,
     /// Replaces the scene's controller.
     pub controller: Option<crate::plugin::SwarmController>,
+    /// Limits Bevy's task pools to this many threads (the first run of a process fixes
+    /// them; results are the same for any count).
+    pub threads: Option<usize>,
 }
 
 /// `timings.json`: wall seconds per phase (never part of the deterministic report).
@@ -204,7 +206,12 @@ fn pair_distances(positions: &[Vec2]) -> Vec<f32> {
 pub fn run_scene(scene: &Scene, options: &RunOptions) -> RunOutput {
     let duration = options.duration.unwrap_or(scene.time.duration);
     let steps = (f64::from(duration) / f64::from(scene.time.dt)).round() as u64;
-    let mut app = headless_app(scene.time.dt, scene.time.substeps, FuzzySwarmPlugin::default());
+    let mut app = crate::harness::headless_app_with_threads(
+        scene.time.dt,
+        scene.time.substeps,
+        FuzzySwarmPlugin::default(),
+        options.threads,
+    );
     if options.timings {
         app.add_plugins(crate::plugin::StepTimingsPlugin::default());
     }
