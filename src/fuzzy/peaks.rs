@@ -103,6 +103,8 @@ impl Ramps {
 pub struct Peaks {
     input: Vec<f32>,
     output: Vec<f32>,
+    /// Slope of each segment, so evaluation multiplies instead of dividing.
+    slopes: Vec<f32>,
 }
 
 impl Peaks {
@@ -127,7 +129,10 @@ impl Peaks {
                 value: input[index],
             });
         }
-        Ok(Self { input, output })
+        let slopes = (0..input.len() - 1)
+            .map(|k| (output[k + 1] - output[k]) / (input[k + 1] - input[k]))
+            .collect();
+        Ok(Self { input, output, slopes })
     }
 
     /// The peaks `u^k`.
@@ -160,12 +165,18 @@ impl Peaks {
             return 0.0;
         }
         let m = self.input.len();
-        let u = u.clamp(self.input[0], self.input[m - 1]);
+        let (first, last) = (self.input[0], self.input[m - 1]);
         // Segment k ∈ [0, m-2]: the number of interior peaks at or below u (branch-free count).
         let k = self.input[1..m - 1].iter().map(|&p| usize::from(p <= u)).sum::<usize>();
-        let (u0, u1) = (self.input[k], self.input[k + 1]);
-        let t = (u - u0) / (u1 - u0);
-        self.output[k] * (1.0 - t) + self.output[k + 1] * t
+        let inside = self.output[k] + self.slopes[k] * (u - self.input[k]);
+        // Shoulders: exactly the end consequents outside the peaks.
+        if u <= first {
+            self.output[0]
+        } else if u >= last {
+            self.output[m - 1]
+        } else {
+            inside
+        }
     }
 
     /// The same curve as a sum of ramps ([`Ramps`]), for loops that evaluate it many times;
