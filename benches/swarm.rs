@@ -174,41 +174,34 @@ fn runner(c: &mut Criterion) {
     g.finish();
 }
 
+/// One row of a scaling table: ms per step of the whole step and of each phase.
+fn scaling_row(label: usize, scene: &Scene) {
+    let mut app = swarm_app(scene);
+    time_steps(&mut app, 10);
+    app.world_mut().insert_resource(StepTimings::default());
+    let full = time_steps(&mut app, 50);
+    let t = *app.world().resource::<StepTimings>();
+    let ms = |d: Duration| d.as_secs_f64() * 1e3 / 50.0;
+    println!(
+        "| {label:>6} | {:>7.3} | {:>7.3} | {:>7.3} | {:>7.3} |",
+        ms(full),
+        ms(t.swarm_forces),
+        ms(t.contacts),
+        ms(t.physics)
+    );
+}
+
 /// Step time against robot count (10 swarms) and against swarm count (4,000 robots).
 fn scaling(_: &mut Criterion) {
     println!("\nscaling: robots in 10 swarms -> ms per step (swarm forces, contacts, physics)");
     for robots in [1_000, 2_000, 4_000, 10_000] {
-        let mut app = swarm_app(&ring_scene(10, robots / 10));
-        time_steps(&mut app, 10);
-        app.world_mut().insert_resource(StepTimings::default());
-        let full = time_steps(&mut app, 50);
-        let t = *app.world().resource::<StepTimings>();
-        let ms = |d: Duration| d.as_secs_f64() * 1e3 / 50.0;
-        println!(
-            "| {robots:>6} | {:>7.3} | {:>7.3} | {:>7.3} | {:>7.3} |",
-            ms(full),
-            ms(t.swarm_forces),
-            ms(t.contacts),
-            ms(t.physics)
-        );
+        scaling_row(robots, &ring_scene(10, robots / 10));
     }
     println!(
-        "\nscaling: swarms of 4,000 robots in all -> ms per step (swarm forces, contacts, physics)"
+        "\nscaling: swarms, 4,000 robots in all -> ms per step (swarm forces, contacts, physics)"
     );
     for swarms in [4, 10, 40, 100] {
-        let mut app = swarm_app(&ring_scene(swarms, 4_000 / swarms));
-        time_steps(&mut app, 10);
-        app.world_mut().insert_resource(StepTimings::default());
-        let full = time_steps(&mut app, 50);
-        let t = *app.world().resource::<StepTimings>();
-        let ms = |d: Duration| d.as_secs_f64() * 1e3 / 50.0;
-        println!(
-            "| {swarms:>6} | {:>7.3} | {:>7.3} | {:>7.3} | {:>7.3} |",
-            ms(full),
-            ms(t.swarm_forces),
-            ms(t.contacts),
-            ms(t.physics)
-        );
+        scaling_row(swarms, &ring_scene(swarms, 4_000 / swarms));
     }
 }
 

@@ -456,27 +456,20 @@ impl Scene {
                     [0, 0, 0]
                 }),
             };
+            let mut centred = |center: (f32, f32), key: &str, size: f32| {
+                ck.finite(
+                    anchor,
+                    &format!("{prefix}spawn.center"),
+                    "center",
+                    &[center.0, center.1],
+                );
+                ck.positive(anchor, &format!("{prefix}spawn.{key}"), key, size);
+                size.is_finite() && size > 0.0
+            };
             let spawn_ok = match &s.spawn {
-                super::Spawn::Grid { center, spacing } => {
-                    ck.finite(
-                        anchor,
-                        &format!("{prefix}spawn.center"),
-                        "center",
-                        &[center.0, center.1],
-                    );
-                    ck.positive(anchor, &format!("{prefix}spawn.spacing"), "spacing", *spacing);
-                    spacing.is_finite() && *spacing > 0.0
-                }
-                super::Spawn::Disc { center, radius } | super::Spawn::Random { center, radius } => {
-                    ck.finite(
-                        anchor,
-                        &format!("{prefix}spawn.center"),
-                        "center",
-                        &[center.0, center.1],
-                    );
-                    ck.positive(anchor, &format!("{prefix}spawn.radius"), "radius", *radius);
-                    radius.is_finite() && *radius > 0.0
-                }
+                &super::Spawn::Grid { center, spacing } => centred(center, "spacing", spacing),
+                &super::Spawn::Disc { center, radius }
+                | &super::Spawn::Random { center, radius } => centred(center, "radius", radius),
                 super::Spawn::Points(points) => {
                     let flat: Vec<f32> = points.iter().flat_map(|p| [p.0, p.1]).collect();
                     ck.finite(anchor, &format!("{prefix}spawn"), "spawn", &flat);
