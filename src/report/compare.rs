@@ -44,6 +44,9 @@ pub struct CompareRow {
     pub wall: u32,
     /// Smallest inter-swarm clearance.
     pub min_clearance: Option<f32>,
+    /// `false` when no pair came within the clearance horizon (`min_clearance` is then a
+    /// lower bound).
+    pub min_clearance_exact: bool,
     /// Arrival time of each swarm (null: never).
     pub arrived_at: Vec<Option<f32>>,
     /// Largest formation distortion of any swarm.
@@ -71,6 +74,7 @@ pub fn compare_row(stem: &str, scene: &Scene, controller: SwarmController) -> Co
         obstacle: r.verdict.obstacle_contacts,
         wall: r.verdict.wall_contacts,
         min_clearance: r.min_clearance.as_ref().map(|c| c.value),
+        min_clearance_exact: r.min_clearance.as_ref().is_none_or(|c| c.exact),
         arrived_at: r.swarms.iter().map(|s| s.arrived_at).collect(),
         max_formation_distortion: r
             .swarms
@@ -100,7 +104,11 @@ pub fn compare_markdown(rows: &[CompareRow]) -> String {
             r.intra,
             r.obstacle,
             r.wall,
-            r.min_clearance.map_or("-".into(), |c| format!("{c:.1}")),
+            match (r.min_clearance, r.min_clearance_exact) {
+                (None, _) => "-".into(),
+                (Some(c), true) => format!("{c:.1}"),
+                (Some(c), false) => format!("≥ {c:.1}"),
+            },
             arrivals.join(", "),
             r.max_formation_distortion,
             r.mean_path_length,
