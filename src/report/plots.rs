@@ -88,16 +88,17 @@ pub fn plot_trajectories(path: &Path, scene: &Scene, run: &RunOutput) -> PlotRes
         .build_cartesian_2d(0f32..w, 0f32..h)?;
     chart.configure_mesh().label_style((FONT, 13)).disable_mesh().draw()?;
     draw_obstacles(&mut chart, scene)?;
-    let robots_per_swarm: Vec<usize> = scene.swarms.iter().map(|s| s.positions.len()).collect();
-    for (s, swarm) in scene.swarms.iter().enumerate() {
+    // Every robot's path, gathered in one pass over the recorded rows.
+    let mut paths: Vec<Vec<Vec<(f32, f32)>>> =
+        scene.swarms.iter().map(|s| vec![Vec::new(); s.positions.len()]).collect();
+    for &(_, s, k, p, _) in &run.trajectories {
+        if let Some(path) = paths.get_mut(s).and_then(|robots| robots.get_mut(k)) {
+            path.push((p.x, p.y));
+        }
+    }
+    for (swarm, robots) in scene.swarms.iter().zip(&paths) {
         let c = color(swarm.color);
-        for k in 0..robots_per_swarm[s] {
-            let points: Vec<(f32, f32)> = run
-                .trajectories
-                .iter()
-                .filter(|r| r.1 == s && r.2 == k)
-                .map(|r| (r.3.x, r.3.y))
-                .collect();
+        for points in robots {
             chart.draw_series(LineSeries::new(
                 points.iter().copied(),
                 c.mix(0.45).stroke_width(1),
@@ -165,7 +166,7 @@ pub fn plot_metrics(path: &Path, scene: &Scene, run: &RunOutput) -> PlotResult {
     let c_max = clearance.iter().map(|c| c.1).fold(1.0f32, f32::max).min(1e6);
     let c_min = clearance.iter().map(|c| c.1).fold(0.0f32, f32::min).max(-1e6);
     let mut chart = ChartBuilder::on(&top)
-        .caption("minimum inter-swarm clearance", (FONT, 18))
+        .caption("minimum inter-swarm clearance (capped at the clearance horizon)", (FONT, 18))
         .margin(10)
         .x_label_area_size(30)
         .y_label_area_size(50)
