@@ -399,6 +399,10 @@ pub(crate) struct ClearanceGrid {
     swarms: Vec<Entity>,
     /// The disc covering each swarm this step.
     discs: Vec<Disc>,
+    /// For each disc, the indices of the discs within the horizon of it
+    /// (`near[near_start[i]..near_start[i + 1]]`).
+    near: Vec<usize>,
+    near_start: Vec<usize>,
 }
 
 /// A swarm's covering disc, accumulated from its robots.
@@ -475,11 +479,31 @@ pub(crate) fn measure_clearance(
             d.radius = d.radius.max(e.position.distance(d.center));
         }
     }
+    // Swarms whose discs come within the horizon of each other; a robot need only be checked
+    // against those (if two discs are farther apart, so is every robot of one from the other).
     let discs = &grid.discs;
+    grid.near.clear();
+    grid.near_start.clear();
+    for a in discs {
+        grid.near_start.push(grid.near.len());
+        let outer = a.radius + a.robot_radius;
+        grid.near.extend((0..discs.len()).filter(|&b| {
+            let d = &discs[b];
+            d.swarm != a.swarm
+                && a.center.distance(d.center) - outer - d.radius - d.robot_radius < horizon
+        }));
+    }
+    grid.near_start.push(grid.near.len());
+    let (near, near_start) = (&grid.near, &grid.near_start);
+    // Entries are still in swarm order, like the discs.
+    let mut disc = 0;
     grid.entries.retain(|e| {
-        discs.iter().any(|d| {
-            d.swarm != e.swarm
-                && e.position.distance(d.center) - d.radius - d.robot_radius - e.radius < horizon
+        while discs[disc].swarm != e.swarm {
+            disc += 1;
+        }
+        near[near_start[disc]..near_start[disc + 1]].iter().any(|&b| {
+            let d = &discs[b];
+            e.position.distance(d.center) - d.radius - d.robot_radius - e.radius < horizon
         })
     });
     // Every pair not found below is more than the horizon apart: pairs beyond the
