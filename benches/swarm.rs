@@ -35,6 +35,25 @@ fn fuzzy(c: &mut Criterion) {
     g.bench_function("peaks_fast_path", |b| {
         b.iter(|| inputs.iter().map(|&u| f.eval(black_box(u))).sum::<f32>())
     });
+    // Independent evaluations into a slice (no running sum chaining them together).
+    let mut out = vec![0.0f32; inputs.len()];
+    g.bench_function("peaks_fast_path_into_slice", |b| {
+        b.iter(|| {
+            for (o, &u) in out.iter_mut().zip(&inputs) {
+                *o = f.eval(u);
+            }
+            black_box(&out);
+        })
+    });
+    let ramps = f.ramps().unwrap();
+    g.bench_function("ramps_into_slice", |b| {
+        b.iter(|| {
+            for (o, &u) in out.iter_mut().zip(&inputs) {
+                *o = ramps.eval(u);
+            }
+            black_box(&out);
+        })
+    });
     g.bench_function("general_evaluator", |b| {
         b.iter(|| inputs.iter().map(|&u| general.eval(black_box(u))).sum::<f32>())
     });
