@@ -25,8 +25,7 @@ fn report(scene: &Scene, controller: SwarmController) -> String {
 fn orca_runs_every_scene_to_the_end_deterministically() {
     let orca = SwarmController::Orca(OrcaSettings::default());
     for path in scenes() {
-        let mut scene = Scene::load(&path).unwrap();
-        scene.time.duration = scene.time.duration.min(40.0);
+        let scene = Scene::load(&path).unwrap();
         let first = report(&scene, orca);
         assert_eq!(first, report(&scene, orca), "{}: two ORCA runs differ", path.display());
         assert!(!first.contains("NaN"));
