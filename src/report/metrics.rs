@@ -160,8 +160,6 @@ pub struct RunOutput {
     pub snapshots: Vec<(f32, Vec<Vec<Vec2>>)>,
     /// `(t, min clearance, distortion per swarm)` at each recorded step.
     pub series: Vec<(f32, Option<f32>, Vec<f32>)>,
-    /// Centroid path per swarm (at recorded steps).
-    pub centroid_paths: Vec<Vec<Vec2>>,
     /// The run was stopped before its end (its outputs should not be written).
     pub interrupted: bool,
     /// Where the time went, when asked for.
@@ -276,7 +274,6 @@ pub fn run_scene(scene: &Scene, options: &RunOptions) -> RunOutput {
         trajectories: Vec::new(),
         snapshots: Vec::new(),
         series: Vec::new(),
-        centroid_paths: vec![Vec::new(); tracks.len()],
         interrupted: false,
         timings: None,
     };
@@ -319,7 +316,6 @@ pub fn run_scene(scene: &Scene, options: &RunOptions) -> RunOutput {
                 track.last_centroid = centroid;
             }
             if record {
-                out.centroid_paths[s].push(track.last_centroid);
                 let d = match (&track.reference, settled) {
                     (None, true) => {
                         track.reference = Some(pair_distances(&positions));
