@@ -474,10 +474,13 @@ pub(crate) fn measure_clearance(
     for d in &mut grid.discs {
         d.center = (d.sum / d.count as f64).as_vec2();
     }
+    let mut disc = 0;
     for e in &grid.entries {
-        if let Some(d) = grid.discs.iter_mut().find(|d| d.swarm == e.swarm) {
-            d.radius = d.radius.max(e.position.distance(d.center));
+        while grid.discs[disc].swarm != e.swarm {
+            disc += 1;
         }
+        let d = &mut grid.discs[disc];
+        d.radius = d.radius.max(e.position.distance(d.center));
     }
     // Swarms whose discs come within the horizon of each other; a robot need only be checked
     // against those (if two discs are farther apart, so is every robot of one from the other).

@@ -63,10 +63,7 @@ pub(crate) fn enable_ccd_for_fast_robots(
     robots: Query<(Entity, &Robot), Added<Robot>>,
     timestep: Res<TimestepMode>,
 ) {
-    let dt = match *timestep {
-        TimestepMode::Fixed { dt, .. } | TimestepMode::Interpolated { dt, .. } => dt,
-        TimestepMode::Variable { max_dt, .. } => max_dt,
-    };
+    let dt = super::step_dt(&timestep);
     for (entity, robot) in &robots {
         if robot.max_speed * dt > 0.5 * robot.radius {
             commands.entity(entity).insert(Ccd::enabled());
@@ -233,10 +230,7 @@ pub(crate) fn actuate(
     mut robots: Query<(&Robot, &mut RobotForces, &Velocity, &mut ExternalForce)>,
     mut non_finite: ResMut<NonFiniteForces>,
 ) {
-    let dt = match *timestep {
-        TimestepMode::Fixed { dt, .. } | TimestepMode::Interpolated { dt, .. } => dt,
-        TimestepMode::Variable { max_dt, .. } => max_dt,
-    };
+    let dt = super::step_dt(&timestep);
     for (robot, mut forces, velocity, mut external) in &mut robots {
         let force = match *actuation {
             Actuation::Tracking => {

@@ -209,14 +209,21 @@ impl Plugin for FuzzySwarmPlugin {
     }
 }
 
+/// The length of one physics step under `timestep` (for `Variable`, its upper bound).
+pub(crate) fn step_dt(timestep: &TimestepMode) -> f32 {
+    match *timestep {
+        TimestepMode::Fixed { dt, .. } | TimestepMode::Interpolated { dt, .. } => dt,
+        TimestepMode::Variable { max_dt, .. } => max_dt,
+    }
+}
+
 /// One physics step has been taken.
 fn advance_clock(mut clock: ResMut<SwarmClock>, timestep: Res<TimestepMode>, time: Res<Time>) {
     let dt = match *timestep {
-        TimestepMode::Fixed { dt, .. } => dt,
-        TimestepMode::Interpolated { dt, .. } => dt,
         TimestepMode::Variable { max_dt, time_scale, .. } => {
             (time.delta_secs() * time_scale).min(max_dt)
         }
+        ref fixed => step_dt(fixed),
     };
     clock.step += 1;
     clock.time += f64::from(dt);

@@ -42,6 +42,16 @@ pub enum SwarmController {
     GoalOnly,
 }
 
+/// Buffers the ORCA system reuses from step to step.
+#[derive(Default)]
+pub(crate) struct OrcaScratch {
+    neighbours: Vec<(Entity, dodgy_2d::Agent)>,
+    /// The neighbours in entity order, as `dodgy_2d` takes them.
+    agents: Vec<Cow<'static, dodgy_2d::Agent>>,
+    hits: Vec<Entity>,
+    commanded: Vec<(Entity, Vec2)>,
+}
+
 fn glam_29(v: Vec2) -> dodgy_2d::Vec2 {
     dodgy_2d::Vec2::new(v.x, v.y)
 }
@@ -59,14 +69,12 @@ pub(crate) fn orca_velocities(
     timestep: Res<TimestepMode>,
     context: ReadRapierContext,
     mut robots: Query<(Entity, &Transform, &Velocity, &Robot, &mut RobotForces)>,
-    mut neighbours: Local<Vec<(Entity, dodgy_2d::Agent)>>,
+    mut scratch: Local<OrcaScratch>,
 ) {
+    let OrcaScratch { neighbours, agents, hits, commanded } = &mut *scratch;
     let SwarmController::Orca(settings) = *controller else { return };
     let Ok(context) = context.single() else { return };
-    let dt = match *timestep {
-        TimestepMode::Fixed { dt, .. } | TimestepMode::Interpolated { dt, .. } => dt,
-        TimestepMode::Variable { max_dt, .. } => max_dt,
-    };
+    let dt = super::step_dt(&timestep);
     let agent = |t: &Transform, v: &Velocity, r: &Robot| dodgy_2d::Agent {
         position: glam_29(t.translation.truncate()),
         velocity: glam_29(v.linear),
@@ -79,15 +87,16 @@ pub(crate) fn orca_velocities(
         obstacle_time_horizon: settings.time_horizon,
     };
     let ball = Ball::new(settings.neighbor_distance);
-    let mut commanded = Vec::with_capacity(robots.iter().len());
+    commanded.clear();
     for (entity, transform, velocity, robot, forces) in robots.iter() {
         let me = agent(transform, velocity, robot);
         let position = transform.translation.truncate();
         neighbours.clear();
-        let hits: Vec<Entity> = context.with_query_pipeline(QueryFilter::default(), |q| {
-            q.intersect_shape(position, 0.0, &ball).collect()
+        hits.clear();
+        context.with_query_pipeline(QueryFilter::default(), |q| {
+            hits.extend(q.intersect_shape(position, 0.0, &ball));
         });
-        for other in hits {
+        for &other in hits.iter() {
             if other == entity {
                 continue;
             }
@@ -101,10 +110,10 @@ pub(crate) fn orca_velocities(
             }
         }
         neighbours.sort_by_key(|(e, _)| *e);
-        let cows: Vec<Cow<'_, dodgy_2d::Agent>> =
-            neighbours.iter().map(|(_, a)| Cow::Borrowed(a)).collect();
+        agents.clear();
+        agents.extend(neighbours.drain(..).map(|(_, a)| Cow::Owned(a)));
         let v = me.compute_avoiding_velocity(
-            &cows,
+            agents,
             &[],
             glam_29(forces.commanded),
             robot.max_speed,
@@ -114,7 +123,7 @@ pub(crate) fn orca_velocities(
         let v = Vec2::new(v.x, v.y);
         commanded.push((entity, if v.is_finite() { v } else { Vec2::ZERO }));
     }
-    for (entity, v) in commanded {
+    for &(entity, v) in commanded.iter() {
         if let Ok((.., mut forces)) = robots.get_mut(entity) {
             forces.swarm = v - forces.commanded;
             forces.commanded = v;
