@@ -78,6 +78,22 @@ pub fn headless_physics_app(dt: f32, substeps: usize) -> App {
     physics_app(dt, substeps, None)
 }
 
+/// The Rapier context every scene runs in: zero gravity, [`LENGTH_UNIT`].
+pub fn rapier_initialization() -> RapierContextInitialization {
+    RapierContextInitialization::InitializeDefaultRapierContext {
+        integration_parameters: IntegrationParameters { length_unit: LENGTH_UNIT, ..default() },
+        rapier_configuration: RapierConfiguration {
+            gravity: Vec2::ZERO,
+            ..RapierConfiguration::new(LENGTH_UNIT)
+        },
+    }
+}
+
+/// `RapierPhysicsPlugin` with [`rapier_initialization`], in `PostUpdate`.
+pub fn rapier_plugin() -> RapierPhysicsPlugin<NoUserData> {
+    RapierPhysicsPlugin::<NoUserData>::default().with_custom_initialization(rapier_initialization())
+}
+
 fn physics_app(dt: f32, substeps: usize, threads: Option<usize>) -> App {
     let mut app = App::new();
     // Bevy's default gives IO and async compute a thread each first, which on two cores
@@ -92,15 +108,7 @@ fn physics_app(dt: f32, substeps: usize, threads: Option<usize>) -> App {
         MinimalPlugins.set(TaskPoolPlugin { task_pool_options: pools }),
         TransformPlugin,
     ))
-    .add_plugins(RapierPhysicsPlugin::<NoUserData>::default().with_custom_initialization(
-        RapierContextInitialization::InitializeDefaultRapierContext {
-            integration_parameters: IntegrationParameters { length_unit: LENGTH_UNIT, ..default() },
-            rapier_configuration: RapierConfiguration {
-                gravity: Vec2::ZERO,
-                ..RapierConfiguration::new(LENGTH_UNIT)
-            },
-        },
-    ))
+    .add_plugins(rapier_plugin())
     .insert_resource(TimestepMode::Fixed { dt, substeps })
     // One update is `dt` of virtual time and exactly one fixed pass, so Bevy clears
     // messages every update (it waits for a fixed pass before clearing them).

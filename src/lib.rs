@@ -9,6 +9,8 @@ pub mod model;
 pub mod plugin;
 pub mod report;
 pub mod scene;
+#[cfg(feature = "viewer")]
+pub mod viewer;
 
 /// The types a Bevy app needs: `use bevy_fuzzy_swarm::prelude::*;`.
 pub mod prelude {
@@ -20,7 +22,7 @@ pub mod prelude {
         Actuation, Clearance, ContactCandidates, ContactCounts, ContactEnded, ContactEpisode,
         ContactKind, ContactLedger, ContactSettings, ContactStarted, FuzzySwarmPlugin, MemberOf,
         NonFiniteForces, Obstacle, OrcaSettings, Robot, RobotForces, SpawnSwarm, StepTimings,
-        StepTimingsPlugin, Swarm, SwarmArrived, SwarmClock, SwarmController, SwarmMembers,
-        SwarmSpec, SwarmState, SwarmSystems, Wall,
+        StepTimingsPlugin, Swarm, SwarmArrived, SwarmClock, SwarmColor, SwarmController,
+        SwarmMembers, SwarmSpec, SwarmState, SwarmSystems, Wall,
     };
 }

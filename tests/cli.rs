@@ -259,3 +259,29 @@ fn report_is_byte_identical_with_one_and_two_threads() {
     };
     assert_eq!(report("1"), report("2"));
 }
+
+#[test]
+fn view_checks_its_input_before_opening_a_window() {
+    let dir = temp("view");
+    let bad = write(&dir, "bad.ron", b"(name: \"x\", swarms: [(name: \"a\", robots: 0)])");
+    let o = bin().args(["view", bad.to_str().unwrap()]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("bad.ron"), "{}", text(&o));
+    assert!(!text(&o).contains("panicked"), "{}", text(&o));
+    let scene = write(&dir, "small.ron", SMALL.as_bytes());
+    for args in [["--speed", "0"], ["--window", "12x7"], ["--duration", "-1"]] {
+        let o = bin().arg("view").arg(&scene).args(args).output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o));
+    }
+}
+
+/// Without the `viewer` feature `view` says how to get the window, and fails as bad usage.
+#[cfg(not(feature = "viewer"))]
+#[test]
+fn view_without_the_feature_says_how_to_build_it() {
+    let dir = temp("view-headless");
+    let scene = write(&dir, "small.ron", SMALL.as_bytes());
+    let o = bin().arg("view").arg(&scene).output().unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("--features viewer"), "{}", text(&o));
+}

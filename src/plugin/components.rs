@@ -26,6 +26,32 @@ pub struct Swarm {
     pub controllers: SwarmControllers,
 }
 
+/// The colour a swarm is drawn in (sRGB bytes). Scenes set it from their `color` field;
+/// the simulation ignores it, viewers and plots read it.
+#[derive(Component, Reflect, Debug, Clone, Copy, PartialEq, Eq)]
+#[reflect(Component)]
+pub struct SwarmColor(pub [u8; 3]);
+
+impl SwarmColor {
+    /// A qualitative palette (the paper's figures use these hues), for swarms without a
+    /// colour of their own: the `index`-th swarm gets `PALETTE[index % 8]`.
+    pub const PALETTE: [[u8; 3]; 8] = [
+        [0xd6, 0x27, 0x28],
+        [0x1f, 0x77, 0xb4],
+        [0x2c, 0xa0, 0x2c],
+        [0xff, 0x7f, 0x0e],
+        [0x94, 0x67, 0xbd],
+        [0x8c, 0x56, 0x4b],
+        [0xe3, 0x77, 0xc2],
+        [0x17, 0xbe, 0xcf],
+    ];
+
+    /// The palette colour of the `index`-th swarm.
+    pub fn nth(index: usize) -> Self {
+        Self(Self::PALETTE[index % Self::PALETTE.len()])
+    }
+}
+
 /// What the plugin computed for a swarm this step (read-only for users).
 #[derive(Component, Reflect, Debug, Clone, Copy, Default, PartialEq)]
 #[reflect(Component, Default)]

@@ -55,7 +55,7 @@ use bevy_rapier2d::pipeline::ContactForceEvent;
 use bevy_rapier2d::prelude::*;
 
 pub use components::{
-    MemberOf, Obstacle, Robot, RobotForces, Swarm, SwarmMembers, SwarmState, Wall,
+    MemberOf, Obstacle, Robot, RobotForces, Swarm, SwarmColor, SwarmMembers, SwarmState, Wall,
 };
 pub use contacts::{
     Clearance, ContactCandidates, ContactCounts, ContactEnded, ContactEpisode, ContactKind,
@@ -162,6 +162,7 @@ impl Plugin for FuzzySwarmPlugin {
         register_message_updates::<MassModifiedEvent>(app);
         app.register_type::<Swarm>()
             .register_type::<SwarmState>()
+            .register_type::<SwarmColor>()
             .register_type::<MemberOf>()
             .register_type::<SwarmMembers>()
             .register_type::<Robot>()

@@ -21,6 +21,7 @@
 mod error;
 mod format;
 mod layout;
+mod live;
 mod resolve;
 mod spawn;
 
@@ -29,6 +30,7 @@ pub use format::{
     AvoidanceSpec, ControllersSpec, GoalSpec, InternalSpec, ObstacleSpec, RobotSpec, SceneFile,
     Spawn, SwarmFile, TimeSpec, WorldSpec,
 };
+pub use live::{LivePlayback, LiveScene, LiveScenePlugin, RestartScene, step_once};
 pub use resolve::{DEFAULT_MAX_ROBOTS, Scene, SceneSwarm};
 pub use spawn::spawn_scene;
 

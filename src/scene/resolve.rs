@@ -12,7 +12,7 @@ use super::{
 };
 use crate::fuzzy::FuzzySpec;
 use crate::model::SwarmControllers;
-use crate::plugin::{Robot, SwarmController};
+use crate::plugin::{Robot, SwarmColor, SwarmController};
 
 /// The largest scene file read (a scene that size would already be far beyond the robot
 /// limit).
@@ -63,18 +63,6 @@ pub struct SceneSwarm {
     /// Start positions.
     pub positions: Vec<Vec2>,
 }
-
-/// A qualitative palette for swarms without a colour (the paper's figures use these hues).
-const PALETTE: [[u8; 3]; 8] = [
-    [0xd6, 0x27, 0x28],
-    [0x1f, 0x77, 0xb4],
-    [0x2c, 0xa0, 0x2c],
-    [0xff, 0x7f, 0x0e],
-    [0x94, 0x67, 0xbd],
-    [0x8c, 0x56, 0x4b],
-    [0xe3, 0x77, 0xc2],
-    [0x17, 0xbe, 0xcf],
-];
 
 struct Checker<'a> {
     text: &'a str,
@@ -445,7 +433,7 @@ impl Scene {
                 );
             }
             let color = match &s.color {
-                None => PALETTE[i % PALETTE.len()],
+                None => SwarmColor::nth(i).0,
                 Some(text) => parse_color(text).unwrap_or_else(|| {
                     ck.problem(
                         anchor,

@@ -2,7 +2,7 @@ use bevy::prelude::*;
 use bevy_rapier2d::prelude::*;
 
 use super::{ObstacleSpec, Scene};
-use crate::plugin::{Obstacle, SpawnSwarm, SwarmSpec, Wall};
+use crate::plugin::{Obstacle, SpawnSwarm, SwarmColor, SwarmSpec, Wall};
 
 /// Thickness of the wall boxes laid just outside the field.
 const WALL_THICKNESS: f32 = 50.0;
@@ -65,14 +65,16 @@ pub fn spawn_scene(world: &mut World, scene: &Scene) -> Vec<Entity> {
         .swarms
         .iter()
         .map(|s| {
-            world.spawn_swarm(SwarmSpec {
+            let swarm = world.spawn_swarm(SwarmSpec {
                 name: s.name.clone(),
                 goal: s.goal,
                 arrival_radius: s.arrival_radius,
                 controllers: s.controllers.clone(),
                 robot: s.robot,
                 positions: s.positions.clone(),
-            })
+            });
+            world.entity_mut(swarm).insert(SwarmColor(s.color));
+            swarm
         })
         .collect()
 }
