@@ -45,6 +45,12 @@ fn fuzzy(c: &mut Criterion) {
             black_box(&out);
         })
     });
+    g.bench_function("peaks_eval_slice", |b| {
+        b.iter(|| {
+            f.eval_slice(black_box(&inputs), &mut out);
+            black_box(&out);
+        })
+    });
     let ramps = f.ramps().unwrap();
     g.bench_function("ramps_into_slice", |b| {
         b.iter(|| {

@@ -1,16 +1,19 @@
 //! `SwarmViewerPlugin` in a user's own app: swarms spawned by code (no scene file, no
-//! colours, no field), physics in `FixedUpdate`, the plugin's own camera framing them. A
-//! screenshot after a known number of steps shows each swarm's robots in one palette colour
-//! of its own, and a star of that colour at its goal.
+//! colours, no field), physics in `FixedUpdate`, the plugin's own camera framing them. The
+//! controls are driven as a user would (keys and mouse into Bevy's input resources) and
+//! their effects checked; then a screenshot after a known number of steps shows each swarm's
+//! robots in one palette colour of its own, and a star of that colour at its goal.
 //!
 //! winit wants the main thread, so this test has its own `main` (`harness = false`); it
 //! needs an X display (`.ci/run` runs it under `xvfb-run`).
 
+use bevy::input::mouse::{AccumulatedMouseMotion, AccumulatedMouseScroll, MouseScrollUnit};
 use bevy::prelude::*;
 use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured};
 use bevy::window::WindowResolution;
 use bevy_fuzzy_swarm::prelude::*;
-use bevy_fuzzy_swarm::viewer::{SwarmViewerPlugin, ViewerCamera};
+use bevy_fuzzy_swarm::scene::RestartScene;
+use bevy_fuzzy_swarm::viewer::{SwarmViewerPlugin, ViewerCamera, ViewerSettings, ViewerSystems};
 use bevy_rapier2d::prelude::*;
 
 const STEPS: u64 = 40;
@@ -31,6 +34,111 @@ fn setup(mut commands: Commands, mut config: Query<&mut RapierConfiguration>) {
         SwarmSpec::new("east", Vec2::new(100.0, 300.0))
             .with_positions(grid(Vec2::new(820.0, 100.0))),
     );
+}
+
+/// Where the scripted user is: frames since the script started, and what it recorded.
+#[derive(Default)]
+struct Script {
+    frame: u32,
+    step: u64,
+    scale: f32,
+    x: f32,
+    done: bool,
+}
+
+fn press(keys: &mut ButtonInput<KeyCode>, key: KeyCode) {
+    keys.release(key);
+    keys.press(key);
+}
+
+/// Presses keys and moves the mouse one frame, checks the effect the next (it runs before
+/// the viewer reads input).
+#[allow(clippy::too_many_arguments)]
+fn scripted_user(
+    mut script: Local<Script>,
+    clock: Res<SwarmClock>,
+    mut keys: ResMut<ButtonInput<KeyCode>>,
+    mut buttons: ResMut<ButtonInput<MouseButton>>,
+    mut motion: ResMut<AccumulatedMouseMotion>,
+    mut scroll: ResMut<AccumulatedMouseScroll>,
+    time: Res<Time<Virtual>>,
+    settings: Res<ViewerSettings>,
+    camera: Query<(&Transform, &Projection), With<ViewerCamera>>,
+    mut restarts: MessageReader<RestartScene>,
+    mut exit: MessageWriter<AppExit>,
+) {
+    if script.done || clock.step < 10 {
+        return;
+    }
+    let Ok((transform, Projection::Orthographic(ortho))) = camera.single() else { return };
+    let mut problems = Vec::new();
+    let mut expect = |ok: bool, what: &str| {
+        if !ok {
+            problems.push(what.to_string());
+        }
+    };
+    let k = script.frame;
+    script.frame += 1;
+    match k {
+        0 => press(&mut keys, KeyCode::Space),
+        1 => {
+            expect(time.is_paused(), "Space pauses");
+            script.step = clock.step;
+        }
+        4 => {
+            expect(clock.step == script.step, "no steps while paused");
+            press(&mut keys, KeyCode::ArrowRight);
+        }
+        5 => {
+            expect(clock.step == script.step + 1, "→ takes one step while paused");
+            press(&mut keys, KeyCode::Equal);
+        }
+        6 => {
+            expect(time.relative_speed() == 2.0, "+ doubles the speed");
+            press(&mut keys, KeyCode::Minus);
+        }
+        7 => {
+            expect(time.relative_speed() == 1.0, "- halves it");
+            press(&mut keys, KeyCode::KeyF);
+            press(&mut keys, KeyCode::KeyH);
+        }
+        8 => {
+            expect(settings.show_forces && settings.show_help, "F and H show forces and help");
+            press(&mut keys, KeyCode::KeyF);
+            press(&mut keys, KeyCode::KeyH);
+        }
+        9 => {
+            expect(!settings.show_forces && !settings.show_help, "F and H toggle back");
+            script.scale = ortho.scale;
+            *scroll = AccumulatedMouseScroll { unit: MouseScrollUnit::Line, delta: Vec2::Y };
+        }
+        10 => {
+            expect((ortho.scale / script.scale - 0.85).abs() < 1e-4, "the wheel zooms in");
+            script.x = transform.translation.x;
+            buttons.press(MouseButton::Left);
+            motion.delta = Vec2::new(10.0, 0.0);
+        }
+        11 => {
+            let moved = script.x - transform.translation.x;
+            expect((moved - 10.0 * ortho.scale).abs() < 1e-3, "dragging pans the camera");
+            buttons.release(MouseButton::Left);
+            press(&mut keys, KeyCode::KeyR);
+        }
+        12 => {
+            expect(restarts.read().count() == 1, "R asks for a restart");
+            press(&mut keys, KeyCode::Space);
+        }
+        13 => {
+            expect(!time.is_paused(), "Space resumes");
+            script.done = true;
+            println!("viewer plugin controls: ok");
+        }
+        _ => {}
+    }
+    if !problems.is_empty() {
+        eprintln!("viewer plugin controls, frame {k}: {}", problems.join("; "));
+        exit.write(AppExit::error());
+    }
 }
 
 /// Per swarm: its robots' pixels and its goal's pixel, taken when the screenshot is asked
@@ -127,7 +235,7 @@ fn main() {
     .insert_resource(TimestepMode::Fixed { dt: 1.0 / 64.0, substeps: 1 })
     .init_resource::<Expected>()
     .add_systems(Startup, setup)
-    .add_systems(Update, screenshot_after_steps);
+    .add_systems(Update, (scripted_user.before(ViewerSystems::Input), screenshot_after_steps));
     if app.run() != AppExit::Success {
         std::process::exit(1);
     }

@@ -44,7 +44,7 @@ mod system;
 
 pub use error::FuzzyError;
 pub use membership::Membership;
-pub use peaks::{FuzzySpec, Peaks, RAMPS, Ramps};
+pub use peaks::{FuzzySpec, LOOKUP_PEAKS, Peaks, RAMPS, RampLanes, Ramps};
 pub use system::{FuzzyRule, FuzzySystem};
 
 #[cfg(test)]

@@ -72,12 +72,17 @@ pub const RAMPS: usize = 8;
 /// A [`Peaks`] curve written as a sum of ramps,
 /// `f(u) = a^1 + Σ_k s_k · min(max(u − u^k, 0), u^{k+1} − u^k)` with `s_k` the slope of
 /// segment `k`: the same piecewise-linear function (up to rounding) with no segment lookup
-/// and no branch, so a loop over many inputs vectorises. Unused segments have zero width.
+/// and no branch, so a loop over many inputs vectorises. Segment `k`'s ramp is computed as
+/// `clamp(u, u^k, u^{k+1}) − u^k`, which equals `min(max(u − u^k, 0), u^{k+1} − u^k)` in
+/// floating point too (subtraction is monotonic) in three instructions. Unused segments
+/// start and end at 0.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Ramps {
+    /// Segments in use (`m − 1`); the rest have zero width and slope.
+    used: usize,
     base: f32,
     start: [f32; RAMPS],
-    width: [f32; RAMPS],
+    end: [f32; RAMPS],
     slope: [f32; RAMPS],
 }
 
@@ -87,10 +92,66 @@ impl Ramps {
     pub fn eval(&self, u: f32) -> f32 {
         let mut f = self.base;
         for k in 0..RAMPS {
-            f += self.slope[k] * (u - self.start[k]).max(0.0).min(self.width[k]);
+            f += self.slope[k] * ramp(u, self.start[k], self.end[k]);
         }
         f
     }
+
+    /// The curve laid out for `L` lanes at once ([`RampLanes`]).
+    pub fn lanes<const L: usize>(&self) -> RampLanes<L> {
+        let mut lanes = RampLanes {
+            used: self.used,
+            base: [self.base; L],
+            start: [[0.0; L]; RAMPS],
+            end: [[0.0; L]; RAMPS],
+            slope: [[0.0; L]; RAMPS],
+        };
+        for k in 0..self.used {
+            lanes.start[k] = [self.start[k]; L];
+            lanes.end[k] = [self.end[k]; L];
+            lanes.slope[k] = [self.slope[k]; L];
+        }
+        lanes
+    }
+}
+
+/// A [`Ramps`] curve with every coefficient repeated `L` times, so a loop over `L` inputs
+/// reads whole vectors of coefficients instead of broadcasting each one.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(align(32))]
+pub struct RampLanes<const L: usize> {
+    used: usize,
+    base: [f32; L],
+    start: [[f32; L]; RAMPS],
+    end: [[f32; L]; RAMPS],
+    slope: [[f32; L]; RAMPS],
+}
+
+impl<const L: usize> RampLanes<L> {
+    /// `f` at `L` inputs, segment by segment over the lanes (so the lanes vectorise) and only
+    /// over the segments in use. Each lane is [`Ramps::eval`]'s sum in its order, less the
+    /// unused segments' `+ 0`.
+    #[inline(always)]
+    pub fn eval(&self, u: &[f32; L]) -> [f32; L] {
+        let mut f = self.base;
+        for k in 0..self.used.min(RAMPS) {
+            let (start, end, slope) = (&self.start[k], &self.end[k], &self.slope[k]);
+            for l in 0..L {
+                f[l] += slope[l] * ramp(u[l], start[l], end[l]);
+            }
+        }
+        f
+    }
+}
+
+/// `clamp(u, start, end) − start` (NaN gives 0), the clamp written as the two selects that
+/// x86's `maxps` and `minps` are, one instruction each (`f32::max` and `f32::min` also
+/// order NaNs and signed zeros, a compare and a blend more per lane).
+#[inline(always)]
+fn ramp(u: f32, start: f32, end: f32) -> f32 {
+    let t = if u > start { u } else { start };
+    let t = if t < end { t } else { end };
+    t - start
 }
 
 /// The fast path: a partition of triangles peaking at `u^1 < … < u^m` (DESIGN §2 `Peaks`).
@@ -105,6 +166,67 @@ pub struct Peaks {
     output: Vec<f32>,
     /// Slope of each segment, so evaluation multiplies instead of dividing.
     slopes: Vec<f32>,
+    /// The segments inline, for partitions of up to [`LOOKUP_PEAKS`] peaks.
+    lookup: Lookup,
+}
+
+/// The most peaks [`Peaks::eval`] looks up in its inline table (more take the general path).
+pub const LOOKUP_PEAKS: usize = 9;
+
+/// Segment `k` of a partition inline: `f = base[k] + slope[k] (u − start[k])`, `k` found by a
+/// branch-free binary search over the interior peaks (padded with +∞).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Lookup {
+    /// The partition fits (`m ≤ LOOKUP_PEAKS`).
+    fits: bool,
+    /// Interior peaks `u^2 … u^{m−1}`, then +∞.
+    interior: [f32; 8],
+    start: [f32; 8],
+    base: [f32; 8],
+    slope: [f32; 8],
+    first: f32,
+    last: f32,
+    out_first: f32,
+    out_last: f32,
+}
+
+impl Lookup {
+    fn new(input: &[f32], output: &[f32], slopes: &[f32]) -> Self {
+        let m = input.len();
+        let mut t = Lookup {
+            fits: m <= LOOKUP_PEAKS,
+            interior: [f32::INFINITY; 8],
+            start: [0.0; 8],
+            base: [0.0; 8],
+            slope: [0.0; 8],
+            first: input[0],
+            last: input[m - 1],
+            out_first: output[0],
+            out_last: output[m - 1],
+        };
+        if t.fits {
+            for k in 0..m - 1 {
+                t.start[k] = input[k];
+                t.base[k] = output[k];
+                t.slope[k] = slopes[k];
+                if k + 1 < m - 1 {
+                    t.interior[k] = input[k + 1];
+                }
+            }
+        }
+        t
+    }
+
+    /// The segment of `u`: how many interior peaks are `≤ u` (0 for NaN), in three
+    /// branch-free halvings.
+    #[inline(always)]
+    fn segment(&self, u: f32) -> usize {
+        let mut k = 0;
+        k += 4 * usize::from(self.interior[3] <= u);
+        k += 2 * usize::from(self.interior[k + 1] <= u);
+        k += usize::from(self.interior[k] <= u);
+        k
+    }
 }
 
 impl Peaks {
@@ -129,10 +251,11 @@ impl Peaks {
                 value: input[index],
             });
         }
-        let slopes = (0..input.len() - 1)
+        let slopes: Vec<f32> = (0..input.len() - 1)
             .map(|k| (output[k + 1] - output[k]) / (input[k + 1] - input[k]))
             .collect();
-        Ok(Self { input, output, slopes })
+        let lookup = Lookup::new(&input, &output, &slopes);
+        Ok(Self { input, output, slopes, lookup })
     }
 
     /// The peaks `u^k`.
@@ -161,6 +284,15 @@ impl Peaks {
     /// the general evaluator's "no set fires".
     #[inline]
     pub fn eval(&self, u: f32) -> f32 {
+        let t = &self.lookup;
+        if t.fits {
+            // The same arithmetic as below, with selects instead of branches.
+            let k = t.segment(u).min(7);
+            let inside = t.base[k] + t.slope[k] * (u - t.start[k]);
+            let v = if u >= t.last { t.out_last } else { inside };
+            let v = if u <= t.first { t.out_first } else { v };
+            return if u.is_nan() { 0.0 } else { v };
+        }
         if u.is_nan() {
             return 0.0;
         }
@@ -179,6 +311,34 @@ impl Peaks {
         }
     }
 
+    /// `f` at every input, into `out` (up to the shorter of the two): eight at a time through
+    /// the ramps form ([`RampLanes`]) when the partition has at most [`RAMPS`]` + 1` peaks,
+    /// which vectorises; [`eval`](Self::eval) one at a time otherwise. The ramps form is the
+    /// same curve summed differently: values agree with `eval` to a few ulps, not bit for
+    /// bit (NaN still gives 0; beyond the peaks, the end consequents to rounding).
+    pub fn eval_slice(&self, inputs: &[f32], out: &mut [f32]) {
+        const L: usize = 8;
+        let n = inputs.len().min(out.len());
+        let (inputs, out) = (&inputs[..n], &mut out[..n]);
+        let Some(ramps) = self.ramps() else {
+            out.iter_mut().zip(inputs).for_each(|(o, &u)| *o = self.eval(u));
+            return;
+        };
+        let curve = ramps.lanes::<L>();
+        let mut in_chunks = inputs.chunks_exact(L);
+        let mut out_chunks = out.chunks_exact_mut(L);
+        for (u, o) in (&mut in_chunks).zip(&mut out_chunks) {
+            let u: &[f32; L] = u.try_into().expect("chunks of L");
+            let f = curve.eval(u);
+            for l in 0..L {
+                o[l] = if u[l].is_nan() { 0.0 } else { f[l] };
+            }
+        }
+        for (o, &u) in out_chunks.into_remainder().iter_mut().zip(in_chunks.remainder()) {
+            *o = if u.is_nan() { 0.0 } else { ramps.eval(u) };
+        }
+    }
+
     /// The same curve as a sum of ramps ([`Ramps`]), for loops that evaluate it many times;
     /// `None` beyond [`RAMPS`]` + 1` peaks.
     pub fn ramps(&self) -> Option<Ramps> {
@@ -187,15 +347,16 @@ impl Peaks {
             return None;
         }
         let mut r = Ramps {
+            used: m - 1,
             base: self.output[0],
             start: [0.0; RAMPS],
-            width: [0.0; RAMPS],
+            end: [0.0; RAMPS],
             slope: [0.0; RAMPS],
         };
         for k in 0..m - 1 {
             let width = self.input[k + 1] - self.input[k];
             r.start[k] = self.input[k];
-            r.width[k] = width;
+            r.end[k] = self.input[k + 1];
             r.slope[k] = (self.output[k + 1] - self.output[k]) / width;
         }
         Some(r)

@@ -155,9 +155,10 @@ fn spec_reads_from_ron_and_rejects_unknown_fields() {
     );
 }
 
-/// A random Peaks partition: 2 to 9 strictly increasing peaks and finite consequents.
+/// A random Peaks partition: 2 to 13 strictly increasing peaks (so both the inline lookup,
+/// up to `LOOKUP_PEAKS`, and the general path) and finite consequents.
 fn partition() -> impl Strategy<Value = Peaks> {
-    (2usize..10)
+    (2usize..14)
         .prop_flat_map(|m| {
             (
                 -1000.0f32..1000.0,
@@ -183,6 +184,28 @@ proptest! {
         let scale = f.range().1.abs().max(f.range().0.abs()).max(1.0);
         prop_assert!((f.eval(u) - general.eval(u)).abs() <= 1e-4 * scale,
             "u = {u}: fast {} vs general {}", f.eval(u), general.eval(u));
+    }
+
+    #[test]
+    fn eval_slice_agrees_with_eval(
+        f in partition(),
+        s in prop::collection::vec(-0.5f32..1.5, 0..40),
+        specials in prop::collection::vec(0usize..4, 0..5),
+    ) {
+        let (lo, hi) = f.domain();
+        let mut inputs: Vec<f32> = s.iter().map(|&s| lo + (hi - lo) * s).collect();
+        for k in specials {
+            inputs.push([f32::NAN, f32::INFINITY, f32::NEG_INFINITY, lo][k]);
+        }
+        let mut out = vec![7.0; inputs.len() + 1];
+        f.eval_slice(&inputs, &mut out);
+        let scale = f.range().1.abs().max(f.range().0.abs()).max(1.0);
+        for (&u, &y) in inputs.iter().zip(&out) {
+            let e = f.eval(u);
+            prop_assert!((y - e).abs() <= 1e-4 * scale || (u.is_nan() && y == 0.0 && e == 0.0),
+                "u = {u}: slice {y} vs eval {e}");
+        }
+        prop_assert_eq!(out[inputs.len()], 7.0, "the entry past the inputs is left alone");
     }
 
     #[test]

@@ -56,38 +56,105 @@ fn pair_force<const D: usize>(
     force
 }
 
+thread_local! {
+    /// [`pairs_fast`]'s coordinate and force columns, kept between calls (one per thread).
+    static COLUMNS: std::cell::RefCell<Vec<f32>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
 /// The pair loop for ordinary coordinates: branch-free (the curve as a sum of ramps, the
-/// coincident case as a select) and [`LANES`] pairs at a time, so it vectorises.
+/// coincident case as a select), over coordinate columns (structure of arrays) and
+/// [`LANES`] pairs at a time, so it vectorises. Each lane's pair force is computed exactly
+/// as [`pair_force`] computes it (the curve over its used segments only,
+/// [`RampLanes::eval`](crate::fuzzy::RampLanes::eval)) and summed in the same order, so the result is the same, bit for
+/// bit, as one pair at a time in that order.
 fn pairs_fast<const D: usize>(
     positions: &[SVector<f32, D>],
     ramps: &Ramps,
     desired: f32,
     out: &mut [SVector<f32, D>],
 ) {
-    for i in 0..positions.len() {
-        let pi = positions[i];
-        let (head, tail) = out.split_at_mut(i + 1);
-        let mut lanes = [SVector::<f32, D>::zeros(); LANES];
-        let mut p_chunks = positions[i + 1..].chunks_exact(LANES);
-        let mut f_chunks = tail.chunks_exact_mut(LANES);
-        for (pc, fc) in (&mut p_chunks).zip(&mut f_chunks) {
-            for l in 0..LANES {
-                let force = pair_force(&pi, &pc[l], ramps, desired);
-                lanes[l] += force;
-                fc[l] -= force;
+    let n = positions.len();
+    let curve = ramps.lanes::<LANES>();
+    COLUMNS.with_borrow_mut(|columns| {
+        columns.clear();
+        columns.resize(2 * D * n, 0.0);
+        let (coords, forces) = columns.split_at_mut(D * n);
+        for (j, p) in positions.iter().enumerate() {
+            for c in 0..D {
+                coords[c * n + j] = p[c];
             }
         }
-        let mut sum = SVector::<f32, D>::zeros();
-        for (pj, fj) in p_chunks.remainder().iter().zip(f_chunks.into_remainder()) {
-            let force = pair_force(&pi, pj, ramps, desired);
-            sum += force;
-            *fj -= force;
+        for i in 0..n {
+            let pi = positions[i];
+            let mut lanes = [[0.0f32; LANES]; D];
+            let mut j = i + 1;
+            while j + LANES <= n {
+                let mut offset = [[0.0f32; LANES]; D];
+                for c in 0..D {
+                    let column: &[f32; LANES] =
+                        coords[c * n + j..c * n + j + LANES].try_into().unwrap();
+                    for l in 0..LANES {
+                        offset[c][l] = column[l] - pi[c];
+                    }
+                }
+                let mut d2 = [0.0f32; LANES];
+                for axis in &offset {
+                    for l in 0..LANES {
+                        d2[l] += axis[l] * axis[l];
+                    }
+                }
+                let mut d = [0.0f32; LANES];
+                let mut e = [0.0f32; LANES];
+                for l in 0..LANES {
+                    d[l] = d2[l].sqrt();
+                    e[l] = d[l] - desired;
+                }
+                let f = curve.eval(&e);
+                let mut scale = [0.0f32; LANES];
+                let mut along_x = [0.0f32; LANES];
+                for l in 0..LANES {
+                    let coincident = d2[l] == 0.0;
+                    scale[l] = if coincident { 0.0 } else { f[l] / d[l] };
+                    along_x[l] = if coincident { f[l] } else { 0.0 };
+                }
+                for c in 0..D {
+                    let column: &mut [f32; LANES] =
+                        (&mut forces[c * n + j..c * n + j + LANES]).try_into().unwrap();
+                    for l in 0..LANES {
+                        let mut force = offset[c][l] * scale[l];
+                        if c == 0 {
+                            force += along_x[l];
+                        }
+                        lanes[c][l] += force;
+                        column[l] -= force;
+                    }
+                }
+                j += LANES;
+            }
+            let mut sum = SVector::<f32, D>::zeros();
+            for (pj, k) in positions[j..].iter().zip(j..) {
+                let force = pair_force(&pi, pj, ramps, desired);
+                sum += force;
+                for c in 0..D {
+                    forces[c * n + k] -= force[c];
+                }
+            }
+            // Each component adds its lanes in lane order, as `sum += lane` per lane would.
+            for (s, lane) in sum.iter_mut().zip(&lanes) {
+                for &v in lane {
+                    *s += v;
+                }
+            }
+            for c in 0..D {
+                forces[c * n + i] += sum[c];
+            }
         }
-        for lane in lanes {
-            sum += lane;
+        for (j, f) in out.iter_mut().enumerate() {
+            for c in 0..D {
+                f[c] = forces[c * n + j];
+            }
         }
-        head[i] += sum;
-    }
+    });
 }
 
 /// The pair loop for any finite coordinates (directions in `f64` where `f32` overflows).
