@@ -12,7 +12,7 @@ use std::sync::OnceLock;
 
 use bevy::math::Vec2;
 use bevy_fuzzy_swarm::report::{RunOptions, run_scene};
-use bevy_fuzzy_swarm::scene::Scene;
+use bevy_fuzzy_swarm::scene::{ObstacleSpec, Scene};
 use image::{Rgb, RgbImage};
 use serde_json::Value;
 
@@ -39,16 +39,20 @@ fn screenshot() -> &'static (RgbImage, Value) {
     SHOT.get_or_init(|| take_screenshot("three_swarms"))
 }
 
-/// Runs the viewer to its screenshot; returns the image and its `.json`.
+/// Runs the viewer on `SCENE` to its screenshot; returns the image and its `.json`.
 fn take_screenshot(name: &str) -> (RgbImage, Value) {
+    take_screenshot_of(SCENE, SECONDS, name)
+}
+
+fn take_screenshot_of(scene: &str, seconds: f32, name: &str) -> (RgbImage, Value) {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("viewer");
     std::fs::create_dir_all(&dir).unwrap();
     let png = dir.join(format!("{name}.png"));
     let _ = std::fs::remove_file(&png);
-    let duration = SECONDS.to_string();
+    let duration = seconds.to_string();
     let out = view_command(&[
         "view",
-        SCENE,
+        scene,
         "--duration",
         &duration,
         "--window",
@@ -192,5 +196,47 @@ fn the_window_ends_a_short_scene_where_the_headless_runner_does() {
     assert_eq!(window.len(), runner.len());
     for (k, (a, b)) in window.iter().zip(&runner).enumerate() {
         assert!(a == b, "robot {k}: window {a}, runner {b}");
+    }
+}
+
+#[test]
+fn the_screenshot_shows_walls_and_obstacles_in_their_colours() {
+    let scene_file = "scenes/four_way_intersection.ron";
+    let (image, info) = take_screenshot_of(scene_file, 0.5, "four_way_intersection");
+    let scene = Scene::load(Path::new(scene_file)).unwrap();
+    let origin = xy(&info["origin_px"]);
+    let scale = info["px_per_unit"].as_f64().unwrap() as f32;
+    let to_px = |p: Vec2| origin + Vec2::new(p.x, -p.y) * scale;
+    let (wall, obstacle) = (rgb(&info["wall"]), rgb(&info["obstacle"]));
+    assert!(!scene.obstacles.is_empty());
+    for spec in &scene.obstacles {
+        let ObstacleSpec::Rect { center, size, .. } = spec else { continue };
+        let c = Vec2::from(*center);
+        // The middle and four points well inside the rectangle.
+        for d in [Vec2::ZERO, Vec2::new(0.3, 0.3), Vec2::new(-0.3, 0.3), Vec2::new(0.3, -0.3)] {
+            let p = to_px(c + d * Vec2::from(*size));
+            assert!(
+                close(pixel(&image, p), obstacle, 3),
+                "obstacle at {c} is {:?}",
+                pixel(&image, p)
+            );
+        }
+        // Just outside it: not the obstacle.
+        let outside = to_px(c + Vec2::new(0.5 * size.0 + 15.0, 0.0));
+        assert!(!close(pixel(&image, outside), obstacle, 3), "obstacle bleeds at {c}");
+    }
+    // The walls, 50 units thick outside the field: the middle of each side.
+    let (w, h) = scene.world.size;
+    for p in [
+        Vec2::new(w / 2.0, -25.0),
+        Vec2::new(w / 2.0, h + 25.0),
+        Vec2::new(-25.0, h / 2.0),
+        Vec2::new(w + 25.0, h / 2.0),
+    ] {
+        let px = to_px(p);
+        if px.y < 0.0 || px.y >= image.height() as f32 {
+            continue; // framed out of the window
+        }
+        assert!(close(pixel(&image, px), wall, 3), "wall at {p} is {:?}", pixel(&image, px));
     }
 }

@@ -8,7 +8,7 @@ use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured};
 use bevy::window::{PrimaryWindow, WindowResolution};
 use serde::Serialize;
 
-use super::visuals::{FIELD, SwarmColors, star_radius};
+use super::visuals::{FIELD, OBSTACLE, SwarmColors, WALL, star_radius};
 use super::{SwarmViewerPlugin, ViewerCamera, ViewerField, ViewerSettings};
 use crate::plugin::{Robot, Swarm, SwarmMembers, SwarmState};
 use crate::scene::{LivePlayback, LiveScene, LiveScenePlugin, Scene};
@@ -132,6 +132,13 @@ struct ScreenshotInfo {
     scale_factor: f32,
     /// The field's floor colour.
     field: [u8; 3],
+    /// The walls' and the obstacles' colours.
+    wall: [u8; 3],
+    obstacle: [u8; 3],
+    /// The pixel of the world's origin, and pixels per world unit (world y points up, pixel
+    /// y down).
+    origin_px: [f32; 2],
+    px_per_unit: f32,
     swarms: Vec<SwarmPixels>,
 }
 
@@ -191,6 +198,10 @@ fn screenshot_info(world: &mut World) -> ScreenshotInfo {
         steps: world.resource::<crate::plugin::SwarmClock>().step,
         scale_factor,
         field: FIELD.to_srgba().to_u8_array_no_alpha(),
+        wall: WALL.to_srgba().to_u8_array_no_alpha(),
+        obstacle: OBSTACLE.to_srgba().to_u8_array_no_alpha(),
+        origin_px: to_px(Vec2::ZERO),
+        px_per_unit,
         swarms,
     }
 }

@@ -107,12 +107,12 @@ fn update_hud(
 
     // A narrow column: it sits left of the field (see `HUD_WIDTH`).
     let mut s = String::new();
-    let _ = write!(s, "t {:.2} s", clock.time);
+    let _ = write!(s, "t {:.2}", clock.time);
     if let Some(live) = &live {
         let end = live.total_steps as f64 * f64::from(live.scene.time.dt);
-        let _ = write!(s, " of {end:.0} s\nstep {} of {}", clock.step, live.total_steps);
+        let _ = write!(s, " / {end:.2} s\nstep {} / {}", clock.step, live.total_steps);
     } else {
-        let _ = write!(s, "\nstep {}", clock.step);
+        let _ = write!(s, " s\nstep {}", clock.step);
     }
     let _ = write!(s, "\n{steps_per_second:.0} steps/s\nspeed x{}", virtual_time.relative_speed());
     if live.as_ref().is_some_and(|l| clock.step >= l.total_steps) {

@@ -16,8 +16,8 @@ use crate::plugin::{MemberOf, Obstacle, Robot, Swarm, SwarmColor, SwarmState, Wa
 pub(crate) const BACKDROP: Color = Color::srgb_u8(0x0e, 0x11, 0x16);
 /// The field's floor.
 pub(crate) const FIELD: Color = Color::srgb_u8(0x1c, 0x22, 0x2b);
-const WALL: Color = Color::srgb_u8(0x5c, 0x66, 0x75);
-const OBSTACLE: Color = Color::srgb_u8(0x8b, 0x93, 0xa0);
+pub(crate) const WALL: Color = Color::srgb_u8(0x5c, 0x66, 0x75);
+pub(crate) const OBSTACLE: Color = Color::srgb_u8(0x8b, 0x93, 0xa0);
 
 /// Depths (2-D draws in z order): floor, obstacles, goals, robots.
 const Z_FIELD: f32 = -10.0;
