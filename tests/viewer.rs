@@ -227,6 +227,7 @@ fn the_screenshot_shows_walls_and_obstacles_in_their_colours() {
     }
     // The walls, 50 units thick outside the field: the middle of each side.
     let (w, h) = scene.world.size;
+    let mut walls_seen = 0;
     for p in [
         Vec2::new(w / 2.0, -25.0),
         Vec2::new(w / 2.0, h + 25.0),
@@ -237,6 +238,8 @@ fn the_screenshot_shows_walls_and_obstacles_in_their_colours() {
         if px.y < 0.0 || px.y >= image.height() as f32 {
             continue; // framed out of the window
         }
+        walls_seen += 1;
         assert!(close(pixel(&image, px), wall, 3), "wall at {p} is {:?}", pixel(&image, px));
     }
+    assert!(walls_seen >= 2, "only {walls_seen} walls inside the window");
 }

@@ -27,6 +27,11 @@ impl SceneError {
     pub(crate) fn single(file: &Path, problem: Problem) -> Self {
         Self { file: file.to_path_buf(), problems: vec![problem] }
     }
+
+    /// A problem with the file as a whole (no line, no field).
+    pub(crate) fn whole_file(file: &Path, message: String) -> Self {
+        Self::single(file, Problem { line: None, column: None, field: String::new(), message })
+    }
 }
 
 impl fmt::Display for Problem {

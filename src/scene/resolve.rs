@@ -230,42 +230,23 @@ impl Scene {
         if let Ok(meta) = std::fs::metadata(path)
             && meta.len() > MAX_FILE_BYTES
         {
-            return Err(SceneError::single(
+            return Err(SceneError::whole_file(
                 path,
-                Problem {
-                    line: None,
-                    column: None,
-                    field: String::new(),
-                    message: format!(
-                        "is {} bytes, more than the {MAX_FILE_BYTES} bytes (16 MiB) a scene file may have",
-                        meta.len()
-                    ),
-                },
+                format!(
+                    "is {} bytes, more than the {MAX_FILE_BYTES} bytes (16 MiB) a scene file may have",
+                    meta.len()
+                ),
             ));
         }
-        let bytes = std::fs::read(path).map_err(|e| {
-            SceneError::single(
-                path,
-                Problem {
-                    line: None,
-                    column: None,
-                    field: String::new(),
-                    message: format!("cannot read the file: {e}"),
-                },
-            )
-        })?;
+        let bytes = std::fs::read(path)
+            .map_err(|e| SceneError::whole_file(path, format!("cannot read the file: {e}")))?;
         let text = String::from_utf8(bytes).map_err(|e| {
-            SceneError::single(
+            SceneError::whole_file(
                 path,
-                Problem {
-                    line: None,
-                    column: None,
-                    field: String::new(),
-                    message: format!(
-                        "is not UTF-8 text (byte {} is invalid): not a scene file",
-                        e.utf8_error().valid_up_to()
-                    ),
-                },
+                format!(
+                    "is not UTF-8 text (byte {} is invalid): not a scene file",
+                    e.utf8_error().valid_up_to()
+                ),
             )
         })?;
         Self::parse_with(&text, path, max_robots, seed)
