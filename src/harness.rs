@@ -53,8 +53,24 @@ fn for_each_frame_schedule(app: &mut App, mut edit: impl FnMut(&mut Schedule)) {
         .edit_schedule(Last, &mut edit);
 }
 
+/// The length of one physics step when a step of `dt` is taken in `substeps` of them.
+pub fn physics_dt(dt: f32, substeps: u32) -> f32 {
+    if substeps <= 1 { dt } else { dt / substeps as f32 }
+}
+
+/// Runs one control step of an app built by [`headless_app`]: one update per physics step
+/// ([`PhysicsSubsteps`] of them).
+pub fn step_app(app: &mut App) {
+    let substeps = app.world().get_resource::<PhysicsSubsteps>().map_or(1, |s| s.0.max(1));
+    for _ in 0..substeps {
+        app.update();
+    }
+}
+
 /// Builds the headless app the harness and the runner use: zero gravity,
-/// [`LENGTH_UNIT`], one fixed physics step of `dt` (in `substeps`) per update.
+/// [`LENGTH_UNIT`], one fixed physics step of `dt / substeps` per update, and the plugin's
+/// [`PhysicsSubsteps`] set to `substeps`, so that [`step_app`] runs one step of `dt` and the
+/// contact pass sees the state after each physics step.
 pub fn headless_app(dt: f32, substeps: usize, plugin: FuzzySwarmPlugin) -> App {
     headless_app_with_threads(dt, substeps, plugin, None)
 }
@@ -69,7 +85,7 @@ pub fn headless_app_with_threads(
     threads: Option<usize>,
 ) -> App {
     let mut app = physics_app(dt, substeps, threads);
-    app.add_plugins(plugin);
+    app.add_plugins(plugin.with_substeps(substeps.max(1) as u32));
     app
 }
 
@@ -95,6 +111,7 @@ pub fn rapier_plugin() -> RapierPhysicsPlugin<NoUserData> {
 }
 
 fn physics_app(dt: f32, substeps: usize, threads: Option<usize>) -> App {
+    let dt = physics_dt(dt, substeps.max(1) as u32);
     let mut app = App::new();
     // Bevy's default gives IO and async compute a thread each first, which on two cores
     // leaves compute one: give compute a thread per core (or `threads`).
@@ -109,7 +126,8 @@ fn physics_app(dt: f32, substeps: usize, threads: Option<usize>) -> App {
         TransformPlugin,
     ))
     .add_plugins(rapier_plugin())
-    .insert_resource(TimestepMode::Fixed { dt, substeps })
+    .insert_resource(TimestepMode::Fixed { dt, substeps: 1 })
+    .insert_resource(PhysicsSubsteps(substeps.max(1) as u32))
     // One update is `dt` of virtual time and exactly one fixed pass, so Bevy clears
     // messages every update (it waits for a fixed pass before clearing them).
     .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f32(dt)))
@@ -132,7 +150,13 @@ impl SwarmTestApp {
 
     /// A headless app with a configured plugin.
     pub fn with_plugin(dt: f32, plugin: FuzzySwarmPlugin) -> Self {
-        Self { app: headless_app(dt, 1, plugin), ready: false }
+        Self::with_substeps(dt, 1, plugin)
+    }
+
+    /// A headless app whose steps of `dt` are each `substeps` physics steps, with the
+    /// contacts checked after every one of them.
+    pub fn with_substeps(dt: f32, substeps: usize, plugin: FuzzySwarmPlugin) -> Self {
+        Self { app: headless_app(dt, substeps, plugin), ready: false }
     }
 
     /// The world.
@@ -176,17 +200,27 @@ impl SwarmTestApp {
             .id()
     }
 
-    /// One physics step.
+    /// One step of `dt` (its physics substeps, if any).
     pub fn step(&mut self) {
+        self.make_ready();
+        step_app(&mut self.app);
+    }
+
+    /// One physics step: one update, a substep when steps have several.
+    pub fn physics_step(&mut self) {
+        self.make_ready();
+        self.app.update();
+    }
+
+    fn make_ready(&mut self) {
         if !self.ready {
             self.app.finish();
             self.app.cleanup();
             self.ready = true;
         }
-        self.app.update();
     }
 
-    /// `n` physics steps.
+    /// `n` steps.
     pub fn run(&mut self, n: usize) {
         for _ in 0..n {
             self.step();

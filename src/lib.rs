@@ -19,9 +19,9 @@ pub mod prelude {
         AvoidanceController, GoalController, InternalController, Passing, SwarmControllers,
     };
     pub use crate::plugin::{
-        Actuation, Clearance, ContactCandidates, ContactCounts, ContactEnded, ContactEpisode,
+        Actuation, Clearance, ActiveContacts, ContactCounts, ContactEnded, ContactEpisode,
         ContactKind, ContactLedger, ContactSettings, ContactStarted, FuzzySwarmPlugin, MemberOf,
-        NonFiniteForces, Obstacle, OrcaSettings, Robot, RobotForces, SpawnSwarm, StepTimings,
+        NonFiniteForces, Obstacle, OrcaSettings, PhysicsSubsteps, Robot, RobotForces, SpawnSwarm, StepTimings,
         StepTimingsPlugin, Swarm, SwarmArrived, SwarmClock, SwarmColor, SwarmController,
         SwarmMembers, SwarmSpec, SwarmState, SwarmSystems, Wall,
     };

@@ -145,9 +145,10 @@ fn real_touch_is_exactly_one_episode_with_start_and_end() {
     assert_eq!(ledger.episodes.len(), 1);
     let episode = &ledger.episodes[0];
     assert_eq!((episode.robot, episode.other), (ra.min(rb), ra.max(rb)));
-    assert!((16..=19).contains(&episode.start_step), "{episode:?}");
-    let end = episode.end_step.expect("the robots bounced apart");
-    assert!(end > episode.start_step && end <= episode.start_step + 3, "{episode:?}");
+    // 34 units at 2 units a step: the post-step state of step 17 is the first in contact.
+    assert_eq!(episode.start_step, 17, "{episode:?}");
+    // Rapier's solver pushes them apart during step 18; after step 19 they are apart.
+    assert_eq!(episode.end_step, Some(19), "{episode:?}");
     assert!((episode.start_time - episode.start_step as f32 * DT).abs() < 1e-4);
     // Elastic bounce: a stopped, b carries on.
     assert!(sim.velocity(rb).x > 90.0 && sim.velocity(ra).x.abs() < 10.0);
@@ -212,18 +213,30 @@ fn twenty_thousand_steps_of_contacts_keep_message_and_plugin_buffers_flat() {
         .entity_mut(robot)
         .insert(Restitution { coefficient: 1.0, combine_rule: CoefficientCombineRule::Max });
     sim.world_mut().get_mut::<Velocity>(robot).unwrap().linear = Vec2::new(400.0, 0.0);
-    let (mut max_messages, mut max_candidates) = (0, 0);
+    let (mut max_messages, mut max_active) = (0, 0);
+    // An independent count of the bounces: each one turns the velocity round.
+    let (mut bounces, mut moving_right) = (0u32, true);
     for _ in 0..20_000 {
         sim.step();
-
         max_messages = max_messages.max(sim.world().resource::<Messages<CollisionEvent>>().len());
-        max_candidates = max_candidates.max(sim.world().resource::<ContactCandidates>().len());
+        max_active = max_active.max(sim.world().resource::<ActiveContacts>().len());
+        let right = sim.velocity(robot).x > 0.0;
+        bounces += u32::from(right != moving_right);
+        moving_right = right;
     }
-    let walls = sim.ledger().counts.wall;
-    assert!(walls > 1000, "only {walls} wall episodes");
-    assert_eq!(sim.ledger().episodes.len() as u32, walls, "one record per episode, not per step");
+    // 84 units of free flight at 8 units a step and a step or two in contact: about 12
+    // steps a bounce, 1,667 in 20,000 steps.
+    assert!(bounces > 1600, "only {bounces} bounces");
+    let ledger = sim.ledger();
+    let walls = ledger.counts.wall;
+    assert!(walls.abs_diff(bounces) <= 1, "{walls} wall episodes for {bounces} bounces");
+    // The episodes alternate between the two walls and each ends before the next starts.
+    for pair in ledger.episodes.windows(2) {
+        assert_ne!(pair[0].other, pair[1].other, "{pair:?}");
+        assert!(pair[0].end_step.is_some_and(|end| end <= pair[1].start_step), "{pair:?}");
+    }
     assert!(max_messages <= 4, "Rapier's message storage grew to {max_messages}");
-    assert!(max_candidates <= 2, "watched pairs grew to {max_candidates}");
+    assert!(max_active <= 1, "active pairs grew to {max_active}");
 }
 
 fn positions_after(steps: usize) -> Vec<u32> {

@@ -324,12 +324,17 @@ fn main() -> ExitCode {
             let mut bad = false;
             for path in &scenes {
                 match Scene::load_with_limit(path, max_robots) {
-                    Ok(scene) => println!(
-                        "{}: ok ({} swarms, {} robots)",
-                        path.display(),
-                        scene.swarms.len(),
-                        scene.robot_count()
-                    ),
+                    Ok(scene) => {
+                        for w in scene.warnings() {
+                            eprintln!("{}: {w}", path.display());
+                        }
+                        println!(
+                            "{}: ok ({} swarms, {} robots)",
+                            path.display(),
+                            scene.swarms.len(),
+                            scene.robot_count()
+                        )
+                    }
                     Err(e) => {
                         eprintln!("{e}");
                         bad = true;
@@ -398,6 +403,9 @@ fn main() -> ExitCode {
             for path in &scenes {
                 match load(path, seed, max_robots) {
                     Ok(scene) => {
+                        for w in scene.warnings() {
+                            eprintln!("{}: {w}", path.display());
+                        }
                         let steps = (f64::from(duration.unwrap_or(scene.time.duration))
                             / f64::from(scene.time.dt))
                         .round();
@@ -485,7 +493,9 @@ fn main() -> ExitCode {
                             s.name,
                             s.robots,
                             s.arrived_at.map_or("never".into(), |t| format!("{t:.1} s")),
-                            s.min_clearance.map_or("-".into(), |c| format!("{c:.1}")),
+                            s.min_clearance.as_ref().map_or("-".into(), |c| {
+                                format!("{}{:.1}", if c.exact { "" } else { ">" }, c.value)
+                            }),
                             s.max_formation_distortion,
                             s.contacts.total(),
                             s.contacts.inter,

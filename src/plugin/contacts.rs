@@ -1,14 +1,39 @@
-//! True contacts (DESIGN §4) and inter-swarm clearance.
+//! True contacts: after every physics step, every pair of colliders that could be within
+//! the contact tolerance is checked on the post-step positions.
+//!
+//! A **contact** is a pair of colliders, at least one of them a [`Robot`], at distance at
+//! most the contact tolerance ([`ContactSettings::relative_tolerance`] × the smaller robot
+//! radius; penetration counts) in the state after a physics step. Rapier's
+//! `CollisionEvent`s are not used: `Started` also fires for speculative contacts (pairs only
+//! predicted to touch), and it comes late or never for a pair that closes faster than
+//! Rapier's prediction distance in one step, because the narrow phase runs on the positions
+//! before the step. Instead, [`detect_contacts`] runs after each step:
+//!
+//! - robot–robot pairs come from a hashed grid of the post-step positions
+//!   ([`ContactGrid`](super::contact_grid)), and their gap is `|p_i − p_j| − (r_i + r_j)`
+//!   (robots are balls of [`Robot::radius`]), the same expression the clearance uses, so
+//!   the clearance and the ledger never disagree about a pair;
+//! - robot–static pairs (every collider that is not a robot or a `Sensor`) come from each
+//!   static collider's bounding box against the same grid, and are measured with parry's
+//!   exact contact query on the collider's shape.
+//!
+//! What is not seen: an overlap that begins and ends between two physics steps (a robot
+//! crossing another within one step). Robots fast enough to do that get CCD, and
+//! `fuzzy-swarm check` warns with the `substeps` that would make every step shorter than a
+//! radius of travel.
 
 use std::collections::BTreeMap;
 
 use bevy::prelude::*;
+use bevy_rapier2d::parry::bounding_volume::BoundingVolume;
 use bevy_rapier2d::parry::math::Pose;
 use bevy_rapier2d::parry::query;
+use bevy_rapier2d::parry::shape::{Ball, Shape};
 use bevy_rapier2d::prelude::*;
 use serde::Serialize;
 
-use super::{MemberOf, Robot, Swarm, SwarmClock, Wall};
+use super::contact_grid::ContactGrid;
+use super::{MemberOf, Robot, SwarmClock, Wall};
 
 /// What a robot touched.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Reflect, Serialize)]
@@ -77,13 +102,15 @@ pub struct ContactEpisode {
     pub swarm: Entity,
     /// The swarm of `other`, when it is a robot.
     pub other_swarm: Option<Entity>,
-    /// The step (1-based: the step after which the pair first touched).
+    /// The step (1-based) after whose physics step the pair first touched; with
+    /// [`PhysicsSubsteps`](super::PhysicsSubsteps), the step in which that substep ran.
     pub start_step: u64,
-    /// Simulated time at `start_step`.
+    /// Simulated time of the first post-step state in contact (to the substep).
     pub start_time: f32,
-    /// The first step after which the pair no longer touched (`None` while it still does).
+    /// The step after which (or in which, with substeps) the pair was first apart again
+    /// (`None` while it still touches).
     pub end_step: Option<u64>,
-    /// Simulated time at `end_step`.
+    /// Simulated time of the first post-step state apart.
     pub end_time: Option<f32>,
     /// The largest overlap seen during the episode (0 for a touch without penetration).
     pub max_penetration: f32,
@@ -106,7 +133,7 @@ pub struct Clearance {
 }
 
 impl Clearance {
-    fn keep_smaller(slot: &mut Option<Clearance>, candidate: Clearance) {
+    pub(crate) fn keep_smaller(slot: &mut Option<Clearance>, candidate: Clearance) {
         if slot.is_none_or(|c| candidate.value < c.value) {
             *slot = Some(candidate);
         }
@@ -132,7 +159,7 @@ impl Default for ContactSettings {
     }
 }
 
-/// Every true contact of the run (DESIGN §4), and the minimum inter-swarm clearance.
+/// Every true contact of the run, and the minimum inter-swarm clearance.
 #[derive(Resource, Reflect, Debug, Clone, Default)]
 #[reflect(Resource)]
 pub struct ContactLedger {
@@ -188,391 +215,319 @@ pub struct ContactEnded {
     pub other: Entity,
 }
 
-/// Pairs Rapier reports as colliding (possibly only speculatively) that the plugin watches
-/// until they separate, and the episode each is in, if it truly touches.
+
+/// The pairs in contact after the last physics step, each with its episode in
+/// [`ContactLedger::episodes`].
 #[derive(Resource, Default)]
-pub struct ContactCandidates {
-    pairs: BTreeMap<(Entity, Entity), Candidate>,
-    stopped: Vec<(Entity, Entity)>,
+pub struct ActiveContacts {
+    pairs: BTreeMap<(Entity, Entity), usize>,
 }
 
-#[derive(Default, Clone, Copy)]
-struct Candidate {
-    episode: Option<usize>,
-    /// Rapier said `Stopped`: drop the pair once it no longer touches.
-    stopped: bool,
-}
-
-impl ContactCandidates {
-    /// Pairs being watched.
+impl ActiveContacts {
+    /// Pairs in contact now.
     pub fn len(&self) -> usize {
         self.pairs.len()
     }
 
-    /// Whether no pair is being watched.
+    /// Whether no pair is in contact.
     pub fn is_empty(&self) -> bool {
         self.pairs.is_empty()
     }
+
+    /// The pairs in contact now, each as `(smaller entity, larger entity)`, in order.
+    pub fn pairs(&self) -> impl Iterator<Item = (Entity, Entity)> + '_ {
+        self.pairs.keys().copied()
+    }
+
+    /// The episode of a pair in contact now (either order).
+    pub fn episode(&self, a: Entity, b: Entity) -> Option<usize> {
+        self.pairs.get(&ordered(a, b)).copied()
+    }
 }
 
-fn ordered(a: Entity, b: Entity) -> (Entity, Entity) {
+pub(crate) fn ordered(a: Entity, b: Entity) -> (Entity, Entity) {
     if a <= b { (a, b) } else { (b, a) }
 }
 
-fn pose(transform: &GlobalTransform) -> Pose {
+/// The gap between two robots' discs, `|p_i − p_j| − (r_i + r_j)` (negative while they
+/// overlap). Symmetric bit for bit, and the one expression the contact pass and the
+/// clearance both use.
+#[inline]
+pub(crate) fn ball_gap(p: Vec2, r: f32, q: Vec2, s: f32) -> f32 {
+    p.distance(q) - (r + s)
+}
+
+fn pose_of(transform: &Transform) -> Pose {
+    Pose::new(transform.translation.truncate(), transform.rotation.to_euler(EulerRot::ZYX).0)
+}
+
+fn global_pose(transform: &GlobalTransform) -> Pose {
     let (_, rotation, translation) = transform.to_scale_rotation_translation();
     Pose::new(translation.truncate(), rotation.to_euler(EulerRot::ZYX).0)
 }
 
-/// Advances the clock, confirms Rapier's collision events against the real geometry and
-/// keeps the ledger (runs after `PhysicsSet::Writeback`).
+/// One robot of this step's pass.
+struct RobotEntry {
+    entity: Entity,
+    swarm: Entity,
+    position: Vec2,
+    radius: f32,
+}
+
+/// A pair found touching this step.
+struct Touch {
+    pair: (Entity, Entity),
+    gap: f32,
+    /// The robot's index, and the other robot's (or `None` for a static collider).
+    robot: usize,
+    other: Option<usize>,
+    wall: bool,
+}
+
+/// Reused buffers of the exact pass.
+#[derive(Default)]
+pub(crate) struct ContactScratch {
+    robots: Vec<RobotEntry>,
+    positions: Vec<Vec2>,
+    grid: ContactGrid,
+    touches: Vec<Touch>,
+    gone: Vec<(Entity, Entity)>,
+}
+
+/// The robots as the exact pass sees them: post-step `Transform`s (Rapier just wrote them
+/// back; `GlobalTransform` is propagated later in the frame).
+pub(crate) type RobotQuery<'w, 's> =
+    Query<'w, 's, (Entity, &'static Transform, &'static Robot, &'static MemberOf)>;
+
+/// Colliders that are not robots: obstacles, walls and any other body of the app.
+pub(crate) type StaticQuery<'w, 's> = Query<
+    'w,
+    's,
+    (
+        Entity,
+        &'static Collider,
+        &'static GlobalTransform,
+        Option<&'static Transform>,
+        Has<ChildOf>,
+        Has<Wall>,
+    ),
+    (Without<Robot>, Without<Sensor>),
+>;
+
+/// The exact contact pass after each physics step (runs after `PhysicsSet::Writeback`):
+/// finds every pair within the contact tolerance on the post-step positions, then opens,
+/// extends and closes the ledger's episodes.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn account_contacts(
-    mut events: MessageReader<CollisionEvent>,
-    mut candidates: ResMut<ContactCandidates>,
+pub(crate) fn detect_contacts(
+    mut scratch: Local<ContactScratch>,
+    mut active: ResMut<ActiveContacts>,
     mut ledger: ResMut<ContactLedger>,
     settings: Res<ContactSettings>,
     clock: Res<SwarmClock>,
-    colliders: Query<(&Collider, &GlobalTransform, Option<&Transform>, Option<&Robot>)>,
-    members: Query<&MemberOf>,
-    walls: Query<(), With<Wall>>,
+    robots: RobotQuery,
+    robot_colliders: Query<&Collider, With<Robot>>,
+    statics: StaticQuery,
     mut started: MessageWriter<ContactStarted>,
     mut ended: MessageWriter<ContactEnded>,
 ) {
-    let candidates = &mut *candidates;
-    for event in events.read() {
-        match *event {
-            CollisionEvent::Started(a, b, _) => {
-                let entry = candidates.pairs.entry(ordered(a, b)).or_default();
-                entry.stopped = false;
-            }
-            CollisionEvent::Stopped(a, b, _) => {
-                if let Some(entry) = candidates.pairs.get_mut(&ordered(a, b)) {
-                    entry.stopped = true;
-                }
-            }
+    let scratch = &mut *scratch;
+    find_touches(scratch, &settings, &robots, &robot_colliders, &statics);
+    let step = clock.step_in_progress();
+    let time = clock.seconds();
+    let ContactScratch { robots: entries, touches, gone, .. } = scratch;
+    touches.sort_unstable_by_key(|t| t.pair);
+    let ledger = &mut *ledger;
+    for touch in touches.iter() {
+        let penetration = (-touch.gap).max(0.0);
+        if let Some(&index) = active.pairs.get(&touch.pair) {
+            let episode = &mut ledger.episodes[index];
+            episode.max_penetration = episode.max_penetration.max(penetration);
+            continue;
         }
-    }
-    let (step, time) = (clock.step, clock.seconds());
-    for (&(a, b), candidate) in candidates.pairs.iter_mut() {
-        let gap = touching_gap(a, b, &colliders, settings.relative_tolerance);
-        match (gap, candidate.episode) {
-            (Some(gap), Some(index)) => {
-                let episode = &mut ledger.episodes[index];
-                episode.max_penetration = episode.max_penetration.max(-gap);
+        let robot = &entries[touch.robot];
+        let (kind, robot, other, other_swarm) = match touch.other {
+            Some(o) => {
+                let other = &entries[o];
+                let kind =
+                    if other.swarm == robot.swarm { ContactKind::Intra } else { ContactKind::Inter };
+                let (a, b) = if robot.entity <= other.entity { (robot, other) } else { (other, robot) };
+                (kind, a, b.entity, Some(b.swarm))
             }
-            (Some(gap), None) => {
-                let Some(episode) = classify(a, b, &members, &walls, &colliders) else { continue };
-                let episode = ContactEpisode {
-                    start_step: step,
-                    start_time: time,
-                    max_penetration: (-gap).max(0.0),
-                    ..episode
-                };
-                let index = ledger.episodes.len();
-                ledger.counts.add(episode.kind);
-                ledger.per_swarm.entry(episode.swarm).or_default().add(episode.kind);
-                if let Some(other) = episode.other_swarm.filter(|&s| s != episode.swarm) {
-                    ledger.per_swarm.entry(other).or_default().add(episode.kind);
-                }
-                started.write(ContactStarted {
-                    episode: index,
-                    kind: episode.kind,
-                    robot: episode.robot,
-                    other: episode.other,
-                });
-                ledger.episodes.push(episode);
-                candidate.episode = Some(index);
+            None => {
+                let other = if touch.pair.0 == robot.entity { touch.pair.1 } else { touch.pair.0 };
+                let kind = if touch.wall { ContactKind::Wall } else { ContactKind::Obstacle };
+                (kind, robot, other, None)
             }
-            (None, Some(index)) => {
-                let episode = &mut ledger.episodes[index];
-                episode.end_step = Some(step);
-                episode.end_time = Some(time);
-                ended.write(ContactEnded {
-                    episode: index,
-                    kind: episode.kind,
-                    robot: episode.robot,
-                    other: episode.other,
-                });
-                candidate.episode = None;
-            }
-            (None, None) => {}
-        }
-        if candidate.stopped && candidate.episode.is_none() {
-            candidates.stopped.push((a, b));
-        }
-    }
-    for pair in candidates.stopped.drain(..) {
-        candidates.pairs.remove(&pair);
-    }
-}
-
-/// The signed distance between two colliders if it is within the contact tolerance, from
-/// parry's exact contact query on the positions after the step.
-fn touching_gap(
-    a: Entity,
-    b: Entity,
-    colliders: &Query<(&Collider, &GlobalTransform, Option<&Transform>, Option<&Robot>)>,
-    relative_tolerance: f32,
-) -> Option<f32> {
-    let [(ca, ga, ta, ra), (cb, gb, tb, rb)] = colliders.get_many([a, b]).ok()?;
-    // Robots are top-level bodies: their `Transform` is what Rapier just wrote back (their
-    // `GlobalTransform` is propagated later in the frame).
-    let pose_of =
-        |g: &GlobalTransform, t: Option<&Transform>, robot: Option<&Robot>| match (robot, t) {
-            (Some(_), Some(t)) => Pose::new(t.translation.truncate(), 0.0),
-            _ => pose(g),
         };
-    let radius = match (ra, rb) {
-        (Some(x), Some(y)) => x.radius.min(y.radius),
-        (Some(x), None) | (None, Some(x)) => x.radius,
-        (None, None) => return None,
-    };
-    let tolerance = relative_tolerance * radius;
-    let contact = query::contact(
-        &pose_of(ga, ta, ra),
-        ca.raw.as_ref(),
-        &pose_of(gb, tb, rb),
-        cb.raw.as_ref(),
-        tolerance,
-    )
-    .ok()??;
-    (contact.dist <= tolerance).then_some(contact.dist)
+        let episode = ContactEpisode {
+            kind,
+            robot: robot.entity,
+            other,
+            swarm: robot.swarm,
+            other_swarm,
+            start_step: step,
+            start_time: time,
+            end_step: None,
+            end_time: None,
+            max_penetration: penetration,
+        };
+        let index = ledger.episodes.len();
+        ledger.counts.add(kind);
+        ledger.per_swarm.entry(episode.swarm).or_default().add(kind);
+        if let Some(s) = other_swarm.filter(|&s| s != episode.swarm) {
+            ledger.per_swarm.entry(s).or_default().add(kind);
+        }
+        started.write(ContactStarted { episode: index, kind, robot: robot.entity, other });
+        ledger.episodes.push(episode);
+        active.pairs.insert(touch.pair, index);
+    }
+    // Pairs in contact before this step and not now have separated (or lost a collider).
+    gone.clear();
+    let mut now = touches.iter().map(|t| t.pair).peekable();
+    for &pair in active.pairs.keys() {
+        while now.peek().is_some_and(|&p| p < pair) {
+            now.next();
+        }
+        if now.peek() != Some(&pair) {
+            gone.push(pair);
+        }
+    }
+    for pair in gone.drain(..) {
+        let Some(index) = active.pairs.remove(&pair) else { continue };
+        let episode = &mut ledger.episodes[index];
+        episode.end_step = Some(step);
+        episode.end_time = Some(time);
+        ended.write(ContactEnded {
+            episode: index,
+            kind: episode.kind,
+            robot: episode.robot,
+            other: episode.other,
+        });
+    }
 }
 
-/// The episode template for a pair, or `None` when no robot is involved.
-fn classify(
-    a: Entity,
-    b: Entity,
-    members: &Query<&MemberOf>,
-    walls: &Query<(), With<Wall>>,
-    colliders: &Query<(&Collider, &GlobalTransform, Option<&Transform>, Option<&Robot>)>,
-) -> Option<ContactEpisode> {
-    let is_robot = |e: Entity| colliders.get(e).is_ok_and(|(_, _, _, r)| r.is_some());
-    let swarm_of = |e: Entity| members.get(e).ok().map(|m| m.0);
-    let (robot, other) = if is_robot(a) {
-        (a, b)
-    } else if is_robot(b) {
-        (b, a)
-    } else {
-        return None;
-    };
-    let swarm = swarm_of(robot)?;
-    let other_swarm = if is_robot(other) { swarm_of(other) } else { None };
-    let kind = match other_swarm {
-        Some(s) if s == swarm => ContactKind::Intra,
-        Some(_) => ContactKind::Inter,
-        None if walls.contains(other) => ContactKind::Wall,
-        None => ContactKind::Obstacle,
-    };
-    Some(ContactEpisode {
-        kind,
-        robot,
-        other,
-        swarm,
-        other_swarm,
-        start_step: 0,
-        start_time: 0.0,
-        end_step: None,
-        end_time: None,
-        max_penetration: 0.0,
-    })
-}
-
-/// One robot in the clearance grid.
-#[derive(Clone, Copy)]
-struct GridEntry {
-    cell: (i32, i32),
-    position: Vec2,
-    radius: f32,
-    swarm: Entity,
-    robot: Entity,
-}
-
-/// Reused buffers of the clearance grid.
-#[derive(Default)]
-pub(crate) struct ClearanceGrid {
-    entries: Vec<GridEntry>,
-    /// Each swarm's smallest gap found this step, with its pair.
-    found: BTreeMap<Entity, (f32, Entity, Entity)>,
-    /// Swarms that have robots this step.
-    swarms: Vec<Entity>,
-    /// The disc covering each swarm this step.
-    discs: Vec<Disc>,
-    /// For each disc, the indices of the discs within the horizon of it
-    /// (`near[near_start[i]..near_start[i + 1]]`).
-    near: Vec<usize>,
-    near_start: Vec<usize>,
-}
-
-/// A swarm's covering disc, accumulated from its robots.
-struct Disc {
-    swarm: Entity,
-    sum: bevy::math::DVec2,
-    count: usize,
-    center: Vec2,
-    radius: f32,
-    robot_radius: f32,
-}
-
-/// Measures the minimum inter-swarm clearance after the step with a uniform grid (cells of
-/// the clearance horizon): each robot is compared only with robots in its own and the eight
-/// neighbouring cells, so the cost grows with the number of robots, not its square.
-pub(crate) fn measure_clearance(
-    mut grid: Local<ClearanceGrid>,
-    mut ledger: ResMut<ContactLedger>,
-    settings: Res<ContactSettings>,
-    clock: Res<SwarmClock>,
-    swarms: Query<(Entity, &Swarm, &super::SwarmMembers)>,
-    robots: Query<(&Transform, &Robot)>,
+/// Fills `scratch.touches` with every pair within the tolerance on the post-step
+/// positions.
+fn find_touches(
+    scratch: &mut ContactScratch,
+    settings: &ContactSettings,
+    robots: &RobotQuery,
+    robot_colliders: &Query<&Collider, With<Robot>>,
+    statics: &StaticQuery,
 ) {
-    let grid = &mut *grid;
-    grid.entries.clear();
+    let ContactScratch { robots: entries, positions, grid, touches, .. } = scratch;
+    entries.clear();
+    positions.clear();
+    touches.clear();
     let mut max_radius = 0.0f32;
-    let mut safe = 0.0f32;
-    for (swarm_entity, swarm, members) in &swarms {
-        safe = safe.max(swarm.controllers.avoidance.safe_distance);
-        for &robot in members.robots() {
-            if let Ok((transform, r)) = robots.get(robot) {
-                max_radius = max_radius.max(r.radius);
-                grid.entries.push(GridEntry {
-                    cell: (0, 0),
-                    position: transform.translation.truncate(),
-                    radius: r.radius,
-                    swarm: swarm_entity,
-                    robot,
+    for (entity, transform, robot, member) in robots {
+        let position = transform.translation.truncate();
+        max_radius = max_radius.max(robot.radius);
+        positions.push(position);
+        entries.push(RobotEntry { entity, swarm: member.0, position, radius: robot.radius });
+    }
+    let relative = settings.relative_tolerance.max(0.0);
+    // Two robots touch only when their centres are within `r_i + r_j + tolerance`.
+    let reach = max_radius * (2.0 + relative);
+    let cell = reach * (1.0 + 1e-4) + 1e-3;
+    if entries.is_empty() || !cell.is_finite() {
+        return;
+    }
+    grid.rebuild(positions, cell);
+    grid.for_each_near_pair(|i, j| {
+        let (a, b) = (&entries[i], &entries[j]);
+        let gap = ball_gap(a.position, a.radius, b.position, b.radius);
+        if gap <= relative * a.radius.min(b.radius) {
+            touches.push(Touch {
+                pair: ordered(a.entity, b.entity),
+                gap,
+                robot: i,
+                other: Some(j),
+                wall: false,
+            });
+        }
+    });
+    let margin = max_radius * (1.0 + relative);
+    for (entity, collider, global, transform, child, wall) in statics {
+        // A top-level body's `Transform` is the post-step one; a child's world pose is
+        // only in its `GlobalTransform`.
+        let pose = match (transform, child) {
+            (Some(t), false) => pose_of(t),
+            _ => global_pose(global),
+        };
+        let shape = collider.raw.as_ref();
+        let aabb = shape.compute_aabb(&pose).loosened(margin);
+        grid.for_each_in_box(aabb.mins, aabb.maxs, |i| {
+            let robot = &entries[i];
+            let reach = robot.radius * (1.0 + relative);
+            let p = robot.position;
+            if p.x < aabb.mins.x - reach + margin
+                || p.y < aabb.mins.y - reach + margin
+                || p.x > aabb.maxs.x + reach - margin
+                || p.y > aabb.maxs.y + reach - margin
+            {
+                return;
+            }
+            let tolerance = relative * robot.radius;
+            let ball;
+            let robot_shape: &dyn Shape = match robot_colliders.get(robot.entity) {
+                Ok(c) => c.raw.as_ref(),
+                Err(_) => {
+                    ball = Ball::new(robot.radius);
+                    &ball
+                }
+            };
+            let contact =
+                query::contact(&Pose::translation(p.x, p.y), robot_shape, &pose, shape, tolerance);
+            if let Ok(Some(contact)) = contact
+                && contact.dist <= tolerance
+            {
+                touches.push(Touch {
+                    pair: ordered(robot.entity, entity),
+                    gap: contact.dist,
+                    robot: i,
+                    other: None,
+                    wall,
                 });
             }
-        }
+        });
     }
-    let horizon = settings.clearance_horizon.unwrap_or(safe).max(4.0 * max_radius);
-    let cell = horizon + 2.0 * max_radius;
-    if !(cell.is_finite() && cell > 0.0) {
+}
+
+/// Keeps the contact tolerance meaningful: a negative or non-finite
+/// [`ContactSettings::relative_tolerance`] is refused (reset to the default, with an error
+/// in the log), and Rapier's prediction distance is raised to cover the largest tolerance
+/// of the robots present (with a warning), so that every pair the ledger calls a contact is
+/// one Rapier's contact solver acts on.
+pub(crate) fn cover_tolerance_with_prediction(
+    mut settings: ResMut<ContactSettings>,
+    robots: Query<&Robot>,
+    added: Query<(), Added<Robot>>,
+    mut contexts: Query<&mut RapierContextSimulation>,
+) {
+    if !settings.is_changed() && added.is_empty() {
         return;
     }
-    // The discs covering each swarm (robots were pushed swarm by swarm). A robot farther
-    // than the horizon from every other swarm's disc has no pair within the horizon: only
-    // the others go into the grid, so swarms far apart cost one pass over the robots.
-    grid.discs.clear();
-    for e in &grid.entries {
-        match grid.discs.last_mut() {
-            Some(d) if d.swarm == e.swarm => {
-                d.sum += e.position.as_dvec2();
-                d.count += 1;
-                d.robot_radius = d.robot_radius.max(e.radius);
-            }
-            _ => grid.discs.push(Disc {
-                swarm: e.swarm,
-                sum: e.position.as_dvec2(),
-                count: 1,
-                center: Vec2::ZERO,
-                radius: 0.0,
-                robot_radius: e.radius,
-            }),
-        }
+    let relative = settings.relative_tolerance;
+    if !(relative.is_finite() && relative >= 0.0) {
+        error!(
+            "ContactSettings::relative_tolerance must be a finite number at least 0, not \
+             {relative}: using {}",
+            ContactSettings::default().relative_tolerance
+        );
+        settings.relative_tolerance = ContactSettings::default().relative_tolerance;
     }
-    for d in &mut grid.discs {
-        d.center = (d.sum / d.count as f64).as_vec2();
-    }
-    let mut disc = 0;
-    for e in &grid.entries {
-        while grid.discs[disc].swarm != e.swarm {
-            disc += 1;
-        }
-        let d = &mut grid.discs[disc];
-        d.radius = d.radius.max(e.position.distance(d.center));
-    }
-    // Swarms whose discs come within the horizon of each other; a robot need only be checked
-    // against those (if two discs are farther apart, so is every robot of one from the other).
-    let discs = &grid.discs;
-    grid.near.clear();
-    grid.near_start.clear();
-    for a in discs {
-        grid.near_start.push(grid.near.len());
-        let outer = a.radius + a.robot_radius;
-        grid.near.extend((0..discs.len()).filter(|&b| {
-            let d = &discs[b];
-            d.swarm != a.swarm
-                && a.center.distance(d.center) - outer - d.radius - d.robot_radius < horizon
-        }));
-    }
-    grid.near_start.push(grid.near.len());
-    let (near, near_start) = (&grid.near, &grid.near_start);
-    // Entries are still in swarm order, like the discs.
-    let mut disc = 0;
-    grid.entries.retain(|e| {
-        while discs[disc].swarm != e.swarm {
-            disc += 1;
-        }
-        near[near_start[disc]..near_start[disc + 1]].iter().any(|&b| {
-            let d = &discs[b];
-            e.position.distance(d.center) - d.radius - d.robot_radius - e.radius < horizon
-        })
-    });
-    // Every pair not found below is more than the horizon apart: pairs beyond the
-    // neighbouring cells have centres more than `cell` apart, and robots left out of the grid
-    // are farther than the horizon from every other swarm.
-    let bound = horizon;
-    let cell_of = |p: Vec2| {
-        let c = (p / cell).floor();
-        (c.x.clamp(-1e9, 1e9) as i32, c.y.clamp(-1e9, 1e9) as i32)
-    };
-    for entry in &mut grid.entries {
-        entry.cell = cell_of(entry.position);
-    }
-    // Stable sort: equal cells keep swarm and joining order, so ties resolve the same way.
-    grid.entries.sort_by_key(|e| e.cell);
-    grid.found.clear();
-    grid.swarms.clear();
-    let (step, time) = (clock.step, clock.seconds());
-    let (entries, found) = (&grid.entries, &mut grid.found);
-    let mut best: Option<(f32, Entity, Entity)> = None;
-    for (i, e) in entries.iter().enumerate() {
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                let key = (e.cell.0.saturating_add(dx), e.cell.1.saturating_add(dy));
-                let start = entries.partition_point(|x| x.cell < key);
-                for (j, o) in entries[start..].iter().enumerate().take_while(|(_, x)| x.cell == key)
-                {
-                    if start + j <= i || o.swarm == e.swarm {
-                        continue;
-                    }
-                    let gap = e.position.distance(o.position) - e.radius - o.radius;
-                    let pair = ordered(e.robot, o.robot);
-                    for s in [e.swarm, o.swarm] {
-                        let slot = found.entry(s).or_insert((f32::INFINITY, pair.0, pair.1));
-                        if gap < slot.0 {
-                            *slot = (gap, pair.0, pair.1);
-                        }
-                    }
-                    if best.is_none_or(|b| gap < b.0) {
-                        best = Some((gap, pair.0, pair.1));
-                    }
-                }
-            }
-        }
-    }
-    grid.swarms.extend(grid.discs.iter().map(|d| d.swarm));
-    grid.swarms.sort_unstable();
-    grid.swarms.dedup();
-    if grid.swarms.len() < 2 {
-        ledger.last_clearance = None;
-        return;
-    }
-    let clearance = |found: Option<(f32, Entity, Entity)>| match found {
-        Some((gap, a, b)) if gap <= bound => {
-            Clearance { value: gap, step, time, robots: Some((a, b)), exact: true }
-        }
-        _ => Clearance { value: bound, step, time, robots: None, exact: false },
-    };
-    let now = clearance(best);
-    ledger.last_clearance = Some(now);
-    Clearance::keep_smaller(&mut ledger.min_clearance, now);
-    for &swarm in &grid.swarms {
-        let c = clearance(grid.found.get(&swarm).copied());
-        let slot = ledger.swarm_min_clearance.entry(swarm).or_insert(c);
-        if c.value < slot.value {
-            *slot = c;
+    let largest = robots.iter().map(|r| r.radius).fold(0.0f32, f32::max);
+    let tolerance = settings.relative_tolerance * largest;
+    for mut context in &mut contexts {
+        let parameters = &mut context.integration_parameters;
+        if tolerance > parameters.prediction_distance() && parameters.length_unit > 0.0 {
+            warn!(
+                "the contact tolerance {tolerance} is beyond Rapier's prediction distance {}: \
+                 raising the prediction distance to cover it",
+                parameters.prediction_distance()
+            );
+            parameters.normalized_prediction_distance = tolerance / parameters.length_unit;
         }
     }
 }

@@ -6,7 +6,7 @@ use bevy_rapier2d::prelude::*;
 use nalgebra::Vector2;
 
 use super::{
-    Actuation, MemberOf, Robot, RobotForces, Swarm, SwarmClock, SwarmController, SwarmMembers,
+    Actuation, MemberOf, PhysicsSubsteps, Robot, RobotForces, Swarm, SwarmClock, SwarmController, SwarmMembers,
     SwarmState,
 };
 use crate::model::{self, AvoidanceController, SwarmDisc};
@@ -220,17 +220,19 @@ pub(crate) fn compute_forces(
 
 /// Writes Rapier's [`ExternalForce`] from the commanded velocity (DESIGN §3).
 ///
-/// `Tracking`: `F = clamp(m · (v_cmd − v) / τ, max_force)`, with `τ` no shorter than the step
-/// (a shorter one would overshoot in one explicit step). `Direct { gain }`:
+/// `Tracking`: `F = clamp(m · (v_cmd − v) / τ, max_force)`, with `τ` no shorter than the
+/// control step (a shorter one would overshoot in one explicit step). `Direct { gain }`:
 /// `F = gain · v_cmd`. A non-finite force is replaced by zero and counted in
 /// [`NonFiniteForces`].
 pub(crate) fn actuate(
     actuation: Res<Actuation>,
     timestep: Res<TimestepMode>,
+    substeps: Res<PhysicsSubsteps>,
     mut robots: Query<(&Robot, &mut RobotForces, &Velocity, &mut ExternalForce)>,
     mut non_finite: ResMut<NonFiniteForces>,
 ) {
-    let dt = super::step_dt(&timestep);
+    // The force is held for the whole control step.
+    let dt = super::control_dt(&timestep, *substeps);
     for (robot, mut forces, velocity, mut external) in &mut robots {
         let force = match *actuation {
             Actuation::Tracking => {

@@ -37,10 +37,12 @@
 //! # Related types
 //!
 //! [`Swarm`], [`Robot`], [`MemberOf`], [`SwarmMembers`], [`SwarmState`], [`RobotForces`],
-//! [`ContactLedger`], [`ContactSettings`], [`SwarmArrived`], [`ContactStarted`],
-//! [`ContactEnded`], [`Actuation`], [`SwarmClock`].
+//! [`ContactLedger`], [`ContactSettings`], [`ActiveContacts`], [`SwarmArrived`],
+//! [`ContactStarted`], [`ContactEnded`], [`Actuation`], [`SwarmClock`], [`PhysicsSubsteps`].
 
+mod clearance;
 mod components;
+mod contact_grid;
 mod contacts;
 mod forces;
 mod orca;
@@ -58,7 +60,7 @@ pub use components::{
     MemberOf, Obstacle, Robot, RobotForces, Swarm, SwarmColor, SwarmMembers, SwarmState, Wall,
 };
 pub use contacts::{
-    Clearance, ContactCandidates, ContactCounts, ContactEnded, ContactEpisode, ContactKind,
+    ActiveContacts, Clearance, ContactCounts, ContactEnded, ContactEpisode, ContactKind,
     ContactLedger, ContactSettings, ContactStarted,
 };
 pub use forces::{NonFiniteForces, SwarmArrived};
@@ -82,12 +84,14 @@ pub enum Actuation {
     },
 }
 
-/// Steps and simulated time, advanced once per physics step (after Rapier's writeback).
+/// Steps and simulated time, advanced after every physics step (after Rapier's writeback).
 #[derive(Resource, Reflect, Debug, Clone, Copy, Default, PartialEq)]
 #[reflect(Resource, Default)]
 pub struct SwarmClock {
-    /// Physics steps taken.
+    /// Control steps completed (each of [`PhysicsSubsteps`] physics steps).
     pub step: u64,
+    /// Physics steps done within the step in progress (0 between steps).
+    pub substep: u32,
     /// Simulated seconds (accumulated in `f64`).
     pub time: f64,
 }
@@ -96,6 +100,30 @@ impl SwarmClock {
     /// Simulated seconds as `f32`.
     pub fn seconds(&self) -> f32 {
         self.time as f32
+    }
+
+    /// The 1-based step the last physics step belonged to: [`step`](Self::step) after a
+    /// whole step, `step + 1` part-way through one.
+    pub fn step_in_progress(&self) -> u64 {
+        self.step + u64::from(self.substep > 0)
+    }
+}
+
+/// Physics steps per control step (default 1).
+///
+/// With `n > 1`, run Rapier with `TimestepMode::Fixed { dt: dt / n, substeps: 1 }` and the
+/// schedule `n` times per control step (the [`harness`](crate::harness) and the runner do):
+/// the swarm systems compute the forces on the first of the `n` physics steps and hold them
+/// (as Rapier's own substeps hold a body's force), and contacts and clearance are checked
+/// after every one of them. Rapier's internal `substeps` would hide all but the last state
+/// from the contact pass.
+#[derive(Resource, Reflect, Debug, Clone, Copy, PartialEq, Eq)]
+#[reflect(Resource, Default)]
+pub struct PhysicsSubsteps(pub u32);
+
+impl Default for PhysicsSubsteps {
+    fn default() -> Self {
+        Self(1)
     }
 }
 
@@ -119,11 +147,16 @@ pub enum SwarmSystems {
 pub struct FuzzySwarmPlugin {
     schedule: Interned<dyn ScheduleLabel>,
     actuation: Actuation,
+    substeps: PhysicsSubsteps,
 }
 
 impl Default for FuzzySwarmPlugin {
     fn default() -> Self {
-        Self { schedule: PostUpdate.intern(), actuation: Actuation::Tracking }
+        Self {
+            schedule: PostUpdate.intern(),
+            actuation: Actuation::Tracking,
+            substeps: PhysicsSubsteps::default(),
+        }
     }
 }
 
@@ -142,6 +175,12 @@ impl FuzzySwarmPlugin {
     /// Chooses the actuation (default [`Actuation::Tracking`]).
     pub fn with_actuation(mut self, actuation: Actuation) -> Self {
         self.actuation = actuation;
+        self
+    }
+
+    /// `n` physics steps per control step ([`PhysicsSubsteps`]; default 1).
+    pub fn with_substeps(mut self, n: u32) -> Self {
+        self.substeps = PhysicsSubsteps(n.max(1));
         self
     }
 }
@@ -174,14 +213,16 @@ impl Plugin for FuzzySwarmPlugin {
             .register_type::<Actuation>()
             .register_type::<SwarmClock>()
             .register_type::<NonFiniteForces>()
+            .register_type::<PhysicsSubsteps>()
             .insert_resource(self.actuation)
+            .insert_resource(self.substeps)
             .init_resource::<SwarmClock>()
             .init_resource::<SwarmController>()
             .register_type::<SwarmController>()
             .init_resource::<ContactLedger>()
             .init_resource::<ContactSettings>()
             .init_resource::<NonFiniteForces>()
-            .init_resource::<ContactCandidates>()
+            .init_resource::<ActiveContacts>()
             .init_resource::<TimestepMode>()
             .add_message::<SwarmArrived>()
             .add_message::<ContactStarted>()
@@ -190,19 +231,29 @@ impl Plugin for FuzzySwarmPlugin {
                 self.schedule,
                 (SwarmSystems::Geometry, SwarmSystems::Forces, SwarmSystems::Actuate)
                     .chain()
+                    .run_if(at_step_start)
                     .before(PhysicsSet::SyncBackend),
             )
             .configure_sets(self.schedule, SwarmSystems::Contacts.after(PhysicsSet::Writeback))
             .add_systems(
                 self.schedule,
                 (
-                    (forces::enable_ccd_for_fast_robots, forces::update_geometry)
+                    (
+                        forces::enable_ccd_for_fast_robots,
+                        contacts::cover_tolerance_with_prediction,
+                        forces::update_geometry,
+                    )
                         .in_set(SwarmSystems::Geometry),
                     (forces::compute_forces, orca::orca_velocities)
                         .chain()
                         .in_set(SwarmSystems::Forces),
                     forces::actuate.in_set(SwarmSystems::Actuate),
-                    (advance_clock, contacts::account_contacts, contacts::measure_clearance)
+                    (
+                        advance_clock,
+                        contacts::detect_contacts,
+                        clearance::measure_clearance,
+                        warn_about_hidden_substeps,
+                    )
                         .chain()
                         .in_set(SwarmSystems::Contacts),
                 ),
@@ -218,14 +269,50 @@ pub(crate) fn step_dt(timestep: &TimestepMode) -> f32 {
     }
 }
 
+/// The length of one control step: the forces computed at its start are held for it.
+pub(crate) fn control_dt(timestep: &TimestepMode, substeps: PhysicsSubsteps) -> f32 {
+    step_dt(timestep) * substeps.0.max(1) as f32
+}
+
+/// The swarm systems run on the first physics step of each control step.
+fn at_step_start(clock: Res<SwarmClock>) -> bool {
+    clock.substep == 0
+}
+
 /// One physics step has been taken.
-fn advance_clock(mut clock: ResMut<SwarmClock>, timestep: Res<TimestepMode>, time: Res<Time>) {
+fn advance_clock(
+    mut clock: ResMut<SwarmClock>,
+    timestep: Res<TimestepMode>,
+    substeps: Res<PhysicsSubsteps>,
+    time: Res<Time>,
+) {
     let dt = match *timestep {
         TimestepMode::Variable { max_dt, time_scale, .. } => {
             (time.delta_secs() * time_scale).min(max_dt)
         }
         ref fixed => step_dt(fixed),
     };
-    clock.step += 1;
     clock.time += f64::from(dt);
+    clock.substep += 1;
+    if clock.substep >= substeps.0.max(1) {
+        clock.substep = 0;
+        clock.step += 1;
+    }
+}
+
+/// Says once that Rapier's own substeps hide states from the contact pass.
+fn warn_about_hidden_substeps(timestep: Res<TimestepMode>, mut warned: Local<bool>) {
+    let substeps = match *timestep {
+        TimestepMode::Fixed { substeps, .. }
+        | TimestepMode::Interpolated { substeps, .. }
+        | TimestepMode::Variable { substeps, .. } => substeps,
+    };
+    if substeps > 1 && !*warned {
+        *warned = true;
+        warn!(
+            "TimestepMode has {substeps} Rapier substeps: contacts are checked only after the \
+             last of them; use FuzzySwarmPlugin::with_substeps({substeps}) with Rapier at dt / \
+             {substeps} and one substep instead"
+        );
+    }
 }

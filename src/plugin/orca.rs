@@ -67,6 +67,7 @@ fn glam_29(v: Vec2) -> dodgy_2d::Vec2 {
 pub(crate) fn orca_velocities(
     controller: Res<SwarmController>,
     timestep: Res<TimestepMode>,
+    substeps: Res<super::PhysicsSubsteps>,
     context: ReadRapierContext,
     mut robots: Query<(Entity, &Transform, &Velocity, &Robot, &mut RobotForces)>,
     mut scratch: Local<OrcaScratch>,
@@ -74,7 +75,7 @@ pub(crate) fn orca_velocities(
     let OrcaScratch { neighbours, agents, hits, commanded } = &mut *scratch;
     let SwarmController::Orca(settings) = *controller else { return };
     let Ok(context) = context.single() else { return };
-    let dt = super::step_dt(&timestep);
+    let dt = super::control_dt(&timestep, *substeps);
     let agent = |t: &Transform, v: &Velocity, r: &Robot| dodgy_2d::Agent {
         position: glam_29(t.translation.truncate()),
         velocity: glam_29(v.linear),

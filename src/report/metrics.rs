@@ -3,7 +3,7 @@ use bevy_rapier2d::prelude::Velocity;
 use serde::Serialize;
 
 use crate::plugin::{
-    ContactCounts, ContactKind, ContactLedger, FuzzySwarmPlugin, SwarmMembers, SwarmState,
+    Clearance, ContactCounts, ContactKind, ContactLedger, FuzzySwarmPlugin, SwarmMembers, SwarmState,
 };
 use crate::scene::{Scene, spawn_scene};
 
@@ -91,8 +91,8 @@ pub struct SwarmReport {
     pub arrived_at: Option<f32>,
     /// Centroid to goal at the end.
     pub final_goal_distance: f32,
-    /// Smallest gap to a robot of another swarm.
-    pub min_clearance: Option<f32>,
+    /// Smallest gap to a robot of another swarm, with its time, pair and `exact` flag.
+    pub min_clearance: Option<ClearanceReport>,
     /// Largest formation distortion after the settling time.
     pub max_formation_distortion: f32,
     /// Length of the centroid's path.
@@ -200,6 +200,15 @@ fn pair_distances(positions: &[Vec2]) -> Vec<f32> {
     out
 }
 
+fn clearance_report(c: &Clearance, name: &dyn Fn(Entity) -> String) -> ClearanceReport {
+    ClearanceReport {
+        value: c.value,
+        time: c.time,
+        robots: c.robots.map(|(a, b)| [name(a), name(b)]),
+        exact: c.exact,
+    }
+}
+
 /// Runs a scene headless to its end and computes every metric of DESIGN §7 as it goes.
 pub fn run_scene(scene: &Scene, options: &RunOptions) -> RunOutput {
     let duration = options.duration.unwrap_or(scene.time.duration);
@@ -281,7 +290,7 @@ pub fn run_scene(scene: &Scene, options: &RunOptions) -> RunOutput {
     let started = std::time::Instant::now();
     for step in 0..=steps {
         if step > 0 {
-            app.update();
+            crate::harness::step_app(&mut app);
             if let Some(progress) = options.progress {
                 progress(step, steps);
             }
@@ -371,7 +380,10 @@ pub fn run_scene(scene: &Scene, options: &RunOptions) -> RunOutput {
             robots: track.robots.len(),
             arrived_at: state.arrived_at,
             final_goal_distance: track.last_centroid.distance(spec.goal),
-            min_clearance: ledger.swarm_min_clearance.get(&track.entity).map(|c| c.value),
+            min_clearance: ledger
+                .swarm_min_clearance
+                .get(&track.entity)
+                .map(|c| clearance_report(c, &|r| index_of(r, &tracks))),
             max_formation_distortion: track.max_distortion,
             path_length: track.path_length as f32,
             max_speed: track.max_speed,
@@ -389,12 +401,8 @@ pub fn run_scene(scene: &Scene, options: &RunOptions) -> RunOutput {
         wall_contacts: c.wall,
         passed: all_arrived && c.total() == 0,
     };
-    out.report.min_clearance = ledger.min_clearance.map(|m| ClearanceReport {
-        value: m.value,
-        time: m.time,
-        robots: m.robots.map(|(a, b)| [index_of(a, &tracks), index_of(b, &tracks)]),
-        exact: m.exact,
-    });
+    out.report.min_clearance =
+        ledger.min_clearance.map(|m| clearance_report(&m, &|r| index_of(r, &tracks)));
     out.report.contacts = ledger
         .episodes
         .iter()

@@ -42,7 +42,7 @@ use bevy_rapier2d::prelude::*;
 use super::{Scene, spawn_scene};
 use crate::harness;
 use crate::plugin::{
-    ContactCandidates, ContactLedger, FuzzySwarmPlugin, NonFiniteForces, Obstacle, Robot, Swarm,
+    ActiveContacts, ContactLedger, FuzzySwarmPlugin, NonFiniteForces, Obstacle, Robot, Swarm,
     SwarmClock, SwarmSystems, Wall,
 };
 
@@ -127,10 +127,12 @@ impl Plugin for LiveScenePlugin {
         let total_steps = self
             .steps
             .unwrap_or_else(|| (f64::from(time.duration) / f64::from(time.dt)).round() as u64);
+        let substeps = time.substeps.max(1) as u32;
+        let physics_dt = harness::physics_dt(time.dt, substeps);
         app.add_plugins(harness::rapier_plugin().in_fixed_schedule())
-            .add_plugins(FuzzySwarmPlugin::default().in_fixed_schedule())
-            .insert_resource(TimestepMode::Fixed { dt: time.dt, substeps: time.substeps })
-            .insert_resource(Time::<Fixed>::from_seconds(f64::from(time.dt)))
+            .add_plugins(FuzzySwarmPlugin::default().in_fixed_schedule().with_substeps(substeps))
+            .insert_resource(TimestepMode::Fixed { dt: physics_dt, substeps: 1 })
+            .insert_resource(Time::<Fixed>::from_seconds(f64::from(physics_dt)))
             .insert_resource(LiveScene {
                 scene: self.scene.clone(),
                 total_steps,
@@ -205,7 +207,7 @@ fn restart_on_request(world: &mut World) {
     }
     world.insert_resource(SwarmClock::default());
     world.insert_resource(ContactLedger::default());
-    world.insert_resource(ContactCandidates::default());
+    world.insert_resource(ActiveContacts::default());
     world.insert_resource(NonFiniteForces::default());
     world.resource_mut::<Time<Fixed>>().discard_overstep(std::time::Duration::MAX);
     let scene = world.resource::<LiveScene>().scene.clone();

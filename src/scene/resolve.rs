@@ -209,6 +209,30 @@ fn convex(points: &[(f32, f32)]) -> bool {
 }
 
 impl Scene {
+    /// What may make the run's contacts unreliable without being an error: a robot that can
+    /// travel more than its radius in one physics step (`max_speed · dt / substeps`) may
+    /// cross another robot between two steps, where no contact check sees it. Each warning
+    /// names the swarm and the `time.substeps` that would fix it.
+    pub fn warnings(&self) -> Vec<String> {
+        let (dt, substeps) = (self.time.dt, self.time.substeps.max(1));
+        let mut out = Vec::new();
+        for swarm in &self.swarms {
+            let r = &swarm.robot;
+            let travel = r.max_speed * dt / substeps as f32;
+            if r.radius > 0.0 && travel > r.radius {
+                let needed = (r.max_speed * dt / r.radius).ceil() as u64;
+                out.push(format!(
+                    "warning: swarm \"{}\": robots may travel {travel:.2} units in one physics \
+                     step (max_speed {} × dt {dt} / substeps {substeps}), more than their \
+                     radius {}: they can pass through each other between steps unseen; set \
+                     `time.substeps: {needed}` (or more)",
+                    swarm.name, r.max_speed, r.radius
+                ));
+            }
+        }
+        out
+    }
+
     /// Reads and validates a scene file.
     pub fn load(path: impl AsRef<Path>) -> Result<Scene, SceneError> {
         Self::load_with_limit(path, DEFAULT_MAX_ROBOTS)

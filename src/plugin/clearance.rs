@@ -1,0 +1,207 @@
+//! The minimum inter-swarm clearance after each physics step, from a grid of the clearance
+//! horizon.
+
+use std::collections::BTreeMap;
+
+use bevy::prelude::*;
+
+use super::contacts::{ball_gap, ordered};
+use super::{Clearance, ContactLedger, ContactSettings, Robot, Swarm, SwarmClock};
+
+/// One robot in the clearance grid.
+#[derive(Clone, Copy)]
+struct GridEntry {
+    cell: (i32, i32),
+    position: Vec2,
+    radius: f32,
+    swarm: Entity,
+    robot: Entity,
+}
+
+/// Reused buffers of the clearance grid.
+#[derive(Default)]
+pub(crate) struct ClearanceGrid {
+    entries: Vec<GridEntry>,
+    /// Each swarm's smallest gap found this step, with its pair.
+    found: BTreeMap<Entity, (f32, Entity, Entity)>,
+    /// Swarms that have robots this step.
+    swarms: Vec<Entity>,
+    /// The disc covering each swarm this step.
+    discs: Vec<Disc>,
+    /// For each disc, the indices of the discs within the horizon of it
+    /// (`near[near_start[i]..near_start[i + 1]]`).
+    near: Vec<usize>,
+    near_start: Vec<usize>,
+}
+
+/// A swarm's covering disc, accumulated from its robots.
+struct Disc {
+    swarm: Entity,
+    sum: bevy::math::DVec2,
+    count: usize,
+    center: Vec2,
+    radius: f32,
+    robot_radius: f32,
+}
+
+/// Measures the minimum inter-swarm clearance after the step with a uniform grid (cells of
+/// the clearance horizon): each robot is compared only with robots in its own and the eight
+/// neighbouring cells, so the cost grows with the number of robots, not its square.
+pub(crate) fn measure_clearance(
+    mut grid: Local<ClearanceGrid>,
+    mut ledger: ResMut<ContactLedger>,
+    settings: Res<ContactSettings>,
+    clock: Res<SwarmClock>,
+    swarms: Query<(Entity, &Swarm, &super::SwarmMembers)>,
+    robots: Query<(&Transform, &Robot)>,
+) {
+    let grid = &mut *grid;
+    grid.entries.clear();
+    let mut max_radius = 0.0f32;
+    let mut safe = 0.0f32;
+    for (swarm_entity, swarm, members) in &swarms {
+        safe = safe.max(swarm.controllers.avoidance.safe_distance);
+        for &robot in members.robots() {
+            if let Ok((transform, r)) = robots.get(robot) {
+                max_radius = max_radius.max(r.radius);
+                grid.entries.push(GridEntry {
+                    cell: (0, 0),
+                    position: transform.translation.truncate(),
+                    radius: r.radius,
+                    swarm: swarm_entity,
+                    robot,
+                });
+            }
+        }
+    }
+    let horizon = settings.clearance_horizon.unwrap_or(safe).max(4.0 * max_radius);
+    let cell = horizon + 2.0 * max_radius;
+    if !(cell.is_finite() && cell > 0.0) {
+        return;
+    }
+    // The discs covering each swarm (robots were pushed swarm by swarm). A robot farther
+    // than the horizon from every other swarm's disc has no pair within the horizon: only
+    // the others go into the grid, so swarms far apart cost one pass over the robots.
+    grid.discs.clear();
+    for e in &grid.entries {
+        match grid.discs.last_mut() {
+            Some(d) if d.swarm == e.swarm => {
+                d.sum += e.position.as_dvec2();
+                d.count += 1;
+                d.robot_radius = d.robot_radius.max(e.radius);
+            }
+            _ => grid.discs.push(Disc {
+                swarm: e.swarm,
+                sum: e.position.as_dvec2(),
+                count: 1,
+                center: Vec2::ZERO,
+                radius: 0.0,
+                robot_radius: e.radius,
+            }),
+        }
+    }
+    for d in &mut grid.discs {
+        d.center = (d.sum / d.count as f64).as_vec2();
+    }
+    let mut disc = 0;
+    for e in &grid.entries {
+        while grid.discs[disc].swarm != e.swarm {
+            disc += 1;
+        }
+        let d = &mut grid.discs[disc];
+        d.radius = d.radius.max(e.position.distance(d.center));
+    }
+    // Swarms whose discs come within the horizon of each other; a robot need only be checked
+    // against those (if two discs are farther apart, so is every robot of one from the other).
+    let discs = &grid.discs;
+    grid.near.clear();
+    grid.near_start.clear();
+    for a in discs {
+        grid.near_start.push(grid.near.len());
+        let outer = a.radius + a.robot_radius;
+        grid.near.extend((0..discs.len()).filter(|&b| {
+            let d = &discs[b];
+            d.swarm != a.swarm
+                && a.center.distance(d.center) - outer - d.radius - d.robot_radius < horizon
+        }));
+    }
+    grid.near_start.push(grid.near.len());
+    let (near, near_start) = (&grid.near, &grid.near_start);
+    // Entries are still in swarm order, like the discs.
+    let mut disc = 0;
+    grid.entries.retain(|e| {
+        while discs[disc].swarm != e.swarm {
+            disc += 1;
+        }
+        near[near_start[disc]..near_start[disc + 1]].iter().any(|&b| {
+            let d = &discs[b];
+            e.position.distance(d.center) - d.radius - d.robot_radius - e.radius < horizon
+        })
+    });
+    // Every pair not found below is more than the horizon apart: pairs beyond the
+    // neighbouring cells have centres more than `cell` apart, and robots left out of the grid
+    // are farther than the horizon from every other swarm.
+    let bound = horizon;
+    let cell_of = |p: Vec2| {
+        let c = (p / cell).floor();
+        (c.x.clamp(-1e9, 1e9) as i32, c.y.clamp(-1e9, 1e9) as i32)
+    };
+    for entry in &mut grid.entries {
+        entry.cell = cell_of(entry.position);
+    }
+    // Stable sort: equal cells keep swarm and joining order, so ties resolve the same way.
+    grid.entries.sort_by_key(|e| e.cell);
+    grid.found.clear();
+    grid.swarms.clear();
+    let (step, time) = (clock.step_in_progress(), clock.seconds());
+    let (entries, found) = (&grid.entries, &mut grid.found);
+    let mut best: Option<(f32, Entity, Entity)> = None;
+    for (i, e) in entries.iter().enumerate() {
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                let key = (e.cell.0.saturating_add(dx), e.cell.1.saturating_add(dy));
+                let start = entries.partition_point(|x| x.cell < key);
+                for (j, o) in entries[start..].iter().enumerate().take_while(|(_, x)| x.cell == key)
+                {
+                    if start + j <= i || o.swarm == e.swarm {
+                        continue;
+                    }
+                    let gap = ball_gap(e.position, e.radius, o.position, o.radius);
+                    let pair = ordered(e.robot, o.robot);
+                    for s in [e.swarm, o.swarm] {
+                        let slot = found.entry(s).or_insert((f32::INFINITY, pair.0, pair.1));
+                        if gap < slot.0 {
+                            *slot = (gap, pair.0, pair.1);
+                        }
+                    }
+                    if best.is_none_or(|b| gap < b.0) {
+                        best = Some((gap, pair.0, pair.1));
+                    }
+                }
+            }
+        }
+    }
+    grid.swarms.extend(grid.discs.iter().map(|d| d.swarm));
+    grid.swarms.sort_unstable();
+    grid.swarms.dedup();
+    if grid.swarms.len() < 2 {
+        ledger.last_clearance = None;
+        return;
+    }
+    let clearance = |found: Option<(f32, Entity, Entity)>| match found {
+        Some((gap, a, b)) if gap <= bound => {
+            Clearance { value: gap, step, time, robots: Some((a, b)), exact: true }
+        }
+        _ => Clearance { value: bound, step, time, robots: None, exact: false },
+    };
+    let now = clearance(best);
+    ledger.last_clearance = Some(now);
+    Clearance::keep_smaller(&mut ledger.min_clearance, now);
+    for &swarm in &grid.swarms {
+        let c = clearance(grid.found.get(&swarm).copied());
+        let slot = ledger.swarm_min_clearance.entry(swarm).or_insert(c);
+        if c.value < slot.value {
+            *slot = c;
+        }
+    }
+}

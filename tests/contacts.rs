@@ -1,0 +1,437 @@
+//! The contact ledger against independent recounts from positions recorded after every
+//! physics step: fast passes from head-on to graze, with and without substeps; random
+//! encounters of robots, obstacles and walls; the clearance against a brute-force minimum.
+
+use std::collections::BTreeSet;
+
+use bevy::prelude::*;
+use bevy_fuzzy_swarm::fuzzy::Peaks;
+use bevy_fuzzy_swarm::harness::SwarmTestApp;
+use bevy_fuzzy_swarm::prelude::*;
+use bevy_rapier2d::prelude::*;
+use proptest::prelude::*;
+
+const DT: f32 = 0.02;
+const RELATIVE_TOLERANCE: f64 = 1e-3;
+
+/// A goal controller whose output is `speed` at every distance.
+fn constant_goal(speed: f32) -> SwarmControllers {
+    let mut c = SwarmControllers::default();
+    c.goal.system = Peaks::new(vec![0.0, 1.0e6], vec![speed, speed]).unwrap();
+    c
+}
+
+fn robot(radius: f32, speed: f32) -> Robot {
+    Robot { radius, max_speed: speed, max_force: 1.0e7, ..Robot::default() }
+}
+
+/// A one-robot swarm at `at`, driven towards `goal` at `speed` (and already moving at it).
+fn one_robot_swarm(
+    sim: &mut SwarmTestApp,
+    name: &str,
+    at: Vec2,
+    goal: Vec2,
+    radius: f32,
+    speed: f32,
+) -> Entity {
+    let swarm = sim.spawn_swarm(
+        SwarmSpec::new(name, goal)
+            .with_robot(robot(radius, speed))
+            .with_controllers(constant_goal(speed))
+            .with_positions([at]),
+    );
+    let r = sim.robots(swarm)[0];
+    sim.world_mut().get_mut::<Velocity>(r).unwrap().linear = (goal - at).normalize() * speed;
+    r
+}
+
+/// What a static collider is, for the independent distance.
+#[derive(Clone, Copy, Debug)]
+enum StaticShape {
+    Circle { center: Vec2, radius: f32 },
+    Box { center: Vec2, half: Vec2 },
+}
+
+impl StaticShape {
+    /// Distance from `p` to the shape (negative inside), in f64.
+    fn distance(&self, p: Vec2) -> f64 {
+        match *self {
+            StaticShape::Circle { center, radius } => {
+                let d = (p - center).as_dvec2();
+                d.length() - f64::from(radius)
+            }
+            StaticShape::Box { center, half } => {
+                let d = (p - center).as_dvec2().abs() - half.as_dvec2();
+                let outside = d.max(bevy::math::DVec2::ZERO).length();
+                outside + d.x.max(d.y).min(0.0)
+            }
+        }
+    }
+}
+
+/// Robots and static colliders the recount knows of.
+#[derive(Default)]
+struct World2 {
+    robots: Vec<(Entity, f32)>,
+    statics: Vec<(Entity, StaticShape)>,
+}
+
+/// Gaps this close to the tolerance may fall either way between the ledger's `f32` and
+/// this recount's `f64`.
+const BAND: f64 = 1e-4;
+
+/// The pairs within the tolerance now, from the robots' `Transform`s, brute force: those
+/// surely within it, and those within [`BAND`] of it.
+fn touching_now(
+    sim: &SwarmTestApp,
+    w: &World2,
+) -> (BTreeSet<(Entity, Entity)>, BTreeSet<(Entity, Entity)>) {
+    let (mut sure, mut unsure) = (BTreeSet::new(), BTreeSet::new());
+    let mut judge = |a: Entity, b: Entity, gap: f64, tolerance: f64| {
+        let pair = (a.min(b), a.max(b));
+        if (gap - tolerance).abs() <= BAND {
+            unsure.insert(pair);
+        } else if gap <= tolerance {
+            sure.insert(pair);
+        }
+    };
+    let pos: Vec<Vec2> = w.robots.iter().map(|&(e, _)| sim.position(e)).collect();
+    for i in 0..w.robots.len() {
+        let (a, ra) = w.robots[i];
+        for j in i + 1..w.robots.len() {
+            let (b, rb) = w.robots[j];
+            let gap = pos[i].as_dvec2().distance(pos[j].as_dvec2()) - f64::from(ra + rb);
+            judge(a, b, gap, RELATIVE_TOLERANCE * f64::from(ra.min(rb)));
+        }
+        for &(s, shape) in &w.statics {
+            let gap = shape.distance(pos[i]) - f64::from(ra);
+            judge(a, s, gap, RELATIVE_TOLERANCE * f64::from(ra));
+        }
+    }
+    (sure, unsure)
+}
+
+/// The ledger's pairs in contact now, checked against the brute-force recount.
+fn checked_active(sim: &SwarmTestApp, w: &World2, when: &str) -> BTreeSet<(Entity, Entity)> {
+    let (sure, unsure) = touching_now(sim, w);
+    let active: BTreeSet<_> = sim.world().resource::<ActiveContacts>().pairs().collect();
+    let missed: Vec<_> = sure.difference(&active).collect();
+    let extra: Vec<_> = active.difference(&sure).filter(|p| !unsure.contains(p)).collect();
+    assert!(missed.is_empty() && extra.is_empty(), "{when}: missed {missed:?}, extra {extra:?}");
+    active
+}
+
+/// Episodes `(pair, first physics step touching, first physics step apart)` from a record
+/// of the touching pairs after each physics step (1-based).
+type Recount = Vec<((Entity, Entity), usize, Option<usize>)>;
+
+fn episodes_of(record: &[BTreeSet<(Entity, Entity)>]) -> Recount {
+    let mut out: Recount = Vec::new();
+    let mut open: std::collections::BTreeMap<(Entity, Entity), usize> = Default::default();
+    for (k, now) in record.iter().enumerate() {
+        let k = k + 1;
+        for &pair in now {
+            if !open.contains_key(&pair) {
+                open.insert(pair, out.len());
+                out.push((pair, k, None));
+            }
+        }
+        open.retain(|pair, &mut index| {
+            let still = now.contains(pair);
+            if !still {
+                out[index].2 = Some(k);
+            }
+            still
+        });
+    }
+    out.sort_by_key(|&(pair, start, _)| (start, pair));
+    out
+}
+
+/// The ledger's episodes in the same terms (the physics step from the episode's time).
+fn ledger_episodes(sim: &SwarmTestApp, physics_dt: f32) -> Recount {
+    let index = |t: f32| (f64::from(t) / f64::from(physics_dt)).round() as usize;
+    let mut out: Recount = sim
+        .ledger()
+        .episodes
+        .iter()
+        .map(|e| {
+            let pair = (e.robot.min(e.other), e.robot.max(e.other));
+            (pair, index(e.start_time), e.end_time.map(index))
+        })
+        .collect();
+    out.sort_by_key(|&(pair, start, _)| (start, pair));
+    out
+}
+
+/// Runs `steps` steps of `substeps` physics steps each, checking after every physics step
+/// the ledger's active pairs against the brute-force recount and the clearance against the
+/// ledger; returns the pairs in contact after each physics step.
+fn run_recorded(
+    sim: &mut SwarmTestApp,
+    w: &World2,
+    steps: usize,
+    substeps: usize,
+) -> Vec<BTreeSet<(Entity, Entity)>> {
+    let mut record = Vec::new();
+    for _ in 0..steps * substeps {
+        sim.physics_step();
+        let now = checked_active(sim, w, &format!("after physics step {}", record.len() + 1));
+        assert_consistent(sim);
+        record.push(now);
+    }
+    record
+}
+
+/// An exact clearance at or below the tolerance always has its contact in the ledger.
+fn assert_consistent(sim: &SwarmTestApp) {
+    let ledger = sim.ledger();
+    let active = sim.world().resource::<ActiveContacts>();
+    let radius = |e: Entity| sim.world().get::<Robot>(e).unwrap().radius;
+    let touching = |c: &Clearance| {
+        let (a, b) = c.robots.unwrap();
+        c.value <= 1e-3 * radius(a).min(radius(b))
+    };
+    if let Some(c) = ledger.last_clearance.filter(|c| c.exact && touching(c)) {
+        let (a, b) = c.robots.unwrap();
+        let episode = active.episode(a, b).expect("a touching clearance without a contact");
+        assert_eq!(ledger.episodes[episode].kind, ContactKind::Inter);
+    }
+    for c in ledger.min_clearance.iter().chain(ledger.swarm_min_clearance.values()) {
+        if c.exact && touching(c) {
+            let (a, b) = c.robots.unwrap();
+            let held = ledger.episodes.iter().any(|e| {
+                (e.robot.min(e.other), e.robot.max(e.other)) == (a.min(b), a.max(b))
+                    && e.kind == ContactKind::Inter
+                    && e.start_time <= c.time
+                    && e.end_time.is_none_or(|t| t > c.time)
+            });
+            assert!(held, "clearance {c:?} has no episode: {:?}", ledger.episodes);
+        }
+    }
+}
+
+/// Two one-robot swarms (radius 8) on parallel lines `offset` apart, closing at `2 · speed`.
+fn parallel_pass(speed: f32, offset: f32, substeps: usize) -> (SwarmTestApp, World2) {
+    let mut sim = SwarmTestApp::with_substeps(
+        DT,
+        substeps,
+        FuzzySwarmPlugin::default(),
+    );
+    sim.world_mut().insert_resource(SwarmController::GoalOnly);
+    // They meet after about ten steps.
+    let start = speed * DT * 10.0 + 20.0;
+    let a = one_robot_swarm(&mut sim, "a", Vec2::new(-start, 0.0), Vec2::new(1.0e5, 0.0), 8.0, speed);
+    let b = one_robot_swarm(
+        &mut sim,
+        "b",
+        Vec2::new(start, offset),
+        Vec2::new(-1.0e5, offset),
+        8.0,
+        speed,
+    );
+    (sim, World2 { robots: vec![(a, 8.0), (b, 8.0)], statics: Vec::new() })
+}
+
+#[test]
+fn fast_passes_from_head_on_to_graze_match_a_recount_from_every_physics_step() {
+    let mut touched = 0;
+    for substeps in [1, 4] {
+        for speed in [100.0, 300.0, 600.0, 1200.0] {
+            for offset in [0.0, 8.0, 12.0, 15.0, 15.9, 16.5] {
+                let (mut sim, w) = parallel_pass(speed, offset, substeps);
+                let record = run_recorded(&mut sim, &w, 30, substeps);
+                let physics_dt = DT / substeps as f32;
+                let expected = episodes_of(&record);
+                let got = ledger_episodes(&sim, physics_dt);
+                assert_eq!(got, expected, "speed {speed}, offset {offset}, substeps {substeps}");
+                let ever_overlapped = record.iter().any(|s| !s.is_empty());
+                assert_eq!(
+                    sim.ledger().counts.inter > 0,
+                    ever_overlapped,
+                    "speed {speed}, offset {offset}, substeps {substeps}"
+                );
+                if offset > 16.0 {
+                    assert_eq!(sim.ledger().counts.total(), 0, "speed {speed}: a near miss");
+                }
+                touched += usize::from(ever_overlapped);
+            }
+        }
+    }
+    // Head-on and half-radius overlaps always touch (at every speed, CCD stops tunnelling).
+    assert!(touched >= 2 * 4 * 2, "only {touched} runs touched");
+}
+
+#[test]
+fn the_measured_misses_are_now_contacts() {
+    // v 600 with offset 8 and v 300 with offset 12 overlapped for a recorded step while
+    // the old ledger listed no contact.
+    for (speed, offset) in [(600.0, 8.0), (300.0, 12.0), (100.0, 15.0)] {
+        let (mut sim, _) = parallel_pass(speed, offset, 1);
+        sim.run(40);
+        let ledger = sim.ledger();
+        assert!(ledger.counts.inter >= 1, "speed {speed}, offset {offset}: {:?}", ledger.episodes);
+        let c = ledger.min_clearance.unwrap();
+        assert!(c.exact && c.value <= 0.0, "{c:?}");
+    }
+}
+
+#[test]
+fn an_overlap_inside_one_step_is_seen_with_substeps() {
+    // At 1,200 units/s (24 units a step) with an offset of 15.5 the discs overlap while
+    // their centres are within 3.9 units along x: a whole step may jump over it, steps of
+    // an eighth see it.
+    let (mut plain, w1) = parallel_pass(1200.0, 15.5, 1);
+    let r1 = run_recorded(&mut plain, &w1, 30, 1);
+    let (mut fine, w8) = parallel_pass(1200.0, 15.5, 8);
+    let r8 = run_recorded(&mut fine, &w8, 30, 8);
+    assert_eq!(ledger_episodes(&fine, DT / 8.0), episodes_of(&r8));
+    assert_eq!(ledger_episodes(&plain, DT), episodes_of(&r1));
+    assert!(fine.ledger().counts.inter >= 1, "{:?}", fine.ledger().episodes);
+    // The step numbers are the steps (of dt) the substeps ran in.
+    for e in &fine.ledger().episodes {
+        let step = (f64::from(e.start_time) / f64::from(DT)).ceil() as u64;
+        assert_eq!(e.start_step, step, "{e:?}");
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    /// Random fast encounters of two robots (any radii, speeds and offsets) and a robot
+    /// with an obstacle and a wall: after every physics step the ledger's active pairs are
+    /// exactly the pairs within the tolerance, and the clearance never contradicts it.
+    #[test]
+    fn random_fast_encounters_match_the_brute_force_recount(
+        speed in 50.0f32..1500.0,
+        offset in -30.0f32..30.0,
+        ra in 3.0f32..15.0,
+        rb in 3.0f32..15.0,
+        substeps in 1usize..4,
+        obstacle_radius in 10.0f32..60.0,
+    ) {
+        let mut sim = SwarmTestApp::with_substeps(DT, substeps, FuzzySwarmPlugin::default());
+        sim.world_mut().insert_resource(SwarmController::GoalOnly);
+        let start = speed * DT * 8.0 + 40.0;
+        let a = one_robot_swarm(&mut sim, "a", Vec2::new(-start, 0.0), Vec2::new(1.0e5, 0.0), ra, speed);
+        let b = one_robot_swarm(&mut sim, "b", Vec2::new(start, offset), Vec2::new(-1.0e5, offset), rb, speed);
+        // A third robot runs into a round obstacle, a fourth into a wall.
+        let centre = Vec2::new(0.0, 400.0);
+        let obstacle = sim.spawn_circle_obstacle(centre, obstacle_radius);
+        let c = one_robot_swarm(
+            &mut sim, "c", centre - Vec2::new(start, offset), centre + Vec2::new(1.0e5, 0.0), ra, speed,
+        );
+        let wall_at = Vec2::new(0.0, -400.0);
+        let wall = sim.spawn_wall(wall_at, Vec2::new(20.0, 300.0));
+        let d = one_robot_swarm(
+            &mut sim, "d", wall_at - Vec2::new(start, 0.0), wall_at + Vec2::new(1.0e5, 0.0), rb, speed,
+        );
+        let w = World2 {
+            robots: vec![(a, ra), (b, rb), (c, ra), (d, rb)],
+            statics: vec![
+                (obstacle, StaticShape::Circle { center: centre, radius: obstacle_radius }),
+                (wall, StaticShape::Box { center: wall_at, half: Vec2::new(10.0, 150.0) }),
+            ],
+        };
+        let steps = (start / (speed * DT)) as usize + 12;
+        let record = run_recorded(&mut sim, &w, steps, substeps);
+        prop_assert_eq!(ledger_episodes(&sim, DT / substeps as f32), episodes_of(&record));
+        let counts = sim.ledger().counts;
+        // Both drive into their static collider and stay pressed against it.
+        prop_assert!(counts.obstacle >= 1 && counts.wall >= 1, "{:?}", sim.ledger().episodes);
+    }
+}
+
+#[test]
+fn clearance_and_contacts_match_brute_force_on_random_swarms() {
+    // Four swarms of nine crossing through one another with no avoidance and a wall in the
+    // way: the ledger's active pairs after every step are the brute-force ones, and the
+    // clearance is the brute-force minimum over robots of different swarms.
+    for seed in 0..3u64 {
+        let mut rng = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+        let mut next = || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            (rng >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let mut sim = SwarmTestApp::new(DT);
+        let mut c = SwarmControllers::default();
+        c.avoidance.system = Peaks::new(vec![-100.0, 0.0], vec![0.0, 0.0]).unwrap();
+        let mut w = World2::default();
+        let mut swarm_of = Vec::new();
+        for (k, (from, to)) in [
+            (Vec2::new(200.0, 600.0), Vec2::new(1000.0, 600.0)),
+            (Vec2::new(1000.0, 600.0), Vec2::new(200.0, 600.0)),
+            (Vec2::new(600.0, 200.0), Vec2::new(600.0, 1000.0)),
+            (Vec2::new(600.0, 1000.0), Vec2::new(600.0, 200.0)),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let radius = 5.0 + 7.0 * next();
+            let positions: Vec<Vec2> = (0..9)
+                .map(|i| from + Vec2::new((i % 3) as f32, (i / 3) as f32) * 40.0 - 40.0
+                    + Vec2::new(next(), next()) * 4.0)
+                .collect();
+            let swarm = sim.spawn_swarm(
+                SwarmSpec::new(format!("s{k}"), to)
+                    .with_controllers(c.clone())
+                    .with_robot(Robot { radius, max_speed: 80.0 + 80.0 * next(), ..Robot::default() })
+                    .with_positions(positions),
+            );
+            for r in sim.robots(swarm) {
+                w.robots.push((r, radius));
+                swarm_of.push(swarm);
+            }
+        }
+        let wall_at = Vec2::new(800.0, 800.0);
+        let wall = sim.spawn_wall(wall_at, Vec2::new(30.0, 200.0));
+        w.statics.push((wall, StaticShape::Box { center: wall_at, half: Vec2::new(15.0, 100.0) }));
+        let mut seen = 0;
+        for step in 0..1500 {
+            sim.step();
+            seen += checked_active(&sim, &w, &format!("seed {seed}, step {step}")).len();
+            assert_consistent(&sim);
+            // Brute-force inter-swarm clearance.
+            let mut best = f64::INFINITY;
+            for i in 0..w.robots.len() {
+                for j in i + 1..w.robots.len() {
+                    if swarm_of[i] == swarm_of[j] {
+                        continue;
+                    }
+                    let gap = sim.position(w.robots[i].0).as_dvec2().distance(
+                        sim.position(w.robots[j].0).as_dvec2(),
+                    ) - f64::from(w.robots[i].1 + w.robots[j].1);
+                    best = best.min(gap);
+                }
+            }
+            let c = sim.ledger().last_clearance.unwrap();
+            if c.exact {
+                assert!((f64::from(c.value) - best).abs() < 1e-3, "seed {seed}: {c:?} vs {best}");
+            } else {
+                assert!(best >= f64::from(c.value) - 1e-3, "seed {seed}: bound {c:?} vs {best}");
+            }
+        }
+        assert!(seen > 0, "seed {seed}: the swarms never touched, the test shows nothing");
+        assert!(sim.ledger().counts.inter > 0 && sim.ledger().counts.intra > 0);
+    }
+}
+
+#[test]
+fn a_tolerance_beyond_rapiers_prediction_raises_it_and_a_bad_one_is_refused() {
+    let mut sim = SwarmTestApp::new(DT);
+    sim.world_mut().insert_resource(ContactSettings { relative_tolerance: 0.1, ..default() });
+    sim.spawn_swarm(SwarmSpec::new("a", Vec2::ZERO).with_positions([Vec2::ZERO]));
+    sim.step();
+    let prediction = |sim: &mut SwarmTestApp| {
+        let world = sim.world_mut();
+        let mut q = world.query::<&RapierContextSimulation>();
+        q.single(world).unwrap().integration_parameters.prediction_distance()
+    };
+    // Radius 8: a tolerance of 0.8, beyond the default 0.2.
+    assert!(prediction(&mut sim) >= 0.8 - 1e-6, "{}", prediction(&mut sim));
+    sim.world_mut().resource_mut::<ContactSettings>().relative_tolerance = f32::NAN;
+    sim.step();
+    assert_eq!(sim.world().resource::<ContactSettings>().relative_tolerance, 1e-3);
+}
