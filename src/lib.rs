@@ -19,10 +19,11 @@ pub mod prelude {
         AvoidanceController, GoalController, InternalController, Passing, SwarmControllers,
     };
     pub use crate::plugin::{
-        Actuation, Clearance, ActiveContacts, ContactCounts, ContactEnded, ContactEpisode,
+        ActiveContacts, Actuation, Clearance, ContactCounts, ContactEnded, ContactEpisode,
         ContactKind, ContactLedger, ContactSettings, ContactStarted, FuzzySwarmPlugin, MemberOf,
-        NonFiniteForces, Obstacle, OrcaSettings, PhysicsSubsteps, Robot, RobotForces, SpawnSwarm, StepTimings,
-        StepTimingsPlugin, Swarm, SwarmArrived, SwarmClock, SwarmColor, SwarmController,
-        SwarmMembers, SwarmSpec, SwarmState, SwarmSystems, Wall,
+        MetricsSettings, NonFiniteForces, Obstacle, OrcaSettings, PhysicsSubsteps, Robot,
+        RobotForces, SpawnSwarm, StepTimings, StepTimingsPlugin, Swarm, SwarmArrived, SwarmClock,
+        SwarmColor, SwarmController, SwarmMembers, SwarmMetrics, SwarmMetricsPlugin, SwarmSpec,
+        SwarmState, SwarmSystems, Wall,
     };
 }

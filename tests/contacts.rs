@@ -213,15 +213,12 @@ fn assert_consistent(sim: &SwarmTestApp) {
 
 /// Two one-robot swarms (radius 8) on parallel lines `offset` apart, closing at `2 · speed`.
 fn parallel_pass(speed: f32, offset: f32, substeps: usize) -> (SwarmTestApp, World2) {
-    let mut sim = SwarmTestApp::with_substeps(
-        DT,
-        substeps,
-        FuzzySwarmPlugin::default(),
-    );
+    let mut sim = SwarmTestApp::with_substeps(DT, substeps, FuzzySwarmPlugin::default());
     sim.world_mut().insert_resource(SwarmController::GoalOnly);
     // They meet after about ten steps.
     let start = speed * DT * 10.0 + 20.0;
-    let a = one_robot_swarm(&mut sim, "a", Vec2::new(-start, 0.0), Vec2::new(1.0e5, 0.0), 8.0, speed);
+    let a =
+        one_robot_swarm(&mut sim, "a", Vec2::new(-start, 0.0), Vec2::new(1.0e5, 0.0), 8.0, speed);
     let b = one_robot_swarm(
         &mut sim,
         "b",
@@ -318,8 +315,10 @@ proptest! {
         // A third robot runs into a round obstacle, a fourth into a wall.
         let centre = Vec2::new(0.0, 400.0);
         let obstacle = sim.spawn_circle_obstacle(centre, obstacle_radius);
+        // Its line passes within 0.8 obstacle radii of the centre: it hits, head-on to glancing.
+        let lane = Vec2::new(0.0, offset / 30.0 * 0.8 * obstacle_radius);
         let c = one_robot_swarm(
-            &mut sim, "c", centre - Vec2::new(start, offset), centre + Vec2::new(1.0e5, 0.0), ra, speed,
+            &mut sim, "c", centre + lane - Vec2::new(start, 0.0), centre + lane + Vec2::new(1.0e5, 0.0), ra, speed,
         );
         let wall_at = Vec2::new(0.0, -400.0);
         let wall = sim.spawn_wall(wall_at, Vec2::new(20.0, 300.0));
@@ -371,13 +370,19 @@ fn clearance_and_contacts_match_brute_force_on_random_swarms() {
         {
             let radius = 5.0 + 7.0 * next();
             let positions: Vec<Vec2> = (0..9)
-                .map(|i| from + Vec2::new((i % 3) as f32, (i / 3) as f32) * 40.0 - 40.0
-                    + Vec2::new(next(), next()) * 4.0)
+                .map(|i| {
+                    from + Vec2::new((i % 3) as f32, (i / 3) as f32) * 40.0 - 40.0
+                        + Vec2::new(next(), next()) * 4.0
+                })
                 .collect();
             let swarm = sim.spawn_swarm(
                 SwarmSpec::new(format!("s{k}"), to)
                     .with_controllers(c.clone())
-                    .with_robot(Robot { radius, max_speed: 80.0 + 80.0 * next(), ..Robot::default() })
+                    .with_robot(Robot {
+                        radius,
+                        max_speed: 80.0 + 80.0 * next(),
+                        ..Robot::default()
+                    })
                     .with_positions(positions),
             );
             for r in sim.robots(swarm) {
@@ -400,9 +405,11 @@ fn clearance_and_contacts_match_brute_force_on_random_swarms() {
                     if swarm_of[i] == swarm_of[j] {
                         continue;
                     }
-                    let gap = sim.position(w.robots[i].0).as_dvec2().distance(
-                        sim.position(w.robots[j].0).as_dvec2(),
-                    ) - f64::from(w.robots[i].1 + w.robots[j].1);
+                    let gap = sim
+                        .position(w.robots[i].0)
+                        .as_dvec2()
+                        .distance(sim.position(w.robots[j].0).as_dvec2())
+                        - f64::from(w.robots[i].1 + w.robots[j].1);
                     best = best.min(gap);
                 }
             }

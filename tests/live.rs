@@ -43,8 +43,7 @@ fn live_state(app: &App) -> Vec<(Vec2, Vec2)> {
 
 /// The runner's rows of its last step, in the same order.
 fn runner_state(run: &RunOutput) -> Vec<(Vec2, Vec2)> {
-    let last = run.trajectories.last().unwrap().0;
-    run.trajectories.iter().filter(|r| r.0 == last).map(|r| (r.3, r.4)).collect()
+    run.recording.last.iter().flatten().copied().collect()
 }
 
 fn assert_same_end(app: &App, run: &RunOutput) {

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
 use bevy::math::Vec2;
-use bevy_fuzzy_swarm::report::{RunOptions, run_scene};
+use bevy_fuzzy_swarm::report::{RunOptions, run_scene_to};
 use bevy_fuzzy_swarm::scene::Scene;
 use proptest::prelude::*;
 
@@ -170,16 +170,28 @@ fn scene(extra: &str, swarms: &str) -> Scene {
 
 /// Runs to the end and checks: no NaN anywhere, every robot inside the world.
 fn survives(scene: &Scene) -> bevy_fuzzy_swarm::report::RunOutput {
-    let run = run_scene(scene, &RunOptions::default());
+    let mut csv = Vec::new();
+    let run = run_scene_to(scene, &RunOptions::default(), &mut csv).unwrap();
     let (w, h) = scene.world.size;
     assert_eq!(run.report.steps, scene.steps());
-    for &(t, s, k, p, v) in &run.trajectories {
-        assert!(p.is_finite() && v.is_finite(), "robot {s}/{k} at t={t}: {p} {v}");
+    // Every row the runner wrote to trajectories.csv.
+    let text = String::from_utf8(csv).unwrap();
+    let mut rows = 0;
+    for line in text.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let n: Vec<f32> = [0, 3, 4, 5, 6].iter().map(|&i| f[i].parse().unwrap()).collect();
+        let (t, p, v) = (n[0], Vec2::new(n[1], n[2]), Vec2::new(n[3], n[4]));
+        assert!(p.is_finite() && v.is_finite(), "robot {}/{} at t={t}: {p} {v}", f[1], f[2]);
         assert!(
             (0.0..=w).contains(&p.x) && (0.0..=h).contains(&p.y),
-            "robot {s}/{k} left the world at t={t}: {p}"
+            "robot {}/{} left the world at t={t}: {p}",
+            f[1],
+            f[2]
         );
+        rows += 1;
     }
+    let records = scene.steps() / scene.time.record_every.max(1) as u64 + 1;
+    assert!(rows as u64 >= records * scene.robot_count() as u64, "{rows} rows");
     for s in &run.report.swarms {
         assert!(
             s.final_goal_distance.is_finite()

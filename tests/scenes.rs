@@ -2,16 +2,46 @@
 
 use std::path::Path;
 
-use bevy_fuzzy_swarm::report::{RunOptions, run_scene};
+use bevy_fuzzy_swarm::plugin::ContactKind;
+use bevy_fuzzy_swarm::report::{Report, RunOptions, run_scene};
 use bevy_fuzzy_swarm::scene::Scene;
 
 fn expected_to_pass(scene: &Scene) -> bool {
     !scene.description.contains("expected NOT to pass")
 }
 
+/// The report never contradicts itself: an exact clearance (overall or per swarm) at or
+/// below the contact tolerance has an inter-swarm episode of that pair covering its time.
+fn assert_report_consistent(scene: &Scene, report: &Report) {
+    let radius = scene.swarms.iter().map(|s| s.robot.radius).fold(f32::INFINITY, f32::min);
+    let clearances = report
+        .min_clearance
+        .iter()
+        .chain(report.swarms.iter().filter_map(|s| s.min_clearance.as_ref()));
+    for c in clearances.filter(|c| c.exact && c.value <= 1e-3 * radius) {
+        let pair = c.robots.as_ref().unwrap();
+        assert!(
+            report.contacts.iter().any(|e| e.kind == ContactKind::Inter
+                && ((&e.robot, &e.other) == (&pair[0], &pair[1])
+                    || (&e.robot, &e.other) == (&pair[1], &pair[0]))
+                && e.start_time <= c.time
+                && e.end_time.is_none_or(|t| t > c.time)),
+            "{}: clearance {c:?} without its contact",
+            scene.name
+        );
+    }
+    for s in &report.swarms {
+        let c = s.min_clearance.as_ref().expect("every scene has two swarms or more");
+        let overall = report.min_clearance.as_ref().unwrap();
+        assert!(c.value >= overall.value, "{}: a swarm below the overall minimum", s.name);
+        assert!(c.exact || !overall.exact || c.value >= overall.value);
+    }
+}
+
 fn check(file: &str) {
     let scene = Scene::load(Path::new("scenes").join(file)).unwrap();
     let run = run_scene(&scene, &RunOptions::default());
+    assert_report_consistent(&scene, &run.report);
     let v = &run.report.verdict;
     if expected_to_pass(&scene) {
         assert!(v.passed, "{file}: {v:?}\n{:#?}", run.report.swarms);
@@ -22,12 +52,7 @@ fn check(file: &str) {
     } else {
         assert!(!v.passed, "{file} passed but its description says it must not");
         assert!(v.inter_swarm_contacts > 0, "{file}: {v:?}");
-        assert!(
-            run.report
-                .contacts
-                .iter()
-                .any(|e| e.kind == bevy_fuzzy_swarm::plugin::ContactKind::Inter)
-        );
+        assert!(run.report.contacts.iter().any(|e| e.kind == ContactKind::Inter));
     }
 }
 

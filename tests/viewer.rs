@@ -185,8 +185,7 @@ fn the_window_ends_a_short_scene_where_the_headless_runner_does() {
     let scene = Scene::load(Path::new(SCENE)).unwrap();
     let run = run_scene(&scene, &RunOptions { duration: Some(SECONDS), ..Default::default() });
     assert_eq!(info["steps"].as_u64().unwrap(), run.report.steps);
-    let last = run.trajectories.last().unwrap().0;
-    let runner: Vec<Vec2> = run.trajectories.iter().filter(|r| r.0 == last).map(|r| r.3).collect();
+    let runner: Vec<Vec2> = run.recording.last.iter().flatten().map(|s| s.0).collect();
     let window: Vec<Vec2> = info["swarms"]
         .as_array()
         .unwrap()

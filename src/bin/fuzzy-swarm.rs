@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use bevy_fuzzy_swarm::report::{
     RunOptions, compare_markdown, compare_row, controllers_csv, parse_controller, plot_controllers,
-    remove_partial_output, run_scene, scene_controllers, write_files, write_outputs,
+    remove_partial_output, run_and_write, scene_controllers, write_files,
 };
 use bevy_fuzzy_swarm::scene::{DEFAULT_MAX_ROBOTS, Scene};
 use clap::{Parser, Subcommand};
@@ -451,16 +451,16 @@ fn main() -> ExitCode {
                     controller,
                     threads,
                 };
-                let run = run_scene(&scene, &options);
+                let written = run_and_write(&out, &stem, force, &scene, &options);
                 if let Some(bar) = BAR.get() {
                     bar.finish_and_clear();
                 }
-                if run.interrupted {
-                    eprintln!("interrupted: {} was not written", out.join(&stem).display());
-                    return ExitCode::from(130);
-                }
-                let dir = match write_outputs(&out, &stem, force, &scene, &run) {
-                    Ok(dir) => dir,
+                let (dir, run) = match written {
+                    Ok(done) => done,
+                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {
+                        eprintln!("interrupted: {} was not written", out.join(&stem).display());
+                        return ExitCode::from(130);
+                    }
                     Err(e) => {
                         eprintln!("error: cannot write the outputs of {}: {e}", path.display());
                         return ExitCode::from(2);

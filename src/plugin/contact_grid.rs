@@ -92,7 +92,8 @@ impl ContactGrid {
             return;
         }
         let (lo, hi) = (cell_of(min, self.cell), cell_of(max, self.cell));
-        let span = (i64::from(hi.0) - i64::from(lo.0) + 1) * (i64::from(hi.1) - i64::from(lo.1) + 1);
+        let span =
+            (i64::from(hi.0) - i64::from(lo.0) + 1) * (i64::from(hi.1) - i64::from(lo.1) + 1);
         if span > self.cells.len() as i64 {
             // A box larger than the robots are many: visiting every robot is cheaper.
             (0..self.cells.len()).for_each(visit);

@@ -215,7 +215,6 @@ pub struct ContactEnded {
     pub other: Entity,
 }
 
-
 /// The pairs in contact after the last physics step, each with its episode in
 /// [`ContactLedger::episodes`].
 #[derive(Resource, Default)]
@@ -348,9 +347,13 @@ pub(crate) fn detect_contacts(
         let (kind, robot, other, other_swarm) = match touch.other {
             Some(o) => {
                 let other = &entries[o];
-                let kind =
-                    if other.swarm == robot.swarm { ContactKind::Intra } else { ContactKind::Inter };
-                let (a, b) = if robot.entity <= other.entity { (robot, other) } else { (other, robot) };
+                let kind = if other.swarm == robot.swarm {
+                    ContactKind::Intra
+                } else {
+                    ContactKind::Inter
+                };
+                let (a, b) =
+                    if robot.entity <= other.entity { (robot, other) } else { (other, robot) };
                 (kind, a, b.entity, Some(b.swarm))
             }
             None => {

@@ -6,8 +6,8 @@ use bevy_rapier2d::prelude::*;
 use nalgebra::Vector2;
 
 use super::{
-    Actuation, MemberOf, PhysicsSubsteps, Robot, RobotForces, Swarm, SwarmClock, SwarmController, SwarmMembers,
-    SwarmState,
+    Actuation, MemberOf, PhysicsSubsteps, Robot, RobotForces, Swarm, SwarmClock, SwarmController,
+    SwarmMembers, SwarmState,
 };
 use crate::model::{self, AvoidanceController, SwarmDisc};
 

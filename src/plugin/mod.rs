@@ -45,6 +45,7 @@ mod components;
 mod contact_grid;
 mod contacts;
 mod forces;
+mod metrics;
 mod orca;
 mod spawn;
 mod timings;
@@ -64,6 +65,7 @@ pub use contacts::{
     ContactLedger, ContactSettings, ContactStarted,
 };
 pub use forces::{NonFiniteForces, SwarmArrived};
+pub use metrics::{MetricsSettings, SwarmMetrics, SwarmMetricsPlugin, distortion, pair_distances};
 pub use orca::{OrcaSettings, SwarmController};
 pub use spawn::{SpawnSwarm, SwarmSpec};
 pub use timings::{StepTimings, StepTimingsPlugin};
@@ -138,6 +140,8 @@ pub enum SwarmSystems {
     Actuate,
     /// After the step: the clock, true contacts, clearance.
     Contacts,
+    /// After a whole step: [`SwarmMetrics`] (with [`SwarmMetricsPlugin`]).
+    Metrics,
 }
 
 /// Drives [`Swarm`]s of [`Robot`]s with the paper's fuzzy forces and keeps the
@@ -235,6 +239,7 @@ impl Plugin for FuzzySwarmPlugin {
                     .before(PhysicsSet::SyncBackend),
             )
             .configure_sets(self.schedule, SwarmSystems::Contacts.after(PhysicsSet::Writeback))
+            .configure_sets(self.schedule, SwarmSystems::Metrics.after(SwarmSystems::Contacts))
             .add_systems(
                 self.schedule,
                 (

@@ -2,8 +2,10 @@ use bevy::prelude::*;
 use bevy_rapier2d::prelude::Velocity;
 use serde::Serialize;
 
+use super::recorder::{Recorder, Recording};
 use crate::plugin::{
-    Clearance, ContactCounts, ContactKind, ContactLedger, FuzzySwarmPlugin, SwarmMembers, SwarmState,
+    Clearance, ContactCounts, ContactKind, ContactLedger, FuzzySwarmPlugin, MetricsSettings,
+    SwarmMembers, SwarmMetrics, SwarmMetricsPlugin, SwarmState,
 };
 use crate::scene::{Scene, spawn_scene};
 
@@ -154,50 +156,12 @@ pub struct Report {
 pub struct RunOutput {
     /// The report.
     pub report: Report,
-    /// `trajectories.csv` rows: `t, swarm, robot, x, y, vx, vy`.
-    pub trajectories: Vec<(f32, usize, usize, Vec2, Vec2)>,
-    /// Robot positions per swarm at a few times, for `snapshots.png`.
-    pub snapshots: Vec<(f32, Vec<Vec<Vec2>>)>,
-    /// `(t, min clearance, distortion per swarm)` at each recorded step.
-    pub series: Vec<(f32, Option<f32>, Vec<f32>)>,
+    /// The bounded copies of the run the plots are drawn from, and the last state.
+    pub recording: Recording,
     /// The run was stopped before its end (its outputs should not be written).
     pub interrupted: bool,
     /// Where the time went, when asked for.
     pub timings: Option<Timings>,
-}
-
-struct SwarmTrack {
-    entity: Entity,
-    robots: Vec<Entity>,
-    reference: Option<Vec<f32>>,
-    last_centroid: Vec2,
-    path_length: f64,
-    max_speed: f32,
-    max_distortion: f32,
-}
-
-/// RMS over robot pairs of `(|p_i − p_j| − reference_ij) / σ*` (DESIGN §7).
-fn distortion(positions: &[Vec2], reference: &[f32], desired: f32) -> f32 {
-    let mut sum = 0.0f64;
-    let mut k = 0;
-    for i in 0..positions.len() {
-        for j in i + 1..positions.len() {
-            let e = (positions[i].distance(positions[j]) - reference[k]) / desired;
-            sum += f64::from(e * e);
-            k += 1;
-        }
-    }
-    if k == 0 { 0.0 } else { (sum / k as f64).sqrt() as f32 }
-}
-
-fn pair_distances(positions: &[Vec2]) -> Vec<f32> {
-    let mut out = Vec::with_capacity(positions.len() * positions.len().saturating_sub(1) / 2);
-    for i in 0..positions.len() {
-        for j in i + 1..positions.len() {
-            out.push(positions[i].distance(positions[j]));
-        }
-    }
-    out
 }
 
 fn clearance_report(c: &Clearance, name: &dyn Fn(Entity) -> String) -> ClearanceReport {
@@ -209,8 +173,24 @@ fn clearance_report(c: &Clearance, name: &dyn Fn(Entity) -> String) -> Clearance
     }
 }
 
-/// Runs a scene headless to its end and computes every metric of DESIGN §7 as it goes.
+/// Runs a scene headless to its end, keeping nothing of `trajectories.csv` (see
+/// [`run_scene_to`]).
 pub fn run_scene(scene: &Scene, options: &RunOptions) -> RunOutput {
+    match run_scene_to(scene, options, &mut std::io::sink()) {
+        Ok(run) => run,
+        Err(e) => unreachable!("writing to a sink failed: {e}"),
+    }
+}
+
+/// Runs a scene headless to its end: builds the app (Rapier, [`FuzzySwarmPlugin`],
+/// [`SwarmMetricsPlugin`]), steps it, streams the recorded steps' rows of
+/// `trajectories.csv` to `csv` as it goes, and collects the report from the plugins'
+/// resources and components.
+pub fn run_scene_to(
+    scene: &Scene,
+    options: &RunOptions,
+    csv: &mut dyn std::io::Write,
+) -> std::io::Result<RunOutput> {
     let duration = options.duration.unwrap_or(scene.time.duration);
     let steps = (f64::from(duration) / f64::from(scene.time.dt)).round() as u64;
     let mut app = crate::harness::headless_app_with_threads(
@@ -219,6 +199,9 @@ pub fn run_scene(scene: &Scene, options: &RunOptions) -> RunOutput {
         FuzzySwarmPlugin::default(),
         options.threads,
     );
+    let record_every = scene.time.record_every.max(1) as u64;
+    app.add_plugins(SwarmMetricsPlugin::default())
+        .insert_resource(MetricsSettings { settle: scene.time.settle, sample_every: record_every });
     if options.timings {
         app.add_plugins(crate::plugin::StepTimingsPlugin::default());
     }
@@ -228,65 +211,32 @@ pub fn run_scene(scene: &Scene, options: &RunOptions) -> RunOutput {
     }
     app.finish();
     app.cleanup();
-
-    let mut tracks: Vec<SwarmTrack> = swarm_entities
+    let robots: Vec<Vec<Entity>> = swarm_entities
         .iter()
-        .zip(&scene.swarms)
-        .map(|(&entity, s)| SwarmTrack {
-            entity,
-            robots: app
-                .world()
-                .get::<SwarmMembers>(entity)
-                .map(|m| m.robots().to_vec())
-                .unwrap_or_default(),
-            reference: None,
-            last_centroid: crate::model::centroid(
-                &s.positions.iter().map(|p| nalgebra::Vector2::new(p.x, p.y)).collect::<Vec<_>>(),
-            )
-            .map_or(s.goal, |c| Vec2::new(c.x, c.y)),
-            path_length: 0.0,
-            max_speed: 0.0,
-            max_distortion: 0.0,
+        .map(|&e| {
+            app.world().get::<SwarmMembers>(e).map(|m| m.robots().to_vec()).unwrap_or_default()
         })
         .collect();
-    let index_of = |robot: Entity, tracks: &[SwarmTrack]| -> String {
-        for (s, t) in tracks.iter().enumerate() {
-            if let Some(k) = t.robots.iter().position(|&r| r == robot) {
-                return format!("{}/{k}", scene.swarms[s].name);
-            }
-        }
-        "unknown".into()
+    let names = scene.swarms.iter().map(|s| s.name.clone()).collect();
+    let mut recorder = Recorder::new(csv, names, robots.iter().map(Vec::len).sum())?;
+    let states = |world: &World| -> Vec<Vec<(Vec2, Vec2)>> {
+        robots
+            .iter()
+            .map(|swarm| {
+                swarm
+                    .iter()
+                    .map(|&r| {
+                        let p = world
+                            .get::<Transform>(r)
+                            .map_or(Vec2::ZERO, |t| t.translation.truncate());
+                        let v = world.get::<Velocity>(r).map_or(Vec2::ZERO, |v| v.linear);
+                        (p, v)
+                    })
+                    .collect()
+            })
+            .collect()
     };
-
-    let record_every = scene.time.record_every.max(1) as u64;
     let snapshot_steps: Vec<u64> = (0..=4).map(|k| steps * k / 4).collect();
-    let mut out = RunOutput {
-        report: Report {
-            scene: scene.name.clone(),
-            seed: scene.seed,
-            steps,
-            dt: scene.time.dt,
-            simulated_seconds: 0.0,
-            verdict: Verdict {
-                all_arrived: false,
-                inter_swarm_contacts: 0,
-                intra_swarm_contacts: 0,
-                obstacle_contacts: 0,
-                wall_contacts: 0,
-                passed: false,
-            },
-            swarms: Vec::new(),
-            min_clearance: None,
-            contacts: Vec::new(),
-            non_finite_forces: 0,
-        },
-        trajectories: Vec::new(),
-        snapshots: Vec::new(),
-        series: Vec::new(),
-        interrupted: false,
-        timings: None,
-    };
-    let mut positions: Vec<Vec2> = Vec::new();
     let started = std::time::Instant::now();
     for step in 0..=steps {
         if step > 0 {
@@ -295,70 +245,41 @@ pub fn run_scene(scene: &Scene, options: &RunOptions) -> RunOutput {
                 progress(step, steps);
             }
             if options.stop.is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed)) {
-                out.interrupted = true;
-                return out;
+                return Ok(RunOutput {
+                    report: empty_report(scene, steps),
+                    recording: recorder.finish(Vec::new())?,
+                    interrupted: true,
+                    timings: None,
+                });
             }
         }
-        let t = (step as f64 * f64::from(scene.time.dt)) as f32;
         let record = step % record_every == 0 || step == steps;
-        let settled = t + 1e-6 >= scene.time.settle;
-        let mut distortions = Vec::with_capacity(tracks.len());
-        let mut snapshot = Vec::new();
-        for (s, track) in tracks.iter_mut().enumerate() {
-            let world = app.world();
-            positions.clear();
-            for (k, &robot) in track.robots.iter().enumerate() {
-                let p =
-                    world.get::<Transform>(robot).map_or(Vec2::ZERO, |t| t.translation.truncate());
-                let v = world.get::<Velocity>(robot).map_or(Vec2::ZERO, |v| v.linear);
-                positions.push(p);
-                track.max_speed = track.max_speed.max(v.length());
-                if record {
-                    out.trajectories.push((t, s, k, p, v));
-                }
-            }
-            if step > 0 {
-                // The swarm's state is computed before the step: use the positions after it.
-                let centroid =
-                    positions.iter().copied().sum::<Vec2>() / positions.len().max(1) as f32;
-                track.path_length += f64::from(centroid.distance(track.last_centroid));
-                track.last_centroid = centroid;
-            }
-            if record {
-                let d = match (&track.reference, settled) {
-                    (None, true) => {
-                        track.reference = Some(pair_distances(&positions));
-                        0.0
-                    }
-                    (Some(reference), _) => distortion(
-                        &positions,
-                        reference,
-                        scene.swarms[s].controllers.internal.desired_distance,
-                    ),
-                    (None, false) => 0.0,
-                };
-                track.max_distortion = track.max_distortion.max(d);
-                distortions.push(d);
-            }
-            if snapshot_steps.contains(&step) {
-                snapshot.push(positions.clone());
-            }
+        let snapshot = snapshot_steps.contains(&step);
+        if !(record || snapshot) {
+            continue;
         }
+        let world = app.world();
+        let now = states(world);
+        let t = (step as f64 * f64::from(scene.time.dt)) as f32;
         if record {
-            let ledger = app.world().resource::<ContactLedger>();
-            out.series.push((t, ledger.last_clearance.map(|c| c.value), distortions));
+            let distortions = swarm_entities
+                .iter()
+                .map(|&e| world.get::<SwarmMetrics>(e).map_or(0.0, |m| m.distortion))
+                .collect();
+            let clearance = world.resource::<ContactLedger>().last_clearance.map(|c| c.value);
+            recorder.record(t, &now, clearance, distortions)?;
         }
-        if !snapshot.is_empty() && out.snapshots.last().is_none_or(|(st, _)| *st != t) {
-            out.snapshots.push((t, snapshot));
+        if snapshot {
+            recorder.snapshot(t, &now);
         }
     }
 
     let wall = started.elapsed().as_secs_f64();
     let world = app.world();
-    if let Some(t) = world.get_resource::<crate::plugin::StepTimings>() {
+    let timings = world.get_resource::<crate::plugin::StepTimings>().map(|t| {
         let (s, c, p) =
             (t.swarm_forces.as_secs_f64(), t.contacts.as_secs_f64(), t.physics.as_secs_f64());
-        out.timings = Some(Timings {
+        Timings {
             steps,
             wall_seconds: wall,
             sets: TimingSets {
@@ -367,27 +288,41 @@ pub fn run_scene(scene: &Scene, options: &RunOptions) -> RunOutput {
                 physics: p,
                 other: (wall - s - c - p).max(0.0),
             },
-        });
-    }
+        }
+    });
     let ledger = world.resource::<ContactLedger>();
+    let index_of = |robot: Entity| -> String {
+        for (s, members) in robots.iter().enumerate() {
+            if let Some(k) = members.iter().position(|&r| r == robot) {
+                return format!("{}/{k}", scene.swarms[s].name);
+            }
+        }
+        "unknown".into()
+    };
+    let mut out = RunOutput {
+        report: empty_report(scene, steps),
+        recording: recorder.finish(states(world))?,
+        interrupted: false,
+        timings,
+    };
     let mut all_arrived = true;
-    for (s, track) in tracks.iter().enumerate() {
-        let spec = &scene.swarms[s];
-        let state = world.get::<SwarmState>(track.entity).copied().unwrap_or_default();
+    for ((spec, &entity), members) in scene.swarms.iter().zip(&swarm_entities).zip(&robots) {
+        let state = world.get::<SwarmState>(entity).copied().unwrap_or_default();
+        let metrics = world.get::<SwarmMetrics>(entity).cloned().unwrap_or_default();
         all_arrived &= state.arrived_at.is_some();
         out.report.swarms.push(SwarmReport {
             name: spec.name.clone(),
-            robots: track.robots.len(),
+            robots: members.len(),
             arrived_at: state.arrived_at,
-            final_goal_distance: track.last_centroid.distance(spec.goal),
+            final_goal_distance: metrics.centroid.unwrap_or(state.centroid).distance(spec.goal),
             min_clearance: ledger
                 .swarm_min_clearance
-                .get(&track.entity)
-                .map(|c| clearance_report(c, &|r| index_of(r, &tracks))),
-            max_formation_distortion: track.max_distortion,
-            path_length: track.path_length as f32,
-            max_speed: track.max_speed,
-            contacts: ledger.swarm_counts(track.entity),
+                .get(&entity)
+                .map(|c| clearance_report(c, &index_of)),
+            max_formation_distortion: metrics.max_distortion,
+            path_length: metrics.path_length as f32,
+            max_speed: metrics.max_speed,
+            contacts: ledger.swarm_counts(entity),
         });
     }
     let c = ledger.counts;
@@ -401,16 +336,15 @@ pub fn run_scene(scene: &Scene, options: &RunOptions) -> RunOutput {
         wall_contacts: c.wall,
         passed: all_arrived && c.total() == 0,
     };
-    out.report.min_clearance =
-        ledger.min_clearance.map(|m| clearance_report(&m, &|r| index_of(r, &tracks)));
+    out.report.min_clearance = ledger.min_clearance.map(|m| clearance_report(&m, &index_of));
     out.report.contacts = ledger
         .episodes
         .iter()
         .map(|e| EpisodeReport {
             kind: e.kind,
-            robot: index_of(e.robot, &tracks),
+            robot: index_of(e.robot),
             other: match e.kind {
-                ContactKind::Inter | ContactKind::Intra => index_of(e.other, &tracks),
+                ContactKind::Inter | ContactKind::Intra => index_of(e.other),
                 ContactKind::Obstacle => "obstacle".into(),
                 ContactKind::Wall => "wall".into(),
             },
@@ -421,5 +355,28 @@ pub fn run_scene(scene: &Scene, options: &RunOptions) -> RunOutput {
             max_penetration: e.max_penetration,
         })
         .collect();
-    out
+    Ok(out)
+}
+
+/// A report with the scene's identity and nothing measured yet.
+fn empty_report(scene: &Scene, steps: u64) -> Report {
+    Report {
+        scene: scene.name.clone(),
+        seed: scene.seed,
+        steps,
+        dt: scene.time.dt,
+        simulated_seconds: 0.0,
+        verdict: Verdict {
+            all_arrived: false,
+            inter_swarm_contacts: 0,
+            intra_swarm_contacts: 0,
+            obstacle_contacts: 0,
+            wall_contacts: 0,
+            passed: false,
+        },
+        swarms: Vec::new(),
+        min_clearance: None,
+        contacts: Vec::new(),
+        non_finite_forces: 0,
+    }
 }

@@ -5,6 +5,7 @@ mod compare;
 mod controllers;
 mod metrics;
 mod plots;
+mod recorder;
 mod write;
 
 pub use compare::{CompareRow, compare_markdown, compare_row, controller_name, parse_controller};
@@ -13,7 +14,8 @@ pub use controllers::{
 };
 pub use metrics::{
     ClearanceReport, EpisodeReport, Report, RunOptions, RunOutput, SwarmReport, TimingSets,
-    Timings, Verdict, run_scene,
+    Timings, Verdict, run_scene, run_scene_to,
 };
 pub use plots::{plot_metrics, plot_snapshots, plot_trajectories};
-pub use write::{MANIFEST, remove_partial_output, write_files, write_outputs};
+pub use recorder::Recording;
+pub use write::{MANIFEST, remove_partial_output, run_and_write, write_files};

@@ -88,22 +88,17 @@ pub fn plot_trajectories(path: &Path, scene: &Scene, run: &RunOutput) -> PlotRes
         .build_cartesian_2d(0f32..w, 0f32..h)?;
     chart.configure_mesh().label_style((FONT, 13)).disable_mesh().draw()?;
     draw_obstacles(&mut chart, scene)?;
-    // Every robot's path, gathered in one pass over the recorded rows.
-    let mut paths: Vec<Vec<Vec<(f32, f32)>>> =
-        scene.swarms.iter().map(|s| vec![Vec::new(); s.positions.len()]).collect();
-    for &(_, s, k, p, _) in &run.trajectories {
-        if let Some(path) = paths.get_mut(s).and_then(|robots| robots.get_mut(k)) {
-            path.push((p.x, p.y));
-        }
-    }
-    for (swarm, robots) in scene.swarms.iter().zip(&paths) {
+    // Every robot's path, from the run's thinned copy.
+    for (swarm, robots) in scene.swarms.iter().zip(&run.recording.paths) {
         let c = color(swarm.color);
         for points in robots {
             chart.draw_series(LineSeries::new(
-                points.iter().copied(),
+                points.iter().map(|p| (p.x, p.y)),
                 c.mix(0.45).stroke_width(1),
             ))?;
-            if let (Some(&first), Some(&last)) = (points.first(), points.last()) {
+            if let (Some(first), Some(last)) =
+                (points.first().map(|p| (p.x, p.y)), points.last().map(|p| (p.x, p.y)))
+            {
                 let r = swarm.robot.radius * 0.6;
                 chart.draw_series(std::iter::once(Rectangle::new(
                     [(first.0 - r, first.1 - r), (first.0 + r, first.1 + r)],
@@ -131,10 +126,10 @@ pub fn plot_trajectories(path: &Path, scene: &Scene, run: &RunOutput) -> PlotRes
 pub fn plot_snapshots(path: &Path, scene: &Scene, run: &RunOutput) -> PlotResult {
     register_font();
     let (w, h) = scene.world.size;
-    let n = run.snapshots.len().max(1);
+    let n = run.recording.snapshots.len().max(1);
     let root = BitMapBackend::new(path, (340 * n as u32, 380)).into_drawing_area();
     root.fill(&WHITE)?;
-    for (panel, (t, swarms)) in root.split_evenly((1, n)).iter().zip(&run.snapshots) {
+    for (panel, (t, swarms)) in root.split_evenly((1, n)).iter().zip(&run.recording.snapshots) {
         let mut chart = ChartBuilder::on(panel)
             .caption(format!("t = {t:.1} s"), (FONT, 16))
             .margin(8)
@@ -160,9 +155,9 @@ pub fn plot_metrics(path: &Path, scene: &Scene, run: &RunOutput) -> PlotResult {
     let root = BitMapBackend::new(path, (900, 700)).into_drawing_area();
     root.fill(&WHITE)?;
     let (top, bottom) = root.split_vertically(350);
-    let t_end = run.series.last().map_or(1.0, |s| s.0).max(1e-3);
+    let t_end = run.recording.series.last().map_or(1.0, |s| s.0).max(1e-3);
     let clearance: Vec<(f32, f32)> =
-        run.series.iter().filter_map(|s| s.1.map(|c| (s.0, c))).collect();
+        run.recording.series.iter().filter_map(|s| s.1.map(|c| (s.0, c))).collect();
     let c_max = clearance.iter().map(|c| c.1).fold(1.0f32, f32::max).min(1e6);
     let c_min = clearance.iter().map(|c| c.1).fold(0.0f32, f32::min).max(-1e6);
     let mut chart = ChartBuilder::on(&top)
@@ -175,8 +170,13 @@ pub fn plot_metrics(path: &Path, scene: &Scene, run: &RunOutput) -> PlotResult {
     chart.draw_series(LineSeries::new(clearance, BLACK.stroke_width(2)))?;
     chart.draw_series(LineSeries::new([(0.0, 0.0), (t_end, 0.0)], RED.stroke_width(1)))?;
 
-    let d_max =
-        run.series.iter().flat_map(|s| s.2.iter().copied()).fold(0.05f32, f32::max).min(1e6);
+    let d_max = run
+        .recording
+        .series
+        .iter()
+        .flat_map(|s| s.2.iter().copied())
+        .fold(0.05f32, f32::max)
+        .min(1e6);
     let mut chart = ChartBuilder::on(&bottom)
         .caption(
             "formation distortion (RMS, relative to the shape at the settling time)",
@@ -191,7 +191,7 @@ pub fn plot_metrics(path: &Path, scene: &Scene, run: &RunOutput) -> PlotResult {
         let c = color(swarm.color);
         chart
             .draw_series(LineSeries::new(
-                run.series.iter().filter_map(|x| x.2.get(s).map(|&d| (x.0, d))),
+                run.recording.series.iter().filter_map(|x| x.2.get(s).map(|&d| (x.0, d))),
                 c.stroke_width(2),
             ))?
             .label(swarm.name.clone())

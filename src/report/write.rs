@@ -1,10 +1,10 @@
 use std::fs;
-use std::io::{BufWriter, Write};
+use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 use super::plots::PlotResult;
-use super::{RunOutput, plot_metrics, plot_snapshots, plot_trajectories};
+use super::{RunOptions, RunOutput, plot_metrics, plot_snapshots, plot_trajectories, run_scene_to};
 use crate::scene::Scene;
 
 /// The temporary folder being written now, so an interrupt can remove it.
@@ -22,17 +22,35 @@ pub fn remove_partial_output() {
     }
 }
 
-/// Writes `report.json`, `trajectories.csv` and the three plots to `out/<stem>/`.
+/// Runs `scene` and writes `report.json`, `trajectories.csv` (streamed as the run goes)
+/// and the three plots to `out/<stem>/`; returns the folder and the run.
 ///
-/// See [`write_files`] for how nothing is left half-written or overwritten by surprise.
-pub fn write_outputs(
+/// Everything is written to a temporary folder first (see [`write_files`]): a run that is
+/// interrupted ([`RunOptions::stop`](super::RunOptions)) or fails publishes nothing, and its
+/// half-written folder is removed.
+pub fn run_and_write(
     out: &Path,
     stem: &str,
     force: bool,
     scene: &Scene,
-    run: &RunOutput,
-) -> std::io::Result<PathBuf> {
-    write_files(out, stem, force, |dir| write_all(dir, scene, run))
+    options: &RunOptions,
+) -> std::io::Result<(PathBuf, RunOutput)> {
+    let mut result = None;
+    let dir = write_files(out, stem, force, |dir| {
+        let mut csv = BufWriter::new(fs::File::create(dir.join("trajectories.csv"))?);
+        let run = run_scene_to(scene, options, &mut csv)?;
+        drop(csv);
+        if run.interrupted {
+            return Err(std::io::Error::new(std::io::ErrorKind::Interrupted, "interrupted"));
+        }
+        write_rest(dir, scene, &run)?;
+        result = Some(run);
+        Ok(())
+    })?;
+    match result {
+        Some(run) => Ok((dir, run)),
+        None => Err(std::io::Error::other("the run produced nothing")),
+    }
 }
 
 /// Runs `write` on a fresh temporary folder beside `out/<stem>/`, then moves each file it
@@ -103,15 +121,9 @@ fn publish(temp: &Path, target: &Path, force: bool) -> std::io::Result<()> {
     fs::write(manifest, ours.join("\n") + "\n")
 }
 
-fn write_all(dir: &Path, scene: &Scene, run: &RunOutput) -> std::io::Result<()> {
+fn write_rest(dir: &Path, scene: &Scene, run: &RunOutput) -> std::io::Result<()> {
     let json = serde_json::to_string_pretty(&run.report).map_err(std::io::Error::other)?;
     fs::write(dir.join("report.json"), json + "\n")?;
-    let mut csv = BufWriter::new(fs::File::create(dir.join("trajectories.csv"))?);
-    writeln!(csv, "t,swarm,robot,x,y,vx,vy")?;
-    for (t, s, k, p, v) in &run.trajectories {
-        writeln!(csv, "{t},{},{k},{},{},{},{}", scene.swarms[*s].name, p.x, p.y, v.x, v.y)?;
-    }
-    csv.flush()?;
     let plot = |name: &str, f: fn(&Path, &Scene, &RunOutput) -> PlotResult| {
         f(&dir.join(name), scene, run).map_err(|e| std::io::Error::other(format!("{name}: {e}")))
     };

@@ -42,8 +42,8 @@ use bevy_rapier2d::prelude::*;
 use super::{Scene, spawn_scene};
 use crate::harness;
 use crate::plugin::{
-    ActiveContacts, ContactLedger, FuzzySwarmPlugin, NonFiniteForces, Obstacle, Robot, Swarm,
-    SwarmClock, SwarmSystems, Wall,
+    ActiveContacts, ContactLedger, FuzzySwarmPlugin, MetricsSettings, NonFiniteForces, Obstacle,
+    Robot, Swarm, SwarmClock, SwarmMetricsPlugin, SwarmSystems, Wall,
 };
 
 /// Plays a [`Scene`] in `FixedUpdate`: Rapier (zero gravity,
@@ -131,6 +131,11 @@ impl Plugin for LiveScenePlugin {
         let physics_dt = harness::physics_dt(time.dt, substeps);
         app.add_plugins(harness::rapier_plugin().in_fixed_schedule())
             .add_plugins(FuzzySwarmPlugin::default().in_fixed_schedule().with_substeps(substeps))
+            .add_plugins(SwarmMetricsPlugin::in_schedule(FixedUpdate))
+            .insert_resource(MetricsSettings {
+                settle: time.settle,
+                sample_every: time.record_every.max(1) as u64,
+            })
             .insert_resource(TimestepMode::Fixed { dt: physics_dt, substeps: 1 })
             .insert_resource(Time::<Fixed>::from_seconds(f64::from(physics_dt)))
             .insert_resource(LiveScene {
@@ -149,6 +154,7 @@ impl Plugin for LiveScenePlugin {
                     SwarmSystems::Forces,
                     SwarmSystems::Actuate,
                     SwarmSystems::Contacts,
+                    SwarmSystems::Metrics,
                 )
                     .run_if(steps_left),
             )

@@ -1,0 +1,186 @@
+//! The run's recording, streamed: `trajectories.csv` rows go to a writer as the run goes,
+//! and the plots get bounded, thinned copies of the paths and the series, so memory does
+//! not grow with the run's length.
+
+use std::io::{self, Write};
+
+use bevy::prelude::*;
+
+/// Points kept per robot path for the plots, at most, and in all robots together.
+const PATH_POINTS: usize = 1024;
+const PATH_POINTS_IN_ALL: usize = 2_000_000;
+/// Samples kept of the metrics series.
+const SERIES_POINTS: usize = 2048;
+
+/// A sequence sampled every `stride`-th offer, halved (every other sample dropped, stride
+/// doubled) whenever it exceeds its capacity: it always spans the whole run, evenly.
+#[derive(Debug, Clone)]
+pub struct Thinned<T> {
+    /// The samples kept, in order.
+    pub samples: Vec<T>,
+    stride: u64,
+    capacity: usize,
+}
+
+impl<T> Thinned<T> {
+    fn new(capacity: usize) -> Self {
+        Self { samples: Vec::new(), stride: 1, capacity: capacity.max(2) }
+    }
+
+    /// Offers sample number `index` (0, 1, 2, ...): kept if it falls on the stride.
+    fn offer(&mut self, index: u64, sample: impl FnOnce() -> T) {
+        if !index.is_multiple_of(self.stride) {
+            return;
+        }
+        self.samples.push(sample());
+        if self.samples.len() > self.capacity {
+            let mut k = 0;
+            self.samples.retain(|_| {
+                k += 1;
+                k % 2 == 1
+            });
+            self.stride *= 2;
+        }
+    }
+}
+
+/// Writes `s` as one CSV field (quoted when it holds a comma, a quote or a line break).
+pub(crate) fn csv_field(s: &str) -> std::borrow::Cow<'_, str> {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\"")).into()
+    } else {
+        s.into()
+    }
+}
+
+/// What the runner keeps of a run for its files and plots.
+#[derive(Debug, Clone)]
+pub struct Recording {
+    /// Each swarm's robots' positions at the thinned recorded steps (swarm, robot, point).
+    pub paths: Vec<Vec<Vec<Vec2>>>,
+    /// `(t, positions per swarm)` at five evenly spaced times, for `snapshots.png`.
+    pub snapshots: Vec<(f32, Vec<Vec<Vec2>>)>,
+    /// `(t, inter-swarm clearance, distortion per swarm)`, thinned.
+    pub series: Vec<(f32, Option<f32>, Vec<f32>)>,
+    /// Every robot's position and velocity after the last step (swarm, robot).
+    pub last: Vec<Vec<(Vec2, Vec2)>>,
+    /// Rows written to `trajectories.csv`.
+    pub rows: u64,
+}
+
+/// Streams the recorded steps and keeps the bounded copies.
+pub(crate) struct Recorder<'w> {
+    csv: &'w mut dyn Write,
+    names: Vec<String>,
+    paths: Thinned<Vec<Vec<Vec2>>>,
+    series: Thinned<(f32, Option<f32>, Vec<f32>)>,
+    snapshots: Vec<(f32, Vec<Vec<Vec2>>)>,
+    records: u64,
+    rows: u64,
+}
+
+impl<'w> Recorder<'w> {
+    /// A recorder for swarms of these names and sizes; writes the CSV header.
+    pub(crate) fn new(
+        csv: &'w mut dyn Write,
+        names: Vec<String>,
+        robots: usize,
+    ) -> io::Result<Self> {
+        writeln!(csv, "t,swarm,robot,x,y,vx,vy")?;
+        let per_path = (PATH_POINTS_IN_ALL / robots.max(1)).clamp(16, PATH_POINTS);
+        Ok(Self {
+            csv,
+            names,
+            paths: Thinned::new(per_path),
+            series: Thinned::new(SERIES_POINTS),
+            snapshots: Vec::new(),
+            records: 0,
+            rows: 0,
+        })
+    }
+
+    /// A recorded step: `states[s][k]` is robot `k` of swarm `s` as (position, velocity).
+    pub(crate) fn record(
+        &mut self,
+        t: f32,
+        states: &[Vec<(Vec2, Vec2)>],
+        clearance: Option<f32>,
+        distortions: Vec<f32>,
+    ) -> io::Result<()> {
+        for (name, robots) in self.names.iter().zip(states) {
+            let name = csv_field(name);
+            for (k, (p, v)) in robots.iter().enumerate() {
+                writeln!(self.csv, "{t},{name},{k},{},{},{},{}", p.x, p.y, v.x, v.y)?;
+                self.rows += 1;
+            }
+        }
+        let index = self.records;
+        self.paths.offer(index, || {
+            states.iter().map(|robots| robots.iter().map(|s| s.0).collect()).collect()
+        });
+        self.series.offer(index, || (t, clearance, distortions));
+        self.records += 1;
+        Ok(())
+    }
+
+    /// A snapshot for `snapshots.png`.
+    pub(crate) fn snapshot(&mut self, t: f32, states: &[Vec<(Vec2, Vec2)>]) {
+        if self.snapshots.last().is_none_or(|(st, _)| *st != t) {
+            let positions = states.iter().map(|r| r.iter().map(|s| s.0).collect()).collect();
+            self.snapshots.push((t, positions));
+        }
+    }
+
+    /// The bounded copies, with the state after the last step.
+    pub(crate) fn finish(self, last: Vec<Vec<(Vec2, Vec2)>>) -> io::Result<Recording> {
+        self.csv.flush()?;
+        let swarms = last.len();
+        let mut paths: Vec<Vec<Vec<Vec2>>> =
+            last.iter().map(|r| vec![Vec::new(); r.len()]).collect();
+        for sample in
+            self.paths.samples.iter().chain(std::iter::once(
+                &last.iter().map(|r| r.iter().map(|s| s.0).collect()).collect(),
+            ))
+        {
+            for (s, robots) in sample.iter().enumerate().take(swarms) {
+                for (k, &p) in robots.iter().enumerate() {
+                    if let Some(path) = paths[s].get_mut(k) {
+                        path.push(p);
+                    }
+                }
+            }
+        }
+        Ok(Recording {
+            paths,
+            snapshots: self.snapshots,
+            series: self.series.samples,
+            last,
+            rows: self.rows,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thinned_spans_the_run_within_its_capacity() {
+        let mut t = Thinned::new(100);
+        for i in 0..100_000u64 {
+            t.offer(i, || i);
+        }
+        assert!(t.samples.len() <= 100 && t.samples.len() >= 50, "{}", t.samples.len());
+        assert_eq!(t.samples[0], 0);
+        assert!(*t.samples.last().unwrap() > 90_000);
+        let gaps: Vec<u64> = t.samples.windows(2).map(|w| w[1] - w[0]).collect();
+        assert!(gaps.iter().all(|&g| g == gaps[0]), "even spacing");
+    }
+
+    #[test]
+    fn csv_fields_are_quoted_when_needed() {
+        assert_eq!(csv_field("red"), "red");
+        assert_eq!(csv_field("a,b"), "\"a,b\"");
+        assert_eq!(csv_field("say \"hi\""), "\"say \"\"hi\"\"\"");
+    }
+}

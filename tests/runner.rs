@@ -1,0 +1,79 @@
+//! The runner's recording: rows streamed as the run goes, bounded copies for the plots.
+
+use std::io::Write;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+
+use bevy_fuzzy_swarm::report::{RunOptions, run_scene, run_scene_to};
+use bevy_fuzzy_swarm::scene::Scene;
+
+/// Bytes the run has written so far.
+static WRITTEN: AtomicUsize = AtomicUsize::new(0);
+/// Bytes written when the run was half-way.
+static AT_HALF: AtomicUsize = AtomicUsize::new(0);
+static STEPS: AtomicU64 = AtomicU64::new(0);
+
+struct Counting(Vec<u8>);
+
+impl Write for Counting {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0.extend_from_slice(buf);
+        WRITTEN.fetch_add(buf.len(), Ordering::SeqCst);
+        Ok(buf.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+fn at_half(step: u64, steps: u64) {
+    STEPS.store(steps, Ordering::SeqCst);
+    if step == steps / 2 {
+        AT_HALF.store(WRITTEN.load(Ordering::SeqCst), Ordering::SeqCst);
+    }
+}
+
+const SCENE: &str = r#"(
+    name: "stream, \"quoted\"",
+    time: (duration: 20.0, record_every: 1),
+    swarms: [
+        (name: "a,b", robots: 4, spawn: Grid(center: (200.0, 200.0), spacing: 40.0), goal: (1000.0, 1000.0)),
+        (name: "c", robots: 4, spawn: Grid(center: (1000.0, 1000.0), spacing: 40.0), goal: (200.0, 200.0)),
+    ],
+)"#;
+
+#[test]
+fn trajectories_are_written_as_the_run_goes_and_the_plot_copies_are_bounded() {
+    let scene = Scene::parse(SCENE, "stream.ron").unwrap();
+    let options = RunOptions { progress: Some(at_half), ..RunOptions::default() };
+    let mut out = Counting(Vec::new());
+    let run = run_scene_to(&scene, &options, &mut out).unwrap();
+    let total = WRITTEN.load(Ordering::SeqCst);
+    let half = AT_HALF.load(Ordering::SeqCst);
+    // Half the rows were out when half the steps had run.
+    assert!(half > total / 3 && half < 2 * total / 3, "{half} of {total} bytes at half-way");
+    let text = String::from_utf8(out.0).unwrap();
+    let steps = STEPS.load(Ordering::SeqCst);
+    assert_eq!(text.lines().count() as u64, 1 + 8 * (steps + 1), "a header and 8 rows a step");
+    assert_eq!(run.recording.rows, 8 * (steps + 1));
+    // A name with a comma is one quoted field.
+    assert!(text.lines().nth(1).unwrap().starts_with("0,\"a,b\",0,"), "{}", &text[..80]);
+    // The plots' copies: every robot's path spans the run within the bound.
+    for robots in &run.recording.paths {
+        for path in robots {
+            assert!(path.len() <= 1025 && path.len() > 500, "{} points", path.len());
+        }
+    }
+    assert!(run.recording.series.len() <= 2048);
+    assert_eq!(run.recording.snapshots.len(), 5);
+    // The last point of each path is the last state.
+    assert_eq!(run.recording.paths[0][0].last().copied(), Some(run.recording.last[0][0].0));
+}
+
+#[test]
+fn the_report_does_not_depend_on_where_the_rows_go() {
+    let scene = Scene::parse(SCENE, "stream.ron").unwrap();
+    let a = run_scene(&scene, &RunOptions::default()).report;
+    let b = run_scene_to(&scene, &RunOptions::default(), &mut Vec::new()).unwrap().report;
+    assert_eq!(serde_json::to_string(&a).unwrap(), serde_json::to_string(&b).unwrap());
+}
