@@ -5,8 +5,8 @@ use std::collections::BTreeMap;
 
 use bevy::prelude::*;
 
-use super::contacts::{ball_gap, ordered};
-use super::{Clearance, ContactLedger, ContactSettings, Robot, Swarm, SwarmClock};
+use super::contacts::{InterSwarmTouches, Touch, ball_gap, ordered};
+use super::{Clearance, ContactKind, ContactLedger, ContactSettings, Robot, Swarm, SwarmClock};
 
 /// One robot in the clearance grid.
 #[derive(Clone, Copy)]
@@ -47,15 +47,22 @@ struct Disc {
 /// Measures the minimum inter-swarm clearance after the step with a uniform grid (cells of
 /// the clearance horizon): each robot is compared only with robots in its own and the eight
 /// neighbouring cells, so the cost grows with the number of robots, not its square.
+///
+/// Every inter-swarm pair within the contact tolerance is among the pairs it measures: it
+/// hands them to the contact pass in [`InterSwarmTouches`].
 pub(crate) fn measure_clearance(
     mut grid: Local<ClearanceGrid>,
     mut ledger: ResMut<ContactLedger>,
+    mut touches: ResMut<InterSwarmTouches>,
     settings: Res<ContactSettings>,
     clock: Res<SwarmClock>,
     swarms: Query<(Entity, &Swarm, &super::SwarmMembers)>,
     robots: Query<(&Transform, &Robot)>,
 ) {
     let grid = &mut *grid;
+    let touches = &mut touches.0;
+    touches.clear();
+    let relative = settings.relative_tolerance.max(0.0);
     grid.entries.clear();
     let mut max_radius = 0.0f32;
     let mut safe = 0.0f32;
@@ -168,6 +175,15 @@ pub(crate) fn measure_clearance(
                     }
                     let gap = ball_gap(e.position, e.radius, o.position, o.radius);
                     let pair = ordered(e.robot, o.robot);
+                    if gap <= relative * e.radius.min(o.radius) {
+                        touches.push(Touch {
+                            pair,
+                            gap,
+                            kind: ContactKind::Inter,
+                            robot: (e.robot, e.swarm),
+                            other: (o.robot, Some(o.swarm)),
+                        });
+                    }
                     for s in [e.swarm, o.swarm] {
                         let slot = found.entry(s).or_insert((f32::INFINITY, pair.0, pair.1));
                         if gap < slot.0 {

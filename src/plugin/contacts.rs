@@ -9,13 +9,24 @@
 //! Rapier's prediction distance in one step, because the narrow phase runs on the positions
 //! before the step. Instead, [`detect_contacts`] runs after each step:
 //!
-//! - robot–robot pairs come from a hashed grid of the post-step positions
-//!   ([`ContactGrid`](super::contact_grid)), and their gap is `|p_i − p_j| − (r_i + r_j)`
-//!   (robots are balls of [`Robot::radius`]), the same expression the clearance uses, so
-//!   the clearance and the ledger never disagree about a pair;
-//! - robot–static pairs (every collider that is not a robot or a `Sensor`) come from each
-//!   static collider's bounding box against the same grid, and are measured with parry's
-//!   exact contact query on the collider's shape.
+//! - inter-swarm pairs come from the clearance pass, which measures every inter-swarm pair
+//!   within its horizon (at least four robot radii) on a grid of the post-step positions;
+//! - pairs inside a swarm come from a hashed grid of the swarm's robots
+//!   ([`ContactGrid`](super::contact_grid)), searched only while a lower bound of the
+//!   swarm's smallest gap may be within the tolerance: the bound is renewed by each search
+//!   and shrinks every step by twice the largest motion of a robot relative to the swarm's
+//!   mean motion (a gap closes by at most the relative motion of its two robots), so a
+//!   formation that holds is searched only every few hundred steps;
+//! - robot–static pairs (every collider that is not a robot or a `Sensor`) are measured
+//!   with parry's exact contact query when the robot is within the tolerance of the
+//!   collider's bounding box; each robot keeps a lower bound of its gap to every static
+//!   collider, shrunk by its motion, and is measured again only when that bound may be
+//!   within the tolerance (or a static collider moved, appeared or went).
+//!
+//! Robot pairs' gaps are `|p_i − p_j| − (r_i + r_j)` (robots are balls of
+//! [`Robot::radius`]), the one expression the clearance uses too, so the clearance and the
+//! ledger never disagree about a pair. The bounds allow for `f32` rounding at the robots'
+//! coordinates.
 //!
 //! What is not seen: an overlap that begins and ends between two physics steps (a robot
 //! crossing another within one step). Robots fast enough to do that get CCD, and
@@ -25,7 +36,6 @@
 use std::collections::BTreeMap;
 
 use bevy::prelude::*;
-use bevy_rapier2d::parry::bounding_volume::BoundingVolume;
 use bevy_rapier2d::parry::math::Pose;
 use bevy_rapier2d::parry::query;
 use bevy_rapier2d::parry::shape::{Ball, Shape};
@@ -33,7 +43,7 @@ use bevy_rapier2d::prelude::*;
 use serde::Serialize;
 
 use super::contact_grid::ContactGrid;
-use super::{MemberOf, Robot, SwarmClock, Wall};
+use super::{Robot, SwarmClock, SwarmMembers, Wall};
 
 /// What a robot touched.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Reflect, Serialize)]
@@ -265,38 +275,73 @@ fn global_pose(transform: &GlobalTransform) -> Pose {
     Pose::new(translation.truncate(), rotation.to_euler(EulerRot::ZYX).0)
 }
 
-/// One robot of this step's pass.
-struct RobotEntry {
-    entity: Entity,
-    swarm: Entity,
-    position: Vec2,
-    radius: f32,
+/// A pair found within the tolerance after this physics step.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Touch {
+    pub(crate) pair: (Entity, Entity),
+    pub(crate) gap: f32,
+    pub(crate) kind: ContactKind,
+    /// The robot and its swarm (for robot pairs, either one).
+    pub(crate) robot: (Entity, Entity),
+    /// The other collider, and its swarm when it is a robot.
+    pub(crate) other: (Entity, Option<Entity>),
 }
 
-/// A pair found touching this step.
-struct Touch {
-    pair: (Entity, Entity),
-    gap: f32,
-    /// The robot's index, and the other robot's (or `None` for a static collider).
-    robot: usize,
-    other: Option<usize>,
+/// The inter-swarm pairs within the tolerance, found by the clearance pass (which measures
+/// every inter-swarm pair that close) for the contact pass.
+#[derive(Resource, Default)]
+pub(crate) struct InterSwarmTouches(pub(crate) Vec<Touch>);
+
+/// One robot of this step's pass, swarm by swarm.
+struct RobotEntry {
+    entity: Entity,
+    position: Vec2,
+    radius: f32,
+    /// A lower bound of its gap to every static collider (`-∞`: unknown).
+    static_bound: f32,
+}
+
+/// One swarm's robots in [`ContactScratch::robots`].
+struct SwarmSpan {
+    swarm: Entity,
+    range: std::ops::Range<usize>,
+    /// A lower bound of the smallest gap between two of its robots (`-∞`: unknown).
+    bound: f32,
+}
+
+/// A static collider as the pass saw it.
+#[derive(Clone, PartialEq)]
+struct StaticEntry {
+    entity: Entity,
+    pose: Pose,
+    mins: Vec2,
+    maxs: Vec2,
     wall: bool,
 }
 
-/// Reused buffers of the exact pass.
+/// What the exact pass keeps from step to step: the robots' last positions and lower
+/// bounds of their gaps, so that a swarm whose robots kept their distances, or a robot far
+/// from every static collider, is not searched again (conservative advancement: a gap
+/// shrinks by at most how far the two moved relative to each other).
 #[derive(Default)]
 pub(crate) struct ContactScratch {
     robots: Vec<RobotEntry>,
-    positions: Vec<Vec2>,
+    swarms: Vec<SwarmSpan>,
+    statics: Vec<StaticEntry>,
+    /// Last step's robots (entity, position, static bound), swarms' bounds and statics.
+    last_robots: Vec<(Entity, Vec2, f32)>,
+    last_swarms: Vec<(Entity, f32)>,
+    last_statics: Vec<StaticEntry>,
     grid: ContactGrid,
     touches: Vec<Touch>,
     gone: Vec<(Entity, Entity)>,
 }
 
-/// The robots as the exact pass sees them: post-step `Transform`s (Rapier just wrote them
-/// back; `GlobalTransform` is propagated later in the frame).
+/// The swarms and their robots, as the exact pass reads them (post-step `Transform`s:
+/// Rapier just wrote them back; `GlobalTransform` is propagated later in the frame).
+pub(crate) type SwarmQuery<'w, 's> = Query<'w, 's, (Entity, &'static SwarmMembers)>;
 pub(crate) type RobotQuery<'w, 's> =
-    Query<'w, 's, (Entity, &'static Transform, &'static Robot, &'static MemberOf)>;
+    Query<'w, 's, (&'static Transform, &'static Robot, Option<&'static Collider>)>;
 
 /// Colliders that are not robots: obstacles, walls and any other body of the app.
 pub(crate) type StaticQuery<'w, 's> = Query<
@@ -313,28 +358,35 @@ pub(crate) type StaticQuery<'w, 's> = Query<
     (Without<Robot>, Without<Sensor>),
 >;
 
-/// The exact contact pass after each physics step (runs after `PhysicsSet::Writeback`):
-/// finds every pair within the contact tolerance on the post-step positions, then opens,
-/// extends and closes the ledger's episodes.
+/// The exact contact pass after each physics step (runs after `PhysicsSet::Writeback` and
+/// the clearance): finds every pair within the contact tolerance on the post-step
+/// positions, then opens, extends and closes the ledger's episodes.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn detect_contacts(
     mut scratch: Local<ContactScratch>,
     mut active: ResMut<ActiveContacts>,
     mut ledger: ResMut<ContactLedger>,
+    inter: Res<InterSwarmTouches>,
     settings: Res<ContactSettings>,
     clock: Res<SwarmClock>,
+    swarms: SwarmQuery,
     robots: RobotQuery,
-    robot_colliders: Query<&Collider, With<Robot>>,
     statics: StaticQuery,
     mut started: MessageWriter<ContactStarted>,
     mut ended: MessageWriter<ContactEnded>,
 ) {
     let scratch = &mut *scratch;
-    find_touches(scratch, &settings, &robots, &robot_colliders, &statics);
+    let relative = settings.relative_tolerance.max(0.0);
+    collect(scratch, &swarms, &robots, &statics);
+    scratch.touches.clear();
+    scratch.touches.extend_from_slice(&inter.0);
+    find_intra_touches(scratch, relative);
+    find_static_touches(scratch, relative, &robots, &statics);
     let step = clock.step_in_progress();
     let time = clock.seconds();
-    let ContactScratch { robots: entries, touches, gone, .. } = scratch;
+    let ContactScratch { touches, gone, .. } = scratch;
     touches.sort_unstable_by_key(|t| t.pair);
+    touches.dedup_by_key(|t| t.pair);
     let ledger = &mut *ledger;
     for touch in touches.iter() {
         let penetration = (-touch.gap).max(0.0);
@@ -343,45 +395,31 @@ pub(crate) fn detect_contacts(
             episode.max_penetration = episode.max_penetration.max(penetration);
             continue;
         }
-        let robot = &entries[touch.robot];
-        let (kind, robot, other, other_swarm) = match touch.other {
-            Some(o) => {
-                let other = &entries[o];
-                let kind = if other.swarm == robot.swarm {
-                    ContactKind::Intra
-                } else {
-                    ContactKind::Inter
-                };
-                let (a, b) =
-                    if robot.entity <= other.entity { (robot, other) } else { (other, robot) };
-                (kind, a, b.entity, Some(b.swarm))
-            }
-            None => {
-                let other = if touch.pair.0 == robot.entity { touch.pair.1 } else { touch.pair.0 };
-                let kind = if touch.wall { ContactKind::Wall } else { ContactKind::Obstacle };
-                (kind, robot, other, None)
-            }
+        // For robot pairs the episode's robot is the smaller entity.
+        let ((robot, swarm), (other, other_swarm)) = match touch.other {
+            (o, Some(s)) if o < touch.robot.0 => ((o, s), (touch.robot.0, Some(touch.robot.1))),
+            _ => (touch.robot, touch.other),
         };
-        let episode = ContactEpisode {
+        let kind = touch.kind;
+        let index = ledger.episodes.len();
+        ledger.counts.add(kind);
+        ledger.per_swarm.entry(swarm).or_default().add(kind);
+        if let Some(s) = other_swarm.filter(|&s| s != swarm) {
+            ledger.per_swarm.entry(s).or_default().add(kind);
+        }
+        started.write(ContactStarted { episode: index, kind, robot, other });
+        ledger.episodes.push(ContactEpisode {
             kind,
-            robot: robot.entity,
+            robot,
             other,
-            swarm: robot.swarm,
+            swarm,
             other_swarm,
             start_step: step,
             start_time: time,
             end_step: None,
             end_time: None,
             max_penetration: penetration,
-        };
-        let index = ledger.episodes.len();
-        ledger.counts.add(kind);
-        ledger.per_swarm.entry(episode.swarm).or_default().add(kind);
-        if let Some(s) = other_swarm.filter(|&s| s != episode.swarm) {
-            ledger.per_swarm.entry(s).or_default().add(kind);
-        }
-        started.write(ContactStarted { episode: index, kind, robot: robot.entity, other });
-        ledger.episodes.push(episode);
+        });
         active.pairs.insert(touch.pair, index);
     }
     // Pairs in contact before this step and not now have separated (or lost a collider).
@@ -409,48 +447,30 @@ pub(crate) fn detect_contacts(
     }
 }
 
-/// Fills `scratch.touches` with every pair within the tolerance on the post-step
-/// positions.
-fn find_touches(
+/// Rounding allowance of a gap computed in `f32` at coordinates up to `scale`.
+fn rounding(scale: f32) -> f32 {
+    16.0 * f32::EPSILON * (scale + 1.0)
+}
+
+/// Reads this step's robots (swarm by swarm) and static colliders, and
+/// carries last step's bounds over: each shrunk by how far the robots moved since.
+fn collect(
     scratch: &mut ContactScratch,
-    settings: &ContactSettings,
+    swarms: &SwarmQuery,
     robots: &RobotQuery,
-    robot_colliders: &Query<&Collider, With<Robot>>,
     statics: &StaticQuery,
 ) {
-    let ContactScratch { robots: entries, positions, grid, touches, .. } = scratch;
-    entries.clear();
-    positions.clear();
-    touches.clear();
-    let mut max_radius = 0.0f32;
-    for (entity, transform, robot, member) in robots {
-        let position = transform.translation.truncate();
-        max_radius = max_radius.max(robot.radius);
-        positions.push(position);
-        entries.push(RobotEntry { entity, swarm: member.0, position, radius: robot.radius });
-    }
-    let relative = settings.relative_tolerance.max(0.0);
-    // Two robots touch only when their centres are within `r_i + r_j + tolerance`.
-    let reach = max_radius * (2.0 + relative);
-    let cell = reach * (1.0 + 1e-4) + 1e-3;
-    if entries.is_empty() || !cell.is_finite() {
-        return;
-    }
-    grid.rebuild(positions, cell);
-    grid.for_each_near_pair(|i, j| {
-        let (a, b) = (&entries[i], &entries[j]);
-        let gap = ball_gap(a.position, a.radius, b.position, b.radius);
-        if gap <= relative * a.radius.min(b.radius) {
-            touches.push(Touch {
-                pair: ordered(a.entity, b.entity),
-                gap,
-                robot: i,
-                other: Some(j),
-                wall: false,
-            });
-        }
-    });
-    let margin = max_radius * (1.0 + relative);
+    let ContactScratch {
+        robots: entries,
+        swarms: spans,
+        statics: fixed,
+        last_robots,
+        last_swarms,
+        last_statics,
+        ..
+    } = scratch;
+    std::mem::swap(fixed, last_statics);
+    fixed.clear();
     for (entity, collider, global, transform, child, wall) in statics {
         // A top-level body's `Transform` is the post-step one; a child's world pose is
         // only in its `GlobalTransform`.
@@ -458,42 +478,168 @@ fn find_touches(
             (Some(t), false) => pose_of(t),
             _ => global_pose(global),
         };
-        let shape = collider.raw.as_ref();
-        let aabb = shape.compute_aabb(&pose).loosened(margin);
-        grid.for_each_in_box(aabb.mins, aabb.maxs, |i| {
-            let robot = &entries[i];
-            let reach = robot.radius * (1.0 + relative);
-            let p = robot.position;
-            if p.x < aabb.mins.x - reach + margin
-                || p.y < aabb.mins.y - reach + margin
-                || p.x > aabb.maxs.x + reach - margin
-                || p.y > aabb.maxs.y + reach - margin
-            {
-                return;
+        let aabb = collider.raw.compute_aabb(&pose);
+        fixed.push(StaticEntry { entity, pose, mins: aabb.mins, maxs: aabb.maxs, wall });
+    }
+    let statics_kept = fixed == last_statics;
+    // Last step's entries, to measure displacements (same robots in the same order).
+    last_robots.clear();
+    last_robots.extend(entries.iter().map(|e| (e.entity, e.position, e.static_bound)));
+    last_swarms.clear();
+    last_swarms.extend(spans.iter().map(|s| (s.swarm, s.bound)));
+    entries.clear();
+    spans.clear();
+    // The query's order is the same from step to step (and touches are sorted by pair).
+    for (swarm, members) in swarms {
+        let start = entries.len();
+        for &robot in members.robots() {
+            if let Ok((transform, r, _)) = robots.get(robot) {
+                entries.push(RobotEntry {
+                    entity: robot,
+                    position: transform.translation.truncate(),
+                    radius: r.radius,
+                    static_bound: f32::NEG_INFINITY,
+                });
             }
-            let tolerance = relative * robot.radius;
-            let ball;
-            let robot_shape: &dyn Shape = match robot_colliders.get(robot.entity) {
-                Ok(c) => c.raw.as_ref(),
-                Err(_) => {
-                    ball = Ball::new(robot.radius);
-                    &ball
-                }
-            };
-            let contact =
-                query::contact(&Pose::translation(p.x, p.y), robot_shape, &pose, shape, tolerance);
-            if let Ok(Some(contact)) = contact
-                && contact.dist <= tolerance
-            {
+        }
+        spans.push(SwarmSpan { swarm, range: start..entries.len(), bound: f32::NEG_INFINITY });
+    }
+    let same = entries.len() == last_robots.len()
+        && entries.iter().zip(last_robots.iter()).all(|(e, l)| e.entity == l.0)
+        && spans.len() == last_swarms.len()
+        && spans.iter().zip(last_swarms.iter()).all(|(s, l)| s.swarm == l.0);
+    if !same {
+        return;
+    }
+    for (k, span) in spans.iter_mut().enumerate() {
+        let range = span.range.clone();
+        let n = range.len().max(1) as f32;
+        let mean = range.clone().map(|i| entries[i].position - last_robots[i].1).sum::<Vec2>() / n;
+        let mut relative = 0.0f32;
+        for i in range {
+            let moved = entries[i].position - last_robots[i].1;
+            relative = relative.max((moved - mean).length());
+            if statics_kept {
+                entries[i].static_bound = last_robots[i].2 - moved.length();
+            }
+        }
+        // Two robots of the swarm close in by at most twice the largest motion relative
+        // to the swarm's mean motion.
+        span.bound = last_swarms[k].1 - 2.0 * relative;
+    }
+}
+
+/// Pairs of robots of one swarm within the tolerance: each swarm whose bound may be within
+/// it is searched with the grid (which renews its bound); the others cannot touch.
+fn find_intra_touches(scratch: &mut ContactScratch, relative: f32) {
+    let ContactScratch { robots: entries, swarms: spans, grid, touches, .. } = scratch;
+    for span in spans.iter_mut() {
+        let robots = &entries[span.range.clone()];
+        let (mut max_radius, mut scale) = (0.0f32, 0.0f32);
+        for e in robots {
+            max_radius = max_radius.max(e.radius);
+            scale = scale.max(e.position.abs().max_element());
+        }
+        let tolerance = relative * max_radius;
+        if robots.len() < 2 || span.bound - rounding(scale) > tolerance {
+            continue;
+        }
+        // Cells of twice the touching distance: pairs in cells farther apart are at least
+        // `cell - 2 r_max` apart, which bounds the swarm's gaps until it is searched again.
+        let cell = 2.0 * (2.0 * max_radius + tolerance) + 1e-3;
+        if !cell.is_finite() {
+            continue;
+        }
+        let mut smallest = cell - 2.0 * max_radius;
+        grid.rebuild(robots.iter().map(|e| (e.position, e.radius)), cell);
+        grid.for_each_near_pair(|i, j, (p, r), (q, s)| {
+            let gap = ball_gap(p, r, q, s);
+            smallest = smallest.min(gap);
+            if gap <= relative * r.min(s) {
+                let (a, b) = (robots[i].entity, robots[j].entity);
                 touches.push(Touch {
-                    pair: ordered(robot.entity, entity),
-                    gap: contact.dist,
-                    robot: i,
-                    other: None,
-                    wall,
+                    pair: ordered(a, b),
+                    gap,
+                    kind: ContactKind::Intra,
+                    robot: (a, span.swarm),
+                    other: (b, Some(span.swarm)),
                 });
             }
         });
+        span.bound = smallest;
+    }
+}
+
+/// Robots within the tolerance of a static collider: each robot whose bound may be within
+/// it is measured against the static colliders near its disc (parry's exact contact query;
+/// the others' boxes bound its gap).
+fn find_static_touches(
+    scratch: &mut ContactScratch,
+    relative: f32,
+    robots: &RobotQuery,
+    statics: &StaticQuery,
+) {
+    let ContactScratch { robots: entries, swarms: spans, statics: fixed, touches, .. } = scratch;
+    if fixed.is_empty() {
+        for e in entries.iter_mut() {
+            e.static_bound = f32::INFINITY;
+        }
+        return;
+    }
+    for span in spans.iter() {
+        for e in &mut entries[span.range.clone()] {
+            let tolerance = relative * e.radius;
+            let scale = e.position.abs().max_element();
+            if e.static_bound - rounding(scale) > tolerance {
+                continue;
+            }
+            let mut bound = f32::INFINITY;
+            for s in fixed.iter() {
+                // The distance to the box bounds the distance to the shape inside it.
+                let outside = (s.mins - e.position).max(e.position - s.maxs).max(Vec2::ZERO);
+                let boxed = outside.length() - e.radius;
+                if boxed - rounding(scale) > tolerance {
+                    bound = bound.min(boxed);
+                    continue;
+                }
+                let (Ok((_, shape, ..)), Ok((_, _, robot_collider))) =
+                    (statics.get(s.entity), robots.get(e.entity))
+                else {
+                    continue;
+                };
+                let ball;
+                let robot_shape: &dyn Shape = match robot_collider {
+                    Some(c) => c.raw.as_ref(),
+                    None => {
+                        ball = Ball::new(e.radius);
+                        &ball
+                    }
+                };
+                let p = e.position;
+                let contact = query::contact(
+                    &Pose::translation(p.x, p.y),
+                    robot_shape,
+                    &s.pose,
+                    shape.raw.as_ref(),
+                    tolerance,
+                );
+                match contact {
+                    Ok(Some(contact)) if contact.dist <= tolerance => {
+                        bound = bound.min(contact.dist);
+                        touches.push(Touch {
+                            pair: ordered(e.entity, s.entity),
+                            gap: contact.dist,
+                            kind: if s.wall { ContactKind::Wall } else { ContactKind::Obstacle },
+                            robot: (e.entity, span.swarm),
+                            other: (s.entity, None),
+                        });
+                    }
+                    // Farther than the tolerance: known only to be beyond it.
+                    _ => bound = bound.min(tolerance.max(boxed)),
+                }
+            }
+            e.static_bound = bound;
+        }
     }
 }
 

@@ -227,6 +227,7 @@ impl Plugin for FuzzySwarmPlugin {
             .init_resource::<ContactSettings>()
             .init_resource::<NonFiniteForces>()
             .init_resource::<ActiveContacts>()
+            .init_resource::<contacts::InterSwarmTouches>()
             .init_resource::<TimestepMode>()
             .add_message::<SwarmArrived>()
             .add_message::<ContactStarted>()
@@ -255,8 +256,8 @@ impl Plugin for FuzzySwarmPlugin {
                     forces::actuate.in_set(SwarmSystems::Actuate),
                     (
                         advance_clock,
-                        contacts::detect_contacts,
                         clearance::measure_clearance,
+                        contacts::detect_contacts,
                         warn_about_hidden_substeps,
                     )
                         .chain()
