@@ -285,3 +285,46 @@ fn view_without_the_feature_says_how_to_build_it() {
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(text(&o).contains("--features viewer"), "{}", text(&o));
 }
+
+#[test]
+fn check_and_run_warn_when_robots_can_cross_each_other_between_steps() {
+    let dir = temp("fast");
+    // 1,200 units/s at dt 0.02 is 24 units a step, three radii of 8.
+    let fast = SMALL
+        .replace("time: (duration: 4.0),", "time: (duration: 0.2), robot: (max_speed: 1200.0),");
+    let scene = write(&dir, "fast.ron", fast.as_bytes());
+    for args in [vec!["check"], vec!["run", "--out", dir.join("o").to_str().unwrap()]] {
+        let o = bin().args(&args).arg(&scene).output().unwrap();
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("swarm \"a\"") && err.contains("`time.substeps: 3`"),
+            "{args:?}: {err}"
+        );
+    }
+    // With the substeps it asks for, no warning.
+    let fixed = fast.replace("time: (duration: 0.2)", "time: (duration: 0.2, substeps: 3)");
+    let scene = write(&dir, "fixed.ron", fixed.as_bytes());
+    let o = bin().arg("check").arg(&scene).output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("warning"), "{}", text(&o));
+    // A slow scene has none either.
+    let scene = write(&dir, "small.ron", SMALL.as_bytes());
+    let o = bin().arg("check").arg(&scene).output().unwrap();
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("warning"), "{}", text(&o));
+}
+
+#[test]
+fn per_swarm_clearance_in_the_report_carries_its_exact_flag() {
+    let dir = temp("exact");
+    let scene = write(&dir, "small.ron", SMALL.as_bytes());
+    let o =
+        bin().args(["run", scene.to_str().unwrap(), "--out"]).arg(dir.join("o")).output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("o/small/report.json")).unwrap()).unwrap();
+    for swarm in report["swarms"].as_array().unwrap() {
+        let c = &swarm["min_clearance"];
+        assert!(c["exact"].is_boolean() && c["value"].is_number() && c["time"].is_number(), "{c}");
+    }
+}

@@ -76,16 +76,16 @@ struct World2 {
     statics: Vec<(Entity, StaticShape)>,
 }
 
+/// A set of collider pairs, each as (smaller entity, larger entity).
+type Pairs = BTreeSet<(Entity, Entity)>;
+
 /// Gaps this close to the tolerance may fall either way between the ledger's `f32` and
 /// this recount's `f64`.
 const BAND: f64 = 1e-4;
 
 /// The pairs within the tolerance now, from the robots' `Transform`s, brute force: those
 /// surely within it, and those within [`BAND`] of it.
-fn touching_now(
-    sim: &SwarmTestApp,
-    w: &World2,
-) -> (BTreeSet<(Entity, Entity)>, BTreeSet<(Entity, Entity)>) {
+fn touching_now(sim: &SwarmTestApp, w: &World2) -> (Pairs, Pairs) {
     let (mut sure, mut unsure) = (BTreeSet::new(), BTreeSet::new());
     let mut judge = |a: Entity, b: Entity, gap: f64, tolerance: f64| {
         let pair = (a.min(b), a.max(b));
@@ -131,8 +131,8 @@ fn episodes_of(record: &[BTreeSet<(Entity, Entity)>]) -> Recount {
     for (k, now) in record.iter().enumerate() {
         let k = k + 1;
         for &pair in now {
-            if !open.contains_key(&pair) {
-                open.insert(pair, out.len());
+            if let std::collections::btree_map::Entry::Vacant(slot) = open.entry(pair) {
+                slot.insert(out.len());
                 out.push((pair, k, None));
             }
         }

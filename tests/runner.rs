@@ -61,7 +61,7 @@ fn trajectories_are_written_as_the_run_goes_and_the_plot_copies_are_bounded() {
     // The plots' copies: every robot's path spans the run within the bound.
     for robots in &run.recording.paths {
         for path in robots {
-            assert!(path.len() <= 1025 && path.len() > 500, "{} points", path.len());
+            assert!(path.len() <= 257 && path.len() > 128, "{} points", path.len());
         }
     }
     assert!(run.recording.series.len() <= 2048);

@@ -11,6 +11,9 @@
 
 use bevy::math::Vec2;
 
+/// A robot before the sort: its bucket, cell and disc.
+type Staged = (u32, (i32, i32), (Vec2, f32));
+
 /// Robots binned by cell, sorted by bucket.
 #[derive(Default)]
 pub(crate) struct ContactGrid {
@@ -22,7 +25,7 @@ pub(crate) struct ContactGrid {
     cells: Vec<(i32, i32)>,
     discs: Vec<(Vec2, f32)>,
     /// Per robot as given: its bucket, cell and disc (scratch for the sort).
-    staged: Vec<(u32, (i32, i32), (Vec2, f32))>,
+    staged: Vec<Staged>,
 }
 
 /// The cell holding `p` for cells of size `cell` (coordinates far outside `i32` clamp).

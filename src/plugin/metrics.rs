@@ -77,7 +77,7 @@ impl Plugin for SwarmMetricsPlugin {
     }
 }
 
-/// The distortion of `positions` against `reference` (DESIGN's formation metric): RMS over
+/// The distortion of `positions` against `reference` (the report's formation metric): RMS over
 /// pairs of `(|p_i − p_j| − ref_ij) / desired`.
 pub fn distortion(positions: &[Vec2], reference: &[f32], desired: f32) -> f32 {
     let mut sum = 0.0f64;
@@ -116,7 +116,7 @@ fn update_metrics(
     if clock.substep != 0 {
         return;
     }
-    let sample = clock.step % settings.sample_every.max(1) == 0;
+    let sample = clock.step.is_multiple_of(settings.sample_every.max(1));
     let settled = clock.seconds() + 1e-6 >= settings.settle;
     for (swarm, state, members, mut metrics) in &mut swarms {
         positions.clear();

@@ -7,8 +7,8 @@ use std::io::{self, Write};
 use bevy::prelude::*;
 
 /// Points kept per robot path for the plots, at most, and in all robots together.
-const PATH_POINTS: usize = 1024;
-const PATH_POINTS_IN_ALL: usize = 2_000_000;
+const PATH_POINTS: usize = 256;
+const PATH_POINTS_IN_ALL: usize = 1_000_000;
 /// Samples kept of the metrics series.
 const SERIES_POINTS: usize = 2048;
 
