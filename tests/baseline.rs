@@ -17,7 +17,17 @@ fn scenes() -> Vec<PathBuf> {
 fn report(scene: &Scene, controller: SwarmController) -> String {
     let run =
         run_scene(scene, &RunOptions { controller: Some(controller), ..RunOptions::default() });
-    assert_eq!(run.report.steps, scene.steps(), "ran to the end");
+    // The clock counts the steps taken: it ran to the end.
+    let expected = scene.steps() as f32 * scene.time.dt;
+    assert!((run.report.simulated_seconds - expected).abs() < 1e-3 * expected, "ran to the end");
+    // Every number is finite (serde_json would write a NaN or an infinity as null).
+    for s in &run.report.swarms {
+        let numbers =
+            [s.final_goal_distance, s.max_formation_distortion, s.path_length, s.max_speed];
+        assert!(numbers.iter().all(|x| x.is_finite()), "{s:?}");
+        assert!(s.min_clearance.as_ref().is_none_or(|c| c.value.is_finite()), "{s:?}");
+    }
+    assert!(run.report.contacts.iter().all(|e| e.max_penetration.is_finite()));
     serde_json::to_string_pretty(&run.report).unwrap()
 }
 
@@ -28,7 +38,6 @@ fn orca_runs_every_scene_to_the_end_deterministically() {
         let scene = Scene::load(&path).unwrap();
         let first = report(&scene, orca);
         assert_eq!(first, report(&scene, orca), "{}: two ORCA runs differ", path.display());
-        assert!(!first.contains("NaN"));
     }
 }
 
@@ -44,6 +53,25 @@ fn goal_only_collides_on_the_head_on_scene_and_fuzzy_does_not() {
     let fuzzy = run(SwarmController::Fuzzy);
     assert_eq!(fuzzy.inter_swarm_contacts, 0);
     assert!(fuzzy.passed);
+}
+
+#[test]
+fn orca_steers_robots_off_their_preferred_velocity() {
+    // An ORCA that passed the preferred velocity through would hit the other swarm head-on
+    // like the goal force alone does.
+    let scene = Scene::load("scenes/two_swarms_head_on.ron").unwrap();
+    let run =
+        |c| run_scene(&scene, &RunOptions { controller: Some(c), ..RunOptions::default() }).report;
+    let goal_only = run(SwarmController::GoalOnly);
+    let orca = run(SwarmController::Orca(OrcaSettings::default()));
+    assert!(
+        orca.verdict.inter_swarm_contacts < goal_only.verdict.inter_swarm_contacts,
+        "ORCA {:?} against the goal force alone {:?}",
+        orca.verdict,
+        goal_only.verdict
+    );
+    let (o, g) = (orca.min_clearance.unwrap(), goal_only.min_clearance.unwrap());
+    assert!(o.value > g.value, "ORCA's clearance {o:?} against {g:?}");
 }
 
 #[test]

@@ -56,15 +56,27 @@ fn head_on_swarms_with_avoidance_pass_without_contact_and_arrive() {
 }
 
 #[test]
-fn head_on_swarms_without_avoidance_collide_and_every_episode_is_inter() {
+fn head_on_swarms_without_avoidance_collide_and_every_episode_is_classified_by_its_pair() {
     let (mut sim, west, east) = head_on(no_avoidance());
     sim.run((40.0 / DT) as usize);
     let ledger = sim.ledger();
     assert!(ledger.counts.inter > 0);
-    for episode in ledger.episodes.iter().filter(|e| e.kind == ContactKind::Inter) {
-        let pair = (episode.swarm, episode.other_swarm.unwrap());
-        assert!(pair == (west, east) || pair == (east, west), "{episode:?}");
+    // Every episode is between robots (no walls or obstacles here), inter exactly when the
+    // two robots belong to different swarms.
+    for episode in &ledger.episodes {
+        let pair = (episode.swarm, episode.other_swarm.expect("a robot pair"));
+        let member = |r: Entity| sim.world().get::<MemberOf>(r).unwrap().0;
+        assert_eq!((member(episode.robot), member(episode.other)), pair, "{episode:?}");
+        match episode.kind {
+            ContactKind::Inter => {
+                assert!(pair == (west, east) || pair == (east, west), "{episode:?}")
+            }
+            ContactKind::Intra => assert_eq!(pair.0, pair.1, "{episode:?}"),
+            _ => panic!("{episode:?}"),
+        }
     }
+    let inter = ledger.episodes.iter().filter(|e| e.kind == ContactKind::Inter).count();
+    assert_eq!(inter as u32, ledger.counts.inter);
     assert_eq!(ledger.swarm_counts(west).inter, ledger.counts.inter);
     assert_eq!(ledger.swarm_counts(east).inter, ledger.counts.inter);
     assert!(ledger.min_clearance.unwrap().value <= 0.0);
@@ -155,19 +167,41 @@ fn real_touch_is_exactly_one_episode_with_start_and_end() {
 }
 
 #[test]
-fn settled_swarm_has_no_intra_contact() {
+fn a_compressed_swarm_spreads_to_its_desired_distance_without_intra_contact() {
+    // Sixteen robots packed at 24 units (the desired distance is 40) 200 units from the
+    // goal: the internal force must spread them while the goal force brings them home.
     let mut sim = SwarmTestApp::new(DT);
-    let swarm =
-        sim.spawn_swarm(SwarmSpec::new("settled", Vec2::new(600.0, 600.0)).with_positions(grid(
-            Vec2::new(600.0, 600.0),
-            16,
-            40.0,
-        )));
-    sim.run((30.0 / DT) as usize);
+    let desired = SwarmControllers::default().internal.desired_distance;
+    let goal = Vec2::new(600.0, 600.0);
+    let swarm = sim.spawn_swarm(SwarmSpec::new("packed", goal).with_positions(grid(
+        Vec2::new(300.0, 600.0),
+        16,
+        24.0,
+    )));
+    let nearest = |sim: &SwarmTestApp| -> f32 {
+        let p: Vec<Vec2> = sim.robots(swarm).iter().map(|&r| sim.position(r)).collect();
+        let sum: f32 = (0..p.len())
+            .map(|i| {
+                (0..p.len())
+                    .filter(|&j| j != i)
+                    .map(|j| p[i].distance(p[j]))
+                    .fold(f32::MAX, f32::min)
+            })
+            .sum();
+        sum / p.len() as f32
+    };
+    assert!(nearest(&sim) < 25.0);
+    sim.run((60.0 / DT) as usize);
     assert_eq!(sim.ledger().counts.intra, 0, "{:?}", sim.ledger().episodes);
-    assert!(arrived(&sim, swarm));
-    // Still a formation: nobody wandered off.
-    assert!(sim.state(swarm).radius < 150.0);
+    assert!(arrived(&sim, swarm), "{:?}, spacing {}", sim.state(swarm), nearest(&sim));
+    // It spread (a swarm without internal force keeps its 24 units). Sixteen robots under
+    // the normalised sum settle near 29 units, not 40: the collapse with N of the formation
+    // issue; this bounds what holds today.
+    let spacing = nearest(&sim);
+    assert!(
+        (27.0..=1.2 * desired).contains(&spacing),
+        "mean nearest-neighbour distance {spacing}, desired {desired}"
+    );
 }
 
 #[test]

@@ -32,8 +32,10 @@ fn assert_clean_failure(o: &Output, file: &str, words: &[&str], context: &str) {
         "{context}: {message}"
     );
     assert!(message.contains(file), "{context}: the message does not name {file}: {message}");
+    // The words must be in what the message says, not in the file's name.
+    let said = message.replace(file, "");
     for word in words {
-        assert!(message.contains(word), "{context}: expected {word:?} in: {message}");
+        assert!(said.contains(word), "{context}: expected {word:?} in: {message}");
     }
 }
 
@@ -151,12 +153,33 @@ fn ctrl_c_leaves_no_output_folder() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(1500));
+    // Ready when the run is under way: its half-written output (the streamed
+    // trajectories.csv in the temporary folder) has rows in it. The Ctrl-C handler is
+    // installed before any run starts.
+    let out = dir.join("out");
+    let partial = || -> Option<PathBuf> {
+        let entry = std::fs::read_dir(&out)
+            .ok()?
+            .flatten()
+            .find(|e| e.file_name().to_string_lossy().starts_with(".long.partial-"))?;
+        let csv = entry.path().join("trajectories.csv");
+        (std::fs::metadata(&csv).ok()?.len() > 100).then_some(entry.path())
+    };
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    let half_written = loop {
+        if let Some(p) = partial() {
+            break p;
+        }
+        assert!(std::time::Instant::now() < deadline, "the run never started writing");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
     let status = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
     assert!(status.success());
     let o = child.wait_with_output().unwrap();
     assert_eq!(o.status.code(), Some(130), "{}", text(&o));
-    let left: Vec<_> = std::fs::read_dir(dir.join("out"))
+    assert!(text(&o).contains("interrupted"), "{}", text(&o));
+    assert!(!half_written.exists(), "the half-written {} is still there", half_written.display());
+    let left: Vec<_> = std::fs::read_dir(&out)
         .map(|d| d.map(|e| e.unwrap().file_name()).collect())
         .unwrap_or_default();
     assert!(left.is_empty(), "left behind: {left:?}");
@@ -173,7 +196,13 @@ fn survives(scene: &Scene) -> bevy_fuzzy_swarm::report::RunOutput {
     let mut csv = Vec::new();
     let run = run_scene_to(scene, &RunOptions::default(), &mut csv).unwrap();
     let (w, h) = scene.world.size;
-    assert_eq!(run.report.steps, scene.steps());
+    // The clock ran every step (it counts them; `steps` is only what was asked for).
+    let expected = scene.steps() as f64 * f64::from(scene.time.dt);
+    assert!(
+        (f64::from(run.report.simulated_seconds) - expected).abs() <= 1e-3 * expected.max(1.0),
+        "{} s simulated of {expected}",
+        run.report.simulated_seconds
+    );
     // Every row the runner wrote to trajectories.csv.
     let text = String::from_utf8(csv).unwrap();
     let mut rows = 0;
@@ -230,11 +259,10 @@ fn robots_fast_enough_to_tunnel_stay_inside_the_walls() {
         r#"(name: "a", robots: 4, spawn: Grid(center: (300.0, 600.0), spacing: 40.0), goal: (1190.0, 600.0)),
            (name: "b", robots: 4, spawn: Grid(center: (900.0, 600.0), spacing: 40.0), goal: (10.0, 600.0))"#,
     ));
-    assert!(
-        run.report.swarms[0].max_speed > 500.0,
-        "they were fast: {}",
-        run.report.swarms[0].max_speed
-    );
+    // They reached the speed the test is about.
+    for s in &run.report.swarms {
+        assert!(s.max_speed > 2_500.0, "{}: only {} units/s", s.name, s.max_speed);
+    }
 }
 
 #[test]
@@ -401,4 +429,36 @@ fn soak_1000_robots_100000_steps_memory_stays_flat() {
         as u64
         / 1024;
     assert!(end <= start + episode_bytes + 16 * 1024, "RSS grew from {start} kB to {end} kB");
+}
+
+#[test]
+fn every_problem_is_listed_at_once_and_each_only_once() {
+    // A scene-wide bad mass that both swarms inherit is one problem.
+    let o = bin().args(["check", "tests/bad_scenes/zero_mass.ron"]).output().unwrap();
+    assert_clean_failure(&o, "zero_mass.ron", &["1 problem", "robot.mass"], "zero mass");
+    assert_eq!(text(&o).matches("robot.mass").count(), 1, "{}", text(&o));
+    // Three different mistakes in one file: all three, each with its line.
+    let dir = temp("many");
+    let scene = dir.join("many.ron");
+    std::fs::write(
+        &scene,
+        "(\n    name: \"many\",\n    time: (dt: -0.02),\n    swarms: [\n        \
+         (name: \"a\", robots: 0, spawn: Grid(center: (200.0, 200.0), spacing: 40.0), goal: (1000.0, 1000.0)),\n        \
+         (name: \"b\", robots: 4, spawn: Grid(center: (1000.0, 1000.0), spacing: 40.0), goal: (5000.0, 200.0)),\n    ],\n)\n",
+    )
+    .unwrap();
+    let o = bin().arg("check").arg(&scene).output().unwrap();
+    assert_clean_failure(
+        &o,
+        "many.ron",
+        &[
+            "3 problems",
+            "line 3, column 12: `time.dt`",
+            "line 5",
+            "`swarms[0].robots`",
+            "line 6",
+            "`swarms[1].goal`",
+        ],
+        "three problems",
+    );
 }

@@ -87,7 +87,11 @@ impl Checker<'_> {
             }
             None => (None, None),
         };
-        self.problems.push(Problem { line, column, field, message });
+        let problem = Problem { line, column, field, message };
+        // A scene-wide value every swarm inherits is one problem, not one per swarm.
+        if !self.problems.contains(&problem) {
+            self.problems.push(problem);
+        }
     }
 
     fn positive(&mut self, anchor: Option<&str>, path: &str, key: &str, value: f32) {
