@@ -328,3 +328,34 @@ fn per_swarm_clearance_in_the_report_carries_its_exact_flag() {
         assert!(c["exact"].is_boolean() && c["value"].is_number() && c["time"].is_number(), "{c}");
     }
 }
+
+#[test]
+fn timings_writes_timings_json_and_prints_the_shares() {
+    let dir = temp("timings");
+    let scene = write(&dir, "small.ron", SMALL.as_bytes());
+    let o = bin()
+        .args(["run", "--timings", scene.to_str().unwrap(), "--out"])
+        .arg(dir.join("o"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(text(&o).contains("steps/s") && text(&o).contains("contacts"), "{}", text(&o));
+    let t: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("o/small/timings.json")).unwrap()).unwrap();
+    assert_eq!(t["steps"].as_u64(), Some(200), "4 s of 0.02 s steps");
+    let wall = t["wall_seconds"].as_f64().unwrap();
+    let parts: f64 = ["swarm_forces", "contacts", "physics", "other"]
+        .iter()
+        .map(|k| t["sets"][k].as_f64().unwrap_or_else(|| panic!("no {k}: {t}")))
+        .sum();
+    assert!(wall > 0.0 && (parts - wall).abs() < 0.05 * wall + 1e-3, "{t}");
+    // The report has no wall-clock number in it: it is the same without --timings.
+    let o =
+        bin().args(["run", scene.to_str().unwrap(), "--out"]).arg(dir.join("p")).output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert_eq!(
+        std::fs::read(dir.join("o/small/report.json")).unwrap(),
+        std::fs::read(dir.join("p/small/report.json")).unwrap()
+    );
+    assert!(!dir.join("p/small/timings.json").exists());
+}

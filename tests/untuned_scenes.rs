@@ -94,8 +94,12 @@ fn ring_scenes_cover_the_range() {
     let scenes: Vec<String> = (1..=5).map(ring_scene).collect();
     let counts: Vec<usize> = scenes.iter().map(|s| s.matches("(name: \"s").count()).collect();
     assert!(counts.iter().any(|&c| c >= 5) && counts.iter().any(|&c| c <= 3), "{counts:?}");
-    assert!(
-        scenes.iter().any(|s| s.contains("radius: 12"))
-            && scenes.iter().any(|s| s.contains("radius: 6"))
-    );
+    // The robot radii the scenes use, read from their `robot: (radius: R)` fields.
+    let radii: std::collections::BTreeSet<String> = scenes
+        .iter()
+        .flat_map(|s| {
+            s.split("robot: (radius: ").skip(1).map(|r| r[..r.find(')').unwrap()].to_string())
+        })
+        .collect();
+    assert!(radii.contains("12") && radii.contains("6"), "radii {radii:?}");
 }

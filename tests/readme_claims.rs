@@ -1,0 +1,190 @@
+//! README promises that no other test held: CCD for fast robots, the non-finite force
+//! counter, the contact messages, `Direct { gain }` actuation, rotated rectangles and
+//! polygons as obstacles, and Random spawns' spacing.
+
+use bevy::prelude::*;
+use bevy_fuzzy_swarm::fuzzy::Peaks;
+use bevy_fuzzy_swarm::harness::SwarmTestApp;
+use bevy_fuzzy_swarm::prelude::*;
+use bevy_fuzzy_swarm::scene::{Scene, spawn_scene};
+use bevy_rapier2d::prelude::*;
+
+const DT: f32 = 0.02;
+
+#[test]
+fn robots_fast_enough_to_cross_half_their_radius_in_a_step_get_ccd_and_slow_ones_do_not() {
+    let mut sim = SwarmTestApp::new(DT);
+    // 0.5 × 8 / 0.02 = 200 units/s is the threshold.
+    let fast = sim.spawn_swarm(
+        SwarmSpec::new("fast", Vec2::new(500.0, 0.0))
+            .with_robot(Robot { max_speed: 201.0, ..Robot::default() })
+            .with_positions([Vec2::ZERO]),
+    );
+    let slow = sim.spawn_swarm(
+        SwarmSpec::new("slow", Vec2::new(500.0, 100.0))
+            .with_robot(Robot { max_speed: 199.0, ..Robot::default() })
+            .with_positions([Vec2::new(0.0, 100.0)]),
+    );
+    sim.step();
+    let ccd = |swarm| sim.world().get::<Ccd>(sim.robots(swarm)[0]).is_some_and(|c| c.enabled);
+    assert!(ccd(fast));
+    assert!(!ccd(slow));
+}
+
+#[test]
+fn a_non_finite_force_is_replaced_by_zero_and_counted() {
+    let mut sim = SwarmTestApp::new(DT);
+    // Tracking a velocity with a huge mass and no force limit: `m · Δv / τ` overflows.
+    let robot = Robot { mass: 1.0e38, max_force: f32::INFINITY, ..Robot::default() };
+    let swarm = sim.spawn_swarm(
+        SwarmSpec::new("wild", Vec2::new(500.0, 0.0))
+            .with_robot(robot)
+            .with_positions([Vec2::ZERO, Vec2::new(0.0, 40.0)]),
+    );
+    sim.run(10);
+    let zeroed = sim.world().resource::<NonFiniteForces>().zeroed;
+    assert!(zeroed >= 10, "only {zeroed} zeroed forces");
+    for robot in sim.robots(swarm) {
+        assert!(sim.position(robot).is_finite());
+        assert_eq!(sim.world().get::<ExternalForce>(robot).unwrap().force, Vec2::ZERO);
+    }
+    // A sane swarm counts nothing.
+    let mut sane = SwarmTestApp::new(DT);
+    sane.spawn_swarm(SwarmSpec::new("sane", Vec2::new(500.0, 0.0)).with_positions([Vec2::ZERO]));
+    sane.run(10);
+    assert_eq!(sane.world().resource::<NonFiniteForces>().zeroed, 0);
+}
+
+#[derive(Resource, Default)]
+struct Heard(Vec<ContactStarted>, Vec<ContactEnded>);
+
+#[test]
+fn contact_messages_match_the_ledger_episode_for_episode() {
+    let mut sim = SwarmTestApp::new(DT);
+    let mut c = SwarmControllers::default();
+    c.avoidance.system = Peaks::new(vec![-100.0, 0.0], vec![0.0, 0.0]).unwrap();
+    for (name, from, to) in [("west", 200.0, 1000.0), ("east", 1000.0, 200.0)] {
+        sim.spawn_swarm(
+            SwarmSpec::new(name, Vec2::new(to, 600.0))
+                .with_controllers(c.clone())
+                .with_positions((0..4).map(|k| Vec2::new(from, 540.0 + 40.0 * k as f32))),
+        );
+    }
+    sim.app.init_resource::<Heard>().add_systems(
+        PostUpdate,
+        (|mut s: MessageReader<ContactStarted>,
+          mut e: MessageReader<ContactEnded>,
+          mut heard: ResMut<Heard>| {
+            heard.0.extend(s.read().copied());
+            heard.1.extend(e.read().copied());
+        })
+        .after(SwarmSystems::Contacts),
+    );
+    sim.run((40.0 / DT) as usize);
+    let ledger = sim.ledger();
+    let heard = sim.world().resource::<Heard>();
+    assert!(!ledger.episodes.is_empty());
+    assert_eq!(heard.0.len(), ledger.episodes.len());
+    for (k, m) in heard.0.iter().enumerate() {
+        let e = &ledger.episodes[m.episode];
+        assert_eq!(m.episode, k, "started in the ledger's order");
+        assert_eq!((m.kind, m.robot, m.other), (e.kind, e.robot, e.other));
+    }
+    let ended = ledger.episodes.iter().filter(|e| e.end_step.is_some()).count();
+    assert_eq!(heard.1.len(), ended);
+    for m in &heard.1 {
+        let e = &ledger.episodes[m.episode];
+        assert!(e.end_step.is_some());
+        assert_eq!((m.kind, m.robot, m.other), (e.kind, e.robot, e.other));
+    }
+}
+
+#[test]
+fn direct_actuation_with_a_gain_settles_at_the_commanded_velocity_against_damping() {
+    let gain = 4.0;
+    let mut sim = SwarmTestApp::with_plugin(
+        DT,
+        FuzzySwarmPlugin::default().with_actuation(Actuation::Direct { gain }),
+    );
+    let robot = Robot { mass: 2.0, linear_damping: gain / 2.0, ..Robot::default() };
+    let swarm = sim.spawn_swarm(
+        SwarmSpec::new("solo", Vec2::new(5000.0, 0.0))
+            .with_robot(robot)
+            .with_positions([Vec2::ZERO]),
+    );
+    let id = sim.robots(swarm)[0];
+    sim.run((5.0 / DT) as usize);
+    let commanded = sim.world().get::<RobotForces>(id).unwrap().commanded;
+    let applied = sim.world().get::<ExternalForce>(id).unwrap().force;
+    assert!(commanded.length() > 30.0);
+    assert!((applied - gain * commanded).length() < 1e-3, "{applied} vs {commanded}");
+    let v = sim.velocity(id);
+    assert!((v - commanded).length() < 0.03 * commanded.length(), "v {v} vs {commanded}");
+}
+
+#[test]
+fn rotated_rectangles_and_polygons_are_obstacles_a_robot_touches_at_their_surface() {
+    // A square turned 45° (a diamond, its corner towards the robot at 60 units from the
+    // centre) and a triangle whose flat face is at x = 560.
+    let text = r#"(
+        name: "shapes", world: (walls: false), time: (duration: 12.0, record_every: 1),
+        obstacles: [
+            Rect(center: (600.0, 300.0), size: (84.8528, 84.8528), angle: 45.0),
+            Polygon([(560.0, 860.0), (560.0, 940.0), (640.0, 900.0)]),
+        ],
+        swarms: [
+            (name: "a", robots: 1, spawn: Points([(300.0, 300.0)]), goal: (900.0, 300.0)),
+            (name: "b", robots: 1, spawn: Points([(300.0, 900.0)]), goal: (900.0, 900.0)),
+        ],
+    )"#;
+    let scene = Scene::parse(text, "shapes.ron").unwrap();
+    let mut sim = SwarmTestApp::new(scene.time.dt);
+    let swarms = spawn_scene(sim.world_mut(), &scene);
+    let (a, b) = (sim.robots(swarms[0])[0], sim.robots(swarms[1])[0]);
+    let mut first_touch = [None, None];
+    for _ in 0..scene.steps() {
+        sim.step();
+        for (k, r) in [a, b].into_iter().enumerate() {
+            if first_touch[k].is_none()
+                && sim
+                    .ledger()
+                    .episodes
+                    .iter()
+                    .any(|e| e.robot == r && e.kind == ContactKind::Obstacle)
+            {
+                first_touch[k] = Some(sim.position(r));
+            }
+        }
+    }
+    let ledger = sim.ledger();
+    assert_eq!(ledger.counts.obstacle, 2, "{:?}", ledger.episodes);
+    assert_eq!(ledger.counts.total(), 2, "{:?}", ledger.episodes);
+    // At first touch the robot's centre is one radius (8) from the surface: the diamond's
+    // corner at x = 540, the triangle's face at x = 560 (within a step's travel).
+    let (pa, pb) = (first_touch[0].unwrap(), first_touch[1].unwrap());
+    assert!((pa.x - (540.0 - 8.0)).abs() < 1.3 && (pa.y - 300.0).abs() < 1.0, "{pa}");
+    assert!((pb.x - (560.0 - 8.0)).abs() < 1.3 && (pb.y - 900.0).abs() < 1.0, "{pb}");
+}
+
+#[test]
+fn random_spawns_keep_robots_three_radii_apart_and_inside_their_disc() {
+    for seed in 0..5 {
+        let text = format!(
+            r#"(name: "random", seed: {seed}, robot: (radius: 7.0),
+                swarms: [(name: "a", robots: 20, spawn: Random(center: (600.0, 600.0), radius: 160.0), goal: (900.0, 900.0))])"#
+        );
+        let scene = Scene::parse(&text, "random.ron").unwrap();
+        let p = &scene.swarms[0].positions;
+        assert_eq!(p.len(), 20);
+        for i in 0..p.len() {
+            assert!(
+                p[i].distance(Vec2::new(600.0, 600.0)) <= 160.0 + 1e-3,
+                "seed {seed}: {}",
+                p[i]
+            );
+            for j in i + 1..p.len() {
+                assert!(p[i].distance(p[j]) >= 3.0 * 7.0 - 1e-3, "seed {seed}: {} {}", p[i], p[j]);
+            }
+        }
+    }
+}
