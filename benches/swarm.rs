@@ -1,4 +1,4 @@
-//! Throughput of every hot path (DESIGN §9): `cargo bench --bench swarm`.
+//! Throughput of every hot path: `cargo bench --bench swarm`.
 //!
 //! Besides criterion's timings, the step benchmarks print the swarm systems' share of the
 //! step and the ratio to a bare Rapier step with the same bodies, measured in the same run;

@@ -8,7 +8,7 @@
 //!   one curve holds for 5 or 30 robots. Attraction saturates at 10 beyond the desired
 //!   distance, while repulsion grows steeply inside it (−150 at 28, −1200 at 16 between
 //!   centres): one near neighbour outweighs the pull of all the others, which is what keeps
-//!   large swarms free of intra-swarm contacts. (The DESIGN example curve, unnormalised with
+//!   large swarms free of intra-swarm contacts. (The original example curve, unnormalised with
 //!   repulsion of only −60, let 12-robot grids collapse into contact while settling.)
 //! - Goal: rises with distance to 40 units/s at 600 units, so a swarm crosses the field
 //!   in about a minute and slows as it arrives.

@@ -3,7 +3,9 @@
 use std::io::Write;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 
-use bevy_fuzzy_swarm::report::{RunOptions, run_scene, run_scene_to};
+use bevy_fuzzy_swarm::report::{
+    REPORT_SCHEMA_VERSION, Report, RunOptions, run_scene, run_scene_to,
+};
 use bevy_fuzzy_swarm::scene::Scene;
 
 /// Bytes the run has written so far.
@@ -76,4 +78,15 @@ fn the_report_does_not_depend_on_where_the_rows_go() {
     let a = run_scene(&scene, &RunOptions::default()).report;
     let b = run_scene_to(&scene, &RunOptions::default(), &mut Vec::new()).unwrap().report;
     assert_eq!(serde_json::to_string(&a).unwrap(), serde_json::to_string(&b).unwrap());
+}
+
+#[test]
+fn the_report_reads_back_and_says_its_version() {
+    let scene = Scene::parse(SCENE, "stream.ron").unwrap();
+    let report = run_scene(&scene, &RunOptions::default()).report;
+    let json = serde_json::to_string_pretty(&report).unwrap();
+    assert!(json.starts_with("{\n  \"schema_version\": 2,"), "{}", &json[..60]);
+    let back: Report = serde_json::from_str(&json).unwrap();
+    assert_eq!(back, report);
+    assert_eq!(back.schema_version, REPORT_SCHEMA_VERSION);
 }

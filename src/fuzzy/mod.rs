@@ -28,7 +28,7 @@
 //! ```
 //! use bevy_fuzzy_swarm::fuzzy::{FuzzySpec, Peaks};
 //!
-//! // The reference partition of DESIGN §2.
+//! // The reference partition of `docs/MODEL.md` §3.
 //! let f = FuzzySpec::Uniform { sets: 5, input: (-100.0, 100.0), output: (-20.0, 20.0) }
 //!     .build()
 //!     .unwrap();

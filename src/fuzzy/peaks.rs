@@ -2,7 +2,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{FuzzyError, FuzzyRule, FuzzySystem, Membership};
 
-/// A fuzzy system as a scene file writes it (DESIGN §2).
+/// A fuzzy system as a scene file writes it (`docs/MODEL.md` §3).
 ///
 /// ```
 /// use bevy_fuzzy_swarm::fuzzy::FuzzySpec;
@@ -154,7 +154,7 @@ fn ramp(u: f32, start: f32, end: f32) -> f32 {
     t - start
 }
 
-/// The fast path: a partition of triangles peaking at `u^1 < … < u^m` (DESIGN §2 `Peaks`).
+/// The fast path: a partition of triangles peaking at `u^1 < … < u^m` (`docs/MODEL.md` §3, `Peaks`).
 ///
 /// With weighted-average defuzzification (eq. 6) at most two neighbouring sets fire, their
 /// degrees sum to one, and `f` is the paper's segment linearization

@@ -40,13 +40,15 @@ use bevy_rapier2d::parry::math::Pose;
 use bevy_rapier2d::parry::query;
 use bevy_rapier2d::parry::shape::{Ball, Shape};
 use bevy_rapier2d::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::contact_grid::ContactGrid;
 use super::{Robot, SwarmClock, SwarmMembers, Wall};
 
 /// What a robot touched.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Reflect, Serialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Reflect, Serialize, Deserialize,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum ContactKind {
     /// A robot of another swarm.
@@ -60,7 +62,7 @@ pub enum ContactKind {
 }
 
 /// Contact episodes counted by kind.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Reflect, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Reflect, Serialize, Deserialize)]
 pub struct ContactCounts {
     /// Episodes between robots of different swarms.
     pub inter: u32,

@@ -218,7 +218,7 @@ pub(crate) fn compute_forces(
     }
 }
 
-/// Writes Rapier's [`ExternalForce`] from the commanded velocity (DESIGN §3).
+/// Writes Rapier's [`ExternalForce`] from the commanded velocity (`docs/MODEL.md` §4).
 ///
 /// `Tracking`: `F = clamp(m · (v_cmd − v) / τ, max_force)`, with `τ` no shorter than the
 /// control step (a shorter one would overshoot in one explicit step). `Direct { gain }`:

@@ -70,7 +70,7 @@ pub use orca::{OrcaSettings, SwarmController};
 pub use spawn::{SpawnSwarm, SwarmSpec};
 pub use timings::{StepTimings, StepTimingsPlugin};
 
-/// How the commanded velocity becomes a force on the rigid body (DESIGN §3).
+/// How the commanded velocity becomes a force on the rigid body (`docs/MODEL.md` §4).
 #[derive(Resource, Reflect, Debug, Clone, Copy, Default, PartialEq)]
 #[reflect(Resource, Default)]
 pub enum Actuation {

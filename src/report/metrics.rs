@@ -1,6 +1,6 @@
 use bevy::prelude::*;
 use bevy_rapier2d::prelude::Velocity;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::recorder::{Recorder, Recording};
 use crate::plugin::{
@@ -29,7 +29,7 @@ pub struct RunOptions {
 }
 
 /// `timings.json`: wall seconds per phase (never part of the deterministic report).
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct Timings {
     /// Steps run.
     pub steps: u64,
@@ -40,7 +40,7 @@ pub struct Timings {
 }
 
 /// Wall seconds spent in each phase.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct TimingSets {
     /// The swarm systems before the step (geometry, forces, actuation).
     pub swarm_forces: f64,
@@ -53,7 +53,7 @@ pub struct TimingSets {
 }
 
 /// The verdict of a run.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct Verdict {
     /// Every swarm's centroid came within its arrival radius of its goal.
     pub all_arrived: bool,
@@ -70,7 +70,7 @@ pub struct Verdict {
 }
 
 /// The smallest inter-swarm clearance of the run.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct ClearanceReport {
     /// `|p_i − p_j| − r_i − r_j`.
     pub value: f32,
@@ -83,7 +83,7 @@ pub struct ClearanceReport {
 }
 
 /// Per-swarm results.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct SwarmReport {
     /// Swarm name.
     pub name: String,
@@ -106,7 +106,7 @@ pub struct SwarmReport {
 }
 
 /// One contact episode.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct EpisodeReport {
     /// `inter`, `intra`, `obstacle` or `wall`.
     pub kind: ContactKind,
@@ -126,9 +126,16 @@ pub struct EpisodeReport {
     pub max_penetration: f32,
 }
 
-/// `report.json`: deterministic, no wall-clock numbers.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+/// The version of `report.json`'s format: 2 since each swarm's `min_clearance` became an
+/// object with its time, pair and `exact` flag (1: a bare number, no `schema_version`).
+pub const REPORT_SCHEMA_VERSION: u32 = 2;
+
+/// `report.json`: deterministic, no wall-clock numbers. Reads back with serde
+/// (`serde_json::from_str::<Report>`).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct Report {
+    /// The format's version ([`REPORT_SCHEMA_VERSION`]); readers should check it.
+    pub schema_version: u32,
     /// Scene name.
     pub scene: String,
     /// Seed.
@@ -361,6 +368,7 @@ pub fn run_scene_to(
 /// A report with the scene's identity and nothing measured yet.
 fn empty_report(scene: &Scene, steps: u64) -> Report {
     Report {
+        schema_version: REPORT_SCHEMA_VERSION,
         scene: scene.name.clone(),
         seed: scene.seed,
         steps,

@@ -1,4 +1,4 @@
-//! Running a scene headless and what comes out of it (DESIGN §7): metrics computed during
+//! Running a scene headless and what comes out of it (`docs/MODEL.md` §6): metrics computed during
 //! the run, `report.json`, `trajectories.csv` and the plots.
 
 mod compare;
@@ -13,8 +13,8 @@ pub use controllers::{
     ControllerCurve, controllers_csv, plot_controllers, sample_inputs, scene_controllers,
 };
 pub use metrics::{
-    ClearanceReport, EpisodeReport, Report, RunOptions, RunOutput, SwarmReport, TimingSets,
-    Timings, Verdict, run_scene, run_scene_to,
+    ClearanceReport, EpisodeReport, REPORT_SCHEMA_VERSION, Report, RunOptions, RunOutput,
+    SwarmReport, TimingSets, Timings, Verdict, run_scene, run_scene_to,
 };
 pub use plots::{plot_metrics, plot_snapshots, plot_trajectories};
 pub use recorder::Recording;

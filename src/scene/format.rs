@@ -1,4 +1,4 @@
-//! The scene file format (DESIGN §6), as serde reads it. Every optional field defaults;
+//! The scene file format (the README's "Scene files"), as serde reads it. Every optional field defaults;
 //! unknown fields are errors.
 
 use serde::{Deserialize, Serialize};

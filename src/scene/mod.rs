@@ -1,4 +1,4 @@
-//! Scene files (DESIGN §6): the RON format, its validation, and spawning a scene into a
+//! Scene files (the README's "Scene files"): the RON format, its validation, and spawning a scene into a
 //! Bevy [`World`](bevy::prelude::World) through the plugin.
 //!
 //! # Example
