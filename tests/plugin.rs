@@ -304,7 +304,7 @@ fn tracking_actuation_reaches_commanded_velocity_within_a_few_tau_and_respects_m
     let mut max_force = 0.0f32;
     for _ in 0..(5.0 * 0.1 / DT) as usize {
         sim.step();
-        max_force = max_force.max(sim.world().get::<ExternalForce>(id).unwrap().force.length());
+        max_force = max_force.max(sim.world().get::<RobotForces>(id).unwrap().applied.length());
     }
     let commanded = sim.world().get::<RobotForces>(id).unwrap().commanded;
     assert!(commanded.length() > 30.0);

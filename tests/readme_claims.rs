@@ -46,7 +46,7 @@ fn a_non_finite_force_is_replaced_by_zero_and_counted() {
     assert!(zeroed >= 10, "only {zeroed} zeroed forces");
     for robot in sim.robots(swarm) {
         assert!(sim.position(robot).is_finite());
-        assert_eq!(sim.world().get::<ExternalForce>(robot).unwrap().force, Vec2::ZERO);
+        assert_eq!(sim.world().get::<RobotForces>(robot).unwrap().applied, Vec2::ZERO);
     }
     // A sane swarm counts nothing.
     let mut sane = SwarmTestApp::new(DT);
@@ -115,7 +115,7 @@ fn direct_actuation_with_a_gain_settles_at_the_commanded_velocity_against_dampin
     let id = sim.robots(swarm)[0];
     sim.run((5.0 / DT) as usize);
     let commanded = sim.world().get::<RobotForces>(id).unwrap().commanded;
-    let applied = sim.world().get::<ExternalForce>(id).unwrap().force;
+    let applied = sim.world().get::<RobotForces>(id).unwrap().applied;
     assert!(commanded.length() > 30.0);
     assert!((applied - gain * commanded).length() < 1e-3, "{applied} vs {commanded}");
     let v = sim.velocity(id);
@@ -187,4 +187,52 @@ fn random_spawns_keep_robots_three_radii_apart_and_inside_their_disc() {
             }
         }
     }
+}
+
+/// One robot of a swarm heading along +x, in an app with `actuation`.
+fn one_robot(actuation: Actuation) -> (SwarmTestApp, Entity) {
+    let mut sim =
+        SwarmTestApp::with_plugin(DT, FuzzySwarmPlugin::default().with_actuation(actuation));
+    let swarm = sim
+        .spawn_swarm(SwarmSpec::new("solo", Vec2::new(5000.0, 0.0)).with_positions([Vec2::ZERO]));
+    let robot = sim.robots(swarm)[0];
+    (sim, robot)
+}
+
+#[test]
+fn a_games_own_force_on_a_robot_adds_up_with_the_steering() {
+    // No steering force at all (gain 0): a constant wind of 50 on a robot of mass 1 gives
+    // 50 units/s after a second, and the game's `ExternalForce` is left as it set it.
+    let (mut sim, robot) = one_robot(Actuation::Direct { gain: 0.0 });
+    let wind = ExternalForce { force: Vec2::new(0.0, 50.0), torque: 0.0 };
+    sim.world_mut().entity_mut(robot).insert(wind);
+    sim.run((1.0 / DT) as usize);
+    let v = sim.velocity(robot);
+    assert!((v.y - 50.0).abs() < 0.5 && v.x.abs() < 1e-3, "{v}");
+    assert_eq!(*sim.world().get::<ExternalForce>(robot).unwrap(), wind);
+    // Under Tracking the wind pushes the robot off the line its twin in still air keeps.
+    let (mut still, twin) = one_robot(Actuation::Tracking);
+    let (mut windy, robot) = one_robot(Actuation::Tracking);
+    windy.world_mut().entity_mut(robot).insert(wind);
+    still.run(50);
+    windy.run(50);
+    assert!(still.position(twin).y.abs() < 1e-3);
+    let drift = windy.position(robot).y;
+    assert!(drift > 0.5, "the wind moved it {drift}");
+    assert!((windy.position(robot).x - still.position(twin).x).abs() < 1.0);
+}
+
+#[test]
+fn velocity_actuation_moves_a_kinematic_robot_at_the_commanded_velocity() {
+    let (mut sim, robot) = one_robot(Actuation::Velocity);
+    sim.world_mut().entity_mut(robot).insert(RigidBody::KinematicVelocityBased);
+    sim.run(10);
+    let commanded = sim.world().get::<RobotForces>(robot).unwrap().commanded;
+    assert!(commanded.x > 10.0, "{commanded}");
+    let before = sim.position(robot);
+    sim.step();
+    let moved = sim.position(robot) - before;
+    let expected = sim.world().get::<RobotForces>(robot).unwrap().commanded * DT;
+    assert!((moved - expected).length() < 0.02 * expected.length(), "{moved} vs {expected}");
+    assert_eq!(sim.world().get::<RobotForces>(robot).unwrap().applied, Vec2::ZERO);
 }

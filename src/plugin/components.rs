@@ -92,8 +92,9 @@ impl SwarmMembers {
 /// A robot: a rotation-locked dynamic disc driven by its swarm's fuzzy forces.
 ///
 /// Spawning `(Robot { .. }, MemberOf(swarm), Transform)` is enough: the rigid body, a
-/// `Collider::ball(radius)` with the given mass, collision events, zero gravity and an
-/// [`ExternalForce`] come with it.
+/// `Collider::ball(radius)` with the given mass, collision events, zero gravity, an
+/// [`ExternalImpulse`] (the plugin's actuator) and an [`ExternalForce`] (the app's) come
+/// with it.
 #[derive(Component, Reflect, Debug, Clone, Copy, PartialEq)]
 #[reflect(Component, Default)]
 #[component(on_insert = Robot::attach_body)]
@@ -101,6 +102,7 @@ impl SwarmMembers {
     RigidBody::Dynamic,
     Velocity,
     ExternalForce,
+    ExternalImpulse,
     LockedAxes::ROTATION_LOCKED,
     ActiveEvents::COLLISION_EVENTS,
     GravityScale(0.0),
@@ -160,7 +162,7 @@ pub struct RobotForces {
     pub swarm: Vec2,
     /// Commanded velocity (eq. 3, clamped to `max_speed`).
     pub commanded: Vec2,
-    /// The force written to Rapier's [`ExternalForce`].
+    /// The actuator's force, held for the control step (zero under `Actuation::Velocity`).
     pub applied: Vec2,
 }
 

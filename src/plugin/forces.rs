@@ -218,22 +218,23 @@ pub(crate) fn compute_forces(
     }
 }
 
-/// Writes Rapier's [`ExternalForce`] from the commanded velocity (`docs/MODEL.md` §4).
+/// The actuator's force from the commanded velocity (`docs/MODEL.md` §4), once per control
+/// step, into [`RobotForces::applied`] ([`apply_actuation`] hands it to Rapier).
 ///
 /// `Tracking`: `F = clamp(m · (v_cmd − v) / τ, max_force)`, with `τ` no shorter than the
 /// control step (a shorter one would overshoot in one explicit step). `Direct { gain }`:
-/// `F = gain · v_cmd`. A non-finite force is replaced by zero and counted in
-/// [`NonFiniteForces`].
+/// `F = gain · v_cmd`. `Velocity`: no force; the body's velocity is set. A non-finite force
+/// is replaced by zero and counted in [`NonFiniteForces`].
 pub(crate) fn actuate(
     actuation: Res<Actuation>,
     timestep: Res<TimestepMode>,
     substeps: Res<PhysicsSubsteps>,
-    mut robots: Query<(&Robot, &mut RobotForces, &Velocity, &mut ExternalForce)>,
+    mut robots: Query<(&Robot, &mut RobotForces, &Velocity)>,
     mut non_finite: ResMut<NonFiniteForces>,
 ) {
     // The force is held for the whole control step.
     let dt = super::control_dt(&timestep, *substeps);
-    for (robot, mut forces, velocity, mut external) in &mut robots {
+    for (robot, mut forces, velocity) in &mut robots {
         let force = match *actuation {
             Actuation::Tracking => {
                 let tau = robot.response_time.max(dt);
@@ -241,6 +242,7 @@ pub(crate) fn actuate(
                 f.clamp_length_max(robot.max_force.max(0.0))
             }
             Actuation::Direct { gain } => gain * forces.commanded,
+            Actuation::Velocity => Vec2::ZERO,
         };
         let force = if force.is_finite() {
             force
@@ -249,8 +251,32 @@ pub(crate) fn actuate(
             Vec2::ZERO
         };
         forces.applied = force;
-        if external.force != force || external.torque != 0.0 {
-            *external = ExternalForce { force, torque: 0.0 };
+    }
+}
+
+/// Hands the actuator to Rapier before every physics step: the held force as an impulse of
+/// `F · dt` added to the robot's [`ExternalImpulse`] (the same velocity change a force gives
+/// over the step, and it leaves [`ExternalForce`] to the app: a game's own forces on a robot
+/// add up with the plugin's), or, under [`Actuation::Velocity`], the commanded velocity set on
+/// the body (dynamic or kinematic).
+pub(crate) fn apply_actuation(
+    actuation: Res<Actuation>,
+    timestep: Res<TimestepMode>,
+    mut robots: Query<(&RobotForces, &mut ExternalImpulse, &mut Velocity), With<Robot>>,
+) {
+    let dt = super::step_dt(&timestep);
+    for (forces, mut impulse, mut velocity) in &mut robots {
+        match *actuation {
+            Actuation::Velocity => {
+                if velocity.linear != forces.commanded && forces.commanded.is_finite() {
+                    velocity.linear = forces.commanded;
+                }
+            }
+            _ => {
+                if forces.applied != Vec2::ZERO {
+                    impulse.impulse += forces.applied * dt;
+                }
+            }
         }
     }
 }

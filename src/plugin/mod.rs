@@ -70,20 +70,27 @@ pub use orca::{OrcaSettings, SwarmController};
 pub use spawn::{SpawnSwarm, SwarmSpec};
 pub use timings::{StepTimings, StepTimingsPlugin};
 
-/// How the commanded velocity becomes a force on the rigid body (`docs/MODEL.md` §4).
+/// How the commanded velocity moves the rigid body (`docs/MODEL.md` §4). The plugin's force
+/// goes to Rapier as an impulse of `F · dt` each physics step ([`ExternalImpulse`], added to
+/// whatever the app put there), never through [`ExternalForce`], which stays the app's: a
+/// game's wind or knockback on a robot adds up with the steering.
 #[derive(Resource, Reflect, Debug, Clone, Copy, Default, PartialEq)]
 #[reflect(Resource, Default)]
 pub enum Actuation {
-    /// `ExternalForce = clamp(m · (v_cmd − v) / τ, max_force)`: the body follows the
-    /// paper's first-order model (eq. 2) with time constant `τ` and a real force limit.
+    /// `F = clamp(m · (v_cmd − v) / τ, max_force)`: the body follows the paper's first-order
+    /// model (eq. 2) with time constant `τ` and a real force limit.
     #[default]
     Tracking,
-    /// `ExternalForce = gain · v_cmd`, against the robot's linear damping (with
+    /// `F = gain · v_cmd`, against the robot's linear damping (with
     /// `linear_damping = gain / mass` the body settles at `v_cmd`).
     Direct {
         /// Force per unit of commanded velocity.
         gain: f32,
     },
+    /// The commanded velocity is set on the body before every physics step: for kinematic
+    /// bodies (`RigidBody::KinematicVelocityBased`) and character-like robots, and for
+    /// controllers that assume the chosen velocity is taken at once (ORCA).
+    Velocity,
 }
 
 /// Steps and simulated time, advanced after every physics step (after Rapier's writeback).
@@ -136,7 +143,7 @@ pub enum SwarmSystems {
     Geometry,
     /// Internal, goal and avoidance forces, commanded velocity (eq. 3–18).
     Forces,
-    /// `ExternalForce` from the commanded velocity.
+    /// The actuator's force from the commanded velocity.
     Actuate,
     /// After the step: the clock, true contacts, clearance.
     Contacts,
@@ -254,6 +261,10 @@ impl Plugin for FuzzySwarmPlugin {
                         .chain()
                         .in_set(SwarmSystems::Forces),
                     forces::actuate.in_set(SwarmSystems::Actuate),
+                    // Every physics step, also those of a step's substeps.
+                    forces::apply_actuation
+                        .after(SwarmSystems::Actuate)
+                        .before(PhysicsSet::SyncBackend),
                     (
                         advance_clock,
                         clearance::measure_clearance,
