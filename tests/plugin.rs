@@ -339,3 +339,34 @@ fn arrival_is_announced_once_and_the_swarm_holds_at_its_goal() {
     assert!(state.centroid.distance(goal) < 30.0, "{state:?}");
     assert_eq!(sim.robots(swarm).len(), 4, "nothing is despawned");
 }
+
+#[test]
+fn arrival_fires_for_observers_and_re_arms_when_the_goal_moves() {
+    #[derive(Resource, Default)]
+    struct Observed(Vec<SwarmArrived>);
+    let mut sim = SwarmTestApp::new(DT);
+    sim.app.init_resource::<Observed>().add_observer(
+        |event: On<SwarmArrived>, mut seen: ResMut<Observed>| seen.0.push(*event.event()),
+    );
+    let first = Vec2::new(400.0, 300.0);
+    let swarm = sim.spawn_swarm(SwarmSpec::new("s", first).with_positions(grid(
+        Vec2::new(100.0, 300.0),
+        4,
+        40.0,
+    )));
+    sim.run((40.0 / DT) as usize);
+    let at = sim.state(swarm).arrived_at.expect("arrived at the first goal");
+    assert_eq!(sim.world().resource::<Observed>().0.len(), 1);
+    // A new goal: arrival is re-armed, and fires again once there.
+    let second = Vec2::new(400.0, 700.0);
+    sim.world_mut().get_mut::<Swarm>(swarm).unwrap().goal = second;
+    sim.step();
+    assert_eq!(sim.state(swarm).arrived_at, None);
+    sim.run((60.0 / DT) as usize);
+    let seen = &sim.world().resource::<Observed>().0;
+    assert_eq!(seen.len(), 2, "{seen:?}");
+    assert!(seen.iter().all(|e| e.swarm == swarm));
+    assert!(seen[1].time > at + 1.0);
+    assert_eq!(sim.state(swarm).arrival_goal, Some(second));
+    assert!(sim.state(swarm).centroid.distance(second) < 30.0);
+}

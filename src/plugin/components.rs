@@ -66,8 +66,11 @@ pub struct SwarmState {
     pub robots: usize,
     /// The avoidance force every robot of the swarm receives (eq. 18).
     pub avoidance: Vec2,
-    /// Simulated time of arrival, once the centroid has come within the arrival radius.
+    /// Simulated time of arrival, once the centroid has come within the arrival radius of
+    /// the current goal.
     pub arrived_at: Option<f32>,
+    /// The goal `arrived_at` refers to (a different goal re-arms arrival).
+    pub arrival_goal: Option<Vec2>,
 }
 
 /// Membership of a robot in a [`Swarm`] (a Bevy relationship, like `ChildOf`).

@@ -11,10 +11,13 @@ use super::{
 };
 use crate::model::{self, AvoidanceController, SwarmDisc};
 
-/// Sent the first time a swarm's centroid comes within its arrival radius of its goal.
-#[derive(Message, Debug, Clone, Copy, PartialEq)]
+/// A swarm's centroid came within its arrival radius of its goal: written as a message and
+/// triggered as an entity event on the swarm (for observers, `app.add_observer` or
+/// `commands.entity(swarm).observe`). Once per goal: moving the goal re-arms it.
+#[derive(Message, EntityEvent, Debug, Clone, Copy, PartialEq)]
 pub struct SwarmArrived {
     /// The swarm entity.
+    #[event_target]
     pub swarm: Entity,
     /// The step after which it had arrived.
     pub step: u64,
@@ -71,12 +74,13 @@ pub(crate) fn enable_ccd_for_fast_robots(
     }
 }
 
-/// Swarm geometry (eq. 10–12) and arrival.
+/// Swarm geometry (eq. 10–12) and arrival (re-armed when the goal moves).
 pub(crate) fn update_geometry(
     mut swarms: Query<(Entity, &Swarm, Option<&SwarmMembers>, &mut SwarmState)>,
     robots: Query<(&Transform, &Robot), With<MemberOf>>,
     clock: Res<SwarmClock>,
     mut arrived: MessageWriter<SwarmArrived>,
+    mut commands: Commands,
     mut scratch: Local<Scratch>,
 ) {
     for (entity, swarm, members, mut state) in &mut swarms {
@@ -94,12 +98,19 @@ pub(crate) fn update_geometry(
         state.robot_radius = robot_radius;
         (state.centroid, state.radius) =
             disc.map_or((swarm.goal, 0.0), |d| (to_vec2(d.centroid), d.radius));
+        if state.arrived_at.is_some() && state.arrival_goal != Some(swarm.goal) {
+            // A new goal: the swarm travels again and arrives anew.
+            state.arrived_at = None;
+        }
         if state.arrived_at.is_none()
             && disc.is_some()
             && state.centroid.distance(swarm.goal) <= swarm.arrival_radius
         {
             state.arrived_at = Some(clock.seconds());
-            arrived.write(SwarmArrived { swarm: entity, step: clock.step, time: clock.seconds() });
+            state.arrival_goal = Some(swarm.goal);
+            let event = SwarmArrived { swarm: entity, step: clock.step, time: clock.seconds() };
+            arrived.write(event);
+            commands.trigger(event);
         }
     }
 }
