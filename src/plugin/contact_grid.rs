@@ -131,6 +131,30 @@ mod tests {
         (positions, grid)
     }
 
+    /// Robots farther apart than two cells are never offered as a pair: the grid prunes, it
+    /// does not hand every pair to the caller.
+    #[test]
+    fn far_apart_robots_are_not_paired() {
+        for origin in [Vec2::ZERO, Vec2::new(-5_000.0, 7_000.0)] {
+            let points: Vec<(f32, f32)> = (0..400)
+                .map(|k| (origin.x + 35.0 * (k % 20) as f32, origin.y + 35.0 * (k / 20) as f32))
+                .collect();
+            let (_, grid) = grid_of(&points, 10.0);
+            let mut offered = 0;
+            grid.for_each_near_pair(|_, _, _, _| offered += 1);
+            assert_eq!(offered, 0);
+            // Cells of 20: each robot's four lattice neighbours at 35 units are in
+            // neighbouring cells about half of the time, never more than all of them.
+            let (_, grid) = grid_of(&points, 20.0);
+            let mut offered = 0;
+            grid.for_each_near_pair(|_, _, a, b| {
+                assert!(a.0.distance(b.0) <= 2.0 * 20.0 * std::f32::consts::SQRT_2 + 1e-3);
+                offered += 1;
+            });
+            assert!(offered <= 4 * 400, "{offered} pairs offered");
+        }
+    }
+
     proptest! {
         /// Every pair within one cell of each other is visited exactly once, whatever the
         /// hash collisions, with the discs as given.
