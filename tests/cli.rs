@@ -359,3 +359,21 @@ fn timings_writes_timings_json_and_prints_the_shares() {
     );
     assert!(!dir.join("p/small/timings.json").exists());
 }
+
+#[test]
+fn help_lists_exit_codes_and_an_example_for_every_command() {
+    for args in [
+        vec!["--help"],
+        vec!["run", "--help"],
+        vec!["check", "--help"],
+        vec!["controllers", "--help"],
+        vec!["compare", "--help"],
+        vec!["view", "--help"],
+    ] {
+        let o = bin().args(&args).output().unwrap();
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {}", text(&o));
+        let out = text(&o);
+        assert!(out.contains("Exit codes: 0"), "{args:?}: {out}");
+        assert!(out.contains("Example: fuzzy-swarm "), "{args:?}: {out}");
+    }
+}

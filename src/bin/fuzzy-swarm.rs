@@ -16,7 +16,14 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 /// Multi-swarm fuzzy collision avoidance on Rapier rigid bodies.
 #[derive(Parser)]
-#[command(name = "fuzzy-swarm", version, about)]
+#[command(
+    name = "fuzzy-swarm",
+    version,
+    about,
+    after_help = "Exit codes: 0 done; 1 `run --strict` and a verdict did not pass; 2 bad input or \
+                  usage; 130 interrupted (Ctrl-C), nothing written.\n\n\
+                  Example: fuzzy-swarm run scenes/three_swarms.ron --out runs"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -25,6 +32,11 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run scenes headless and write report.json, trajectories.csv and plots.
+    #[command(
+        after_help = "Exit codes: 0 done; 1 --strict and a verdict did not pass; 2 bad input; \
+                      130 interrupted.\n\n\
+                      Example: fuzzy-swarm run scenes/three_swarms.ron --seed 3 --strict --out runs"
+    )]
     Run {
         /// Scene files (RON).
         #[arg(required = true)]
@@ -65,6 +77,10 @@ enum Command {
         max_steps: u64,
     },
     /// Plot and tabulate the scene's fuzzy systems (controllers.png, controllers.csv).
+    #[command(
+        after_help = "Exit codes: 0 written; 2 bad input or the output cannot be written.\n\n\
+                      Example: fuzzy-swarm controllers scenes/three_swarms.ron --out runs"
+    )]
     Controllers {
         /// Scene file (RON).
         scene: PathBuf,
@@ -76,6 +92,10 @@ enum Command {
         force: bool,
     },
     /// Run every controller on every scene; write compare.md and compare.json.
+    #[command(
+        after_help = "Exit codes: 0 written; 2 bad input or the output cannot be written.\n\n\
+                      Example: fuzzy-swarm compare scenes/*.ron --controllers fuzzy,orca --out runs"
+    )]
     Compare {
         /// Scene files (RON).
         #[arg(required = true)]
@@ -91,6 +111,11 @@ enum Command {
         force: bool,
     },
     /// Watch a scene in a window (needs the `viewer` feature).
+    #[command(
+        after_help = "Exit codes: 0 closed or screenshot written; 2 bad input, or built without \
+                      the `viewer` feature.\n\n\
+                      Example: fuzzy-swarm view scenes/three_swarms.ron --speed 4"
+    )]
     View {
         /// Scene file (RON).
         scene: PathBuf,
@@ -123,7 +148,12 @@ enum Command {
         #[arg(long, default_value_t = DEFAULT_MAX_ROBOTS)]
         max_robots: usize,
     },
-    /// Validate scenes only.
+    /// Validate scenes only (and warn about robots fast enough to cross between steps).
+    #[command(
+        after_help = "Exit codes: 0 every scene is valid; 2 a scene is not (every problem is \
+                      listed with its file, line and field).\n\n\
+                      Example: fuzzy-swarm check scenes/*.ron"
+    )]
     Check {
         /// Scene files (RON).
         #[arg(required = true)]
