@@ -682,3 +682,28 @@ pub(crate) fn cover_tolerance_with_prediction(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn counts_add_up_by_kind() {
+        let mut counts = ContactCounts::default();
+        for (kind, n) in [
+            (ContactKind::Inter, 1),
+            (ContactKind::Intra, 2),
+            (ContactKind::Obstacle, 3),
+            (ContactKind::Wall, 4),
+        ] {
+            for _ in 0..n {
+                counts.add(kind);
+            }
+        }
+        assert_eq!(counts, ContactCounts { inter: 1, intra: 2, obstacle: 3, wall: 4 });
+        assert_eq!(counts.total(), 10);
+        let kinds =
+            [ContactKind::Inter, ContactKind::Intra, ContactKind::Obstacle, ContactKind::Wall];
+        assert_eq!(kinds.map(|k| counts.get(k)), [1, 2, 3, 4]);
+    }
+}
