@@ -229,6 +229,14 @@ fn robot_driven_into_wall_and_obstacle_gives_one_episode_each() {
     assert_eq!(by_kind(ContactKind::Obstacle).swarm, to_obstacle);
     // Still pressed against them.
     assert_eq!(ledger.active().count(), 2);
+    let active = sim.world().resource::<ActiveContacts>();
+    assert_eq!(active.len(), 2);
+    assert!(!active.is_empty());
+    let pairs: Vec<_> = active.pairs().collect();
+    for e in ledger.active() {
+        assert!(pairs.contains(&(e.robot.min(e.other), e.robot.max(e.other))));
+        assert!(active.episode(e.other, e.robot).is_some(), "either order");
+    }
 }
 
 #[test]
@@ -270,7 +278,14 @@ fn twenty_thousand_steps_of_contacts_keep_message_and_plugin_buffers_flat() {
         assert!(pair[0].end_step.is_some_and(|end| end <= pair[1].start_step), "{pair:?}");
     }
     assert!(max_messages <= 4, "Rapier's message storage grew to {max_messages}");
-    assert!(max_active <= 1, "active pairs grew to {max_active}");
+    assert_eq!(max_active, 1, "one pair at most, and it did touch");
+    // Between bounces the robot flies free.
+    let mut free = false;
+    for _ in 0..20 {
+        sim.step();
+        free |= sim.world().resource::<ActiveContacts>().is_empty();
+    }
+    assert!(free);
 }
 
 fn positions_after(steps: usize) -> Vec<u32> {

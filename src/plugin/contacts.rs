@@ -706,4 +706,16 @@ mod tests {
             [ContactKind::Inter, ContactKind::Intra, ContactKind::Obstacle, ContactKind::Wall];
         assert_eq!(kinds.map(|k| counts.get(k)), [1, 2, 3, 4]);
     }
+
+    #[test]
+    fn the_smallest_clearance_keeps_the_first_time_it_was_seen() {
+        let at =
+            |value, step| Clearance { value, step, time: step as f32, robots: None, exact: true };
+        let mut slot = None;
+        Clearance::keep_smaller(&mut slot, at(5.0, 1));
+        Clearance::keep_smaller(&mut slot, at(3.0, 2));
+        Clearance::keep_smaller(&mut slot, at(3.0, 3));
+        Clearance::keep_smaller(&mut slot, at(4.0, 4));
+        assert_eq!(slot.map(|c| (c.value, c.step)), Some((3.0, 2)));
+    }
 }
