@@ -78,6 +78,8 @@ struct World2 {
 
 /// A set of collider pairs, each as (smaller entity, larger entity).
 type Pairs = BTreeSet<(Entity, Entity)>;
+/// The brute-force gaps of the pairs near or within the tolerance.
+type Gaps = std::collections::BTreeMap<(Entity, Entity), f64>;
 
 /// Gaps this close to the tolerance may fall either way between the ledger's `f32` and
 /// this recount's `f64`.
@@ -85,10 +87,13 @@ const BAND: f64 = 1e-4;
 
 /// The pairs within the tolerance now, from the robots' `Transform`s, brute force: those
 /// surely within it, and those within [`BAND`] of it.
-fn touching_now(sim: &SwarmTestApp, w: &World2) -> (Pairs, Pairs) {
-    let (mut sure, mut unsure) = (BTreeSet::new(), BTreeSet::new());
+fn touching_now(sim: &SwarmTestApp, w: &World2) -> (Pairs, Pairs, Gaps) {
+    let (mut sure, mut unsure, mut gaps) = (BTreeSet::new(), BTreeSet::new(), Gaps::new());
     let mut judge = |a: Entity, b: Entity, gap: f64, tolerance: f64| {
         let pair = (a.min(b), a.max(b));
+        if gap <= tolerance + BAND {
+            gaps.insert(pair, gap);
+        }
         if (gap - tolerance).abs() <= BAND {
             unsure.insert(pair);
         } else if gap <= tolerance {
@@ -108,16 +113,35 @@ fn touching_now(sim: &SwarmTestApp, w: &World2) -> (Pairs, Pairs) {
             judge(a, s, gap, RELATIVE_TOLERANCE * f64::from(ra));
         }
     }
-    (sure, unsure)
+    (sure, unsure, gaps)
 }
 
-/// The ledger's pairs in contact now, checked against the brute-force recount.
-fn checked_active(sim: &SwarmTestApp, w: &World2, when: &str) -> BTreeSet<(Entity, Entity)> {
-    let (sure, unsure) = touching_now(sim, w);
+/// The ledger's pairs in contact now, checked against the brute-force recount, and each
+/// open episode's largest penetration against the largest overlap the recount saw in it
+/// (`deepest`, kept across steps by the caller).
+fn checked_active(
+    sim: &SwarmTestApp,
+    w: &World2,
+    deepest: &mut Gaps,
+    when: &str,
+) -> BTreeSet<(Entity, Entity)> {
+    let (sure, unsure, gaps) = touching_now(sim, w);
     let active: BTreeSet<_> = sim.world().resource::<ActiveContacts>().pairs().collect();
     let missed: Vec<_> = sure.difference(&active).collect();
     let extra: Vec<_> = active.difference(&sure).filter(|p| !unsure.contains(p)).collect();
     assert!(missed.is_empty() && extra.is_empty(), "{when}: missed {missed:?}, extra {extra:?}");
+    deepest.retain(|pair, _| active.contains(pair));
+    let contacts = sim.world().resource::<ActiveContacts>();
+    for &pair in &active {
+        let overlap = (-gaps[&pair]).max(0.0);
+        let deepest = deepest.entry(pair).or_insert(0.0);
+        *deepest = deepest.max(overlap);
+        let episode = &sim.ledger().episodes[contacts.episode(pair.0, pair.1).unwrap()];
+        assert!(
+            (f64::from(episode.max_penetration) - *deepest).abs() < 1e-3,
+            "{when}: {episode:?} against a deepest overlap of {deepest}"
+        );
+    }
     active
 }
 
@@ -173,19 +197,30 @@ fn run_recorded(
     steps: usize,
     substeps: usize,
 ) -> Vec<BTreeSet<(Entity, Entity)>> {
-    let mut record = Vec::new();
+    let (mut record, mut deepest) = (Vec::new(), Gaps::new());
     for _ in 0..steps * substeps {
         sim.physics_step();
-        let now = checked_active(sim, w, &format!("after physics step {}", record.len() + 1));
+        let when = format!("after physics step {}", record.len() + 1);
+        let now = checked_active(sim, w, &mut deepest, &when);
         assert_consistent(sim);
         record.push(now);
     }
     record
 }
 
-/// An exact clearance at or below the tolerance always has its contact in the ledger.
+/// An exact clearance at or below the tolerance always has its contact in the ledger, and
+/// every episode names its colliders as documented: the robot first (for robot pairs, the
+/// smaller entity), the other's swarm exactly when it is a robot.
 fn assert_consistent(sim: &SwarmTestApp) {
     let ledger = sim.ledger();
+    let is_robot = |e: Entity| sim.world().get::<Robot>(e).is_some();
+    for e in &ledger.episodes {
+        assert!(is_robot(e.robot), "{e:?}");
+        assert_eq!(e.other_swarm.is_some(), is_robot(e.other), "{e:?}");
+        if e.other_swarm.is_some() {
+            assert!(e.robot < e.other, "{e:?}");
+        }
+    }
     let active = sim.world().resource::<ActiveContacts>();
     let radius = |e: Entity| sim.world().get::<Robot>(e).unwrap().radius;
     let touching = |c: &Clearance| {
@@ -394,10 +429,11 @@ fn clearance_and_contacts_match_brute_force_on_random_swarms() {
         let wall_at = Vec2::new(800.0, 800.0);
         let wall = sim.spawn_wall(wall_at, Vec2::new(30.0, 200.0));
         w.statics.push((wall, StaticShape::Box { center: wall_at, half: Vec2::new(15.0, 100.0) }));
-        let mut seen = 0;
+        let (mut seen, mut deepest) = (0, Gaps::new());
         for step in 0..1500 {
             sim.step();
-            seen += checked_active(&sim, &w, &format!("seed {seed}, step {step}")).len();
+            seen +=
+                checked_active(&sim, &w, &mut deepest, &format!("seed {seed}, step {step}")).len();
             assert_consistent(&sim);
             // Brute-force inter-swarm clearance.
             let mut best = f64::INFINITY;

@@ -236,3 +236,37 @@ fn velocity_actuation_moves_a_kinematic_robot_at_the_commanded_velocity() {
     assert!((moved - expected).length() < 0.02 * expected.length(), "{moved} vs {expected}");
     assert_eq!(sim.world().get::<RobotForces>(robot).unwrap().applied, Vec2::ZERO);
 }
+
+#[test]
+fn an_obstacle_collider_on_a_child_entity_is_met_where_the_world_puts_it() {
+    // A game builds its level as a hierarchy: the ball collider is a child 100 units to the
+    // right of a fixed body at x = 300, so it sits at x = 400.
+    let mut sim = SwarmTestApp::new(DT);
+    let parent =
+        sim.world_mut().spawn((RigidBody::Fixed, Transform::from_xyz(300.0, 0.0, 0.0))).id();
+    let child = sim
+        .world_mut()
+        .spawn((
+            Obstacle,
+            Collider::ball(30.0),
+            Transform::from_xyz(100.0, 0.0, 0.0),
+            ChildOf(parent),
+        ))
+        .id();
+    let swarm = sim.spawn_swarm(
+        SwarmSpec::new("to it", Vec2::new(800.0, 0.0)).with_positions([Vec2::new(100.0, 0.0)]),
+    );
+    let robot = sim.robots(swarm)[0];
+    let mut touched_at = None;
+    for _ in 0..(20.0 / DT) as usize {
+        sim.step();
+        if touched_at.is_none() && !sim.ledger().episodes.is_empty() {
+            touched_at = Some(sim.position(robot));
+        }
+    }
+    let ledger = sim.ledger();
+    assert_eq!(ledger.counts.obstacle, 1, "{:?}", ledger.episodes);
+    assert_eq!(ledger.episodes[0].other, child);
+    let at = touched_at.unwrap();
+    assert!((at.x - (400.0 - 30.0 - 8.0)).abs() < 1.5, "first touch at {at}");
+}
