@@ -144,3 +144,54 @@ fn compare_writes_one_row_per_scene_and_controller() {
         6
     );
 }
+
+#[test]
+fn compare_takes_seed_quiet_and_strict() {
+    let out =
+        std::env::temp_dir().join(format!("fuzzy-swarm-compare-flags-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    std::fs::create_dir_all(&out).unwrap();
+    // Two swarms spawned (at random) at their own goals: they arrive at once and pass.
+    let scene = out.join("parked.ron");
+    std::fs::write(
+        &scene,
+        r#"(name: "parked", time: (duration: 1.0), swarms: [
+            (name: "a", robots: 5, spawn: Random(center: (300.0, 300.0), radius: 60.0), goal: (300.0, 300.0)),
+            (name: "b", robots: 5, spawn: Random(center: (900.0, 900.0), radius: 60.0), goal: (900.0, 900.0)),
+        ])"#,
+    )
+    .unwrap();
+    let compare = |extra: &[&str], dir: &str| {
+        Command::new(env!("CARGO_BIN_EXE_fuzzy-swarm"))
+            .arg("compare")
+            .arg(&scene)
+            .args(extra)
+            .arg("--out")
+            .arg(out.join(dir))
+            .output()
+            .unwrap()
+    };
+    let o = compare(&["--controllers", "fuzzy", "--quiet", "--strict", "--seed", "1"], "s1");
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(o.stdout.is_empty(), "--quiet printed {}", String::from_utf8_lossy(&o.stdout));
+    let o = compare(&["--controllers", "fuzzy", "--quiet", "--seed", "2"], "s2");
+    assert_eq!(o.status.code(), Some(0));
+    // compare.json also says how fast each run went: leave that out of the comparison.
+    let json = |dir: &str| {
+        let text = std::fs::read_to_string(out.join(dir).join("compare.json")).unwrap();
+        text.lines().filter(|l| !l.contains("steps_per_second")).collect::<Vec<_>>().join("\n")
+    };
+    assert_ne!(json("s1"), json("s2"), "the seed moves the random spawns");
+    let o = compare(&["--controllers", "fuzzy", "--quiet", "--seed", "1"], "s1b");
+    assert_eq!(json("s1"), json("s1b"));
+    // Without a goal force nothing moves, yet they are parked at their goals: make one
+    // swarm's goal far away so a run fails, and --strict says so.
+    let text = std::fs::read_to_string(&scene)
+        .unwrap()
+        .replace("goal: (900.0, 900.0)", "goal: (300.0, 900.0)");
+    std::fs::write(&scene, text).unwrap();
+    let o = compare(&["--controllers", "fuzzy", "--strict"], "s3");
+    assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stdout));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("not passed"));
+    assert!(out.join("s3/compare.json").exists(), "the comparison is written all the same");
+}

@@ -93,7 +93,8 @@ enum Command {
     },
     /// Run every controller on every scene; write compare.md and compare.json.
     #[command(
-        after_help = "Exit codes: 0 written; 2 bad input or the output cannot be written.\n\n\
+        after_help = "Exit codes: 0 written; 1 --strict and a run did not pass; 2 bad input or the \
+                      output cannot be written.\n\n\
                       Example: fuzzy-swarm compare scenes/*.ron --controllers fuzzy,orca --out runs"
     )]
     Compare {
@@ -109,6 +110,15 @@ enum Command {
         /// Overwrite files in the output folder that fuzzy-swarm did not write.
         #[arg(long)]
         force: bool,
+        /// Replace every scene's seed.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Exit with 1 when a run of any controller did not pass.
+        #[arg(long)]
+        strict: bool,
+        /// Print nothing but errors.
+        #[arg(long)]
+        quiet: bool,
     },
     /// Watch a scene in a window (needs the `viewer` feature).
     #[command(
@@ -278,10 +288,10 @@ fn main() -> ExitCode {
         remove_partial_output();
     });
     match cli.command {
-        Command::Compare { scenes, controllers, out, force } => {
+        Command::Compare { scenes, controllers, out, force, seed, strict, quiet } => {
             let mut loaded = Vec::new();
             for path in &scenes {
-                match Scene::load(path) {
+                match load(path, seed, DEFAULT_MAX_ROBOTS) {
                     Ok(scene) => loaded.push((stem_of(path), scene)),
                     Err(e) => {
                         eprintln!("{e}");
@@ -294,17 +304,20 @@ fn main() -> ExitCode {
                 for name in &controllers {
                     let Some(controller) = parse_controller(name) else { continue };
                     let row = compare_row(stem, scene, controller);
-                    println!(
-                        "{stem} / {name}: {} (inter {}, intra {}, obstacle {}, wall {})",
-                        if row.passed { "passed" } else { "not passed" },
-                        row.inter,
-                        row.intra,
-                        row.obstacle,
-                        row.wall
-                    );
+                    if !quiet {
+                        println!(
+                            "{stem} / {name}: {} (inter {}, intra {}, obstacle {}, wall {})",
+                            if row.passed { "passed" } else { "not passed" },
+                            row.inter,
+                            row.intra,
+                            row.obstacle,
+                            row.wall
+                        );
+                    }
                     rows.push(row);
                 }
             }
+            let failed = rows.iter().any(|r| !r.passed);
             let json = match serde_json::to_string_pretty(&rows) {
                 Ok(json) => json,
                 Err(e) => {
@@ -322,8 +335,10 @@ fn main() -> ExitCode {
             });
             match written {
                 Ok(dir) => {
-                    println!("-> {}", dir.display());
-                    ExitCode::SUCCESS
+                    if !quiet {
+                        println!("-> {}", dir.display());
+                    }
+                    if strict && failed { ExitCode::from(1) } else { ExitCode::SUCCESS }
                 }
                 Err(e) => {
                     eprintln!("error: cannot write the comparison: {e}");
