@@ -479,3 +479,96 @@ fn a_tolerance_beyond_rapiers_prediction_raises_it_and_a_bad_one_is_refused() {
     sim.step();
     assert_eq!(sim.world().resource::<ContactSettings>().relative_tolerance, 1e-3);
 }
+
+/// A swarm of one robot at `at` that stays there (its goal is where it is).
+fn resting_robot(sim: &mut SwarmTestApp, name: &str, at: Vec2) -> (Entity, Entity) {
+    let swarm = sim.spawn_swarm(SwarmSpec::new(name, at).with_positions([at]));
+    (swarm, sim.robots(swarm)[0])
+}
+
+#[test]
+fn a_robot_spawned_touching_a_wall_is_in_contact_after_the_first_step() {
+    let mut sim = SwarmTestApp::new(DT);
+    // The wall's face at x = 108, the robot's edge at 100 + 8.
+    let wall = sim.spawn_wall(Vec2::new(118.0, 0.0), Vec2::new(20.0, 100.0));
+    let (_, robot) = resting_robot(&mut sim, "r", Vec2::new(100.0, 0.0));
+    sim.step();
+    let ledger = sim.ledger();
+    assert_eq!(ledger.counts.wall, 1, "{:?}", ledger.episodes);
+    assert_eq!((ledger.episodes[0].robot, ledger.episodes[0].other), (robot, wall));
+    assert_eq!(ledger.episodes[0].start_step, 1);
+}
+
+#[test]
+fn an_obstacle_moved_onto_a_resting_robot_is_a_contact_that_step() {
+    let mut sim = SwarmTestApp::new(DT);
+    let obstacle = sim.spawn_circle_obstacle(Vec2::new(600.0, 0.0), 20.0);
+    let (_, robot) = resting_robot(&mut sim, "r", Vec2::new(100.0, 0.0));
+    sim.run(30);
+    assert_eq!(sim.ledger().counts.total(), 0);
+    // The game moves the obstacle (a door, a platform) to touch the robot.
+    sim.world_mut().get_mut::<Transform>(obstacle).unwrap().translation.x = 100.0 + 8.0 + 20.0;
+    sim.step();
+    let ledger = sim.ledger();
+    assert_eq!(ledger.counts.obstacle, 1, "{:?}", ledger.episodes);
+    assert_eq!(ledger.episodes[0].other, obstacle);
+    assert_eq!(ledger.episodes[0].robot, robot);
+    assert_eq!(ledger.episodes[0].start_step, 31);
+}
+
+#[test]
+fn a_robot_joining_a_swarm_on_top_of_a_member_is_an_intra_contact_that_step() {
+    let mut sim = SwarmTestApp::new(DT);
+    let swarm = sim.spawn_swarm(
+        SwarmSpec::new("s", Vec2::new(300.0, 300.0))
+            .with_positions([Vec2::new(300.0, 300.0), Vec2::new(340.0, 300.0)]),
+    );
+    sim.run(30);
+    assert_eq!(sim.ledger().counts.total(), 0);
+    let member = sim.robots(swarm)[1];
+    let at = sim.position(member) + Vec2::new(10.0, 0.0);
+    let joined = sim
+        .world_mut()
+        .spawn((Robot::default(), MemberOf(swarm), Transform::from_xyz(at.x, at.y, 0.0)))
+        .id();
+    sim.step();
+    let ledger = sim.ledger();
+    assert_eq!(ledger.counts.intra, 1, "{:?}", ledger.episodes);
+    let e = &ledger.episodes[0];
+    assert_eq!((e.robot, e.other), (member.min(joined), member.max(joined)));
+    assert_eq!(e.start_step, 31);
+}
+
+#[test]
+fn a_games_moving_body_is_judged_at_its_post_step_position() {
+    // A ball that is not a robot (a crate, a player) rolls into a resting robot: the pass
+    // must see it where Rapier just put it (its `Transform`), not where it was before the
+    // step (its `GlobalTransform` until propagation).
+    let mut sim = SwarmTestApp::new(DT);
+    let (_, robot) = resting_robot(&mut sim, "r", Vec2::new(400.0, 0.0));
+    let ball = sim
+        .world_mut()
+        .spawn((
+            RigidBody::Dynamic,
+            Collider::ball(10.0),
+            Velocity::linear(Vec2::new(300.0, 0.0)),
+            GravityScale(0.0),
+            Transform::from_xyz(200.0, 0.0, 0.0),
+        ))
+        .id();
+    let mut first = None;
+    for step in 1..=60 {
+        sim.step();
+        let centre = sim.world().get::<Transform>(ball).unwrap().translation.truncate();
+        let gap = f64::from(centre.distance(sim.position(robot))) - 18.0;
+        let active = sim.world().resource::<ActiveContacts>().episode(robot, ball).is_some();
+        if (gap - 0.008).abs() > BAND {
+            assert_eq!(active, gap <= 0.008, "step {step}: gap {gap}");
+        }
+        if active && first.is_none() {
+            first = Some(step);
+        }
+    }
+    assert!(first.is_some(), "the ball never touched the robot");
+    assert_eq!(sim.ledger().counts.obstacle, 1, "{:?}", sim.ledger().episodes);
+}
