@@ -183,6 +183,7 @@ fn compare_takes_seed_quiet_and_strict() {
     };
     assert_ne!(json("s1"), json("s2"), "the seed moves the random spawns");
     let o = compare(&["--controllers", "fuzzy", "--quiet", "--seed", "1"], "s1b");
+    assert_eq!(o.status.code(), Some(0));
     assert_eq!(json("s1"), json("s1b"));
     // Without a goal force nothing moves, yet they are parked at their goals: make one
     // swarm's goal far away so a run fails, and --strict says so.
