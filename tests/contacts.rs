@@ -572,3 +572,44 @@ fn a_games_moving_body_is_judged_at_its_post_step_position() {
     assert!(first.is_some(), "the ball never touched the robot");
     assert_eq!(sim.ledger().counts.obstacle, 1, "{:?}", sim.ledger().episodes);
 }
+
+#[test]
+fn robots_of_one_swarm_rushing_together_are_seen_as_every_step_shows() {
+    // Two (then three) robots of the same swarm converge on their shared goal from 100 units
+    // either side at up to 1,200 units/s: the swarm's bound must shrink as fast as they
+    // close in, for pairs of any swarm size.
+    for speed in [300.0, 1200.0] {
+        for n in [2usize, 3] {
+            let mut sim = SwarmTestApp::new(DT);
+            sim.world_mut().insert_resource(SwarmController::GoalOnly);
+            let goal = Vec2::new(500.0, 500.0);
+            let starts: Vec<Vec2> = (0..n)
+                .map(|k| {
+                    goal + Vec2::from_angle(k as f32 * std::f32::consts::TAU / n as f32) * 100.0
+                })
+                .collect();
+            let swarm = sim.spawn_swarm(
+                // Their centroid starts at the goal: no arrival, or they would hold.
+                SwarmSpec::new("rush", goal)
+                    .with_arrival_radius(-1.0)
+                    .with_robot(robot(8.0, speed))
+                    .with_controllers(constant_goal(speed))
+                    .with_positions(starts.clone()),
+            );
+            let robots = sim.robots(swarm);
+            for (&r, &p) in robots.iter().zip(&starts) {
+                sim.world_mut().get_mut::<Velocity>(r).unwrap().linear =
+                    (goal - p).normalize() * speed;
+            }
+            let w =
+                World2 { robots: robots.iter().map(|&r| (r, 8.0)).collect(), statics: Vec::new() };
+            let record = run_recorded(&mut sim, &w, 20, 1);
+            assert_eq!(
+                ledger_episodes(&sim, DT),
+                episodes_of(&record),
+                "speed {speed}, {n} robots"
+            );
+            assert!(sim.ledger().counts.intra >= 1, "speed {speed}, {n} robots: no contact");
+        }
+    }
+}
