@@ -575,14 +575,18 @@ fn a_games_moving_body_is_judged_at_its_post_step_position() {
 
 #[test]
 fn robots_of_one_swarm_rushing_together_are_seen_as_every_step_shows() {
-    // Two (then three) robots of the same swarm converge on their shared goal from 100 units
-    // either side at up to 1,200 units/s: the swarm's bound must shrink as fast as they
-    // close in, for pairs of any swarm size.
-    for speed in [300.0, 1200.0] {
-        for n in [2usize, 3] {
+    // Two (then three) robots of the same swarm converge on their shared goal from about 100
+    // units away at 150 to 1,200 units/s: the swarm's bound must shrink as fast as they close
+    // in and never start above the true smallest gap, for swarms of any size.
+    for (speed, from) in [150.0, 300.0, 1200.0]
+        .into_iter()
+        .flat_map(|v| [100.0, 103.3, 106.1, 109.7].map(move |d| (v, d)))
+    {
+        // At every alignment with whatever grid the pass uses.
+        for (n, shift) in [2usize, 3].into_iter().flat_map(|n| (0..10).map(move |k| (n, k))) {
             let mut sim = SwarmTestApp::new(DT);
             sim.world_mut().insert_resource(SwarmController::GoalOnly);
-            let goal = Vec2::new(500.0, 500.0);
+            let goal = Vec2::new(480.0 + 3.3 * shift as f32, 500.0 + 1.7 * shift as f32);
             let starts: Vec<Vec2> = (0..n)
                 .map(|k| {
                     goal + Vec2::from_angle(k as f32 * std::f32::consts::TAU / n as f32) * 100.0
@@ -603,13 +607,11 @@ fn robots_of_one_swarm_rushing_together_are_seen_as_every_step_shows() {
             }
             let w =
                 World2 { robots: robots.iter().map(|&r| (r, 8.0)).collect(), statics: Vec::new() };
-            let record = run_recorded(&mut sim, &w, 20, 1);
-            assert_eq!(
-                ledger_episodes(&sim, DT),
-                episodes_of(&record),
-                "speed {speed}, {n} robots"
-            );
-            assert!(sim.ledger().counts.intra >= 1, "speed {speed}, {n} robots: no contact");
+            let steps = (from / (speed * DT)) as usize + 8;
+            let record = run_recorded(&mut sim, &w, steps, 1);
+            let at = format!("speed {speed}, from {from}, {n} robots, goal {goal}");
+            assert_eq!(ledger_episodes(&sim, DT), episodes_of(&record), "{at}");
+            assert!(sim.ledger().counts.intra >= 1, "{at}: no contact");
         }
     }
 }
