@@ -55,7 +55,7 @@ fn for_each_frame_schedule(app: &mut App, mut edit: impl FnMut(&mut Schedule)) {
 
 /// The length of one physics step when a step of `dt` is taken in `substeps` of them.
 pub fn physics_dt(dt: f32, substeps: u32) -> f32 {
-    if substeps <= 1 { dt } else { dt / substeps as f32 }
+    dt / substeps.max(1) as f32
 }
 
 /// Runs one control step of an app built by [`headless_app`]: one update per physics step

@@ -34,7 +34,6 @@ fn assert_report_consistent(scene: &Scene, report: &Report) {
         let c = s.min_clearance.as_ref().expect("every scene has two swarms or more");
         let overall = report.min_clearance.as_ref().unwrap();
         assert!(c.value >= overall.value, "{}: a swarm below the overall minimum", s.name);
-        assert!(c.exact || !overall.exact || c.value >= overall.value);
     }
 }
 
