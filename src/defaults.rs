@@ -1,12 +1,13 @@
-//! The crate's tuned defaults: the robot and the three controllers that scenes fall back to.
+//! The crate's tuned defaults: the robot and the four controllers that scenes fall back to.
 //!
 //! The paper gives no numbers. These are in scene units (the paper's 1200 × 1200 field,
 //! robots of radius 6–12) and seconds.
 //!
 //! - Internal: desired distance five robot radii (40 for the default robot; a scene that gives
-//!   `desired_distance` fixes it instead), normalised by `N − 1` so
-//!   one curve holds for 5 or 30 robots. Attraction saturates at 10 beyond the desired
-//!   distance, while repulsion grows steeply inside it (−150 at 28, −1200 at 16 between
+//!   `desired_distance` fixes it instead). Attraction is averaged over the `N − 1` others and
+//!   repulsion is not ([`PairSum::MeanAttraction`]), so one curve holds for 1 or 1,000
+//!   robots (averaging both let a 1,000-robot grid collapse to spacing 16). Attraction
+//!   saturates at 10 beyond the desired distance, while repulsion grows steeply inside it (−150 at 28, −1200 at 16 between
 //!   centres): one near neighbour outweighs the pull of all the others, which is what keeps
 //!   large swarms free of intra-swarm contacts. (The original example curve, unnormalised with
 //!   repulsion of only −60, let 12-robot grids collapse into contact while settling.)
@@ -15,13 +16,21 @@
 //! - Avoidance: acts below a safe gap of 100 between the swarms' covering discs, and
 //!   grows to 80 units/s (above the goal speed) when they nearly touch.
 //!
+//! - Obstacle: acts within 30 of an obstacle's surface and rises steeply (−30 at 20, −150 at
+//!   10, −600 touching), so that no sum of the other forces pushes a robot into an obstacle
+//!   (an earlier curve peaking at −90 let the swarms of the Blocks scene touch the blocks and
+//!   the world's walls).
+//!
 //! Chosen by running every scene in `scenes/` (2 to 8 swarms of 5 to 25 robots, radii 6 to
-//! 10, swarms of different sizes) with `fuzzy-swarm run`: all pass, the smallest inter-swarm
-//! clearance staying above one robot radius (`tests/scenes.rs` asserts both).
+//! 10, swarms of different sizes, and the obstacle scenes `obstacle_on_path`, `blocks`,
+//! `warehouse`) with `fuzzy-swarm run`: all pass, the smallest inter-swarm clearance staying
+//! above one robot radius (`tests/scenes.rs` asserts both). `tests/untuned_scenes.rs` checks
+//! the same on generated scenes none of them was tuned on.
 
 use crate::fuzzy::Peaks;
 use crate::model::{
-    AvoidanceController, GoalController, InternalController, Passing, SwarmControllers,
+    AvoidanceController, GoalController, InternalController, ObstacleController, PairSum, Passing,
+    SwarmControllers,
 };
 use crate::plugin::Robot;
 
@@ -48,7 +57,7 @@ pub fn internal() -> InternalController {
             &[-24.0, -18.0, -12.0, -6.0, 0.0, 10.0, 30.0],
             &[-1200.0, -500.0, -150.0, -20.0, 0.0, 6.0, 10.0],
         ),
-        normalize: true,
+        sum: PairSum::MeanAttraction,
     }
 }
 
@@ -68,9 +77,23 @@ pub fn avoidance() -> AvoidanceController {
     }
 }
 
+/// The default obstacle controller.
+pub fn obstacle() -> ObstacleController {
+    ObstacleController {
+        safe_distance: 30.0,
+        system: peaks(&[-30.0, -20.0, -10.0, 0.0], &[-600.0, -150.0, -30.0, 0.0]),
+        passing: Passing::Right,
+    }
+}
+
 /// The default controllers of a swarm.
 pub fn controllers() -> SwarmControllers {
-    SwarmControllers { internal: internal(), goal: goal(), avoidance: avoidance() }
+    SwarmControllers {
+        internal: internal(),
+        goal: goal(),
+        avoidance: avoidance(),
+        obstacle: obstacle(),
+    }
 }
 
 /// The default robot.

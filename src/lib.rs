@@ -8,6 +8,7 @@ pub mod harness;
 pub mod model;
 pub mod plugin;
 pub mod report;
+pub mod routing;
 pub mod scene;
 #[cfg(feature = "viewer")]
 pub mod viewer;
@@ -16,14 +17,15 @@ pub mod viewer;
 pub mod prelude {
     pub use crate::fuzzy::{FuzzySpec, Peaks};
     pub use crate::model::{
-        AvoidanceController, GoalController, InternalController, Passing, SwarmControllers,
+        AvoidanceController, GoalController, InternalController, ObstacleController, PairSum,
+        Passing, SwarmControllers,
     };
     pub use crate::plugin::{
         ActiveContacts, Actuation, Clearance, ContactCounts, ContactEnded, ContactEpisode,
         ContactKind, ContactLedger, ContactSettings, ContactStarted, FuzzySwarmPlugin, MemberOf,
         MetricsSettings, NonFiniteForces, Obstacle, OrcaSettings, PhysicsSubsteps, Robot,
-        RobotForces, SpawnSwarm, StepTimings, StepTimingsPlugin, Swarm, SwarmArrived, SwarmClock,
-        SwarmColor, SwarmController, SwarmMembers, SwarmMetrics, SwarmMetricsPlugin, SwarmSpec,
-        SwarmState, SwarmSystems, Wall,
+        RobotForces, Route, RoutingSettings, SpawnSwarm, StepTimings, StepTimingsPlugin, Swarm,
+        SwarmArrived, SwarmClock, SwarmColor, SwarmController, SwarmMembers, SwarmMetrics,
+        SwarmMetricsPlugin, SwarmSpec, SwarmState, SwarmSystems, Wall, WaypointReached, Waypoints,
     };
 }

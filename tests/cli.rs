@@ -216,8 +216,13 @@ fn controllers_tabulates_and_plots_every_system_a_scene_uses() {
     let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
     let owners: std::collections::BTreeSet<(&str, &str)> =
         rows.iter().map(|r| (r[0], r[1])).collect();
-    let expected =
-        [("b", "avoidance"), ("scene", "avoidance"), ("scene", "goal"), ("scene", "internal")];
+    let expected = [
+        ("b", "avoidance"),
+        ("scene", "avoidance"),
+        ("scene", "goal"),
+        ("scene", "internal"),
+        ("scene", "obstacle"),
+    ];
     assert_eq!(owners.into_iter().collect::<Vec<_>>(), expected);
     let b: Vec<(f32, f32)> = rows
         .iter()

@@ -391,8 +391,12 @@ fn clearance_and_contacts_match_brute_force_on_random_swarms() {
             (rng >> 40) as f32 / (1u64 << 24) as f32
         };
         let mut sim = SwarmTestApp::new(DT);
+        // Swarms that neither avoid each other nor the wall, and whose robots' repulsion is
+        // averaged (weak), so that contacts of every kind happen for the oracle to check.
         let mut c = SwarmControllers::default();
         c.avoidance.system = Peaks::new(vec![-100.0, 0.0], vec![0.0, 0.0]).unwrap();
+        c.obstacle.safe_distance = 0.0;
+        c.internal.sum = PairSum::Mean;
         let mut w = World2::default();
         let mut swarm_of = Vec::new();
         for (k, (from, to)) in [
@@ -480,8 +484,10 @@ fn a_tolerance_beyond_rapiers_prediction_raises_it_and_a_bad_one_is_refused() {
     assert_eq!(sim.world().resource::<ContactSettings>().relative_tolerance, 1e-3);
 }
 
-/// A swarm of one robot at `at` that stays there (its goal is where it is).
+/// A swarm of one robot at `at` that stays there (its goal is where it is, and it is not
+/// steered away from what comes near it).
 fn resting_robot(sim: &mut SwarmTestApp, name: &str, at: Vec2) -> (Entity, Entity) {
+    sim.world_mut().insert_resource(SwarmController::GoalOnly);
     let swarm = sim.spawn_swarm(SwarmSpec::new(name, at).with_positions([at]));
     (swarm, sim.robots(swarm)[0])
 }

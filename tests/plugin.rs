@@ -194,12 +194,11 @@ fn a_compressed_swarm_spreads_to_its_desired_distance_without_intra_contact() {
     sim.run((60.0 / DT) as usize);
     assert_eq!(sim.ledger().counts.intra, 0, "{:?}", sim.ledger().episodes);
     assert!(arrived(&sim, swarm), "{:?}, spacing {}", sim.state(swarm), nearest(&sim));
-    // It spread (a swarm without internal force keeps its 24 units). Sixteen robots under
-    // the normalised sum settle near 29 units, not 40: the collapse with N of the formation
-    // issue; this bounds what holds today.
+    // It spread to about the desired distance (a swarm without internal force keeps its 24
+    // units; one that averaged repulsion too settled near 29).
     let spacing = nearest(&sim);
     assert!(
-        (27.0..=1.2 * desired).contains(&spacing),
+        (0.9 * desired..=1.05 * desired).contains(&spacing),
         "mean nearest-neighbour distance {spacing}, desired {desired}"
     );
 }
@@ -207,6 +206,8 @@ fn a_compressed_swarm_spreads_to_its_desired_distance_without_intra_contact() {
 #[test]
 fn robot_driven_into_wall_and_obstacle_gives_one_episode_each() {
     let mut sim = SwarmTestApp::new(DT);
+    // Driven straight at them (the fuzzy controller would steer round them).
+    sim.world_mut().insert_resource(SwarmController::GoalOnly);
     let wall = sim.spawn_wall(Vec2::new(300.0, 100.0), Vec2::new(20.0, 200.0));
     let obstacle = sim.spawn_circle_obstacle(Vec2::new(300.0, 500.0), 30.0);
     let to_wall = sim.spawn_swarm(
@@ -384,4 +385,104 @@ fn arrival_fires_for_observers_and_re_arms_when_the_goal_moves() {
     assert!(seen[1].time > at + 1.0);
     assert_eq!(sim.state(swarm).arrival_goal, Some(second));
     assert!(sim.state(swarm).centroid.distance(second) < 30.0);
+}
+
+/// One robot heading for a goal behind a round obstacle on its straight line.
+fn robot_behind_obstacle(controller: SwarmController) -> SwarmTestApp {
+    let mut sim = SwarmTestApp::new(DT);
+    sim.world_mut().insert_resource(controller);
+    sim.spawn_circle_obstacle(Vec2::new(400.0, 300.0), 60.0);
+    sim.spawn_swarm(
+        SwarmSpec::new("s", Vec2::new(700.0, 300.0)).with_positions([Vec2::new(100.0, 300.0)]),
+    );
+    sim.run((80.0 / DT) as usize);
+    sim
+}
+
+#[test]
+fn the_fuzzy_controller_steers_round_an_obstacle_the_goal_force_alone_runs_into() {
+    let fuzzy = robot_behind_obstacle(SwarmController::Fuzzy);
+    assert_eq!(fuzzy.ledger().counts.total(), 0, "{:?}", fuzzy.ledger().episodes);
+    let state =
+        fuzzy.app.world().try_query::<&SwarmState>().unwrap().single(fuzzy.world()).copied();
+    assert!(state.as_ref().unwrap().arrived_at.is_some(), "{state:?}");
+    let blind = robot_behind_obstacle(SwarmController::GoalOnly);
+    assert_eq!(blind.ledger().counts.obstacle, 1, "{:?}", blind.ledger().episodes);
+}
+
+#[test]
+fn a_route_is_planned_round_a_wall_and_planned_again_when_the_goal_moves() {
+    let mut sim = SwarmTestApp::new(DT);
+    // A wall from y = 0 to 500 between the start and the goal; open above it.
+    sim.spawn_wall(Vec2::new(400.0, 250.0), Vec2::new(40.0, 500.0));
+    let goal = Vec2::new(700.0, 250.0);
+    let swarm = sim.spawn_swarm(SwarmSpec::new("s", goal).with_positions(grid(
+        Vec2::new(100.0, 250.0),
+        4,
+        40.0,
+    )));
+    sim.step();
+    let route = sim.world().get::<Route>(swarm).unwrap().clone();
+    assert_eq!(route.target, Some(goal));
+    assert!(!route.blocked && !route.points.is_empty(), "{route:?}");
+    // It goes round one end of the wall (y = 0 or 500), clearing it by the swarm's disc
+    // (radius ≥ 28 + 8).
+    let round_an_end = |r: &Route| r.points.iter().any(|p| p.y > 500.0 + 36.0 || p.y < -36.0);
+    assert!(round_an_end(&route), "{route:?}");
+    assert_eq!(sim.state(swarm).aim, route.points[0]);
+    sim.run((60.0 / DT) as usize);
+    assert!(arrived(&sim, swarm), "{:?}", sim.state(swarm));
+    assert_eq!(sim.ledger().counts.total(), 0, "{:?}", sim.ledger().episodes);
+    // Back to the start side: a new route, and arrival there.
+    let back = Vec2::new(100.0, 250.0);
+    sim.world_mut().get_mut::<Swarm>(swarm).unwrap().goal = back;
+    sim.step();
+    let route = sim.world().get::<Route>(swarm).unwrap().clone();
+    assert_eq!(route.target, Some(back));
+    assert!(round_an_end(&route), "{route:?}");
+    sim.run((60.0 / DT) as usize);
+    assert!(sim.state(swarm).centroid.distance(back) < 30.0, "{:?}", sim.state(swarm));
+    assert_eq!(sim.ledger().counts.total(), 0, "{:?}", sim.ledger().episodes);
+    // With routing off the swarm heads straight for its goal.
+    sim.world_mut().resource_mut::<RoutingSettings>().enabled = false;
+    sim.world_mut().get_mut::<Swarm>(swarm).unwrap().goal = goal;
+    sim.step();
+    assert_eq!(*sim.world().get::<Route>(swarm).unwrap(), Route::default());
+    assert_eq!(sim.state(swarm).aim, goal);
+}
+
+#[test]
+fn waypoints_are_passed_in_order_and_arrival_comes_only_at_the_goal() {
+    #[derive(Resource, Default)]
+    struct Seen(Vec<String>);
+    let mut sim = SwarmTestApp::new(DT);
+    sim.app
+        .init_resource::<Seen>()
+        .add_observer(|e: On<WaypointReached>, mut seen: ResMut<Seen>| {
+            seen.0.push(format!("waypoint {} {}", e.point, e.remaining))
+        })
+        .add_observer(|_: On<SwarmArrived>, mut seen: ResMut<Seen>| seen.0.push("arrived".into()));
+    // Spawned at its goal: without waypoints it would arrive at once.
+    let home = Vec2::new(200.0, 200.0);
+    let (a, b) = (Vec2::new(600.0, 200.0), Vec2::new(600.0, 600.0));
+    let swarm = sim.spawn_swarm(
+        SwarmSpec::new("s", home).with_positions(grid(home, 4, 40.0)).with_waypoints([a, b]),
+    );
+    sim.run((2.0 / DT) as usize);
+    assert!(sim.world().resource::<Seen>().0.is_empty());
+    assert_eq!(sim.state(swarm).arrived_at, None);
+    sim.run((80.0 / DT) as usize);
+    assert_eq!(
+        sim.world().resource::<Seen>().0,
+        ["waypoint [600, 200] 1", "waypoint [600, 600] 0", "arrived"]
+    );
+    assert!(sim.world().get::<Waypoints>(swarm).unwrap().0.is_empty());
+    // A point pushed at run time sends it out again.
+    let c = Vec2::new(200.0, 600.0);
+    sim.world_mut().get_mut::<Waypoints>(swarm).unwrap().0.push_back(c);
+    sim.step();
+    assert_eq!(sim.state(swarm).aim, c);
+    // The goal force pulls with the whole way left: to c, then home.
+    let beyond = sim.state(swarm).beyond;
+    assert!((beyond - c.distance(home)).abs() < 1e-3, "{beyond}");
 }

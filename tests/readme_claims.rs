@@ -128,6 +128,7 @@ fn rotated_rectangles_and_polygons_are_obstacles_a_robot_touches_at_their_surfac
     // centre) and a triangle whose flat face is at x = 560.
     let text = r#"(
         name: "shapes", world: (walls: false), time: (duration: 12.0, record_every: 1),
+        controller: GoalOnly,
         obstacles: [
             Rect(center: (600.0, 300.0), size: (84.8528, 84.8528), angle: 45.0),
             Polygon([(560.0, 860.0), (560.0, 940.0), (640.0, 900.0)]),
@@ -242,6 +243,8 @@ fn an_obstacle_collider_on_a_child_entity_is_met_where_the_world_puts_it() {
     // A game builds its level as a hierarchy: the ball collider is a child 100 units to the
     // right of a fixed body at x = 300, so it sits at x = 400.
     let mut sim = SwarmTestApp::new(DT);
+    // Driven straight at it (the fuzzy controller would steer round it).
+    sim.world_mut().insert_resource(SwarmController::GoalOnly);
     let parent =
         sim.world_mut().spawn((RigidBody::Fixed, Transform::from_xyz(300.0, 0.0, 0.0))).id();
     let child = sim
@@ -269,4 +272,23 @@ fn an_obstacle_collider_on_a_child_entity_is_met_where_the_world_puts_it() {
     assert_eq!(ledger.episodes[0].other, child);
     let at = touched_at.unwrap();
     assert!((at.x - (400.0 - 30.0 - 8.0)).abs() < 1.5, "first touch at {at}");
+}
+
+#[test]
+fn scenes_choose_how_the_internal_force_adds_up() {
+    use bevy_fuzzy_swarm::model::PairSum;
+    let sum_of = |internal: &str| {
+        let text = format!(
+            r#"(name: "sum", controllers: (internal: ({internal})),
+                swarms: [(name: "a", robots: 4, spawn: Grid(center: (300.0, 300.0), spacing: 40.0), goal: (900.0, 900.0)),
+                         (name: "b", robots: 4, spawn: Grid(center: (900.0, 300.0), spacing: 40.0), goal: (300.0, 900.0),
+                          controllers: (internal: (sum: Sum)))])"#
+        );
+        let scene = Scene::parse(&text, "sum.ron").unwrap();
+        (scene.swarms[0].controllers.internal.sum, scene.swarms[1].controllers.internal.sum)
+    };
+    assert_eq!(sum_of(""), (PairSum::MeanAttraction, PairSum::Sum), "the default, a swarm's own");
+    assert_eq!(sum_of("sum: Mean").0, PairSum::Mean);
+    assert_eq!(sum_of("normalize: true").0, PairSum::Mean, "the older spelling");
+    assert_eq!(sum_of("normalize: false").0, PairSum::Sum);
 }

@@ -31,9 +31,11 @@ fn assert_report_consistent(scene: &Scene, report: &Report) {
         );
     }
     for s in &report.swarms {
-        let c = s.min_clearance.as_ref().expect("every scene has two swarms or more");
-        let overall = report.min_clearance.as_ref().unwrap();
-        assert!(c.value >= overall.value, "{}: a swarm below the overall minimum", s.name);
+        // Clearance is between swarms: a scene of one swarm has none.
+        assert_eq!(s.min_clearance.is_some(), scene.swarms.len() > 1, "{}", s.name);
+        if let (Some(c), Some(overall)) = (&s.min_clearance, &report.min_clearance) {
+            assert!(c.value >= overall.value, "{}: a swarm below the overall minimum", s.name);
+        }
     }
 }
 
@@ -83,4 +85,11 @@ scene_tests! {
     swarms_6 => "swarms_6.ron",
     swarms_8 => "swarms_8.ron",
     drone_show => "drone_show.ron",
+    circle_16x8 => "circle_16x8.ron",
+    sizes_1_to_300 => "sizes_1_to_300.ron",
+    thousand_robots => "thousand_robots.ron",
+    blocks => "blocks.ron",
+    obstacle_on_path => "obstacle_on_path.ron",
+    warehouse => "warehouse.ron",
+    patrol_waypoints => "patrol_waypoints.ron",
 }

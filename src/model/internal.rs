@@ -7,9 +7,10 @@ use crate::fuzzy::Ramps;
 /// be as long as `positions`; any extra entries are left untouched).
 ///
 /// For each pair, `e_ij = |p_i − p_j| − σ*` and `f_ij = F_int(e_ij) · (p_j − p_i)/|p_j − p_i|`
-/// (positive attracts); `f_i = Σ_j f_ij`, divided by `N − 1` when the controller normalises.
-/// Each pair is evaluated once and applied to both robots (`f_ji = −f_ij`), in a fixed
-/// order, so the result is deterministic and, unnormalised, sums to zero.
+/// (positive attracts); `f_i = Σ_j w_ij f_ij`, the weights from the controller's
+/// [`PairSum`](super::PairSum) (1 for eq. 7's plain sum). Each pair is evaluated once and
+/// applied to both robots (`f_ji = −f_ij`), in a fixed order, so the result is
+/// deterministic and sums to zero.
 ///
 /// Coincident robots `i < j` take the first axis as `(p_j − p_i)/|p_j − p_i|`, so they are
 /// pushed apart along it instead of receiving a NaN.
@@ -23,14 +24,20 @@ pub fn internal_forces<const D: usize>(
     out.fill(SVector::zeros());
     // Coordinates this small cannot overflow `f32` in a squared distance.
     let sane = positions.iter().all(|p| p.iter().all(|c| c.abs() < 1e15));
+    let weights = controller.sum.weights(n);
     match controller.system.ramps() {
-        Some(ramps) if sane => pairs_fast(positions, &ramps, controller.desired_distance, out),
-        _ => pairs_robust(positions, controller, out),
+        Some(ramps) if sane => {
+            pairs_fast(positions, &ramps, controller.desired_distance, weights, out)
+        }
+        _ => pairs_robust(positions, controller, weights, out),
     }
-    if controller.normalize && n > 1 {
-        let scale = 1.0 / (n - 1) as f32;
-        out.iter_mut().for_each(|f| *f *= scale);
-    }
+}
+
+/// `F_int(e)` weighted as [`PairSum::weights`] says: attraction (`f > 0`) by the first
+/// weight, repulsion by the second.
+#[inline(always)]
+fn weighted(f: f32, (attraction, repulsion): (f32, f32)) -> f32 {
+    f * if f > 0.0 { attraction } else { repulsion }
 }
 
 /// Pairs evaluated side by side in [`pairs_fast`]: each lane keeps its own running sum, so
@@ -45,11 +52,12 @@ fn pair_force<const D: usize>(
     pj: &SVector<f32, D>,
     ramps: &Ramps,
     desired: f32,
+    weights: (f32, f32),
 ) -> SVector<f32, D> {
     let offset = pj - pi;
     let d2 = offset.norm_squared();
     let d = d2.sqrt();
-    let f = ramps.eval(d - desired);
+    let f = weighted(ramps.eval(d - desired), weights);
     let coincident = d2 == 0.0;
     let mut force = offset * if coincident { 0.0 } else { f / d };
     force[0] += if coincident { f } else { 0.0 };
@@ -71,6 +79,7 @@ fn pairs_fast<const D: usize>(
     positions: &[SVector<f32, D>],
     ramps: &Ramps,
     desired: f32,
+    weights: (f32, f32),
     out: &mut [SVector<f32, D>],
 ) {
     let n = positions.len();
@@ -109,7 +118,10 @@ fn pairs_fast<const D: usize>(
                     d[l] = d2[l].sqrt();
                     e[l] = d[l] - desired;
                 }
-                let f = curve.eval(&e);
+                let mut f = curve.eval(&e);
+                for f in &mut f {
+                    *f = weighted(*f, weights);
+                }
                 let mut scale = [0.0f32; LANES];
                 let mut along_x = [0.0f32; LANES];
                 for l in 0..LANES {
@@ -133,7 +145,7 @@ fn pairs_fast<const D: usize>(
             }
             let mut sum = SVector::<f32, D>::zeros();
             for (pj, k) in positions[j..].iter().zip(j..) {
-                let force = pair_force(&pi, pj, ramps, desired);
+                let force = pair_force(&pi, pj, ramps, desired, weights);
                 sum += force;
                 for c in 0..D {
                     forces[c * n + k] -= force[c];
@@ -161,13 +173,15 @@ fn pairs_fast<const D: usize>(
 fn pairs_robust<const D: usize>(
     positions: &[SVector<f32, D>],
     controller: &InternalController,
+    weights: (f32, f32),
     out: &mut [SVector<f32, D>],
 ) {
     for i in 0..positions.len() {
         let pi = positions[i];
         for j in i + 1..positions.len() {
             let (unit, distance) = direction(&pi, &positions[j]).unwrap_or((axis(0), 0.0));
-            let f = unit * controller.system.eval(distance - controller.desired_distance);
+            let f = controller.system.eval(distance - controller.desired_distance);
+            let f = unit * weighted(f, weights);
             out[i] += f;
             out[j] -= f;
         }

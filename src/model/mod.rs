@@ -7,10 +7,11 @@
 //! | paper | here |
 //! |---|---|
 //! | eq. 4–7, internal force | [`internal_forces`] |
-//! | eq. 8–9, goal force | [`goal_force`] |
+//! | eq. 8–9, goal force | [`goal_force`], [`goal_force_along`] (through waypoints) |
 //! | eq. 10–12, centroid and swarm radius | [`centroid`], [`swarm_radius`], [`SwarmDisc`] |
 //! | eq. 13–14, effective distance | [`effective_distance`] (deviates, see there) |
 //! | eq. 15–18, avoidance force | [`avoidance_force`], [`avoidance_forces`] (eq. 17 deviates) |
+//! | eq. 15–17 against obstacles (not in the paper) | [`obstacle_force`] |
 //! | eq. 1–3, commanded velocity | [`commanded_velocity`] |
 //!
 //! Degenerate geometry never yields a NaN: coincident robots or centroids get a fixed,
@@ -23,11 +24,16 @@ mod avoidance;
 mod controllers;
 mod geometry;
 mod internal;
+mod obstacle;
 
 pub use avoidance::{Passing, avoidance_force, avoidance_forces, tangent};
-pub use controllers::{AvoidanceController, GoalController, InternalController, SwarmControllers};
+pub use controllers::{
+    AvoidanceController, GoalController, InternalController, ObstacleController, PairSum,
+    SwarmControllers,
+};
 pub use geometry::{SwarmDisc, centroid, effective_distance, swarm_radius};
 pub use internal::internal_forces;
+pub use obstacle::obstacle_force;
 
 use nalgebra::SVector;
 
@@ -38,22 +44,37 @@ pub fn goal_force<const D: usize>(
     goal: &SVector<f32, D>,
     controller: &GoalController,
 ) -> SVector<f32, D> {
-    match direction(position, goal) {
-        Some((unit, distance)) => unit * controller.system.eval(distance),
+    goal_force_along(position, goal, 0.0, controller)
+}
+
+/// The goal force on a way to the goal through intermediate points: `F_goal(|aim − p| +
+/// beyond)` along the unit vector from `p` to `aim`, the next point, `beyond` being the
+/// length of the way from `aim` on to the goal. With `beyond = 0` and `aim` the goal it is
+/// eq. 8–9; otherwise the robot is pulled as hard as the whole way left warrants, so it does
+/// not slow down at every waypoint. A robot exactly at `aim` gets no force.
+pub fn goal_force_along<const D: usize>(
+    position: &SVector<f32, D>,
+    aim: &SVector<f32, D>,
+    beyond: f32,
+    controller: &GoalController,
+) -> SVector<f32, D> {
+    match direction(position, aim) {
+        Some((unit, distance)) => unit * controller.system.eval(distance + beyond.max(0.0)),
         None => SVector::zeros(),
     }
 }
 
-/// The commanded velocity (eq. 1–3): `f_int + f_goal + f_swarm`, its length clamped to
-/// `max_speed` (a negative or NaN `max_speed` is taken as 0).
+/// The commanded velocity (eq. 1–3): `f_int + f_goal + f_swarm + f_obs`, its length clamped
+/// to `max_speed` (a negative or NaN `max_speed` is taken as 0).
 pub fn commanded_velocity<const D: usize>(
     internal: &SVector<f32, D>,
     goal: &SVector<f32, D>,
     swarm: &SVector<f32, D>,
+    obstacle: &SVector<f32, D>,
     max_speed: f32,
 ) -> SVector<f32, D> {
     let max_speed = if max_speed > 0.0 { max_speed } else { 0.0 };
-    let sum = internal + goal + swarm;
+    let sum = internal + goal + swarm + obstacle;
     match direction(&SVector::zeros(), &sum) {
         Some((unit, speed)) => unit * speed.min(max_speed),
         None => SVector::zeros(),

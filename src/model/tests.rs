@@ -9,14 +9,14 @@ fn peaks(input: &[f32], output: &[f32]) -> Peaks {
     Peaks::new(input.to_vec(), output.to_vec()).unwrap()
 }
 
-fn internal(normalize: bool) -> InternalController {
+fn internal(sum: PairSum) -> InternalController {
     InternalController {
         desired_distance: 40.0,
         system: peaks(
             &[-32.0, -16.0, -6.0, 0.0, 6.0, 16.0, 32.0],
             &[-60.0, -30.0, -10.0, 0.0, 4.0, 8.0, 12.0],
         ),
-        normalize,
+        sum,
     }
 }
 
@@ -53,14 +53,14 @@ fn finite<const D: usize>(v: &SVector<f32, D>) -> bool {
 fn internal_forces_sum_to_zero<const D: usize>(points: &[[f32; 2]]) {
     let positions: Vec<SVector<f32, D>> = points.iter().map(|&p| lift(p)).collect();
     let mut out = vec![SVector::<f32, D>::zeros(); positions.len()];
-    internal_forces(&positions, &internal(false), &mut out);
+    internal_forces(&positions, &internal(PairSum::Sum), &mut out);
     let sum: SVector<f32, D> = out.iter().sum();
     let scale: f32 = out.iter().map(|f| f.norm()).sum::<f32>().max(1.0);
     assert!(sum.norm() <= 1e-5 * scale, "sum {sum:?}");
 }
 
 fn internal_pair_attracts_and_repels<const D: usize>() {
-    let c = internal(false);
+    let c = internal(PairSum::Sum);
     let mut out = [SVector::<f32, D>::zeros(); 2];
     // 60 apart: e = 20 > 0, attraction F_int(20) = 8 + 4·(4/16) = 9.
     internal_forces(&[lift::<D>([0.0, 0.0]), lift::<D>([60.0, 0.0])], &c, &mut out);
@@ -77,7 +77,7 @@ fn internal_pair_attracts_and_repels<const D: usize>() {
 fn coincident_robots_are_pushed_apart<const D: usize>() {
     let mut out = [SVector::<f32, D>::zeros(); 3];
     let p = lift::<D>([5.0, 5.0]);
-    internal_forces(&[p, p, p], &internal(true), &mut out);
+    internal_forces(&[p, p, p], &internal(PairSum::Mean), &mut out);
     assert!(out.iter().all(finite));
     // Robot 0 is pushed one way along x, robot 2 the other, robot 1 balanced.
     assert!(out[0][0] < 0.0 && out[2][0] > 0.0);
@@ -89,11 +89,39 @@ fn normalisation_divides_by_n_minus_one<const D: usize>() {
         [[0.0, 0.0], [70.0, 0.0], [0.0, 55.0], [31.0, 29.0]].iter().map(|&p| lift(p)).collect();
     let (mut raw, mut normalized) =
         (vec![SVector::<f32, D>::zeros(); 4], vec![SVector::<f32, D>::zeros(); 4]);
-    internal_forces(&positions, &internal(false), &mut raw);
-    internal_forces(&positions, &internal(true), &mut normalized);
+    internal_forces(&positions, &internal(PairSum::Sum), &mut raw);
+    internal_forces(&positions, &internal(PairSum::Mean), &mut normalized);
     for (r, n) in raw.iter().zip(&normalized) {
         assert_relative_eq!(*r / 3.0, *n, epsilon = 1e-5);
     }
+}
+
+/// `MeanAttraction`, against each pair recomputed by hand: attraction divided by `N − 1`,
+/// repulsion not.
+fn mean_attraction_weights_pairs_by_sign<const D: usize>() {
+    let positions: Vec<SVector<f32, D>> =
+        [[0.0, 0.0], [70.0, 0.0], [0.0, 55.0], [25.0, 22.0]].iter().map(|&p| lift(p)).collect();
+    let c = internal(PairSum::MeanAttraction);
+    let mut out = vec![SVector::<f32, D>::zeros(); 4];
+    internal_forces(&positions, &c, &mut out);
+    let (mut attracting, mut repelling) = (0, 0);
+    for i in 0..4 {
+        let mut expected = SVector::<f32, D>::zeros();
+        for j in (0..4).filter(|&j| j != i) {
+            let offset = positions[j] - positions[i];
+            let f = c.system.eval(offset.norm() - c.desired_distance);
+            let weight = if f > 0.0 { 1.0 / 3.0 } else { 1.0 };
+            if f > 0.0 {
+                attracting += 1
+            } else {
+                repelling += 1
+            }
+            expected += offset.normalize() * f * weight;
+        }
+        assert_relative_eq!(out[i], expected, epsilon = 1e-4);
+    }
+    // The layout has both kinds of pair, so the test tells the variants apart.
+    assert!(attracting > 0 && repelling > 0);
 }
 
 fn goal_force_points_to_goal<const D: usize>() {
@@ -166,17 +194,71 @@ fn geometry_of_small_swarms<const D: usize>() {
     assert_relative_eq!(disc.outer_radius(), 2.0f32.sqrt() + 1.0);
 }
 
+fn obstacle() -> ObstacleController {
+    ObstacleController {
+        safe_distance: 30.0,
+        system: peaks(&[-30.0, -15.0, 0.0], &[-90.0, -30.0, 0.0]),
+        passing: Passing::Right,
+    }
+}
+
+fn obstacle_pushes_off_and_turns_right<const D: usize>() {
+    let c = obstacle();
+    let away = lift::<D>([-1.0, 0.0]);
+    // Beyond the safe gap: nothing; NaN: nothing.
+    assert_eq!(obstacle_force(&away, 30.0, &lift([1.0, 0.0]), &c), SVector::<f32, D>::zeros());
+    assert_eq!(obstacle_force(&away, f32::NAN, &lift([1.0, 0.0]), &c), SVector::<f32, D>::zeros());
+    // Heading straight at it (east), 15 units off: pushed back with F(−15) = −30 and
+    // stepped to its right (south) as much.
+    let f = obstacle_force(&away, 15.0, &lift([1.0, 0.0]), &c);
+    assert_relative_eq!(f, lift::<D>([-30.0, -30.0]), epsilon = 1e-4);
+    // Keep left steps north.
+    let left = ObstacleController { passing: Passing::Left, ..obstacle() };
+    let f = obstacle_force(&away, 15.0, &lift([1.0, 0.0]), &left);
+    assert_relative_eq!(f, lift::<D>([-30.0, 30.0]), epsilon = 1e-4);
+    // Moving along the surface (north), or away from it: pushed off, not turned.
+    for heading in [[0.0, 1.0], [-1.0, 0.0], [0.0, 0.0]] {
+        let f = obstacle_force(&away, 15.0, &lift(heading), &c);
+        assert_relative_eq!(f, lift::<D>([-30.0, 0.0]), epsilon = 1e-4);
+    }
+    // Half into it, sliding north: half the side step, northward (along its own slide, not
+    // to its right); sliding south, southward.
+    let north = lift::<D>([0.5, 0.75f32.sqrt()]);
+    let f = obstacle_force(&away, 15.0, &north, &c);
+    assert_relative_eq!(f, lift::<D>([-30.0, 15.0]), epsilon = 1e-4);
+    let south = lift::<D>([0.5, -(0.75f32.sqrt())]);
+    let f = obstacle_force(&away, 15.0, &south, &c);
+    assert_relative_eq!(f, lift::<D>([-30.0, -15.0]), epsilon = 1e-4);
+    // Within 3° of head-on: to its right still.
+    let nearly = lift::<D>([1.0, 0.04]).normalize();
+    let f = obstacle_force(&away, 15.0, &nearly, &c);
+    assert!(f[1] < -29.0, "{f:?}");
+    let f = obstacle_force(&away, 0.0, &lift([1.0, 0.0]), &c);
+    assert_relative_eq!(f[0], -90.0, epsilon = 1e-3);
+}
+
 fn commanded_velocity_is_clamped<const D: usize>() {
     let v = commanded_velocity(
         &lift::<D>([30.0, 0.0]),
         &lift::<D>([0.0, 40.0]),
         &lift::<D>([0.0, 0.0]),
+        &lift::<D>([0.0, 0.0]),
         60.0,
     );
     assert_relative_eq!(v, lift::<D>([30.0, 40.0]));
+    // All four terms add up.
+    let v = commanded_velocity(
+        &lift::<D>([1.0, 0.0]),
+        &lift::<D>([0.0, 2.0]),
+        &lift::<D>([4.0, 0.0]),
+        &lift::<D>([0.0, 8.0]),
+        60.0,
+    );
+    assert_relative_eq!(v, lift::<D>([5.0, 10.0]));
     let v = commanded_velocity(
         &lift::<D>([300.0, 0.0]),
         &lift::<D>([0.0, 400.0]),
+        &lift::<D>([0.0, 0.0]),
         &lift::<D>([0.0, 0.0]),
         60.0,
     );
@@ -184,6 +266,7 @@ fn commanded_velocity_is_clamped<const D: usize>() {
     assert_eq!(
         commanded_velocity(
             &lift::<D>([1.0, 0.0]),
+            &lift::<D>([0.0, 0.0]),
             &lift::<D>([0.0, 0.0]),
             &lift::<D>([0.0, 0.0]),
             -5.0
@@ -212,6 +295,7 @@ in_2d_and_3d! {
     internal_pair_attracts_beyond_and_repels_within_desired_distance => internal_pair_attracts_and_repels::<D>();
     coincident_robots_get_a_fixed_direction => coincident_robots_are_pushed_apart::<D>();
     normalisation_divides_the_sum_by_n_minus_one => normalisation_divides_by_n_minus_one::<D>();
+    mean_attraction_divides_only_attraction => mean_attraction_weights_pairs_by_sign::<D>();
     goal_force_points_to_goal_and_vanishes_there => goal_force_points_to_goal::<D>();
     effective_distance_is_the_symmetric_gap_between_discs => effective_distance_is_symmetric_gap::<D>();
     head_on_swarms_are_pushed_apart_and_keep_right => head_on_swarms_repel_and_keep_right::<D>(Passing::Right);
@@ -220,6 +304,7 @@ in_2d_and_3d! {
     coincident_centroids_give_finite_opposite_forces => coincident_centroids_are_finite_and_opposite::<D>();
     centroid_and_radius_of_empty_one_robot_and_square_swarms => geometry_of_small_swarms::<D>();
     commanded_velocity_is_clamped_to_max_speed => commanded_velocity_is_clamped::<D>();
+    obstacle_force_pushes_off_and_turns_a_robot_heading_into_it => obstacle_pushes_off_and_turns_right::<D>();
 }
 
 #[test]
@@ -228,8 +313,8 @@ fn three_d_in_the_plane_moves_exactly_as_two_d() {
     let p2: Vec<Vector2<f32>> = planar.iter().map(|&p| lift(p)).collect();
     let p3: Vec<Vector3<f32>> = planar.iter().map(|&p| lift(p)).collect();
     let (mut f2, mut f3) = (vec![Vector2::zeros(); 4], vec![Vector3::zeros(); 4]);
-    internal_forces(&p2, &internal(false), &mut f2);
-    internal_forces(&p3, &internal(false), &mut f3);
+    internal_forces(&p2, &internal(PairSum::Sum), &mut f2);
+    internal_forces(&p3, &internal(PairSum::Sum), &mut f3);
     for (a, b) in f2.iter().zip(&f3) {
         assert_relative_eq!(a.x, b.x, epsilon = 1e-5);
         assert_relative_eq!(a.y, b.y, epsilon = 1e-5);
@@ -269,9 +354,9 @@ proptest! {
         let pa: Vec<Vector2<f32>> = a.iter().map(|&p| lift(p)).collect();
         let pb: Vec<Vector2<f32>> = b.iter().map(|&p| lift(p)).collect();
         let mut out = vec![Vector2::zeros(); pa.len()];
-        internal_forces(&pa, &internal(true), &mut out);
+        internal_forces(&pa, &internal(PairSum::Mean), &mut out);
         prop_assert!(out.iter().all(finite));
-        internal_forces(&pa, &internal(false), &mut out);
+        internal_forces(&pa, &internal(PairSum::Sum), &mut out);
         prop_assert!(out.iter().all(finite));
         for p in &pa {
             prop_assert!(finite(&goal_force(p, &lift(g), &goal())));
@@ -285,14 +370,14 @@ proptest! {
         let mut forces = vec![Vector2::zeros(); discs.len()];
         avoidance_forces(&discs, &vec![&c; discs.len()], &mut forces);
         prop_assert!(forces.iter().all(finite));
-        let v = commanded_velocity(&out.first().copied().unwrap_or_default(), &lift(g), &forces.first().copied().unwrap_or_default(), 60.0);
+        let v = commanded_velocity(&out.first().copied().unwrap_or_default(), &lift(g), &forces.first().copied().unwrap_or_default(), &Vector2::zeros(), 60.0);
         prop_assert!(finite(&v) && v.norm() <= 60.0 + 1e-3);
     }
 
     #[test]
     fn internal_forces_equal_the_pairwise_definition(a in prop::collection::vec([-500.0f32..500.0, -500.0f32..500.0], 1..40)) {
         // eq. 4-7 written out directly, with the reference evaluator.
-        let c = internal(false);
+        let c = internal(PairSum::Sum);
         let general = c.system.to_system();
         let p: Vec<Vector2<f32>> = a.iter().map(|&q| lift(q)).collect();
         let mut out = vec![Vector2::zeros(); p.len()];
@@ -310,8 +395,29 @@ proptest! {
     }
 
     #[test]
+    fn obstacle_force_never_pulls_toward_the_obstacle_and_is_bounded(
+        angle in 0.0f32..std::f32::consts::TAU,
+        heading in 0.0f32..std::f32::consts::TAU,
+        gap in prop_oneof![-50.0f32..60.0, Just(f32::NAN), Just(f32::INFINITY), Just(-f32::MAX)],
+        still in any::<bool>(),
+    ) {
+        let away = Vector2::new(angle.cos(), angle.sin());
+        let heading = if still { Vector2::zeros() } else { Vector2::new(heading.cos(), heading.sin()) };
+        let c = obstacle();
+        let f = obstacle_force(&away, gap, &heading, &c);
+        prop_assert!(finite(&f));
+        // Along the normal it only pushes away; it never exceeds the curve's largest output
+        // along the normal and along the side step.
+        prop_assert!(f.dot(&away) >= -1e-4);
+        prop_assert!(f.dot(&away) <= 90.0 + 1e-3 && f.norm() <= 90.0 * 2f32.sqrt() + 1e-3);
+        if gap.is_nan() || gap >= c.safe_distance {
+            prop_assert_eq!(f, Vector2::zeros());
+        }
+    }
+
+    #[test]
     fn ramps_equal_the_segment_lookup(u in -100.0f32..100.0) {
-        let f = internal(false).system;
+        let f = internal(PairSum::Sum).system;
         let r = f.ramps().unwrap();
         prop_assert!((r.eval(u) - f.eval(u)).abs() <= 1e-3);
     }

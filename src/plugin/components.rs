@@ -4,6 +4,7 @@ use bevy::prelude::*;
 use bevy::reflect::impl_reflect_opaque;
 use bevy_rapier2d::prelude::*;
 
+use super::{Route, Waypoints};
 use crate::model::SwarmControllers;
 
 impl_reflect_opaque!((in bevy_fuzzy_swarm::model) SwarmControllers(Debug, Clone));
@@ -15,7 +16,7 @@ impl_reflect_opaque!((in bevy_fuzzy_swarm::model) SwarmControllers(Debug, Clone)
 /// summed in, so runs are deterministic). Despawning a swarm despawns its robots.
 #[derive(Component, Reflect, Debug, Clone)]
 #[reflect(Component)]
-#[require(SwarmState, Name::new("swarm"))]
+#[require(SwarmState, Waypoints, Route, Name::new("swarm"))]
 pub struct Swarm {
     /// Where the swarm's robots are attracted to (eq. 8).
     pub goal: Vec2,
@@ -71,6 +72,12 @@ pub struct SwarmState {
     pub arrived_at: Option<f32>,
     /// The goal `arrived_at` refers to (a different goal re-arms arrival).
     pub arrival_goal: Option<Vec2>,
+    /// Where the goal force pulls: the next point of the swarm's [`Route`], else its next
+    /// [`Waypoints`] entry, else its goal.
+    pub aim: Vec2,
+    /// The length of the way from `aim` on to the goal (through the rest of the route and
+    /// the waypoints); the goal force's input is the distance to `aim` plus this.
+    pub beyond: f32,
 }
 
 /// Membership of a robot in a [`Swarm`] (a Bevy relationship, like `ChildOf`).
@@ -163,6 +170,8 @@ pub struct RobotForces {
     pub goal: Vec2,
     /// Avoidance force `f_swarm` (eq. 18).
     pub swarm: Vec2,
+    /// Obstacle-avoidance force `f_obs` (summed over the static colliders near the robot).
+    pub obstacle: Vec2,
     /// Commanded velocity (eq. 3, clamped to `max_speed`).
     pub commanded: Vec2,
     /// The actuator's force, held for the control step (zero under `Actuation::Velocity`).

@@ -268,6 +268,19 @@ pub(crate) fn ball_gap(p: Vec2, r: f32, q: Vec2, s: f32) -> f32 {
     p.distance(q) - (r + s)
 }
 
+/// A static collider's pose now: a top-level body's `Transform` (Rapier's post-step one,
+/// or the app's own before the step); a child's world pose is only in its `GlobalTransform`.
+pub(crate) fn static_pose(
+    global: &GlobalTransform,
+    transform: Option<&Transform>,
+    child: bool,
+) -> Pose {
+    match (transform, child) {
+        (Some(t), false) => pose_of(t),
+        _ => global_pose(global),
+    }
+}
+
 fn pose_of(transform: &Transform) -> Pose {
     Pose::new(transform.translation.truncate(), transform.rotation.to_euler(EulerRot::ZYX).0)
 }
@@ -474,12 +487,7 @@ fn collect(
     std::mem::swap(fixed, last_statics);
     fixed.clear();
     for (entity, collider, global, transform, child, wall) in statics {
-        // A top-level body's `Transform` is the post-step one; a child's world pose is
-        // only in its `GlobalTransform`.
-        let pose = match (transform, child) {
-            (Some(t), false) => pose_of(t),
-            _ => global_pose(global),
-        };
+        let pose = static_pose(global, transform, child);
         let aabb = collider.raw.compute_aabb(&pose);
         fixed.push(StaticEntry { entity, pose, mins: aabb.mins, maxs: aabb.maxs, wall });
     }

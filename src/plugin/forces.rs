@@ -5,9 +5,11 @@ use bevy::tasks::ComputeTaskPool;
 use bevy_rapier2d::prelude::*;
 use nalgebra::Vector2;
 
+use super::contacts::StaticQuery;
+use super::obstacles::{StaticShape, collect_statics, obstacle_force_on};
 use super::{
     Actuation, MemberOf, PhysicsSubsteps, Robot, RobotForces, Swarm, SwarmClock, SwarmController,
-    SwarmMembers, SwarmState,
+    SwarmMembers, SwarmState, Waypoints,
 };
 use crate::model::{self, AvoidanceController, SwarmDisc};
 
@@ -53,6 +55,7 @@ pub(crate) struct Scratch {
     swarms: Vec<Entity>,
     discs: Vec<SwarmDisc<2>>,
     avoidance: Vec<Vector2<f32>>,
+    statics: Vec<StaticShape>,
 }
 
 /// Below this many internal-force pairs in all, the swarms are computed on the calling
@@ -76,14 +79,14 @@ pub(crate) fn enable_ccd_for_fast_robots(
 
 /// Swarm geometry (eq. 10–12) and arrival (re-armed when the goal moves).
 pub(crate) fn update_geometry(
-    mut swarms: Query<(Entity, &Swarm, Option<&SwarmMembers>, &mut SwarmState)>,
+    mut swarms: Query<(Entity, &Swarm, Option<&SwarmMembers>, &mut SwarmState, &Waypoints)>,
     robots: Query<(&Transform, &Robot), With<MemberOf>>,
     clock: Res<SwarmClock>,
     mut arrived: MessageWriter<SwarmArrived>,
     mut commands: Commands,
     mut scratch: Local<Scratch>,
 ) {
-    for (entity, swarm, members, mut state) in &mut swarms {
+    for (entity, swarm, members, mut state, waypoints) in &mut swarms {
         scratch.positions.clear();
         let mut robot_radius = 0.0f32;
         for &robot in members.map_or(&[][..], SwarmMembers::robots) {
@@ -104,6 +107,7 @@ pub(crate) fn update_geometry(
         }
         if state.arrived_at.is_none()
             && disc.is_some()
+            && waypoints.0.is_empty()
             && state.centroid.distance(swarm.goal) <= swarm.arrival_radius
         {
             state.arrived_at = Some(clock.seconds());
@@ -115,7 +119,8 @@ pub(crate) fn update_geometry(
     }
 }
 
-/// The three fuzzy forces and the commanded velocity of every robot (eq. 3–18).
+/// The fuzzy forces and the commanded velocity of every robot (eq. 3–18, and the obstacle
+/// force against every static collider near a robot).
 ///
 /// Swarms are visited in entity order and robots in joining order, so every sum runs in a
 /// fixed order. After arrival a swarm holds at its goal: every robot then gets the goal
@@ -123,6 +128,7 @@ pub(crate) fn update_geometry(
 pub(crate) fn compute_forces(
     mut swarms: Query<(Entity, &Swarm, Option<&SwarmMembers>, &mut SwarmState)>,
     mut robots: Query<(&Transform, &Robot, &mut RobotForces)>,
+    statics: StaticQuery,
     controller: Res<SwarmController>,
     mut scratch: Local<Scratch>,
 ) {
@@ -150,6 +156,9 @@ pub(crate) fn compute_forces(
     scratch.avoidance.resize(scratch.swarms.len(), Vector2::zeros());
     if fuzzy_avoidance {
         model::avoidance_forces(&scratch.discs, &controllers, &mut scratch.avoidance);
+        collect_statics(&statics, &mut scratch.statics);
+    } else {
+        scratch.statics.clear();
     }
     drop(controllers);
 
@@ -203,21 +212,35 @@ pub(crate) fn compute_forces(
         let (_, swarm, members, state) = swarms.get(entity).expect("listed above");
         let Some(members) = members else { continue };
         let avoidance = scratch.avoidance[k];
-        let goal = to_na(swarm.goal);
-        let held = state
-            .arrived_at
-            .map(|_| model::goal_force(&to_na(state.centroid), &goal, &swarm.controllers.goal));
+        let (aim, beyond) = (to_na(state.aim), state.beyond);
+        let held = state.arrived_at.map(|_| {
+            model::goal_force(&to_na(state.centroid), &to_na(swarm.goal), &swarm.controllers.goal)
+        });
         let mut i = 0;
         for &robot in members.robots() {
             let Ok((transform, r, mut forces)) = robots.get_mut(robot) else { continue };
             let p = to_na(transform.translation.truncate());
-            let f_goal =
-                held.unwrap_or_else(|| model::goal_force(&p, &goal, &swarm.controllers.goal));
+            let f_goal = held.unwrap_or_else(|| {
+                model::goal_force_along(&p, &aim, beyond, &swarm.controllers.goal)
+            });
             let f_int = scratch.swarm_internal[k][i];
-            let v = model::commanded_velocity(&f_int, &f_goal, &avoidance, r.max_speed);
+            let heading = f_goal.try_normalize(0.0).unwrap_or_else(Vector2::zeros);
+            let f_obs = match scratch.statics.is_empty() {
+                true => Vector2::zeros(),
+                false => obstacle_force_on(
+                    transform.translation.truncate(),
+                    r.radius,
+                    heading,
+                    &swarm.controllers.obstacle,
+                    &scratch.statics,
+                    &statics,
+                ),
+            };
+            let v = model::commanded_velocity(&f_int, &f_goal, &avoidance, &f_obs, r.max_speed);
             forces.internal = to_vec2(f_int);
             forces.goal = to_vec2(f_goal);
             forces.swarm = to_vec2(avoidance);
+            forces.obstacle = to_vec2(f_obs);
             forces.commanded = to_vec2(v);
             i += 1;
         }

@@ -46,7 +46,9 @@ mod contact_grid;
 mod contacts;
 mod forces;
 mod metrics;
+mod obstacles;
 mod orca;
+mod routes;
 mod spawn;
 mod timings;
 
@@ -67,6 +69,7 @@ pub use contacts::{
 pub use forces::{NonFiniteForces, SwarmArrived};
 pub use metrics::{MetricsSettings, SwarmMetrics, SwarmMetricsPlugin, distortion, pair_distances};
 pub use orca::{OrcaSettings, SwarmController};
+pub use routes::{Route, RoutingSettings, WaypointReached, Waypoints};
 pub use spawn::{SpawnSwarm, SwarmSpec};
 pub use timings::{StepTimings, StepTimingsPlugin};
 
@@ -225,6 +228,11 @@ impl Plugin for FuzzySwarmPlugin {
             .register_type::<SwarmClock>()
             .register_type::<NonFiniteForces>()
             .register_type::<PhysicsSubsteps>()
+            .register_type::<Waypoints>()
+            .register_type::<Route>()
+            .register_type::<RoutingSettings>()
+            .init_resource::<RoutingSettings>()
+            .add_message::<WaypointReached>()
             .insert_resource(self.actuation)
             .insert_resource(self.substeps)
             .init_resource::<SwarmClock>()
@@ -255,7 +263,9 @@ impl Plugin for FuzzySwarmPlugin {
                         forces::enable_ccd_for_fast_robots,
                         contacts::cover_tolerance_with_prediction,
                         forces::update_geometry,
+                        routes::follow_routes,
                     )
+                        .chain()
                         .in_set(SwarmSystems::Geometry),
                     (forces::compute_forces, orca::orca_velocities)
                         .chain()

@@ -1,6 +1,6 @@
 use bevy::prelude::*;
 
-use super::{MemberOf, Robot, Swarm};
+use super::{MemberOf, Robot, Swarm, Waypoints};
 use crate::model::SwarmControllers;
 
 /// A swarm to spawn from code: name, goal, controllers, robot and start positions.
@@ -31,6 +31,8 @@ pub struct SwarmSpec {
     pub robot: Robot,
     /// Start positions, one robot each, in joining order.
     pub positions: Vec<Vec2>,
+    /// Points to pass, in order, before the goal ([`Waypoints`]).
+    pub waypoints: Vec<Vec2>,
 }
 
 impl SwarmSpec {
@@ -43,7 +45,14 @@ impl SwarmSpec {
             controllers: SwarmControllers::default(),
             robot: Robot::default(),
             positions: Vec::new(),
+            waypoints: Vec::new(),
         }
+    }
+
+    /// Sets the points to pass, in order, before the goal.
+    pub fn with_waypoints(mut self, waypoints: impl IntoIterator<Item = Vec2>) -> Self {
+        self.waypoints = waypoints.into_iter().collect();
+        self
     }
 
     /// Sets the start positions (one robot each).
@@ -70,13 +79,13 @@ impl SwarmSpec {
         self
     }
 
-    fn swarm(&self) -> (Swarm, Name) {
+    fn swarm(&self) -> (Swarm, Name, Waypoints) {
         let swarm = Swarm {
             goal: self.goal,
             arrival_radius: self.arrival_radius,
             controllers: self.controllers.clone(),
         };
-        (swarm, Name::new(self.name.clone()))
+        (swarm, Name::new(self.name.clone()), Waypoints(self.waypoints.iter().copied().collect()))
     }
 
     fn robot_at(&self, swarm: Entity, p: Vec2) -> impl Bundle {

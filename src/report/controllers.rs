@@ -13,13 +13,13 @@ use crate::scene::Scene;
 pub struct ControllerCurve {
     /// `scene` for the scene-level system, or the name of a swarm that overrides it.
     pub owner: String,
-    /// `internal`, `goal` or `avoidance`.
+    /// `internal`, `goal`, `avoidance` or `obstacle`.
     pub system: &'static str,
     /// The partition.
     pub peaks: Peaks,
 }
 
-/// The systems a scene uses after defaults and overrides: the scene-level three, then one
+/// The systems a scene uses after defaults and overrides: the scene-level four, then one
 /// for every swarm whose system differs from the scene's.
 pub fn scene_controllers(scene: &Scene) -> Vec<ControllerCurve> {
     let systems = |c: &crate::model::SwarmControllers| {
@@ -27,6 +27,7 @@ pub fn scene_controllers(scene: &Scene) -> Vec<ControllerCurve> {
             ("internal", c.internal.system.clone()),
             ("goal", c.goal.system.clone()),
             ("avoidance", c.avoidance.system.clone()),
+            ("obstacle", c.obstacle.system.clone()),
         ]
     };
     let base = systems(&scene.controllers);

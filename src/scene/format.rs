@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::fuzzy::FuzzySpec;
-use crate::model::Passing;
+use crate::model::{PairSum, Passing};
 use crate::plugin::SwarmController;
 
 /// A scene file.
@@ -107,6 +107,8 @@ pub struct ControllersSpec {
     pub goal: GoalSpec,
     /// Inter-swarm avoidance.
     pub avoidance: AvoidanceSpec,
+    /// Obstacle avoidance (same fields as `avoidance`).
+    pub obstacle: AvoidanceSpec,
 }
 
 /// Internal-force overrides.
@@ -115,7 +117,9 @@ pub struct ControllersSpec {
 pub struct InternalSpec {
     /// `σ*`.
     pub desired_distance: Option<f32>,
-    /// Divide the sum by `N − 1`.
+    /// How the pair forces add up (`Sum`, `Mean` or `MeanAttraction`).
+    pub sum: Option<PairSum>,
+    /// The older spelling of `sum`: `true` is `Mean`, `false` is `Sum`.
     pub normalize: Option<bool>,
     /// `F_int`.
     pub sets: Option<FuzzySpec>,
@@ -131,15 +135,15 @@ pub struct GoalSpec {
     pub sets: Option<FuzzySpec>,
 }
 
-/// Avoidance overrides.
+/// Avoidance overrides (inter-swarm and obstacle).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct AvoidanceSpec {
-    /// `d*`.
+    /// `d*` (between swarms' discs) or `d*_obs` (between a robot and an obstacle).
     pub safe_distance: Option<f32>,
     /// Passing side.
     pub passing: Option<Passing>,
-    /// `F_av`.
+    /// `F_av` or `F_obs`.
     pub sets: Option<FuzzySpec>,
 }
 
@@ -155,6 +159,9 @@ pub struct SwarmFile {
     pub spawn: Spawn,
     /// Goal position.
     pub goal: (f32, f32),
+    /// Points to pass, in order, before the goal.
+    #[serde(default)]
+    pub waypoints: Vec<(f32, f32)>,
     /// Colour, `"#rrggbb"`.
     #[serde(default)]
     pub color: Option<String>,

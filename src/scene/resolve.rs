@@ -11,7 +11,7 @@ use super::{
     WorldSpec,
 };
 use crate::fuzzy::FuzzySpec;
-use crate::model::SwarmControllers;
+use crate::model::{PairSum, SwarmControllers};
 use crate::plugin::{Robot, SwarmColor, SwarmController};
 
 /// The largest scene file read (a scene that size would already be far beyond the robot
@@ -54,6 +54,8 @@ pub struct SceneSwarm {
     pub color: [u8; 3],
     /// Goal.
     pub goal: Vec2,
+    /// Points to pass, in order, before the goal.
+    pub waypoints: Vec<Vec2>,
     /// Arrival radius.
     pub arrival_radius: f32,
     /// The robot every member is.
@@ -148,6 +150,9 @@ fn merge_controllers(
     if let Some(p) = build(&spec.avoidance.sets, "avoidance", checker) {
         c.avoidance.system = p;
     }
+    if let Some(p) = build(&spec.obstacle.sets, "obstacle", checker) {
+        c.obstacle.system = p;
+    }
     if let Some(d) = spec.internal.desired_distance {
         checker.positive(
             anchor,
@@ -157,8 +162,17 @@ fn merge_controllers(
         );
         c.internal.desired_distance = d;
     }
-    if let Some(n) = spec.internal.normalize {
-        c.internal.normalize = n;
+    match (spec.internal.sum, spec.internal.normalize) {
+        (Some(_), Some(_)) => checker.problem(
+            anchor,
+            "normalize",
+            format!("{prefix}controllers.internal.normalize"),
+            "give `sum` or its older spelling `normalize`, not both".into(),
+        ),
+        (Some(sum), None) => c.internal.sum = sum,
+        (None, Some(true)) => c.internal.sum = PairSum::Mean,
+        (None, Some(false)) => c.internal.sum = PairSum::Sum,
+        (None, None) => {}
     }
     if let Some(r) = spec.goal.arrival_radius {
         checker.positive(
@@ -169,20 +183,25 @@ fn merge_controllers(
         );
         arrival = r;
     }
-    if let Some(d) = spec.avoidance.safe_distance {
-        let path = format!("{prefix}controllers.avoidance.safe_distance");
+    let safe_distance = |system: &str, d: f32, checker: &mut Checker| {
         if !d.is_finite() || d < 0.0 {
-            checker.problem(
-                anchor,
-                "safe_distance",
-                path,
-                format!("must be a finite number ≥ 0, got {d}"),
-            );
+            let path = format!("{prefix}controllers.{system}.safe_distance");
+            let message = format!("must be a finite number ≥ 0, got {d}");
+            checker.problem(anchor, "safe_distance", path, message);
         }
-        c.avoidance.safe_distance = d;
+        d
+    };
+    if let Some(d) = spec.avoidance.safe_distance {
+        c.avoidance.safe_distance = safe_distance("avoidance", d, checker);
+    }
+    if let Some(d) = spec.obstacle.safe_distance {
+        c.obstacle.safe_distance = safe_distance("obstacle", d, checker);
     }
     if let Some(p) = spec.avoidance.passing {
         c.avoidance.passing = p;
+    }
+    if let Some(p) = spec.obstacle.passing {
+        c.obstacle.passing = p;
     }
     (c, arrival)
 }
@@ -431,16 +450,29 @@ impl Scene {
                 controllers.internal.desired_distance =
                     crate::defaults::desired_distance(robot.radius);
             }
-            let goal = Vec2::from(s.goal);
-            ck.finite(anchor, &format!("{prefix}goal"), "goal", &[goal.x, goal.y]);
-            if goal.is_finite() && !(0.0..=w).contains(&goal.x) | !(0.0..=h).contains(&goal.y) {
-                ck.problem(
-                    anchor,
-                    "goal",
-                    format!("{prefix}goal"),
-                    format!("({}, {}) is outside the world (0..{w}, 0..{h})", goal.x, goal.y),
-                );
-            }
+            let mut inside = |point: Vec2, key: &str, path: String| {
+                ck.finite(anchor, &path, key, &[point.x, point.y]);
+                if point.is_finite()
+                    && !(0.0..=w).contains(&point.x) | !(0.0..=h).contains(&point.y)
+                {
+                    ck.problem(
+                        anchor,
+                        key,
+                        path,
+                        format!("({}, {}) is outside the world (0..{w}, 0..{h})", point.x, point.y),
+                    );
+                }
+                point
+            };
+            let goal = inside(Vec2::from(s.goal), "goal", format!("{prefix}goal"));
+            let waypoints: Vec<Vec2> = s
+                .waypoints
+                .iter()
+                .enumerate()
+                .map(|(k, &p)| {
+                    inside(Vec2::from(p), "waypoints", format!("{prefix}waypoints[{k}]"))
+                })
+                .collect();
             let color = match &s.color {
                 None => SwarmColor::nth(i).0,
                 Some(text) => parse_color(text).unwrap_or_else(|| {
@@ -489,6 +521,7 @@ impl Scene {
                 name: s.name.clone(),
                 color,
                 goal,
+                waypoints,
                 arrival_radius,
                 robot,
                 controllers,
@@ -522,13 +555,18 @@ impl Scene {
             }
         }
         for (i, swarm) in swarms.iter().enumerate() {
-            if f.obstacles.iter().any(|o| obstacle_gap(o, swarm.goal) < 0.0) {
-                ck.problem(
-                    Some(&swarm.name),
-                    "goal",
-                    format!("swarms[{i}].goal"),
-                    format!("({}, {}) is inside an obstacle", swarm.goal.x, swarm.goal.y),
-                );
+            let points = std::iter::once(("goal", format!("swarms[{i}].goal"), swarm.goal)).chain(
+                swarm
+                    .waypoints
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &p)| ("waypoints", format!("swarms[{i}].waypoints[{k}]"), p)),
+            );
+            for (key, path, p) in points {
+                if f.obstacles.iter().any(|o| obstacle_gap(o, p) < 0.0) {
+                    let message = format!("({}, {}) is inside an obstacle", p.x, p.y);
+                    ck.problem(Some(&swarm.name), key, path, message);
+                }
             }
         }
         check_spawn_overlaps(&swarms, &f.world, &f.obstacles, &mut ck);

@@ -72,6 +72,7 @@ pub fn spawn_scene(world: &mut World, scene: &Scene) -> Vec<Entity> {
                 controllers: s.controllers.clone(),
                 robot: s.robot,
                 positions: s.positions.clone(),
+                waypoints: s.waypoints.clone(),
             });
             world.entity_mut(swarm).insert(SwarmColor(s.color));
             swarm

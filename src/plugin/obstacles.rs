@@ -1,0 +1,66 @@
+//! The obstacle-avoidance force's view of the world: every collider that is not a robot or a
+//! `Sensor` (scene obstacles, walls, a game's own bodies), measured with parry's exact
+//! contact query from each robot near it.
+
+use bevy::prelude::*;
+use bevy_rapier2d::parry::math::Pose;
+use bevy_rapier2d::parry::query;
+use bevy_rapier2d::parry::shape::Ball;
+use nalgebra::Vector2;
+
+use super::contacts::{StaticQuery, static_pose};
+use crate::model::{self, ObstacleController};
+
+/// A static collider as the forces saw it at the start of the step.
+pub(crate) struct StaticShape {
+    pub(crate) entity: Entity,
+    pub(crate) pose: Pose,
+    pub(crate) mins: Vec2,
+    pub(crate) maxs: Vec2,
+}
+
+/// Every static collider's pose and bounding box, in the query's (fixed) order.
+pub(crate) fn collect_statics(statics: &StaticQuery, out: &mut Vec<StaticShape>) {
+    out.clear();
+    for (entity, collider, global, transform, child, _) in statics {
+        let pose = static_pose(global, transform, child);
+        let aabb = collider.raw.compute_aabb(&pose);
+        out.push(StaticShape { entity, pose, mins: aabb.mins, maxs: aabb.maxs });
+    }
+}
+
+/// The obstacle force on a robot (a ball of `radius` at `position`, wanting to go along
+/// `heading`): [`model::obstacle_force`] summed over the static colliders whose surface is
+/// within the safe distance, in `shapes` order. Colliders whose bounding box is farther are
+/// skipped without a query.
+pub(crate) fn obstacle_force_on(
+    position: Vec2,
+    radius: f32,
+    heading: Vector2<f32>,
+    controller: &ObstacleController,
+    shapes: &[StaticShape],
+    statics: &StaticQuery,
+) -> Vector2<f32> {
+    let reach = controller.safe_distance;
+    let mut force = Vector2::zeros();
+    if reach.is_nan() || reach <= 0.0 || !position.is_finite() {
+        return force;
+    }
+    let ball = Ball::new(radius.max(0.0));
+    let robot = Pose::translation(position.x, position.y);
+    for s in shapes {
+        let outside = (s.mins - position).max(position - s.maxs).max(Vec2::ZERO);
+        if outside.length() - radius >= reach {
+            continue;
+        }
+        let Ok((_, collider, ..)) = statics.get(s.entity) else { continue };
+        if let Ok(Some(contact)) =
+            query::contact(&robot, &ball, &s.pose, collider.raw.as_ref(), reach)
+        {
+            // `normal1` is the robot's outward normal toward the obstacle.
+            let away = Vector2::new(-contact.normal1.x, -contact.normal1.y);
+            force += model::obstacle_force(&away, contact.dist, &heading, controller);
+        }
+    }
+    force
+}

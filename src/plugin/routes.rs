@@ -1,0 +1,217 @@
+//! Where a swarm's goal force pulls: its waypoints in order, then its goal, each reached
+//! round the static colliders by a planned [`Route`] where the straight line is blocked.
+
+use std::collections::VecDeque;
+
+use bevy::prelude::*;
+
+use super::SwarmController;
+use super::contacts::StaticQuery;
+use super::obstacles::{StaticShape, collect_statics};
+use super::{Swarm, SwarmClock, SwarmState};
+use crate::routing::{Planned, clear_between, plan_route};
+
+/// Points a swarm visits in order before its goal (a scene's `waypoints`, or the app's).
+///
+/// The front one is the swarm's current target; once the centroid comes within the swarm's
+/// arrival radius of it, it is removed and a [`WaypointReached`] is sent.
+/// [`SwarmArrived`](super::SwarmArrived) comes only at the goal, after the last waypoint.
+/// Pushing points onto it at run time, or changing [`Swarm::goal`], redirects the swarm (and
+/// re-arms its arrival).
+#[derive(Component, Reflect, Debug, Clone, Default, PartialEq)]
+#[reflect(Component, Default)]
+pub struct Waypoints(pub VecDeque<Vec2>);
+
+/// The way the router planned round the static colliders to the swarm's current target (the
+/// next waypoint, or the goal): the points still to pass, next first. Empty where the
+/// straight line is clear or routing is off. Planned again whenever the target changes.
+#[derive(Component, Reflect, Debug, Clone, Default, PartialEq)]
+#[reflect(Component, Default)]
+pub struct Route {
+    /// The target this route leads to.
+    pub target: Option<Vec2>,
+    /// Points still to pass before the target, next first.
+    pub points: Vec<Vec2>,
+    /// No path even one robot wide was found: the swarm heads straight for its target.
+    pub blocked: bool,
+}
+
+/// A swarm passed one of its [`Waypoints`] (written as a message and triggered on the swarm).
+#[derive(Message, EntityEvent, Debug, Clone, Copy, PartialEq)]
+pub struct WaypointReached {
+    /// The swarm entity.
+    #[event_target]
+    pub swarm: Entity,
+    /// The waypoint it passed.
+    pub point: Vec2,
+    /// Waypoints still ahead of it (the goal not counted).
+    pub remaining: usize,
+    /// The step after which it had passed it.
+    pub step: u64,
+    /// Simulated time.
+    pub time: f32,
+}
+
+/// How routes are planned round the static colliders (every collider that is not a robot
+/// or a `Sensor`). Under [`SwarmController::GoalOnly`] no route is planned.
+#[derive(Resource, Reflect, Debug, Clone, Copy, PartialEq)]
+#[reflect(Resource, Default)]
+pub struct RoutingSettings {
+    /// Plan routes where the straight line to a target is blocked (otherwise every swarm
+    /// heads straight for its target and only the obstacle force keeps it off).
+    pub enabled: bool,
+    /// The room kept between the swarm's covering disc and a collider, in robot radii.
+    pub margin_in_radii: f32,
+    /// The search grid's cell, in robot radii (larger areas get larger cells, at most
+    /// 250,000 cells).
+    pub cell_in_radii: f32,
+}
+
+impl Default for RoutingSettings {
+    fn default() -> Self {
+        Self { enabled: true, margin_in_radii: 1.0, cell_in_radii: 1.25 }
+    }
+}
+
+/// Passes waypoints and route points, plans a route when the target changes, and sets each
+/// swarm's [`SwarmState::aim`] and [`SwarmState::beyond`] for the goal force.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn follow_routes(
+    mut swarms: Query<(Entity, &Swarm, &mut SwarmState, &mut Waypoints, &mut Route)>,
+    statics: StaticQuery,
+    settings: Res<RoutingSettings>,
+    controller: Res<SwarmController>,
+    clock: Res<SwarmClock>,
+    mut reached: MessageWriter<WaypointReached>,
+    mut commands: Commands,
+    mut shapes: Local<Vec<StaticShape>>,
+) {
+    let mut collected = false;
+    for (entity, swarm, mut state, mut waypoints, mut route) in &mut swarms {
+        if state.robots == 0 {
+            state.aim = swarm.goal;
+            state.beyond = 0.0;
+            continue;
+        }
+        let centroid = state.centroid;
+        while let Some(&point) = waypoints.0.front() {
+            if centroid.distance(point) > swarm.arrival_radius {
+                break;
+            }
+            waypoints.0.pop_front();
+            let event = WaypointReached {
+                swarm: entity,
+                point,
+                remaining: waypoints.0.len(),
+                step: clock.step,
+                time: clock.seconds(),
+            };
+            reached.write(event);
+            commands.trigger(event);
+        }
+        let target = waypoints.0.front().copied().unwrap_or(swarm.goal);
+        // The goal-only baseline heads straight for its targets.
+        if !settings.enabled || *controller == SwarmController::GoalOnly {
+            route.set_if_neq(Route::default());
+        } else if route.target != Some(target) {
+            if !collected {
+                collect_statics(&statics, &mut shapes);
+                collected = true;
+            }
+            let planned = plan_for(&state, centroid, target, &settings, &shapes, &statics);
+            *route = Route {
+                target: Some(target),
+                blocked: planned == Planned::Blocked,
+                points: match planned {
+                    Planned::Via(points) => points,
+                    _ => Vec::new(),
+                },
+            };
+        }
+        let pass = swarm.arrival_radius;
+        while route.points.first().is_some_and(|p| p.distance(centroid) <= pass) {
+            route.points.remove(0);
+        }
+        // Pure pursuit: a point is passed as soon as the one after it is in clear sight of
+        // the swarm's covering disc, so a swarm pushed off its route does not go back for it.
+        if !route.points.is_empty() {
+            if !collected {
+                collect_statics(&statics, &mut shapes);
+                collected = true;
+            }
+            let wide = inflation(&state, &settings).0;
+            while let Some(&next) =
+                route.points.get(1).or(Some(&target)).filter(|_| !route.points.is_empty())
+            {
+                if !in_sight(centroid, next, wide, &shapes, &statics) {
+                    break;
+                }
+                route.points.remove(0);
+            }
+        }
+        // The goal force pulls toward the next point with the length of the whole way left.
+        let ahead: Vec<Vec2> = route
+            .points
+            .iter()
+            .copied()
+            .chain(waypoints.0.iter().copied())
+            .chain(std::iter::once(swarm.goal))
+            .collect();
+        state.aim = ahead[0];
+        state.beyond = ahead.windows(2).map(|w| w[0].distance(w[1])).sum();
+    }
+}
+
+/// The route for a swarm from `from` to `target`: inflated by its covering disc plus the
+/// margin, or squeezed to one robot plus the margin where nothing that wide connects.
+fn plan_for(
+    state: &SwarmState,
+    from: Vec2,
+    target: Vec2,
+    settings: &RoutingSettings,
+    shapes: &[StaticShape],
+    statics: &StaticQuery,
+) -> Planned {
+    if shapes.is_empty() {
+        return Planned::Direct;
+    }
+    let (wide, squeeze) = inflation(state, settings);
+    let cell = (settings.cell_in_radii * state.robot_radius).max(1e-3);
+    let clearance = |p: Vec2| clearance(p, shapes, statics);
+    let (mut min, mut max) = (from.min(target), from.max(target));
+    for s in shapes {
+        (min, max) = (min.min(s.mins), max.max(s.maxs));
+    }
+    let pad = Vec2::splat(2.0 * wide + 4.0 * cell);
+    plan_route(from, target, (min - pad, max + pad), wide, squeeze, cell, clearance)
+}
+
+/// How far a swarm's path keeps from colliders: its covering disc plus the margin, and one
+/// robot plus the margin (where nothing wider connects).
+fn inflation(state: &SwarmState, settings: &RoutingSettings) -> (f32, f32) {
+    let r = state.robot_radius.max(1e-3);
+    let margin = settings.margin_in_radii.max(0.0) * r;
+    (state.radius + r + margin, r + margin)
+}
+
+/// Whether the segment from `a` to `b` keeps `radius` from every static collider (sampled
+/// every quarter of `radius`, the ends' own surroundings left out).
+fn in_sight(a: Vec2, b: Vec2, radius: f32, shapes: &[StaticShape], statics: &StaticQuery) -> bool {
+    clear_between(a, b, radius, radius / 4.0, |p| clearance(p, shapes, statics))
+}
+
+/// The distance from `p` to the nearest static collider's surface (0 inside one).
+fn clearance(p: Vec2, shapes: &[StaticShape], statics: &StaticQuery) -> f32 {
+    let mut best = f32::INFINITY;
+    for s in shapes {
+        let outside = (s.mins - p).max(p - s.maxs).max(Vec2::ZERO).length();
+        if outside >= best {
+            continue;
+        }
+        if let Ok((_, collider, ..)) = statics.get(s.entity) {
+            let d = collider.raw.distance_to_point(&s.pose, p, true);
+            best = best.min(d);
+        }
+    }
+    best
+}

@@ -1,0 +1,329 @@
+//! Routing round static geometry: a grid search for swarms whose straight line to their goal
+//! is blocked.
+//!
+//! The planner knows nothing of Bevy or Rapier: it sees the world through a `clearance`
+//! function (the distance from a point to the nearest obstacle surface, 0 inside one) and a
+//! rectangle to search in. Free space is the set of grid cells whose centre is at least the
+//! swarm's inflation radius from every obstacle (the configuration space of a disc that
+//! size); the search is A* over 8-connected cells ([`pathfinding::directed::astar`]), and the
+//! path is shortened by keeping only the cells from which the next kept one is no longer in
+//! straight sight.
+
+use bevy::math::Vec2;
+use pathfinding::prelude::astar;
+
+/// What the planner found from a start to a target.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Planned {
+    /// The straight segment is clear: no waypoints needed.
+    Direct,
+    /// Go through these points in order, then to the target (the target is not included).
+    Via(Vec<Vec2>),
+    /// No path of that width connects them.
+    Blocked,
+}
+
+/// The grid of free cells the search runs on.
+pub struct FreeGrid {
+    origin: Vec2,
+    cell: f32,
+    width: usize,
+    height: usize,
+    free: Vec<bool>,
+}
+
+/// At most this many cells: a larger area gets larger cells.
+const MAX_CELLS: usize = 250_000;
+
+impl FreeGrid {
+    /// The cells of `cell` size over the rectangle `min..max` whose centres keep `radius`
+    /// from every obstacle.
+    pub fn new(
+        min: Vec2,
+        max: Vec2,
+        cell: f32,
+        radius: f32,
+        clearance: impl Fn(Vec2) -> f32,
+    ) -> Self {
+        let size = (max - min).max(Vec2::splat(1.0));
+        let mut cell = cell.max(1e-3);
+        let cells =
+            |c: f32| ((size.x / c).ceil() as usize).max(1) * ((size.y / c).ceil() as usize).max(1);
+        while cells(cell) > MAX_CELLS {
+            cell *= 1.5;
+        }
+        let (width, height) =
+            (((size.x / cell).ceil() as usize).max(1), ((size.y / cell).ceil() as usize).max(1));
+        let mut grid = Self { origin: min, cell, width, height, free: vec![false; width * height] };
+        for y in 0..height {
+            for x in 0..width {
+                grid.free[y * width + x] = clearance(grid.centre((x, y))) >= radius;
+            }
+        }
+        grid
+    }
+
+    fn centre(&self, (x, y): (usize, usize)) -> Vec2 {
+        self.origin + (Vec2::new(x as f32, y as f32) + 0.5) * self.cell
+    }
+
+    fn cell_of(&self, p: Vec2) -> Option<(usize, usize)> {
+        let q = ((p - self.origin) / self.cell).floor();
+        let inside =
+            q.x >= 0.0 && q.y >= 0.0 && (q.x as usize) < self.width && (q.y as usize) < self.height;
+        inside.then_some((q.x as usize, q.y as usize))
+    }
+
+    fn is_free(&self, (x, y): (usize, usize)) -> bool {
+        self.free[y * self.width + x]
+    }
+
+    /// Whether every point of the segment lies in a free cell (sampled at a third of a cell).
+    pub fn sees(&self, a: Vec2, b: Vec2) -> bool {
+        let samples = ((a.distance(b) / (self.cell / 3.0)).ceil() as usize).max(1);
+        (0..=samples).all(|k| {
+            let p = a.lerp(b, k as f32 / samples as f32);
+            self.cell_of(p).is_some_and(|c| self.is_free(c))
+        })
+    }
+
+    /// The free cell nearest to `p` (breadth first from `p`'s cell, or the nearest cell of
+    /// the grid when `p` lies outside it).
+    fn nearest_free(&self, p: Vec2) -> Option<(usize, usize)> {
+        let clamp = |v: f32, n: usize| (v.max(0.0) as usize).min(n - 1);
+        let q = (p - self.origin) / self.cell;
+        let start = (clamp(q.x, self.width), clamp(q.y, self.height));
+        let mut seen = vec![false; self.free.len()];
+        let mut queue = std::collections::VecDeque::from([start]);
+        seen[start.1 * self.width + start.0] = true;
+        while let Some(c) = queue.pop_front() {
+            if self.is_free(c) {
+                return Some(c);
+            }
+            for n in self.neighbours(c) {
+                let i = n.1 * self.width + n.0;
+                if !seen[i] {
+                    seen[i] = true;
+                    queue.push_back(n);
+                }
+            }
+        }
+        None
+    }
+
+    fn neighbours(&self, (x, y): (usize, usize)) -> impl Iterator<Item = (usize, usize)> + '_ {
+        let (w, h) = (self.width as isize, self.height as isize);
+        [(-1, 0), (1, 0), (0, -1), (0, 1)].into_iter().filter_map(move |(dx, dy)| {
+            let (nx, ny) = (x as isize + dx, y as isize + dy);
+            (nx >= 0 && ny >= 0 && nx < w && ny < h).then_some((nx as usize, ny as usize))
+        })
+    }
+
+    /// Free 8-neighbours with their step costs (10 straight, 14 diagonal); a diagonal step
+    /// needs both cells beside it free, so paths never cut an obstacle's corner.
+    fn successors(&self, (x, y): (usize, usize)) -> Vec<((usize, usize), u32)> {
+        let (w, h) = (self.width as isize, self.height as isize);
+        let free = |dx: isize, dy: isize| {
+            let (nx, ny) = (x as isize + dx, y as isize + dy);
+            nx >= 0 && ny >= 0 && nx < w && ny < h && self.is_free((nx as usize, ny as usize))
+        };
+        let mut out = Vec::with_capacity(8);
+        for dy in -1..=1isize {
+            for dx in -1..=1isize {
+                let diagonal = dx != 0 && dy != 0;
+                if (dx, dy) == (0, 0)
+                    || !free(dx, dy)
+                    || (diagonal && !(free(dx, 0) && free(0, dy)))
+                {
+                    continue;
+                }
+                let n = ((x as isize + dx) as usize, (y as isize + dy) as usize);
+                out.push((n, if diagonal { 14 } else { 10 }));
+            }
+        }
+        out
+    }
+
+    /// A path from `start` to `target` through free cells, shortened to the points where it
+    /// turns out of straight sight; [`Planned::Direct`] where the segment itself is free.
+    pub fn plan(&self, start: Vec2, target: Vec2) -> Planned {
+        if self.sees(start, target) {
+            return Planned::Direct;
+        }
+        let (Some(from), Some(to)) = (self.nearest_free(start), self.nearest_free(target)) else {
+            return Planned::Blocked;
+        };
+        let heuristic = |&(x, y): &(usize, usize)| {
+            let (dx, dy) = (x.abs_diff(to.0) as u32, y.abs_diff(to.1) as u32);
+            10 * dx.max(dy) + 4 * dx.min(dy)
+        };
+        let Some((cells, _)) = astar(&from, |&c| self.successors(c), heuristic, |&c| c == to)
+        else {
+            return Planned::Blocked;
+        };
+        let mut path: Vec<Vec2> = Vec::with_capacity(cells.len() + 2);
+        path.push(start);
+        path.extend(cells.iter().map(|&c| self.centre(c)));
+        path.push(target);
+        // Keep a point only where the next kept one would be out of sight without it.
+        let mut kept = Vec::new();
+        let mut at = 0;
+        while at + 1 < path.len() {
+            let mut next = at + 1;
+            while next + 1 < path.len() && self.sees(path[at], path[next + 1]) {
+                next += 1;
+            }
+            if next + 1 < path.len() {
+                kept.push(path[next]);
+            }
+            at = next;
+        }
+        Planned::Via(kept)
+    }
+}
+
+/// Whether the segment from `a` to `b` keeps `radius` from every obstacle (sampled every
+/// `step`), leaving out the parts within `radius` of either end: the swarm is already at
+/// one and must go to the other, however close to an obstacle they lie.
+pub fn clear_between(
+    a: Vec2,
+    b: Vec2,
+    radius: f32,
+    step: f32,
+    clearance: impl Fn(Vec2) -> f32,
+) -> bool {
+    let samples = ((a.distance(b) / step.max(1e-3)).ceil() as usize).clamp(1, 100_000);
+    (0..=samples).all(|k| {
+        let p = a.lerp(b, k as f32 / samples as f32);
+        p.distance(a) < radius || p.distance(b) < radius || clearance(p) >= radius
+    })
+}
+
+/// Plans for a swarm of inflation `radius` (its covering disc plus a margin), and where no
+/// path that wide exists, for a single robot's width (`squeeze`), so a swarm is aimed into a
+/// narrow corridor only when nothing wider connects. `min..max` is the area searched.
+pub fn plan_route(
+    start: Vec2,
+    target: Vec2,
+    (min, max): (Vec2, Vec2),
+    radius: f32,
+    squeeze: f32,
+    cell: f32,
+    clearance: impl Fn(Vec2) -> f32,
+) -> Planned {
+    // The common case first, without a grid: the segment keeps the radius everywhere.
+    if clear_between(start, target, radius, cell / 3.0, &clearance) {
+        return Planned::Direct;
+    }
+    let wide = FreeGrid::new(min, max, cell, radius, &clearance).plan(start, target);
+    if wide != Planned::Blocked || squeeze >= radius {
+        return wide;
+    }
+    FreeGrid::new(min, max, cell, squeeze, &clearance).plan(start, target)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A wall along x = 500 from y = 0 to 800, 40 thick, in a 1000 × 1000 field.
+    fn wall(p: Vec2) -> f32 {
+        let (c, half) = (Vec2::new(500.0, 400.0), Vec2::new(20.0, 400.0));
+        let d = ((p - c).abs() - half).max(Vec2::ZERO).length();
+        // The field's own edges.
+        d.min(p.x).min(p.y).min(1000.0 - p.x).min(1000.0 - p.y)
+    }
+
+    fn bounds() -> (Vec2, Vec2) {
+        (Vec2::ZERO, Vec2::splat(1000.0))
+    }
+
+    #[test]
+    fn a_clear_line_needs_no_waypoints() {
+        let planned = plan_route(
+            Vec2::new(100.0, 900.0),
+            Vec2::new(900.0, 900.0),
+            bounds(),
+            50.0,
+            10.0,
+            10.0,
+            wall,
+        );
+        assert_eq!(planned, Planned::Direct);
+    }
+
+    #[test]
+    fn a_blocked_line_goes_round_the_end_of_the_wall_with_room_to_spare() {
+        let (start, target) = (Vec2::new(200.0, 300.0), Vec2::new(800.0, 300.0));
+        let Planned::Via(points) = plan_route(start, target, bounds(), 60.0, 10.0, 10.0, wall)
+        else {
+            panic!("expected a route");
+        };
+        assert!(!points.is_empty() && points.len() <= 4, "{points:?}");
+        // Every leg keeps the inflation radius (less a cell) from the wall, and the route
+        // goes over its end (y > 800).
+        let mut legs = vec![start];
+        legs.extend(&points);
+        legs.push(target);
+        for pair in legs.windows(2) {
+            for k in 0..=100 {
+                let p = pair[0].lerp(pair[1], k as f32 / 100.0);
+                assert!(
+                    wall(p) >= 60.0 - 10.0 || p.distance(start) < 1.0 || p.distance(target) < 1.0,
+                    "{p} on {pair:?}"
+                );
+            }
+        }
+        assert!(points.iter().any(|p| p.y > 800.0), "{points:?}");
+    }
+
+    /// Walls along x = 500 with a 60-wide gap at y = 480..540; `open_top` leaves the field
+    /// open above y = 800 as well.
+    fn gapped(open_top: bool) -> impl Fn(Vec2) -> f32 {
+        move |p: Vec2| {
+            let slab = |c: Vec2, h: Vec2| ((p - c).abs() - h).max(Vec2::ZERO).length();
+            let below = slab(Vec2::new(500.0, 240.0), Vec2::new(20.0, 240.0));
+            let above = match open_top {
+                true => slab(Vec2::new(500.0, 670.0), Vec2::new(20.0, 130.0)),
+                false => slab(Vec2::new(500.0, 770.0), Vec2::new(20.0, 230.0)),
+            };
+            below.min(above).min(p.x).min(p.y).min(1000.0 - p.x).min(1000.0 - p.y)
+        }
+    }
+
+    #[test]
+    fn a_gap_too_narrow_for_the_swarm_is_used_only_when_nothing_else_connects() {
+        let (start, target) = (Vec2::new(200.0, 300.0), Vec2::new(800.0, 300.0));
+        let in_gap = |p: &Vec2| (p.x - 500.0).abs() < 60.0 && (470.0..=550.0).contains(&p.y);
+        let closed = gapped(false);
+        let grid = FreeGrid::new(Vec2::ZERO, Vec2::splat(1000.0), 10.0, 60.0, &closed);
+        assert_eq!(grid.plan(start, target), Planned::Blocked);
+        let Planned::Via(points) = plan_route(start, target, bounds(), 60.0, 12.0, 10.0, &closed)
+        else {
+            panic!("the robots' width fits the gap");
+        };
+        assert!(points.iter().any(in_gap), "{points:?}");
+        // With the field open above the walls, the wide way round is taken instead.
+        let Planned::Via(points) =
+            plan_route(start, target, bounds(), 60.0, 12.0, 10.0, gapped(true))
+        else {
+            panic!("expected a route");
+        };
+        assert!(!points.iter().any(in_gap) && points.iter().any(|p| p.y > 800.0), "{points:?}");
+    }
+
+    #[test]
+    fn a_start_inside_the_inflated_region_still_gets_a_route() {
+        // 30 from the wall with an inflation of 60: the search starts from the nearest free cell.
+        let planned = plan_route(
+            Vec2::new(450.0, 300.0),
+            Vec2::new(800.0, 300.0),
+            bounds(),
+            60.0,
+            10.0,
+            10.0,
+            wall,
+        );
+        assert!(matches!(planned, Planned::Via(ref p) if !p.is_empty()), "{planned:?}");
+    }
+}
