@@ -228,10 +228,13 @@ fn survives(scene: &Scene) -> bevy_fuzzy_swarm::report::RunOutput {
                 && s.max_speed.is_finite()
         );
         assert!(s.max_formation_distortion.is_finite());
+        assert!(s.final_shape_error.is_none_or(f32::is_finite));
     }
+    // Nulls only where a field may be absent: per swarm its arrival, clearance and shape
+    // error; per episode its end; the overall clearance and its pair.
     assert!(
         serde_json::to_string(&run.report).unwrap().matches("null").count()
-            <= 2 * run.report.swarms.len() + run.report.contacts.len() * 2 + 2
+            <= 3 * run.report.swarms.len() + run.report.contacts.len() * 2 + 2
     );
     run
 }

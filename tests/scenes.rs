@@ -50,6 +50,13 @@ fn check(file: &str) {
         let clearance = run.report.min_clearance.as_ref().map_or(f32::INFINITY, |c| c.value);
         let radius = scene.swarms.iter().map(|s| s.robot.radius).fold(0.0, f32::max);
         assert!(clearance >= radius, "{file}: min clearance {clearance} below a radius");
+        // Swarms holding a formation end within a tenth of σ* (RMS) of it.
+        for (spec, s) in scene.swarms.iter().zip(&run.report.swarms) {
+            if spec.formation.is_some() {
+                let e = s.final_shape_error.expect("a shape error");
+                assert!(e <= 0.1, "{file}: {} ends with shape error {e}", s.name);
+            }
+        }
     } else {
         assert!(!v.passed, "{file} passed but its description says it must not");
         assert!(v.inter_swarm_contacts > 0, "{file}: {v:?}");
@@ -92,4 +99,5 @@ scene_tests! {
     obstacle_on_path => "obstacle_on_path.ron",
     warehouse => "warehouse.ron",
     patrol_waypoints => "patrol_waypoints.ron",
+    formations => "formations.ron",
 }

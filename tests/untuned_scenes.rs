@@ -321,3 +321,62 @@ fn obstacle_scenes_cover_the_range() {
         fields.iter().any(|t| t.contains("Circle(")) && fields.iter().any(|t| t.contains("Rect("))
     );
 }
+
+/// Three to five swarms of 4 to 20 robots (lines up to 10), each holding a formation of a
+/// kind, angle and size drawn at random, crossing a ring to the opposite side.
+fn formation_scene(seed: u64) -> String {
+    let mut rng = Lcg(seed.wrapping_mul(0xBF58_476D_1CE4_E5B9) | 1);
+    let swarms = rng.range(3, 5);
+    let turn = rng.next() * std::f64::consts::TAU;
+    let mut text = format!("(name: \"formations-{seed}\", time: (duration: 200.0), swarms: [");
+    for i in 0..swarms {
+        let kind = rng.range(0, 4);
+        // A line longer than ten would not fit between a goal and the world's edge.
+        let n = rng.range(4, if kind == 1 { 10 } else { 20 });
+        let formation = match kind {
+            0 => "Ring".to_string(),
+            1 => format!("Line(angle: {:.0})", 180.0 * rng.next()),
+            2 => format!("Wedge(angle: {:.0})", 30.0 + 90.0 * rng.next()),
+            3 => "Lattice".to_string(),
+            _ => {
+                let points: Vec<String> = (0..n)
+                    .map(|k| {
+                        format!("({}.0, {:.1})", k % 5, (k / 5) as f64 * 1.5 + 0.3 * rng.next())
+                    })
+                    .collect();
+                format!("Points([{}])", points.join(", "))
+            }
+        };
+        let a = turn + std::f64::consts::TAU * i as f64 / swarms as f64;
+        let (cx, cy) = (600.0 + 420.0 * a.cos(), 600.0 + 420.0 * a.sin());
+        let (gx, gy) = (600.0 - 420.0 * a.cos(), 600.0 - 420.0 * a.sin());
+        text += &format!(
+            "(name: \"s{i}\", robots: {n}, spawn: Disc(center: ({cx:.1}, {cy:.1}), radius: {:.1}), goal: ({gx:.1}, {gy:.1}), formation: {formation}),",
+            22.0 * (n as f64).sqrt()
+        );
+    }
+    text + "])"
+}
+
+#[test]
+fn formations_of_every_kind_cross_and_end_in_shape() {
+    for seed in 1..=4 {
+        let text = formation_scene(seed);
+        let scene = Scene::parse(&text, "untuned.ron").unwrap_or_else(|e| panic!("{e}\n{text}"));
+        let run = run_scene(&scene, &RunOptions::default());
+        let v = &run.report.verdict;
+        assert!(v.passed, "{text}\n{v:?}\n{:#?}", run.report.swarms);
+        for s in &run.report.swarms {
+            let e = s.final_shape_error.unwrap();
+            assert!(e <= 0.1, "{text}\n{}: shape error {e}", s.name);
+        }
+    }
+}
+
+#[test]
+fn formation_scenes_cover_every_kind() {
+    let all: String = (1..=4).map(formation_scene).collect();
+    for kind in ["Ring", "Line(", "Wedge(", "Lattice", "Points("] {
+        assert!(all.contains(kind), "no {kind} in {all}");
+    }
+}

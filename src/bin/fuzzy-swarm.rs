@@ -533,7 +533,7 @@ fn main() -> ExitCode {
                 if !quiet {
                     for s in &run.report.swarms {
                         println!(
-                            "{}: {:<12} {:>3} robots  arrived {:>7}  clearance {:>7}  distortion {:.3}  contacts {} (inter {}, intra {}, obstacle {}, wall {})",
+                            "{}: {:<12} {:>3} robots  arrived {:>7}  clearance {:>7}  distortion {:.3}  shape {}  contacts {} (inter {}, intra {}, obstacle {}, wall {})",
                             scene.name,
                             s.name,
                             s.robots,
@@ -542,6 +542,7 @@ fn main() -> ExitCode {
                                 format!("{}{:.1}", if c.exact { "" } else { ">" }, c.value)
                             }),
                             s.max_formation_distortion,
+                            s.final_shape_error.map_or("-".into(), |e| format!("{e:.3}")),
                             s.contacts.total(),
                             s.contacts.inter,
                             s.contacts.intra,

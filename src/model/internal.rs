@@ -187,3 +187,40 @@ fn pairs_robust<const D: usize>(
         }
     }
 }
+
+/// The internal force of a swarm holding a formation: eq. 4–7 with the paper's per-pair
+/// desired distances `σ*_ij = |t_i − t_j|`, `t_i` robot `i`'s template point.
+///
+/// The pair's error is scaled by how far apart the pair belongs,
+/// `e_ij = (|p_i − p_j| − σ*_ij) · √(σ* / σ*_ij)`, so the controller's curve (tuned for
+/// neighbours at `σ*`) applies unchanged to neighbours, while a far pair off by the same few
+/// units pulls or pushes less: across a ring's diameter of ten `σ*`, 10 units of squash feel
+/// like 3.2 between neighbours. (A full strain, `σ* / σ*_ij`, left long lines bent by a wall
+/// at 0.114 shape error where this leaves 0.083; no scaling, 0.064, but then a far pair a
+/// little off pushes as hard as a neighbour about to touch.)
+/// Weighted and summed as [`internal_forces`] (`PairSum`), deterministic, summing to zero.
+/// `template` must be as long as `positions` (extra entries of either are ignored).
+pub fn internal_forces_shaped<const D: usize>(
+    positions: &[SVector<f32, D>],
+    template: &[SVector<f32, D>],
+    controller: &InternalController,
+    out: &mut [SVector<f32, D>],
+) {
+    let n = positions.len().min(template.len()).min(out.len());
+    let (positions, template, out) = (&positions[..n], &template[..n], &mut out[..n]);
+    out.fill(SVector::zeros());
+    let weights = controller.sum.weights(n);
+    let desired = controller.desired_distance;
+    for i in 0..n {
+        for j in i + 1..n {
+            let (unit, distance) =
+                direction(&positions[i], &positions[j]).unwrap_or((axis(0), 0.0));
+            let target = (template[i] - template[j]).norm();
+            let strain = if target > 0.0 { (desired / target).sqrt() } else { 1.0 };
+            let f = controller.system.eval((distance - target) * strain);
+            let f = unit * weighted(f, weights);
+            out[i] += f;
+            out[j] -= f;
+        }
+    }
+}

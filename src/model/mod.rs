@@ -6,7 +6,7 @@
 //!
 //! | paper | here |
 //! |---|---|
-//! | eq. 4–7, internal force | [`internal_forces`] |
+//! | eq. 4–7, internal force | [`internal_forces`]; with per-pair `σ*_ij` from a [`Formation`], [`internal_forces_shaped`] |
 //! | eq. 8–9, goal force | [`goal_force`], [`goal_force_along`] (through waypoints) |
 //! | eq. 10–12, centroid and swarm radius | [`centroid`], [`swarm_radius`], [`SwarmDisc`] |
 //! | eq. 13–14, effective distance | [`effective_distance`] (deviates, see there) |
@@ -22,6 +22,7 @@
 
 mod avoidance;
 mod controllers;
+mod formation;
 mod geometry;
 mod internal;
 mod obstacle;
@@ -31,8 +32,9 @@ pub use controllers::{
     AvoidanceController, GoalController, InternalController, ObstacleController, PairSum,
     SwarmControllers,
 };
+pub use formation::{Formation, OPTIMAL_ASSIGNMENT_UP_TO, assign_slots, formation_template};
 pub use geometry::{SwarmDisc, centroid, effective_distance, swarm_radius};
-pub use internal::internal_forces;
+pub use internal::{internal_forces, internal_forces_shaped};
 pub use obstacle::obstacle_force;
 
 use nalgebra::SVector;

@@ -439,3 +439,95 @@ proptest! {
         prop_assert!(!effective_distance(&a, &b).is_nan());
     }
 }
+
+// ---- formations ----
+
+fn nearest_pair(points: &[Vector2<f32>]) -> f32 {
+    let mut nearest = f32::INFINITY;
+    for i in 0..points.len() {
+        for j in i + 1..points.len() {
+            nearest = nearest.min((points[i] - points[j]).norm());
+        }
+    }
+    nearest
+}
+
+#[test]
+fn every_template_has_its_nearest_pair_at_the_desired_distance_and_is_centred() {
+    let kinds = [
+        Formation::Lattice,
+        Formation::Ring,
+        Formation::Line { angle: 90.0 },
+        Formation::Wedge { angle: 60.0 },
+        Formation::Wedge { angle: 20.0 },
+        Formation::Points(vec![(0.0, 0.0), (3.0, 0.0), (0.0, 5.0), (7.0, 7.0)]),
+    ];
+    for kind in &kinds {
+        for n in [2usize, 4, 7, 19, 60] {
+            let t = formation_template(kind, n, 40.0);
+            let expected = if let Formation::Points(p) = kind { p.len().min(n) } else { n };
+            assert_eq!(t.len(), expected, "{kind:?}");
+            assert_relative_eq!(nearest_pair(&t), 40.0, epsilon = 1e-2);
+            let centre = t.iter().sum::<Vector2<f32>>() / t.len() as f32;
+            assert!(centre.norm() < 1e-3, "{kind:?} {n}: centre {centre}");
+        }
+    }
+    // The shapes: a ring's points are equally far from its centre, a line's on one line at
+    // its angle, a wedge's apex alone in front.
+    let ring = formation_template(&Formation::Ring, 12, 40.0);
+    let r = ring[0].norm();
+    assert!(ring.iter().all(|p| (p.norm() - r).abs() < 1e-3));
+    assert_relative_eq!(r, 40.0 / (2.0 * (std::f32::consts::PI / 12.0).sin()), epsilon = 1e-3);
+    let line = formation_template(&Formation::Line { angle: 90.0 }, 5, 40.0);
+    assert!(line.iter().all(|p| p.x.abs() < 1e-3));
+    let wedge = formation_template(&Formation::Wedge { angle: 60.0 }, 7, 40.0);
+    let front = wedge.iter().map(|p| p.x).fold(f32::MIN, f32::max);
+    assert_eq!(wedge.iter().filter(|p| (p.x - front).abs() < 1e-3).count(), 1);
+}
+
+#[test]
+fn slots_are_assigned_optimally_and_greedily_beyond_the_optimal_size() {
+    // Robots exactly on a shuffled template (shifted) get their own points back.
+    let template = formation_template(&Formation::Lattice, 30, 40.0);
+    let order: Vec<usize> = (0..30).map(|i| (i * 7) % 30).collect();
+    let robots: Vec<Vector2<f32>> =
+        order.iter().map(|&k| template[k] + Vector2::new(500.0, 300.0)).collect();
+    assert_eq!(assign_slots(&robots, &template), order);
+    // A permutation always, also for the greedy assignment.
+    let big = formation_template(&Formation::Lattice, OPTIMAL_ASSIGNMENT_UP_TO + 5, 40.0);
+    let robots: Vec<Vector2<f32>> = big.iter().map(|p| p * 1.1).collect();
+    let mut slots = assign_slots(&robots, &big);
+    slots.sort_unstable();
+    assert_eq!(slots, (0..big.len()).collect::<Vec<_>>());
+}
+
+#[test]
+fn a_swarm_on_its_template_feels_no_internal_force_and_a_distorted_one_is_pulled_back() {
+    let c = internal(PairSum::MeanAttraction);
+    let template = formation_template(&Formation::Ring, 10, c.desired_distance);
+    let mut out = vec![Vector2::zeros(); 10];
+    // Turned and shifted: pair distances are all that matter.
+    let (s, k) = (0.3f32.sin(), 0.3f32.cos());
+    let placed: Vec<Vector2<f32>> = template
+        .iter()
+        .map(|p| Vector2::new(k * p.x - s * p.y, s * p.x + k * p.y) + Vector2::new(200.0, 100.0))
+        .collect();
+    internal_forces_shaped(&placed, &template, &c, &mut out);
+    assert!(out.iter().all(|f| f.norm() < 1e-3), "{out:?}");
+    // Squashed along y: the robots at the top and bottom are pushed back out, and the
+    // forces sum to zero.
+    let squashed: Vec<Vector2<f32>> =
+        template.iter().map(|p| Vector2::new(p.x, 0.8 * p.y)).collect();
+    internal_forces_shaped(&squashed, &template, &c, &mut out);
+    let top = (0..10).max_by(|&a, &b| squashed[a].y.total_cmp(&squashed[b].y)).unwrap();
+    assert!(out[top].y > 0.0, "{:?}", out[top]);
+    let sum: Vector2<f32> = out.iter().sum();
+    assert!(sum.norm() < 1e-3, "{sum}");
+    // With every template distance equal to σ*, it is the plain internal force.
+    let pair = [Vector2::new(0.0, 0.0), Vector2::new(c.desired_distance, 0.0)];
+    let at = [Vector2::new(0.0, 0.0), Vector2::new(55.0, 10.0)];
+    let (mut shaped, mut plain) = (vec![Vector2::zeros(); 2], vec![Vector2::zeros(); 2]);
+    internal_forces_shaped(&at, &pair, &c, &mut shaped);
+    internal_forces(&at, &c, &mut plain);
+    assert_relative_eq!(shaped[0], plain[0], epsilon = 1e-4);
+}

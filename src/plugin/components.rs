@@ -80,6 +80,23 @@ pub struct SwarmState {
     pub beyond: f32,
 }
 
+/// The formation a swarm holds: robot `i`'s template point (in joining order), the
+/// template's pair distances being the per-pair desired distances `σ*_ij` of the internal
+/// force ([`internal_forces_shaped`](crate::model::internal_forces_shaped)). Set by
+/// [`SwarmSpec::with_formation`](super::SwarmSpec::with_formation) or a scene's `formation`.
+/// While the swarm has a different number of robots than points (a robot joined or left), the
+/// internal force falls back to the single desired distance.
+#[derive(Component, Reflect, Debug, Clone, Default, PartialEq)]
+#[reflect(Component, Default)]
+pub struct FormationTemplate(pub Vec<Vec2>);
+
+impl FormationTemplate {
+    /// The template's pair distances in the order of [`pair_distances`](super::pair_distances).
+    pub fn pair_distances(&self) -> Vec<f32> {
+        super::pair_distances(&self.0)
+    }
+}
+
 /// Membership of a robot in a [`Swarm`] (a Bevy relationship, like `ChildOf`).
 #[derive(Component, Reflect, Debug, Clone, Copy, PartialEq, Eq)]
 #[reflect(Component)]

@@ -8,8 +8,8 @@ use nalgebra::Vector2;
 use super::contacts::StaticQuery;
 use super::obstacles::{StaticShape, collect_statics, obstacle_force_on};
 use super::{
-    Actuation, MemberOf, PhysicsSubsteps, Robot, RobotForces, Swarm, SwarmClock, SwarmController,
-    SwarmMembers, SwarmState, Waypoints,
+    Actuation, FormationTemplate, MemberOf, PhysicsSubsteps, Robot, RobotForces, Swarm, SwarmClock,
+    SwarmController, SwarmMembers, SwarmState, Waypoints,
 };
 use crate::model::{self, AvoidanceController, SwarmDisc};
 
@@ -128,6 +128,7 @@ pub(crate) fn update_geometry(
 pub(crate) fn compute_forces(
     mut swarms: Query<(Entity, &Swarm, Option<&SwarmMembers>, &mut SwarmState)>,
     mut robots: Query<(&Transform, &Robot, &mut RobotForces)>,
+    formations: Query<&FormationTemplate>,
     statics: StaticQuery,
     controller: Res<SwarmController>,
     mut scratch: Local<Scratch>,
@@ -189,20 +190,19 @@ pub(crate) fn compute_forces(
             scratch.swarms.iter().zip(&scratch.swarm_positions).zip(&mut scratch.swarm_internal);
         let controller_of =
             |e: Entity| &swarms.get(e).expect("listed above").1.controllers.internal;
+        let template_of = |e: Entity| formations.get(e).ok().map(|t| t.0.as_slice());
         match ComputeTaskPool::try_get().filter(|p| p.thread_num() > 1 && pairs >= PARALLEL_PAIRS) {
             Some(pool) => {
                 pool.scope(|scope| {
                     for ((&entity, positions), out) in jobs {
-                        let controller = controller_of(entity);
-                        scope.spawn(
-                            async move { model::internal_forces(positions, controller, out) },
-                        );
+                        let (controller, template) = (controller_of(entity), template_of(entity));
+                        scope.spawn(async move { internal(positions, template, controller, out) });
                     }
                 });
             }
             None => {
                 for ((&entity, positions), out) in jobs {
-                    model::internal_forces(positions, controller_of(entity), out);
+                    internal(positions, template_of(entity), controller_of(entity), out);
                 }
             }
         }
@@ -249,6 +249,23 @@ pub(crate) fn compute_forces(
         if let Ok((.., mut state)) = swarms.get_mut(entity) {
             state.avoidance = to_vec2(avoidance);
         }
+    }
+}
+
+/// One swarm's internal force: shaped by its formation while it has one robot per template
+/// point, with the single desired distance otherwise.
+fn internal(
+    positions: &[Vector2<f32>],
+    template: Option<&[Vec2]>,
+    controller: &crate::model::InternalController,
+    out: &mut [Vector2<f32>],
+) {
+    match template.filter(|t| t.len() == positions.len()) {
+        Some(template) => {
+            let template: Vec<Vector2<f32>> = template.iter().map(|&p| to_na(p)).collect();
+            model::internal_forces_shaped(positions, &template, controller, out);
+        }
+        None => model::internal_forces(positions, controller, out),
     }
 }
 

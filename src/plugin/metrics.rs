@@ -8,7 +8,7 @@ use bevy::ecs::schedule::ScheduleLabel;
 use bevy::prelude::*;
 use bevy_rapier2d::prelude::Velocity;
 
-use super::{Swarm, SwarmClock, SwarmMembers, SwarmState, SwarmSystems};
+use super::{FormationTemplate, Swarm, SwarmClock, SwarmMembers, SwarmState, SwarmSystems};
 
 /// A swarm's metrics so far (inserted on every [`Swarm`] by [`SwarmMetricsPlugin`]).
 #[derive(Component, Reflect, Debug, Clone, Default, PartialEq)]
@@ -104,12 +104,21 @@ pub fn pair_distances(positions: &[Vec2]) -> Vec<f32> {
     out
 }
 
+/// What [`update_metrics`] reads and writes of a swarm.
+type MetricsSwarm = (
+    &'static Swarm,
+    &'static SwarmState,
+    Option<&'static SwarmMembers>,
+    &'static mut SwarmMetrics,
+    Option<&'static FormationTemplate>,
+);
+
 /// After a whole step: the centroid's path, the top speed, and every `sample_every` steps
 /// the formation distortion.
 fn update_metrics(
     clock: Res<SwarmClock>,
     settings: Res<MetricsSettings>,
-    mut swarms: Query<(&Swarm, &SwarmState, Option<&SwarmMembers>, &mut SwarmMetrics)>,
+    mut swarms: Query<MetricsSwarm>,
     robots: Query<(&Transform, &Velocity)>,
     mut positions: Local<Vec<Vec2>>,
 ) {
@@ -118,7 +127,7 @@ fn update_metrics(
     }
     let sample = clock.step.is_multiple_of(settings.sample_every.max(1));
     let settled = clock.seconds() + 1e-6 >= settings.settle;
-    for (swarm, state, members, mut metrics) in &mut swarms {
+    for (swarm, state, members, mut metrics, template) in &mut swarms {
         positions.clear();
         let mut top = metrics.max_speed;
         for &robot in members.map_or(&[][..], SwarmMembers::robots) {
@@ -141,8 +150,19 @@ fn update_metrics(
             let d = match (&metrics.reference, settled) {
                 (Some(reference), _) => distortion(&positions, reference, desired),
                 (None, true) => {
-                    metrics.reference = Some(pair_distances(&positions));
-                    0.0
+                    // A formation is measured against its template, any other swarm against
+                    // its shape when it settled.
+                    let reference = match template.filter(|t| t.0.len() == positions.len()) {
+                        Some(t) => t.pair_distances(),
+                        None => pair_distances(&positions),
+                    };
+                    let d = distortion(
+                        &positions,
+                        &reference,
+                        swarm.controllers.internal.desired_distance,
+                    );
+                    metrics.reference = Some(reference);
+                    d
                 }
                 (None, false) => 0.0,
             };

@@ -60,7 +60,8 @@ use bevy_rapier2d::pipeline::ContactForceEvent;
 use bevy_rapier2d::prelude::*;
 
 pub use components::{
-    MemberOf, Obstacle, Robot, RobotForces, Swarm, SwarmColor, SwarmMembers, SwarmState, Wall,
+    FormationTemplate, MemberOf, Obstacle, Robot, RobotForces, Swarm, SwarmColor, SwarmMembers,
+    SwarmState, Wall,
 };
 pub use contacts::{
     ActiveContacts, Clearance, ContactCounts, ContactEnded, ContactEpisode, ContactKind,
@@ -229,6 +230,7 @@ impl Plugin for FuzzySwarmPlugin {
             .register_type::<NonFiniteForces>()
             .register_type::<PhysicsSubsteps>()
             .register_type::<Waypoints>()
+            .register_type::<FormationTemplate>()
             .register_type::<Route>()
             .register_type::<RoutingSettings>()
             .init_resource::<RoutingSettings>()

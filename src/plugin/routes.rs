@@ -24,7 +24,8 @@ pub struct Waypoints(pub VecDeque<Vec2>);
 
 /// The way the router planned round the static colliders to the swarm's current target (the
 /// next waypoint, or the goal): the points still to pass, next first. Empty where the
-/// straight line is clear or routing is off. Planned again whenever the target changes.
+/// straight line is clear or routing is off. Planned again whenever the target moves by more
+/// than the swarm's arrival radius (a new goal, a waypoint passed).
 #[derive(Component, Reflect, Debug, Clone, Default, PartialEq)]
 #[reflect(Component, Default)]
 pub struct Route {
@@ -113,7 +114,9 @@ pub(crate) fn follow_routes(
         // The goal-only baseline heads straight for its targets.
         if !settings.enabled || *controller == SwarmController::GoalOnly {
             route.set_if_neq(Route::default());
-        } else if route.target != Some(target) {
+        } else if route.target.is_none_or(|t| t.distance(target) > swarm.arrival_radius) {
+            // A new target (a goal that moved by less than the arrival radius keeps its route,
+            // so a slowly moving goal is not planned for every step).
             if !collected {
                 collect_statics(&statics, &mut shapes);
                 collected = true;

@@ -1,7 +1,9 @@
 use bevy::prelude::*;
 
-use super::{MemberOf, Robot, Swarm, Waypoints};
-use crate::model::SwarmControllers;
+use nalgebra::Vector2;
+
+use super::{FormationTemplate, MemberOf, Robot, Swarm, Waypoints};
+use crate::model::{Formation, SwarmControllers, assign_slots, formation_template};
 
 /// A swarm to spawn from code: name, goal, controllers, robot and start positions.
 ///
@@ -33,6 +35,8 @@ pub struct SwarmSpec {
     pub positions: Vec<Vec2>,
     /// Points to pass, in order, before the goal ([`Waypoints`]).
     pub waypoints: Vec<Vec2>,
+    /// The formation to hold ([`FormationTemplate`]), if any.
+    pub formation: Option<Formation>,
 }
 
 impl SwarmSpec {
@@ -46,7 +50,31 @@ impl SwarmSpec {
             robot: Robot::default(),
             positions: Vec::new(),
             waypoints: Vec::new(),
+            formation: None,
         }
+    }
+
+    /// Sets the formation to hold: the template is scaled to the swarm's desired distance
+    /// and its points assigned to the start positions ([`assign_slots`]) when it spawns.
+    pub fn with_formation(mut self, formation: Formation) -> Self {
+        self.formation = Some(formation);
+        self
+    }
+
+    /// Robot `i`'s template point, for a swarm with a formation and robots.
+    fn template(&self) -> Option<FormationTemplate> {
+        let formation = self.formation.as_ref()?;
+        let n = self.positions.len();
+        let desired = self.controllers.internal.desired_distance;
+        let template = formation_template(formation, n, desired);
+        if n == 0 || template.len() != n {
+            return None;
+        }
+        let at: Vec<Vector2<f32>> = self.positions.iter().map(|p| Vector2::new(p.x, p.y)).collect();
+        let slots = assign_slots(&at, &template);
+        Some(FormationTemplate(
+            slots.iter().map(|&k| Vec2::new(template[k].x, template[k].y)).collect(),
+        ))
     }
 
     /// Sets the points to pass, in order, before the goal.
@@ -103,6 +131,9 @@ pub trait SpawnSwarm {
 impl SpawnSwarm for World {
     fn spawn_swarm(&mut self, spec: SwarmSpec) -> Entity {
         let swarm = self.spawn(spec.swarm()).id();
+        if let Some(template) = spec.template() {
+            self.entity_mut(swarm).insert(template);
+        }
         for &p in &spec.positions {
             self.spawn(spec.robot_at(swarm, p));
         }
@@ -114,6 +145,9 @@ impl SpawnSwarm for World {
 impl SpawnSwarm for Commands<'_, '_> {
     fn spawn_swarm(&mut self, spec: SwarmSpec) -> Entity {
         let swarm = self.spawn(spec.swarm()).id();
+        if let Some(template) = spec.template() {
+            self.entity(swarm).insert(template);
+        }
         for &p in &spec.positions {
             self.spawn(spec.robot_at(swarm, p));
         }

@@ -4,8 +4,8 @@ use serde::{Deserialize, Serialize};
 
 use super::recorder::{Recorder, Recording};
 use crate::plugin::{
-    Clearance, ContactCounts, ContactKind, ContactLedger, FuzzySwarmPlugin, MetricsSettings,
-    SwarmMembers, SwarmMetrics, SwarmMetricsPlugin, SwarmState,
+    Clearance, ContactCounts, ContactKind, ContactLedger, FormationTemplate, FuzzySwarmPlugin,
+    MetricsSettings, SwarmMembers, SwarmMetrics, SwarmMetricsPlugin, SwarmState,
 };
 use crate::scene::{Scene, spawn_scene};
 
@@ -97,12 +97,37 @@ pub struct SwarmReport {
     pub min_clearance: Option<ClearanceReport>,
     /// Largest formation distortion after the settling time.
     pub max_formation_distortion: f32,
+    /// The shape error at the end: RMS over robot pairs of `(|p_i − p_j| − σ*_ij) / σ*`,
+    /// `σ*_ij` the formation template's pair distances or, for a swarm without a formation,
+    /// the pair distances at the settling time (null: the run ended before settling).
+    pub final_shape_error: Option<f32>,
     /// Length of the centroid's path.
     pub path_length: f32,
     /// Fastest robot speed seen.
     pub max_speed: f32,
     /// Contact episodes by kind.
     pub contacts: ContactCounts,
+}
+
+/// A swarm's shape error at the end of the run, against its formation template or its
+/// settled reference ([`SwarmReport::final_shape_error`]).
+fn final_shape_error(
+    world: &World,
+    swarm: Entity,
+    members: &[Entity],
+    metrics: &SwarmMetrics,
+) -> Option<f32> {
+    let positions: Vec<Vec2> = members
+        .iter()
+        .filter_map(|&r| world.get::<Transform>(r).map(|t| t.translation.truncate()))
+        .collect();
+    let template = world.get::<FormationTemplate>(swarm).filter(|t| t.0.len() == positions.len());
+    let reference = match template {
+        Some(t) => t.pair_distances(),
+        None => metrics.reference.clone()?,
+    };
+    let desired = world.get::<crate::plugin::Swarm>(swarm)?.controllers.internal.desired_distance;
+    Some(crate::plugin::distortion(&positions, &reference, desired))
 }
 
 /// One contact episode.
@@ -126,9 +151,10 @@ pub struct EpisodeReport {
     pub max_penetration: f32,
 }
 
-/// The version of `report.json`'s format: 2 since each swarm's `min_clearance` became an
-/// object with its time, pair and `exact` flag (1: a bare number, no `schema_version`).
-pub const REPORT_SCHEMA_VERSION: u32 = 2;
+/// The version of `report.json`'s format: 3 since each swarm has `final_shape_error`; 2 since
+/// each swarm's `min_clearance` became an object with its time, pair and `exact` flag (1: a
+/// bare number, no `schema_version`).
+pub const REPORT_SCHEMA_VERSION: u32 = 3;
 
 /// `report.json`: deterministic, no wall-clock numbers. Reads back with serde
 /// (`serde_json::from_str::<Report>`).
@@ -327,6 +353,7 @@ pub fn run_scene_to(
                 .get(&entity)
                 .map(|c| clearance_report(c, &index_of)),
             max_formation_distortion: metrics.max_distortion,
+            final_shape_error: final_shape_error(world, entity, members, &metrics),
             path_length: metrics.path_length as f32,
             max_speed: metrics.max_speed,
             contacts: ledger.swarm_counts(entity),

@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::fuzzy::FuzzySpec;
-use crate::model::{PairSum, Passing};
+use crate::model::{Formation, PairSum, Passing};
 use crate::plugin::SwarmController;
 
 /// A scene file.
@@ -162,6 +162,10 @@ pub struct SwarmFile {
     /// Points to pass, in order, before the goal.
     #[serde(default)]
     pub waypoints: Vec<(f32, f32)>,
+    /// A shape to hold (`Ring`, `Line(angle: a)`, `Wedge(angle: a)`, `Lattice`,
+    /// `Points([(x, y), …])`).
+    #[serde(default)]
+    pub formation: Option<Formation>,
     /// Colour, `"#rrggbb"`.
     #[serde(default)]
     pub color: Option<String>,

@@ -11,7 +11,7 @@ use super::{
     WorldSpec,
 };
 use crate::fuzzy::FuzzySpec;
-use crate::model::{PairSum, SwarmControllers};
+use crate::model::{Formation, PairSum, SwarmControllers};
 use crate::plugin::{Robot, SwarmColor, SwarmController};
 
 /// The largest scene file read (a scene that size would already be far beyond the robot
@@ -56,6 +56,8 @@ pub struct SceneSwarm {
     pub goal: Vec2,
     /// Points to pass, in order, before the goal.
     pub waypoints: Vec<Vec2>,
+    /// The shape it holds, if any.
+    pub formation: Option<Formation>,
     /// Arrival radius.
     pub arrival_radius: f32,
     /// The robot every member is.
@@ -473,6 +475,36 @@ impl Scene {
                     inside(Vec2::from(p), "waypoints", format!("{prefix}waypoints[{k}]"))
                 })
                 .collect();
+            if let Some(formation) = &s.formation {
+                let path = format!("{prefix}formation");
+                let problem = match formation {
+                    Formation::Line { angle } if !angle.is_finite() => {
+                        Some(format!("the angle must be a finite number, got {angle}"))
+                    }
+                    Formation::Wedge { angle } if !(*angle > 0.0 && *angle <= 180.0) => {
+                        Some(format!("the opening angle must be in (0, 180] degrees, got {angle}"))
+                    }
+                    Formation::Points(points) if points.len() != s.robots => Some(format!(
+                        "{} points for {} robots: give one point a robot",
+                        points.len(),
+                        s.robots
+                    )),
+                    Formation::Points(points)
+                        if points.iter().any(|p| !p.0.is_finite() || !p.1.is_finite()) =>
+                    {
+                        Some("every point must be finite".into())
+                    }
+                    Formation::Points(points)
+                        if (0..points.len()).any(|i| points[..i].contains(&points[i])) =>
+                    {
+                        Some("two points coincide".into())
+                    }
+                    _ => None,
+                };
+                if let Some(message) = problem {
+                    ck.problem(anchor, "formation", path, message);
+                }
+            }
             let color = match &s.color {
                 None => SwarmColor::nth(i).0,
                 Some(text) => parse_color(text).unwrap_or_else(|| {
@@ -522,6 +554,7 @@ impl Scene {
                 color,
                 goal,
                 waypoints,
+                formation: s.formation.clone(),
                 arrival_radius,
                 robot,
                 controllers,

@@ -73,6 +73,7 @@ pub fn spawn_scene(world: &mut World, scene: &Scene) -> Vec<Entity> {
                 robot: s.robot,
                 positions: s.positions.clone(),
                 waypoints: s.waypoints.clone(),
+                formation: s.formation.clone(),
             });
             world.entity_mut(swarm).insert(SwarmColor(s.color));
             swarm

@@ -1,0 +1,122 @@
+use nalgebra::Vector2;
+use pathfinding::prelude::{Matrix, kuhn_munkres_min};
+use serde::{Deserialize, Serialize};
+
+/// A shape a swarm holds: its robots keep the template's pair distances as their per-pair
+/// desired distances `σ*_ij` (the paper's `σ*_ij`, eq. 4). Angles are in degrees.
+///
+/// The template is scaled so that its nearest two points are the swarm's desired distance
+/// apart. The internal force depends only on distances, so a formation is held up to a turn
+/// and a shift: `Line`'s angle only lays the template over the spawn for the slot assignment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Formation {
+    /// A hexagonal lattice, the points nearest its centre.
+    Lattice,
+    /// Evenly spaced on a circle.
+    Ring,
+    /// Evenly spaced on a line at `angle` to the x axis.
+    Line {
+        /// Its direction, degrees from the x axis.
+        angle: f32,
+    },
+    /// A V: one robot at the apex, the others alternating between two arms `angle` apart.
+    Wedge {
+        /// The opening angle between the arms, degrees.
+        angle: f32,
+    },
+    /// These points (any unit; scaled like the others).
+    Points(Vec<(f32, f32)>),
+}
+
+/// The `n` template points of `formation`, centred on the origin and scaled so that the
+/// nearest two are `desired` apart (`Points` with fewer than `n` points repeats none: the
+/// template is then the points given). One point is the origin.
+pub fn formation_template(formation: &Formation, n: usize, desired: f32) -> Vec<Vector2<f32>> {
+    let unit: Vec<Vector2<f32>> = match formation {
+        Formation::Lattice => lattice(n),
+        Formation::Ring => {
+            let step = std::f32::consts::TAU / n.max(1) as f32;
+            (0..n).map(|k| Vector2::new((k as f32 * step).cos(), (k as f32 * step).sin())).collect()
+        }
+        Formation::Line { angle } => {
+            let d = Vector2::new(angle.to_radians().cos(), angle.to_radians().sin());
+            (0..n).map(|k| d * k as f32).collect()
+        }
+        Formation::Wedge { angle } => {
+            let half = (angle / 2.0).to_radians();
+            // The apex leads along +x; the arms trail back at ±half.
+            let (left, right) =
+                (Vector2::new(-half.cos(), half.sin()), Vector2::new(-half.cos(), -half.sin()));
+            (0..n)
+                .map(|k| {
+                    let level = k.div_ceil(2) as f32;
+                    if k % 2 == 1 { left * level } else { right * level }
+                })
+                .collect()
+        }
+        Formation::Points(points) => {
+            points.iter().take(n).map(|&(x, y)| Vector2::new(x, y)).collect()
+        }
+    };
+    if unit.is_empty() {
+        return unit;
+    }
+    let centre = unit.iter().sum::<Vector2<f32>>() / unit.len() as f32;
+    let mut nearest = f32::INFINITY;
+    for i in 0..unit.len() {
+        for j in i + 1..unit.len() {
+            nearest = nearest.min((unit[i] - unit[j]).norm());
+        }
+    }
+    let scale = if nearest.is_finite() && nearest > 0.0 { desired / nearest } else { 1.0 };
+    unit.iter().map(|p| (p - centre) * scale).collect()
+}
+
+/// The `n` points of a unit hexagonal lattice nearest the origin (ties broken by angle, so
+/// the choice is fixed).
+fn lattice(n: usize) -> Vec<Vector2<f32>> {
+    let rings = ((n as f32).sqrt() as i32) + 2;
+    let mut points = Vec::new();
+    for a in -rings..=rings {
+        for b in -rings..=rings {
+            let p = Vector2::new(a as f32 + 0.5 * b as f32, b as f32 * 0.75f32.sqrt());
+            points.push(p);
+        }
+    }
+    points.sort_by(|p, q| {
+        let key = |v: &Vector2<f32>| (v.norm_squared(), v.y.atan2(v.x));
+        key(p).partial_cmp(&key(q)).unwrap_or(std::cmp::Ordering::Equal)
+    });
+    points.truncate(n);
+    points
+}
+
+/// Above this many robots the slot assignment is greedy instead of optimal (the optimal one
+/// is cubic in the number of robots).
+pub const OPTIMAL_ASSIGNMENT_UP_TO: usize = 300;
+
+/// Which template point each robot takes: `slots[i]` is robot `i`'s point. The template is
+/// laid over the robots' centroid; up to [`OPTIMAL_ASSIGNMENT_UP_TO`] robots the assignment
+/// minimises the summed squared distances (Kuhn–Munkres), beyond it each robot in turn takes
+/// the nearest free point. Deterministic. `template` must be as long as `positions`.
+pub fn assign_slots(positions: &[Vector2<f32>], template: &[Vector2<f32>]) -> Vec<usize> {
+    let n = positions.len().min(template.len());
+    if n == 0 {
+        return Vec::new();
+    }
+    let centre = positions[..n].iter().sum::<Vector2<f32>>() / n as f32;
+    let cost =
+        |i: usize, k: usize| ((positions[i] - centre - template[k]).norm_squared() * 16.0) as i64;
+    if n <= OPTIMAL_ASSIGNMENT_UP_TO {
+        let weights = Matrix::from_fn(n, n, |(i, k)| cost(i, k));
+        return kuhn_munkres_min(&weights).1;
+    }
+    let mut taken = vec![false; n];
+    (0..n)
+        .map(|i| {
+            let k = (0..n).filter(|&k| !taken[k]).min_by_key(|&k| (cost(i, k), k)).expect("n free");
+            taken[k] = true;
+            k
+        })
+        .collect()
+}
