@@ -143,9 +143,12 @@ pub(crate) fn follow_routes(
                 collected = true;
             }
             let wide = inflation(&state, &settings).0;
-            while let Some(&next) =
-                route.points.get(1).or(Some(&target)).filter(|_| !route.points.is_empty())
-            {
+            loop {
+                let next = match route.points.len() {
+                    0 => break,
+                    1 => target,
+                    _ => route.points[1],
+                };
                 if !in_sight(centroid, next, wide, &shapes, &statics) {
                     break;
                 }
@@ -153,15 +156,14 @@ pub(crate) fn follow_routes(
             }
         }
         // The goal force pulls toward the next point with the length of the whole way left.
-        let ahead: Vec<Vec2> = route
-            .points
-            .iter()
-            .copied()
-            .chain(waypoints.0.iter().copied())
-            .chain(std::iter::once(swarm.goal))
-            .collect();
-        state.aim = ahead[0];
-        state.beyond = ahead.windows(2).map(|w| w[0].distance(w[1])).sum();
+        let mut ahead = route.points.iter().chain(&waypoints.0).chain(std::iter::once(&swarm.goal));
+        let aim = *ahead.next().expect("the goal is always ahead");
+        let (mut beyond, mut last) = (0.0, aim);
+        for &p in ahead {
+            beyond += last.distance(p);
+            last = p;
+        }
+        (state.aim, state.beyond) = (aim, beyond);
     }
 }
 
