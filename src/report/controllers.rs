@@ -1,9 +1,12 @@
 //! `fuzzy-swarm controllers`: a scene's fuzzy systems as a table and a picture.
 
+#[cfg(feature = "plots")]
 use std::path::Path;
 
+#[cfg(feature = "plots")]
 use plotters::prelude::*;
 
+#[cfg(feature = "plots")]
 use super::plots::{FONT, PlotResult, register_font};
 use crate::fuzzy::Peaks;
 use crate::scene::Scene;
@@ -75,8 +78,9 @@ pub fn controllers_csv(curves: &[ControllerCurve]) -> String {
     out
 }
 
-/// `controllers.png`: for each system, its input sets (as in the paper's Figures 1, 3 and 5)
+/// `controllers.png` (feature `plots`): for each system, its input sets (as in the paper's Figures 1, 3 and 5)
 /// above its transfer curve `f(u)`.
+#[cfg(feature = "plots")]
 pub fn plot_controllers(path: &Path, curves: &[ControllerCurve]) -> PlotResult {
     register_font();
     let columns = curves.len().max(1);

@@ -4,18 +4,20 @@
 mod compare;
 mod controllers;
 mod metrics;
+#[cfg(feature = "plots")]
 mod plots;
 mod recorder;
 mod write;
 
 pub use compare::{CompareRow, compare_markdown, compare_row, controller_name, parse_controller};
-pub use controllers::{
-    ControllerCurve, controllers_csv, plot_controllers, sample_inputs, scene_controllers,
-};
+#[cfg(feature = "plots")]
+pub use controllers::plot_controllers;
+pub use controllers::{ControllerCurve, controllers_csv, sample_inputs, scene_controllers};
 pub use metrics::{
     ClearanceReport, EpisodeReport, REPORT_SCHEMA_VERSION, Report, RunOptions, RunOutput,
     SwarmReport, TimingSets, Timings, Verdict, run_scene, run_scene_to,
 };
+#[cfg(feature = "plots")]
 pub use plots::{plot_metrics, plot_snapshots, plot_trajectories};
 pub use recorder::Recording;
 pub use write::{MANIFEST, remove_partial_output, run_and_write, write_files};

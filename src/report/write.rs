@@ -3,8 +3,11 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
+#[cfg(feature = "plots")]
 use super::plots::PlotResult;
-use super::{RunOptions, RunOutput, plot_metrics, plot_snapshots, plot_trajectories, run_scene_to};
+use super::{RunOptions, RunOutput, run_scene_to};
+#[cfg(feature = "plots")]
+use super::{plot_metrics, plot_snapshots, plot_trajectories};
 use crate::scene::Scene;
 
 /// The temporary folder being written now, so an interrupt can remove it.
@@ -124,12 +127,19 @@ fn publish(temp: &Path, target: &Path, force: bool) -> std::io::Result<()> {
 fn write_rest(dir: &Path, scene: &Scene, run: &RunOutput) -> std::io::Result<()> {
     let json = serde_json::to_string_pretty(&run.report).map_err(std::io::Error::other)?;
     fs::write(dir.join("report.json"), json + "\n")?;
-    let plot = |name: &str, f: fn(&Path, &Scene, &RunOutput) -> PlotResult| {
-        f(&dir.join(name), scene, run).map_err(|e| std::io::Error::other(format!("{name}: {e}")))
-    };
-    plot("trajectories.png", plot_trajectories)?;
-    plot("snapshots.png", plot_snapshots)?;
-    plot("metrics.png", plot_metrics)?;
+    // The plots need the `plots` feature; without it the report and the CSV are the output.
+    #[cfg(feature = "plots")]
+    {
+        let plot = |name: &str, f: fn(&Path, &Scene, &RunOutput) -> PlotResult| {
+            let path = dir.join(name);
+            f(&path, scene, run).map_err(|e| std::io::Error::other(format!("{name}: {e}")))
+        };
+        plot("trajectories.png", plot_trajectories)?;
+        plot("snapshots.png", plot_snapshots)?;
+        plot("metrics.png", plot_metrics)?;
+    }
+    #[cfg(not(feature = "plots"))]
+    let _ = scene;
     if let Some(timings) = &run.timings {
         let json = serde_json::to_string_pretty(timings).map_err(std::io::Error::other)?;
         fs::write(dir.join("timings.json"), json + "\n")?;
