@@ -235,6 +235,13 @@ fn obstacle_pushes_off_and_turns_right<const D: usize>() {
     assert!(f[1] < -29.0, "{f:?}");
     let f = obstacle_force(&away, 0.0, &lift([1.0, 0.0]), &c);
     assert_relative_eq!(f[0], -90.0, epsilon = 1e-3);
+    // Beyond the safe gap there is no force even where the curve does not end at zero.
+    let shifted = ObstacleController { system: peaks(&[-30.0, 0.0], &[-90.0, -5.0]), ..obstacle() };
+    for gap in [30.0, 45.0, f32::NAN] {
+        let f = obstacle_force(&away, gap, &lift([1.0, 0.0]), &shifted);
+        assert_eq!(f, SVector::<f32, D>::zeros(), "gap {gap}");
+    }
+    assert!(obstacle_force(&away, 29.0, &lift([1.0, 0.0]), &shifted)[0] < -5.0);
 }
 
 fn commanded_velocity_is_clamped<const D: usize>() {
@@ -481,8 +488,31 @@ fn every_template_has_its_nearest_pair_at_the_desired_distance_and_is_centred() 
     let line = formation_template(&Formation::Line { angle: 90.0 }, 5, 40.0);
     assert!(line.iter().all(|p| p.x.abs() < 1e-3));
     let wedge = formation_template(&Formation::Wedge { angle: 60.0 }, 7, 40.0);
-    let front = wedge.iter().map(|p| p.x).fold(f32::MIN, f32::max);
-    assert_eq!(wedge.iter().filter(|p| (p.x - front).abs() < 1e-3).count(), 1);
+    let apex = wedge[0];
+    for p in &wedge[1..] {
+        // Behind the apex, on one of two arms 30° either side of straight back.
+        let back = apex - p;
+        assert!(back.x > 0.0, "{p} is not behind the apex {apex}");
+        assert_relative_eq!(back.y.abs().atan2(back.x), 30f32.to_radians(), epsilon = 1e-3);
+    }
+    // A lattice of 7 is a hexagon round its centre: 12 pairs at σ*, the rest at √3 σ* or more.
+    let hex = formation_template(&Formation::Lattice, 7, 40.0);
+    let mut pairs = Vec::new();
+    for i in 0..7 {
+        for j in i + 1..7 {
+            pairs.push((hex[i] - hex[j]).norm());
+        }
+    }
+    assert_eq!(pairs.iter().filter(|&&d| (d - 40.0).abs() < 1e-2).count(), 12, "{pairs:?}");
+    assert!(pairs.iter().all(|&d| (d - 40.0).abs() < 1e-2 || d >= 3f32.sqrt() * 40.0 - 1e-2));
+    // Degenerate templates stay finite: one robot sits at the centre, coincident points are
+    // left unscaled.
+    assert_eq!(formation_template(&Formation::Ring, 1, 40.0), vec![Vector2::zeros()]);
+    let same = Formation::Points(vec![(1.0, 1.0), (1.0, 1.0), (1.0, 1.0)]);
+    assert!(formation_template(&same, 3, 40.0).iter().all(|p| p.iter().all(|c| c.is_finite())));
+    let left = wedge.iter().filter(|p| p.y > apex.y + 1e-3).count();
+    let right = wedge.iter().filter(|p| p.y < apex.y - 1e-3).count();
+    assert_eq!((left, right), (3, 3));
 }
 
 #[test]
@@ -493,8 +523,15 @@ fn slots_are_assigned_optimally_and_greedily_beyond_the_optimal_size() {
     let robots: Vec<Vector2<f32>> =
         order.iter().map(|&k| template[k] + Vector2::new(500.0, 300.0)).collect();
     assert_eq!(assign_slots(&robots, &template), order);
-    // A permutation always, also for the greedy assignment.
+    // Optimal, not greedy: robot 0 would grab the middle point robot 1 needs more.
+    let line = [Vector2::new(-10.0, 0.0), Vector2::new(0.0, 0.0), Vector2::new(10.0, 0.0)];
+    let robots = [Vector2::new(1.0, 0.0), Vector2::new(0.9, 0.0), Vector2::new(-1.9, 0.0)];
+    assert_eq!(assign_slots(&robots, &line), [2, 1, 0]);
+    // Beyond the optimal size, greedily: robots on the template (shifted) get their own
+    // points, and the slots are a permutation for any layout.
     let big = formation_template(&Formation::Lattice, OPTIMAL_ASSIGNMENT_UP_TO + 5, 40.0);
+    let shifted: Vec<Vector2<f32>> = big.iter().map(|p| p + Vector2::new(500.0, 300.0)).collect();
+    assert_eq!(assign_slots(&shifted, &big), (0..big.len()).collect::<Vec<_>>());
     let robots: Vec<Vector2<f32>> = big.iter().map(|p| p * 1.1).collect();
     let mut slots = assign_slots(&robots, &big);
     slots.sort_unstable();
