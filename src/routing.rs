@@ -239,6 +239,38 @@ mod tests {
     }
 
     #[test]
+    fn sight_ends_at_the_grid_s_edges_wherever_the_grid_lies() {
+        // Open space, searched only over 100..300 × 100..300.
+        let open = |_: Vec2| f32::INFINITY;
+        let grid = FreeGrid::new(Vec2::splat(100.0), Vec2::splat(300.0), 10.0, 5.0, open);
+        let at = Vec2::splat(150.0);
+        assert!(grid.sees(at, Vec2::splat(290.0)));
+        let just_past = [(305.0, 150.0), (150.0, 305.0), (95.0, 150.0), (150.0, 95.0)];
+        for outside in [(350.0, 150.0), (50.0, 150.0), (150.0, 350.0), (150.0, 50.0)]
+            .into_iter()
+            .chain(just_past)
+        {
+            assert!(!grid.sees(at, Vec2::from(outside)), "{outside:?}");
+        }
+        assert_eq!(grid.plan(at, Vec2::splat(290.0)), Planned::Direct);
+        // Cells are where their points are: the wall blocks sight across it, in the bottom
+        // row too, and not above its end.
+        let walled = FreeGrid::new(Vec2::ZERO, Vec2::splat(1000.0), 10.0, 5.0, wall);
+        for y in [5.0, 300.0, 795.0] {
+            assert!(!walled.sees(Vec2::new(100.0, y), Vec2::new(900.0, y)), "y {y}");
+            assert!(walled.sees(Vec2::new(100.0, y), Vec2::new(400.0, y)), "y {y}");
+        }
+        assert!(walled.sees(Vec2::new(100.0, 900.0), Vec2::new(900.0, 900.0)));
+        // A wall 2 thick is not stepped over, whatever the segment's phase against the cells.
+        let thin = |p: Vec2| (p.x - 500.0).abs() - 1.0;
+        let grid = FreeGrid::new(Vec2::ZERO, Vec2::splat(1000.0), 10.0, 5.0, thin);
+        for k in 0..10 {
+            let from = Vec2::new(100.0 + 3.7 * k as f32, 200.0);
+            assert!(!grid.sees(from, Vec2::new(900.0 - 2.9 * k as f32, 260.0)), "{k}");
+        }
+    }
+
+    #[test]
     fn a_clear_line_needs_no_waypoints() {
         let planned = plan_route(
             Vec2::new(100.0, 900.0),
