@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use bevy::prelude::*;
 use bevy_fuzzy_swarm::fuzzy::Peaks;
-use bevy_fuzzy_swarm::harness::{headless_app, headless_physics_app};
+use bevy_fuzzy_swarm::harness::{headless_app, headless_physics_app, ring_scene};
 use bevy_fuzzy_swarm::model::internal_forces;
 use bevy_fuzzy_swarm::plugin::{FuzzySwarmPlugin, StepTimings, StepTimingsPlugin};
 use bevy_fuzzy_swarm::report::{RunOptions, run_scene};
@@ -79,26 +79,6 @@ fn internal(c: &mut Criterion) {
         b.iter(|| internal_forces(black_box(&positions), &controller, &mut out))
     });
     g.finish();
-}
-
-/// `swarms` swarms of `per` robots (radius 5, 30 apart) in a ring, each heading across.
-fn ring_scene(swarms: usize, per: usize) -> Scene {
-    let side = (per as f32).sqrt().ceil();
-    let ring = (swarms as f32 * side * 30.0 * 1.6 / std::f32::consts::TAU).max(side * 30.0) + 100.0;
-    let size = 2.0 * ring + side * 30.0 + 200.0;
-    let mut text = format!(
-        "(name: \"ring\", world: (size: ({size}, {size})), robot: (radius: 5.0), \
-         controllers: (internal: (desired_distance: 30.0)), swarms: ["
-    );
-    for i in 0..swarms {
-        let a = Vec2::from_angle(i as f32 * std::f32::consts::TAU / swarms as f32);
-        let (c, g) = (Vec2::splat(size / 2.0) + a * ring, Vec2::splat(size / 2.0) - a * ring);
-        text += &format!(
-            "(name: \"s{i}\", robots: {per}, spawn: Grid(center: ({}, {}), spacing: 30.0), goal: ({}, {})),",
-            c.x, c.y, g.x, g.y
-        );
-    }
-    Scene::parse_with_limit(&(text + "])"), "ring.ron", 100_000).unwrap()
 }
 
 fn swarm_app(scene: &Scene) -> App {

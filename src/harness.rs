@@ -26,6 +26,7 @@ use bevy_rapier2d::prelude::*;
 use bevy_rapier2d::rapier::dynamics::IntegrationParameters;
 
 use crate::prelude::*;
+use crate::scene::Scene;
 
 /// A headless Bevy app with `MinimalPlugins`, `TransformPlugin`, Rapier (zero gravity,
 /// `TimestepMode::Fixed`) and [`FuzzySwarmPlugin`], where each [`step`](Self::step) is one
@@ -267,4 +268,25 @@ impl SwarmTestApp {
     pub fn clock(&self) -> SwarmClock {
         *self.world().resource::<SwarmClock>()
     }
+}
+
+/// The benchmarks' scene: `swarms` swarms of `per` robots (radius 5, 30 apart) in a ring,
+/// each heading across it (`benches/swarm.rs`, `examples/step_cost.rs`).
+pub fn ring_scene(swarms: usize, per: usize) -> Scene {
+    let side = (per as f32).sqrt().ceil();
+    let ring = (swarms as f32 * side * 30.0 * 1.6 / std::f32::consts::TAU).max(side * 30.0) + 100.0;
+    let size = 2.0 * ring + side * 30.0 + 200.0;
+    let mut text = format!(
+        "(name: \"ring\", world: (size: ({size}, {size})), robot: (radius: 5.0), \
+         controllers: (internal: (desired_distance: 30.0)), swarms: ["
+    );
+    for i in 0..swarms {
+        let a = Vec2::from_angle(i as f32 * std::f32::consts::TAU / swarms as f32);
+        let (c, g) = (Vec2::splat(size / 2.0) + a * ring, Vec2::splat(size / 2.0) - a * ring);
+        text += &format!(
+            "(name: \"s{i}\", robots: {per}, spawn: Grid(center: ({}, {}), spacing: 30.0), goal: ({}, {})),",
+            c.x, c.y, g.x, g.y
+        );
+    }
+    Scene::parse_with_limit(&(text + "])"), "ring.ron", 100_000).expect("the ring scene is valid")
 }

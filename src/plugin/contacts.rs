@@ -43,6 +43,7 @@ use bevy_rapier2d::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::contact_grid::ContactGrid;
+use super::obstacles::{StaticShape, collect_statics};
 use super::{Robot, SwarmClock, SwarmMembers, Wall};
 
 /// What a robot touched.
@@ -324,16 +325,6 @@ struct SwarmSpan {
     bound: f32,
 }
 
-/// A static collider as the pass saw it.
-#[derive(Clone, PartialEq)]
-struct StaticEntry {
-    entity: Entity,
-    pose: Pose,
-    mins: Vec2,
-    maxs: Vec2,
-    wall: bool,
-}
-
 /// What the exact pass keeps from step to step: the robots' last positions and lower
 /// bounds of their gaps, so that a swarm whose robots kept their distances, or a robot far
 /// from every static collider, is not searched again (conservative advancement: a gap
@@ -342,11 +333,11 @@ struct StaticEntry {
 pub(crate) struct ContactScratch {
     robots: Vec<RobotEntry>,
     swarms: Vec<SwarmSpan>,
-    statics: Vec<StaticEntry>,
+    statics: Vec<StaticShape>,
     /// Last step's robots (entity, position, static bound), swarms' bounds and statics.
     last_robots: Vec<(Entity, Vec2, f32)>,
     last_swarms: Vec<(Entity, f32)>,
-    last_statics: Vec<StaticEntry>,
+    last_statics: Vec<StaticShape>,
     grid: ContactGrid,
     touches: Vec<Touch>,
     gone: Vec<(Entity, Entity)>,
@@ -485,12 +476,7 @@ fn collect(
         ..
     } = scratch;
     std::mem::swap(fixed, last_statics);
-    fixed.clear();
-    for (entity, collider, global, transform, child, wall) in statics {
-        let pose = static_pose(global, transform, child);
-        let aabb = collider.raw.compute_aabb(&pose);
-        fixed.push(StaticEntry { entity, pose, mins: aabb.mins, maxs: aabb.maxs, wall });
-    }
+    collect_statics(statics, fixed);
     let statics_kept = fixed == last_statics;
     // Last step's entries, to measure displacements (same robots in the same order).
     last_robots.clear();
@@ -606,8 +592,7 @@ fn find_static_touches(
             let mut bound = f32::INFINITY;
             for s in fixed.iter() {
                 // The distance to the box bounds the distance to the shape inside it.
-                let outside = (s.mins - e.position).max(e.position - s.maxs).max(Vec2::ZERO);
-                let boxed = outside.length() - e.radius;
+                let boxed = s.box_distance(e.position) - e.radius;
                 if boxed - rounding(scale) > tolerance {
                     bound = bound.min(boxed);
                     continue;

@@ -52,6 +52,8 @@ pub(crate) struct Scratch {
     /// Per swarm (in `swarms` order): robot positions and internal forces.
     swarm_positions: Vec<Vec<Vector2<f32>>>,
     swarm_internal: Vec<Vec<Vector2<f32>>>,
+    /// Per swarm: its formation's template points (empty without one).
+    swarm_templates: Vec<Vec<Vector2<f32>>>,
     swarms: Vec<Entity>,
     discs: Vec<SwarmDisc<2>>,
     avoidance: Vec<Vector2<f32>>,
@@ -169,6 +171,7 @@ pub(crate) fn compute_forces(
     let count = scratch.swarms.len();
     scratch.swarm_positions.resize_with(count, Vec::new);
     scratch.swarm_internal.resize_with(count, Vec::new);
+    scratch.swarm_templates.resize_with(count, Vec::new);
     let mut pairs = 0usize;
     for (k, &entity) in scratch.swarms.iter().enumerate() {
         let (_, _, members, _) = swarms.get(entity).expect("listed above");
@@ -183,26 +186,35 @@ pub(crate) fn compute_forces(
         );
         scratch.swarm_internal[k].clear();
         scratch.swarm_internal[k].resize(positions.len(), Vector2::zeros());
+        // A formation's template, while the swarm has one robot per point (else empty).
+        let template = &mut scratch.swarm_templates[k];
+        template.clear();
+        if let Some(t) = formations.get(entity).ok().filter(|t| t.0.len() == positions.len()) {
+            template.extend(t.0.iter().map(|&p| to_na(p)));
+        }
         pairs += positions.len() * positions.len().saturating_sub(1) / 2;
     }
     if formation {
-        let jobs =
-            scratch.swarms.iter().zip(&scratch.swarm_positions).zip(&mut scratch.swarm_internal);
+        let jobs = scratch
+            .swarms
+            .iter()
+            .zip(&scratch.swarm_positions)
+            .zip(&scratch.swarm_templates)
+            .zip(&mut scratch.swarm_internal);
         let controller_of =
             |e: Entity| &swarms.get(e).expect("listed above").1.controllers.internal;
-        let template_of = |e: Entity| formations.get(e).ok().map(|t| t.0.as_slice());
         match ComputeTaskPool::try_get().filter(|p| p.thread_num() > 1 && pairs >= PARALLEL_PAIRS) {
             Some(pool) => {
                 pool.scope(|scope| {
-                    for ((&entity, positions), out) in jobs {
-                        let (controller, template) = (controller_of(entity), template_of(entity));
+                    for (((&entity, positions), template), out) in jobs {
+                        let controller = controller_of(entity);
                         scope.spawn(async move { internal(positions, template, controller, out) });
                     }
                 });
             }
             None => {
-                for ((&entity, positions), out) in jobs {
-                    internal(positions, template_of(entity), controller_of(entity), out);
+                for (((&entity, positions), template), out) in jobs {
+                    internal(positions, template, controller_of(entity), out);
                 }
             }
         }
@@ -252,20 +264,18 @@ pub(crate) fn compute_forces(
     }
 }
 
-/// One swarm's internal force: shaped by its formation while it has one robot per template
-/// point, with the single desired distance otherwise.
+/// One swarm's internal force: shaped by its formation's `template` (one point a robot), with
+/// the single desired distance where the template is empty.
 fn internal(
     positions: &[Vector2<f32>],
-    template: Option<&[Vec2]>,
+    template: &[Vector2<f32>],
     controller: &crate::model::InternalController,
     out: &mut [Vector2<f32>],
 ) {
-    match template.filter(|t| t.len() == positions.len()) {
-        Some(template) => {
-            let template: Vec<Vector2<f32>> = template.iter().map(|&p| to_na(p)).collect();
-            model::internal_forces_shaped(positions, &template, controller, out);
-        }
-        None => model::internal_forces(positions, controller, out),
+    if template.is_empty() {
+        model::internal_forces(positions, controller, out);
+    } else {
+        model::internal_forces_shaped(positions, template, controller, out);
     }
 }
 

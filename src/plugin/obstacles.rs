@@ -11,21 +11,32 @@ use nalgebra::Vector2;
 use super::contacts::{StaticQuery, static_pose};
 use crate::model::{self, ObstacleController};
 
-/// A static collider as the forces saw it at the start of the step.
+/// A static collider as a system saw it: its pose, bounding box and whether it is a wall
+/// (the forces, the router, ORCA and the contact pass all read them this way).
+#[derive(Clone, PartialEq)]
 pub(crate) struct StaticShape {
     pub(crate) entity: Entity,
     pub(crate) pose: Pose,
     pub(crate) mins: Vec2,
     pub(crate) maxs: Vec2,
+    pub(crate) wall: bool,
+}
+
+impl StaticShape {
+    /// The distance from `p` to the bounding box (0 inside it): a lower bound of the
+    /// distance to the shape.
+    pub(crate) fn box_distance(&self, p: Vec2) -> f32 {
+        (self.mins - p).max(p - self.maxs).max(Vec2::ZERO).length()
+    }
 }
 
 /// Every static collider's pose and bounding box, in the query's (fixed) order.
 pub(crate) fn collect_statics(statics: &StaticQuery, out: &mut Vec<StaticShape>) {
     out.clear();
-    for (entity, collider, global, transform, child, _) in statics {
+    for (entity, collider, global, transform, child, wall) in statics {
         let pose = static_pose(global, transform, child);
         let aabb = collider.raw.compute_aabb(&pose);
-        out.push(StaticShape { entity, pose, mins: aabb.mins, maxs: aabb.maxs });
+        out.push(StaticShape { entity, pose, mins: aabb.mins, maxs: aabb.maxs, wall });
     }
 }
 
@@ -49,8 +60,7 @@ pub(crate) fn obstacle_force_on(
     let ball = Ball::new(radius.max(0.0));
     let robot = Pose::translation(position.x, position.y);
     for s in shapes {
-        let outside = (s.mins - position).max(position - s.maxs).max(Vec2::ZERO);
-        if outside.length() - radius >= reach {
+        if s.box_distance(position) - radius >= reach {
             continue;
         }
         let Ok((_, collider, ..)) = statics.get(s.entity) else { continue };

@@ -57,8 +57,8 @@ pub(crate) struct OrcaScratch {
     agents: Vec<Cow<'static, dodgy_2d::Agent>>,
     hits: Vec<Entity>,
     commanded: Vec<(Entity, Vec2)>,
-    /// The static colliders as ORCA polygons, with their bounding boxes.
-    obstacles: Vec<(Vec2, Vec2, dodgy_2d::Obstacle)>,
+    /// The static colliders as ORCA polygons, each with its index in `shapes`.
+    obstacles: Vec<(usize, dodgy_2d::Obstacle)>,
     shapes: Vec<StaticShape>,
 }
 
@@ -111,10 +111,10 @@ pub(crate) fn orca_velocities(
     let SwarmController::Orca(settings) = *controller else { return };
     collect_statics(&statics, shapes);
     obstacles.clear();
-    for s in shapes.iter() {
+    for (k, s) in shapes.iter().enumerate() {
         if let Ok((_, collider, ..)) = statics.get(s.entity) {
             let obstacle = orca_obstacle(collider.raw.as_ref(), &s.pose, (s.mins, s.maxs));
-            obstacles.push((s.mins, s.maxs, obstacle));
+            obstacles.push((k, obstacle));
         }
     }
     let Ok(context) = context.single() else { return };
@@ -160,10 +160,8 @@ pub(crate) fn orca_velocities(
         let reach = settings.obstacle_time_horizon.max(0.0) * robot.max_speed + robot.radius;
         let near: Vec<Cow<dodgy_2d::Obstacle>> = obstacles
             .iter()
-            .filter(|(min, max, _)| {
-                (*min - position).max(position - *max).max(Vec2::ZERO).length() <= reach
-            })
-            .map(|(.., o)| Cow::Borrowed(o))
+            .filter(|(k, _)| shapes[*k].box_distance(position) <= reach)
+            .map(|(_, o)| Cow::Borrowed(o))
             .collect();
         let v = me.compute_avoiding_velocity(
             agents,

@@ -209,8 +209,7 @@ fn in_sight(a: Vec2, b: Vec2, radius: f32, shapes: &[StaticShape], statics: &Sta
 fn clearance(p: Vec2, shapes: &[StaticShape], statics: &StaticQuery) -> f32 {
     let mut best = f32::INFINITY;
     for s in shapes {
-        let outside = (s.mins - p).max(p - s.maxs).max(Vec2::ZERO).length();
-        if outside >= best {
+        if s.box_distance(p) >= best {
             continue;
         }
         if let Ok((_, collider, ..)) = statics.get(s.entity) {
