@@ -23,9 +23,9 @@ pub mod prelude {
     pub use crate::plugin::{
         ActiveContacts, Actuation, Clearance, ContactCounts, ContactEnded, ContactEpisode,
         ContactKind, ContactLedger, ContactSettings, ContactStarted, FuzzySwarmPlugin, MemberOf,
-        MetricsSettings, NonFiniteForces, Obstacle, OrcaSettings, PhysicsSubsteps, Robot,
-        RobotForces, Route, RoutingSettings, SpawnSwarm, StepTimings, StepTimingsPlugin, Swarm,
-        SwarmArrived, SwarmClock, SwarmColor, SwarmController, SwarmMembers, SwarmMetrics,
+        MetricsSettings, NonFiniteForces, Obstacle, OrcaActuation, OrcaSettings, PhysicsSubsteps,
+        Robot, RobotForces, Route, RoutingSettings, SpawnSwarm, StepTimings, StepTimingsPlugin,
+        Swarm, SwarmArrived, SwarmClock, SwarmColor, SwarmController, SwarmMembers, SwarmMetrics,
         SwarmMetricsPlugin, SwarmSpec, SwarmState, SwarmSystems, Wall, WaypointReached, Waypoints,
     };
 }

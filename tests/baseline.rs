@@ -3,13 +3,16 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use bevy_fuzzy_swarm::plugin::{OrcaSettings, SwarmController};
-use bevy_fuzzy_swarm::report::{RunOptions, run_scene};
+use bevy_fuzzy_swarm::plugin::{OrcaActuation, OrcaSettings, SwarmController};
+use bevy_fuzzy_swarm::report::{RunOptions, parse_controller, run_scene};
 use bevy_fuzzy_swarm::scene::Scene;
 
 fn scenes() -> Vec<PathBuf> {
-    let mut files: Vec<PathBuf> =
-        std::fs::read_dir("scenes").unwrap().map(|e| e.unwrap().path()).collect();
+    let mut files: Vec<PathBuf> = std::fs::read_dir("scenes")
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "ron"))
+        .collect();
     files.sort();
     files
 }
@@ -76,6 +79,98 @@ fn orca_steers_robots_off_their_preferred_velocity() {
     );
     let (o, g) = (orca.min_clearance.unwrap(), goal_only.min_clearance.unwrap());
     assert!(o.value > g.value, "ORCA's clearance {o:?} against {g:?}");
+}
+
+/// Contacts of every kind in a report's verdict.
+fn all_contacts(v: &bevy_fuzzy_swarm::report::Verdict) -> u32 {
+    v.inter_swarm_contacts + v.intra_swarm_contacts + v.obstacle_contacts + v.wall_contacts
+}
+
+#[test]
+fn orca_taking_its_velocity_at_once_never_touches_and_behind_tracking_it_does() {
+    // 16 swarms of 8 swapping places through the centre of a circle.
+    let scene = Scene::load("scenes/circle_16x8.ron").unwrap();
+    let run = |name| {
+        let controller = parse_controller(name).unwrap();
+        run_scene(&scene, &RunOptions { controller: Some(controller), ..RunOptions::default() })
+            .report
+    };
+    let faithful = run("orca");
+    assert!(faithful.verdict.passed, "{:?}", faithful.verdict);
+    assert_eq!(all_contacts(&faithful.verdict), 0);
+    // The radius margin keeps a gap.
+    let clearance = faithful.min_clearance.as_ref().map_or(0.0, |c| c.value);
+    assert!(clearance > 0.5, "{:?}", faithful.min_clearance);
+    let tracking = run("orca-tracking");
+    assert!(all_contacts(&tracking.verdict) > 0, "{:?}", tracking.verdict);
+}
+
+#[test]
+fn orca_brings_every_robot_of_rvo2s_circle_home_without_a_contact() {
+    // RVO2's Circle scaled by four: 250 one-robot swarms to their antipodes, at the crate's
+    // robot speed (17,893 contact episodes when ORCA's velocity went through Tracking with
+    // no radius margin).
+    let scene = Scene::load("scenes/rvo2/circle.ron").unwrap();
+    let v = run_scene(
+        &scene,
+        &RunOptions {
+            controller: Some(parse_controller("orca").unwrap()),
+            ..RunOptions::default()
+        },
+    )
+    .report
+    .verdict;
+    assert!(v.passed, "{v:?}");
+    assert_eq!(all_contacts(&v), 0);
+}
+
+#[test]
+fn orca_keeps_off_the_obstacles() {
+    // Blocks: four swarms of 25 round four blocks (dodgy_2d keeps an agent `obstacle_margin`
+    // from obstacles, not its radius: with a zero margin every swarm scraped the blocks).
+    let scene = Scene::load("scenes/blocks.ron").unwrap();
+    let orca = SwarmController::Orca(OrcaSettings::default());
+    let v = run_scene(&scene, &RunOptions { controller: Some(orca), ..RunOptions::default() })
+        .report
+        .verdict;
+    assert!(v.passed, "{v:?}");
+    assert_eq!(all_contacts(&v), 0);
+}
+
+#[test]
+fn orca_settings_read_under_rvo2_names_and_the_old_ones() {
+    let text = std::fs::read_to_string("scenes/two_swarms_head_on.ron").unwrap();
+    let with = |controller: &str| {
+        let text = text.replacen("swarms: [", &format!("controller: {controller}, swarms: ["), 1);
+        Scene::parse(&text, "head_on_orca.ron").map(|s| s.controller)
+    };
+    let rvo2 = with(
+        "Orca(neighbor_dist: 15.0, max_neighbors: 4, time_horizon: 10.0, time_horizon_obst: 5.0, \
+         radius_margin: 0.1, actuation: Plugin)",
+    )
+    .unwrap();
+    assert_eq!(
+        rvo2,
+        SwarmController::Orca(OrcaSettings {
+            neighbor_dist: Some(15.0),
+            max_neighbors: 4,
+            time_horizon: 10.0,
+            time_horizon_obst: 5.0,
+            radius_margin: 0.1,
+            actuation: OrcaActuation::Plugin,
+        })
+    );
+    let old = with("Orca(neighbor_distance: 120.0, obstacle_time_horizon: 3.0)").unwrap();
+    assert_eq!(
+        old,
+        SwarmController::Orca(OrcaSettings {
+            neighbor_dist: Some(120.0),
+            time_horizon_obst: 3.0,
+            ..OrcaSettings::default()
+        })
+    );
+    let err = with("Orca(neighbour_dist: 15.0)").unwrap_err().to_string();
+    assert!(err.contains("neighbour_dist"), "{err}");
 }
 
 #[test]

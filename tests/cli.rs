@@ -109,8 +109,11 @@ fn usage_errors_exit_2() {
 
 #[test]
 fn check_reports_every_shipped_scene_valid() {
-    let mut files: Vec<PathBuf> =
-        std::fs::read_dir("scenes").unwrap().map(|e| e.unwrap().path()).collect();
+    let mut files: Vec<PathBuf> = ["scenes", "scenes/rvo2"]
+        .iter()
+        .flat_map(|d| std::fs::read_dir(d).unwrap().map(|e| e.unwrap().path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "ron"))
+        .collect();
     files.sort();
     let o = bin().arg("check").args(&files).output().unwrap();
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));

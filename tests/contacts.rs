@@ -468,20 +468,77 @@ fn clearance_and_contacts_match_brute_force_on_random_swarms() {
 
 #[test]
 fn a_tolerance_beyond_rapiers_prediction_raises_it_and_a_bad_one_is_refused() {
-    let mut sim = SwarmTestApp::new(DT);
-    sim.world_mut().insert_resource(ContactSettings { relative_tolerance: 0.1, ..default() });
-    sim.spawn_swarm(SwarmSpec::new("a", Vec2::ZERO).with_positions([Vec2::ZERO]));
-    sim.step();
     let prediction = |sim: &mut SwarmTestApp| {
         let world = sim.world_mut();
         let mut q = world.query::<&RapierContextSimulation>();
         q.single(world).unwrap().integration_parameters.prediction_distance()
     };
+    // The default tolerance (0.008 for radius 8) is within Rapier's prediction distance
+    // (0.2 at the harness's length unit): it is left as it is, not lowered to the tolerance.
+    let mut sim = SwarmTestApp::new(DT);
+    sim.spawn_swarm(SwarmSpec::new("a", Vec2::ZERO).with_positions([Vec2::ZERO]));
+    sim.step();
+    assert!((prediction(&mut sim) - 0.2).abs() < 1e-6, "{}", prediction(&mut sim));
+
+    let mut sim = SwarmTestApp::new(DT);
+    sim.world_mut().insert_resource(ContactSettings { relative_tolerance: 0.1, ..default() });
+    sim.spawn_swarm(SwarmSpec::new("a", Vec2::ZERO).with_positions([Vec2::ZERO]));
+    sim.step();
     // Radius 8: a tolerance of 0.8, beyond the default 0.2.
     assert!(prediction(&mut sim) >= 0.8 - 1e-6, "{}", prediction(&mut sim));
-    sim.world_mut().resource_mut::<ContactSettings>().relative_tolerance = f32::NAN;
-    sim.step();
-    assert_eq!(sim.world().resource::<ContactSettings>().relative_tolerance, 1e-3);
+    for bad in [f32::NAN, -0.5, f32::INFINITY] {
+        sim.world_mut().resource_mut::<ContactSettings>().relative_tolerance = bad;
+        sim.step();
+        assert_eq!(sim.world().resource::<ContactSettings>().relative_tolerance, 1e-3, "{bad}");
+    }
+}
+
+#[test]
+fn a_robot_rushing_a_collider_from_close_by_is_seen_as_every_step_shows() {
+    // A robot starting a few units to two radii from a block or a round obstacle, driven
+    // into it at 150 to 1,200 units/s: its bound against the colliders must never start
+    // above its true gap, whatever the gap when it was last measured.
+    for (speed, gap) in [150.0, 600.0, 1200.0]
+        .into_iter()
+        .flat_map(|v| [2.5, 6.1, 9.7, 13.3, 17.9].map(move |g| (v, g)))
+    {
+        let mut sim = SwarmTestApp::new(DT);
+        sim.world_mut().insert_resource(SwarmController::GoalOnly);
+        let (block_at, half) = (Vec2::new(0.0, 300.0), Vec2::new(40.0, 25.0));
+        let block = sim.spawn_wall(block_at, 2.0 * half);
+        let (circle_at, circle_r) = (Vec2::new(0.0, -300.0), 30.0);
+        let circle = sim.spawn_circle_obstacle(circle_at, circle_r);
+        let start = |at: Vec2, surface: f32| at - Vec2::new(surface + 8.0 + gap, 0.0);
+        let a = one_robot_swarm(
+            &mut sim,
+            "a",
+            start(block_at, half.x),
+            block_at + Vec2::new(1.0e5, 0.0),
+            8.0,
+            speed,
+        );
+        let b = one_robot_swarm(
+            &mut sim,
+            "b",
+            start(circle_at, circle_r),
+            circle_at + Vec2::new(1.0e5, 0.0),
+            8.0,
+            speed,
+        );
+        let w = World2 {
+            robots: vec![(a, 8.0), (b, 8.0)],
+            statics: vec![
+                (block, StaticShape::Box { center: block_at, half }),
+                (circle, StaticShape::Circle { center: circle_at, radius: circle_r }),
+            ],
+        };
+        let steps = (gap / (speed * DT)) as usize + 6;
+        let record = run_recorded(&mut sim, &w, steps, 1);
+        let at = format!("speed {speed}, gap {gap}");
+        assert_eq!(ledger_episodes(&sim, DT), episodes_of(&record), "{at}");
+        let c = sim.ledger().counts;
+        assert!(c.wall >= 1 && c.obstacle >= 1, "{at}: {c:?}");
+    }
 }
 
 /// A swarm of one robot at `at` that stays there (its goal is where it is, and it is not
@@ -581,12 +638,13 @@ fn a_games_moving_body_is_judged_at_its_post_step_position() {
 
 #[test]
 fn robots_of_one_swarm_rushing_together_are_seen_as_every_step_shows() {
-    // Two (then three) robots of the same swarm converge on their shared goal from about 100
-    // units away at 150 to 1,200 units/s: the swarm's bound must shrink as fast as they close
-    // in and never start above the true smallest gap, for swarms of any size.
+    // Two (then three) robots of the same swarm converge on their shared goal from about 20
+    // or 100 units away at 150 to 1,200 units/s: the swarm's bound must shrink as fast as they
+    // close in and never start above the true smallest gap, for swarms of any size (from 20
+    // they start within a few radii, in cells the first search does not pair).
     for (speed, from) in [150.0, 300.0, 1200.0]
         .into_iter()
-        .flat_map(|v| [100.0, 103.3, 106.1, 109.7].map(move |d| (v, d)))
+        .flat_map(|v| [19.1, 23.7, 27.3, 100.0, 103.3, 106.1, 109.7].map(move |d| (v, d)))
     {
         // At every alignment with whatever grid the pass uses.
         for (n, shift) in [2usize, 3].into_iter().flat_map(|n| (0..10).map(move |k| (n, k))) {
@@ -595,7 +653,7 @@ fn robots_of_one_swarm_rushing_together_are_seen_as_every_step_shows() {
             let goal = Vec2::new(480.0 + 3.3 * shift as f32, 500.0 + 1.7 * shift as f32);
             let starts: Vec<Vec2> = (0..n)
                 .map(|k| {
-                    goal + Vec2::from_angle(k as f32 * std::f32::consts::TAU / n as f32) * 100.0
+                    goal + Vec2::from_angle(k as f32 * std::f32::consts::TAU / n as f32) * from
                 })
                 .collect();
             let swarm = sim.spawn_swarm(

@@ -380,3 +380,61 @@ fn formation_scenes_cover_every_kind() {
         assert!(all.contains(kind), "no {kind} in {all}");
     }
 }
+
+/// `n` one-robot swarms (RVO2's Circle at other sizes): radius 4 to 10, evenly on a circle
+/// whose circumference leaves 3 to 5 radii between neighbours, each bound for the antipode.
+fn circle_of_agents_scene(seed: u64) -> String {
+    let mut rng = Lcg(seed.wrapping_mul(0x2545_F491_4F6C_DD1D) | 1);
+    let n = rng.range(30, 160);
+    let radius = rng.range(4, 10) as f64;
+    let spacing = radius * rng.range(3, 5) as f64;
+    let ring = (n as f64 * spacing / std::f64::consts::TAU).max(200.0);
+    let size = 2.0 * ring + 200.0;
+    let c = size / 2.0;
+    let mut text = format!(
+        "(name: \"agents-{seed}\", world: (size: ({size:.1}, {size:.1})), time: (duration: 300.0), \
+         robot: (radius: {radius}), swarms: ["
+    );
+    for i in 0..n {
+        let a = std::f64::consts::TAU * i as f64 / n as f64;
+        let (x, y) = (c + ring * a.cos(), c + ring * a.sin());
+        text += &format!(
+            "(name: \"a{i}\", robots: 1, spawn: Points([({x:.2}, {y:.2})]), goal: ({:.2}, {:.2})),",
+            2.0 * c - x,
+            2.0 * c - y
+        );
+    }
+    text + "])"
+}
+
+/// The ORCA baseline's defaults (its radius margin was chosen on RVO2's Circle, the 16
+/// swarms of 8 and Blocks) on generated scenes: no contact of any kind. (Arrival is ORCA's
+/// own affair, not its defaults': it is printed, not asserted.)
+#[test]
+fn orca_touches_nothing_on_untuned_scenes() {
+    let orca = bevy_fuzzy_swarm::report::parse_controller("orca").unwrap();
+    let scenes: Vec<String> = (1..=3)
+        .map(ring_scene)
+        .chain((1..=3).map(circle_of_agents_scene))
+        .chain((1..=2).map(obstacle_field_scene))
+        .chain((1..=2).map(blocks_scene))
+        .chain((1..=2).map(warehouse_scene))
+        .collect();
+    for text in &scenes {
+        let scene = Scene::parse(text, "untuned.ron").unwrap_or_else(|e| panic!("{e}\n{text}"));
+        let options = RunOptions { controller: Some(orca), ..RunOptions::default() };
+        let run = run_scene(&scene, &options);
+        let v = &run.report.verdict;
+        let stalled: Vec<_> = run.report.swarms.iter().filter(|s| s.arrived_at.is_none()).collect();
+        let stalled: Vec<_> =
+            stalled.iter().map(|s| (&s.name, s.robots, s.final_goal_distance)).collect();
+        eprintln!(
+            "{}: {} robots, not arrived {stalled:?}",
+            scene.name,
+            scene.swarms.iter().map(|s| s.positions.len()).sum::<usize>()
+        );
+        let contacts =
+            v.inter_swarm_contacts + v.intra_swarm_contacts + v.obstacle_contacts + v.wall_contacts;
+        assert_eq!(contacts, 0, "{}: {v:?}", scene.name);
+    }
+}

@@ -7,8 +7,8 @@ use std::sync::OnceLock;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use bevy_fuzzy_swarm::report::{
-    RunOptions, compare_markdown, compare_row, controllers_csv, parse_controller, plot_controllers,
-    remove_partial_output, run_and_write, scene_controllers, write_files,
+    CONTROLLER_NAMES, RunOptions, compare_markdown, compare_row, controllers_csv, parse_controller,
+    plot_controllers, remove_partial_output, run_and_write, scene_controllers, write_files,
 };
 use bevy_fuzzy_swarm::scene::{DEFAULT_MAX_ROBOTS, Scene};
 use clap::{Parser, Subcommand};
@@ -66,8 +66,9 @@ enum Command {
         /// any count.
         #[arg(long)]
         threads: Option<usize>,
-        /// Replace the scene's controller: fuzzy, orca, or none (goal force only).
-        #[arg(long, value_parser = ["fuzzy", "orca", "none"])]
+        /// Replace the scene's controller: fuzzy, orca (velocity set as RVO2 does), orca-tracking
+        /// (ORCA behind the plugin's actuation), or none (goal force only).
+        #[arg(long, value_parser = CONTROLLER_NAMES)]
         controller: Option<String>,
         /// Refuse scenes with more robots than this.
         #[arg(long, default_value_t = DEFAULT_MAX_ROBOTS)]
@@ -102,7 +103,7 @@ enum Command {
         #[arg(required = true)]
         scenes: Vec<PathBuf>,
         /// Controllers to compare, comma-separated.
-        #[arg(long, value_delimiter = ',', default_value = "fuzzy,orca,none", value_parser = ["fuzzy", "orca", "none"])]
+        #[arg(long, value_delimiter = ',', default_value = "fuzzy,orca,orca-tracking,none", value_parser = CONTROLLER_NAMES)]
         controllers: Vec<String>,
         /// Output folder for compare.md and compare.json.
         #[arg(long, default_value = "runs")]
@@ -135,8 +136,9 @@ enum Command {
         /// Replace the scene's duration (simulated seconds).
         #[arg(long)]
         duration: Option<f32>,
-        /// Replace the scene's controller: fuzzy, orca, or none (goal force only).
-        #[arg(long, value_parser = ["fuzzy", "orca", "none"])]
+        /// Replace the scene's controller: fuzzy, orca (velocity set as RVO2 does), orca-tracking
+        /// (ORCA behind the plugin's actuation), or none (goal force only).
+        #[arg(long, value_parser = CONTROLLER_NAMES)]
         controller: Option<String>,
         /// Simulation speed: 1 is real time; + and − in the window double and halve it.
         #[arg(long, default_value_t = 1.0)]

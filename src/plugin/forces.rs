@@ -284,10 +284,12 @@ fn internal(
 ///
 /// `Tracking`: `F = clamp(m · (v_cmd − v) / τ, max_force)`, with `τ` no shorter than the
 /// control step (a shorter one would overshoot in one explicit step). `Direct { gain }`:
-/// `F = gain · v_cmd`. `Velocity`: no force; the body's velocity is set. A non-finite force
+/// `F = gain · v_cmd`. `Velocity` (also under ORCA unless its settings say otherwise, see
+/// [`SwarmController::actuation`]): no force; the body's velocity is set. A non-finite force
 /// is replaced by zero and counted in [`NonFiniteForces`].
 pub(crate) fn actuate(
     actuation: Res<Actuation>,
+    controller: Res<SwarmController>,
     timestep: Res<TimestepMode>,
     substeps: Res<PhysicsSubsteps>,
     mut robots: Query<(&Robot, &mut RobotForces, &Velocity)>,
@@ -295,8 +297,9 @@ pub(crate) fn actuate(
 ) {
     // The force is held for the whole control step.
     let dt = super::control_dt(&timestep, *substeps);
+    let actuation = controller.actuation(*actuation);
     for (robot, mut forces, velocity) in &mut robots {
-        let force = match *actuation {
+        let force = match actuation {
             Actuation::Tracking => {
                 let tau = robot.response_time.max(dt);
                 let f = robot.mass * (forces.commanded - velocity.linear) / tau;
@@ -322,12 +325,14 @@ pub(crate) fn actuate(
 /// the body (dynamic or kinematic).
 pub(crate) fn apply_actuation(
     actuation: Res<Actuation>,
+    controller: Res<SwarmController>,
     timestep: Res<TimestepMode>,
     mut robots: Query<(&RobotForces, &mut ExternalImpulse, &mut Velocity), With<Robot>>,
 ) {
     let dt = super::step_dt(&timestep);
+    let actuation = controller.actuation(*actuation);
     for (forces, mut impulse, mut velocity) in &mut robots {
-        match *actuation {
+        match actuation {
             Actuation::Velocity => {
                 if velocity.linear != forces.commanded && forces.commanded.is_finite() {
                     velocity.linear = forces.commanded;

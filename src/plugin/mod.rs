@@ -69,7 +69,7 @@ pub use contacts::{
 };
 pub use forces::{NonFiniteForces, SwarmArrived};
 pub use metrics::{MetricsSettings, SwarmMetrics, SwarmMetricsPlugin, distortion, pair_distances};
-pub use orca::{OrcaSettings, SwarmController};
+pub use orca::{OrcaActuation, OrcaSettings, SwarmController};
 pub use routes::{Route, RoutingSettings, WaypointReached, Waypoints};
 pub use spawn::{SpawnSwarm, SwarmSpec};
 pub use timings::{StepTimings, StepTimingsPlugin};

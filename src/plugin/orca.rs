@@ -13,23 +13,68 @@ use super::contacts::StaticQuery;
 use super::obstacles::{StaticShape, collect_statics};
 use super::{Robot, RobotForces};
 
-/// ORCA's parameters.
+/// ORCA's parameters, under the names RVO2's `setAgentDefaults` gives them.
 #[derive(Debug, Clone, Copy, PartialEq, Reflect, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct OrcaSettings {
-    /// How far ahead (seconds) collisions with other robots are considered.
+    /// Robots whose centres are within this distance are neighbours (RVO2's
+    /// `neighborDist`). `None` (default): `2 · (max_speed · time_horizon + radius)` of each
+    /// robot, the farthest two robots approaching at full speed can be apart and still meet
+    /// within the horizon.
+    #[serde(alias = "neighbor_distance")]
+    pub neighbor_dist: Option<f32>,
+    /// At most this many neighbours, the nearest first (RVO2's `maxNeighbors`).
+    pub max_neighbors: usize,
+    /// How far ahead (seconds) collisions with other robots are considered (RVO2's
+    /// `timeHorizon`).
     pub time_horizon: f32,
-    /// Robots whose centres are within this distance are neighbours.
-    pub neighbor_distance: f32,
     /// How far ahead (seconds) collisions with static colliders are considered (RVO2's
     /// `timeHorizonObst`).
-    pub obstacle_time_horizon: f32,
+    #[serde(alias = "obstacle_time_horizon")]
+    pub time_horizon_obst: f32,
+    /// ORCA plans with each robot's radius enlarged by this fraction of it: ORCA lets
+    /// robots come exactly to touching, and `f32` rounding and the physics step would then
+    /// turn some of those into contacts.
+    pub radius_margin: f32,
+    /// How the chosen velocity reaches the body.
+    pub actuation: OrcaActuation,
 }
 
 impl Default for OrcaSettings {
     fn default() -> Self {
-        Self { time_horizon: 2.0, neighbor_distance: 120.0, obstacle_time_horizon: 2.0 }
+        Self {
+            neighbor_dist: None,
+            max_neighbors: 10,
+            time_horizon: 2.0,
+            time_horizon_obst: 2.0,
+            radius_margin: 0.25,
+            actuation: OrcaActuation::Velocity,
+        }
     }
+}
+
+impl OrcaSettings {
+    /// The neighbour distance of a robot ([`OrcaSettings::neighbor_dist`]).
+    pub fn neighbor_dist_for(&self, robot: &Robot) -> f32 {
+        self.neighbor_dist.unwrap_or_else(|| {
+            2.0 * (robot.max_speed.max(0.0) * self.time_horizon.max(0.0)
+                + robot.radius * (1.0 + self.radius_margin.max(0.0)))
+        })
+    }
+}
+
+/// How ORCA's velocity reaches the body.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Reflect, Serialize, Deserialize)]
+pub enum OrcaActuation {
+    /// Set on the body before every physics step, as RVO2 takes it (its agents move at the
+    /// chosen velocity for the whole step): [`Actuation::Velocity`](super::Actuation)
+    /// whatever the plugin's actuation.
+    #[default]
+    Velocity,
+    /// Through the plugin's [`Actuation`](super::Actuation), as the fuzzy controller's
+    /// velocity is (`Tracking` by default: a time constant and a force limit), to show what
+    /// the actuator costs ORCA.
+    Plugin,
 }
 
 /// What steers the robots around each other: the paper's fuzzy avoidance (default), ORCA,
@@ -42,17 +87,31 @@ pub enum SwarmController {
     Fuzzy,
     /// ORCA: the preferred velocity is the fuzzy internal plus goal velocity (the goal force
     /// following the same waypoints and routes), and ORCA picks the nearest velocity that
-    /// avoids every neighbouring robot (of any swarm) for `time_horizon` seconds and every
-    /// static collider for `obstacle_time_horizon` seconds.
+    /// avoids the `max_neighbors` nearest robots (of any swarm, its own included) for
+    /// `time_horizon` seconds and every static collider for `time_horizon_obst` seconds.
     Orca(OrcaSettings),
     /// The goal force only: no formation keeping, no avoidance.
     GoalOnly,
 }
 
+impl SwarmController {
+    /// The actuation robots get under this controller: the plugin's, except under ORCA with
+    /// [`OrcaActuation::Velocity`].
+    pub fn actuation(&self, plugin: super::Actuation) -> super::Actuation {
+        match self {
+            Self::Orca(OrcaSettings { actuation: OrcaActuation::Velocity, .. }) => {
+                super::Actuation::Velocity
+            }
+            _ => plugin,
+        }
+    }
+}
+
 /// Buffers the ORCA system reuses from step to step.
 #[derive(Default)]
 pub(crate) struct OrcaScratch {
-    neighbours: Vec<(Entity, dodgy_2d::Agent)>,
+    /// Candidate neighbours with their squared distance.
+    neighbours: Vec<(f32, Entity, dodgy_2d::Agent)>,
     /// The neighbours in entity order, as `dodgy_2d` takes them.
     agents: Vec<Cow<'static, dodgy_2d::Agent>>,
     hits: Vec<Entity>,
@@ -93,11 +152,12 @@ fn glam_29(v: Vec2) -> dodgy_2d::Vec2 {
 /// Replaces each robot's commanded velocity by ORCA's avoiding velocity (runs after the
 /// fuzzy forces, before actuation, only under [`SwarmController::Orca`]).
 ///
-/// Neighbours come from Rapier's broad phase (a ball query of `neighbor_distance`),
-/// sorted by entity so the result does not depend on the query's order. `dodgy_2d` picks a
-/// random direction for two agents at the same point; a neighbour exactly on top of a
-/// robot is moved a thousandth of a unit along `x` (away from the smaller entity) first, so
-/// the choice is deterministic.
+/// Neighbours come from Rapier's broad phase (a ball query of the neighbour distance); as
+/// in RVO2 the `max_neighbors` nearest are kept and handed to the solver nearest first
+/// (ties by entity, so the result does not depend on the query's order). Every radius is
+/// enlarged by `radius_margin`. `dodgy_2d` picks a random direction for two agents at the
+/// same point; a neighbour exactly on top of a robot is moved a thousandth of a unit along
+/// `x` (away from the smaller entity) first, so the choice is deterministic.
 pub(crate) fn orca_velocities(
     controller: Res<SwarmController>,
     timestep: Res<TimestepMode>,
@@ -119,27 +179,33 @@ pub(crate) fn orca_velocities(
     }
     let Ok(context) = context.single() else { return };
     let dt = super::control_dt(&timestep, *substeps);
+    let grow = 1.0 + settings.radius_margin.max(0.0);
     let agent = |t: &Transform, v: &Velocity, r: &Robot| dodgy_2d::Agent {
         position: glam_29(t.translation.truncate()),
         velocity: glam_29(v.linear),
-        radius: r.radius,
+        radius: r.radius * grow,
         avoidance_responsibility: 1.0,
     };
-    let options = dodgy_2d::AvoidanceOptions {
+    let mut options = dodgy_2d::AvoidanceOptions {
         obstacle_margin: 0.0,
         time_horizon: settings.time_horizon,
-        obstacle_time_horizon: settings.obstacle_time_horizon,
+        obstacle_time_horizon: settings.time_horizon_obst,
     };
-    let ball = Ball::new(settings.neighbor_distance);
     commanded.clear();
     for (entity, transform, velocity, robot, forces) in robots.iter() {
         let me = agent(transform, velocity, robot);
+        // `dodgy_2d` keeps agents this far from obstacles (their radius is for agents only).
+        options.obstacle_margin = me.radius;
         let position = transform.translation.truncate();
+        let reach = settings.neighbor_dist_for(robot);
         neighbours.clear();
         hits.clear();
-        context.with_query_pipeline(QueryFilter::default(), |q| {
-            hits.extend(q.intersect_shape(position, 0.0, &ball));
-        });
+        if settings.max_neighbors > 0 && reach > 0.0 {
+            let ball = Ball::new(reach);
+            context.with_query_pipeline(QueryFilter::default(), |q| {
+                hits.extend(q.intersect_shape(position, 0.0, &ball));
+            });
+        }
         for &other in hits.iter() {
             if other == entity {
                 continue;
@@ -150,14 +216,19 @@ pub(crate) fn orca_velocities(
                     let away = if other > entity { 1e-3 } else { -1e-3 };
                     a.position.x += away;
                 }
-                neighbours.push((other, a));
+                // RVO2 counts a neighbour by its centre within the distance.
+                let d2 = t.translation.truncate().distance_squared(position);
+                if d2 < reach * reach {
+                    neighbours.push((d2, other, a));
+                }
             }
         }
-        neighbours.sort_by_key(|(e, _)| *e);
+        neighbours.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        neighbours.truncate(settings.max_neighbors);
         agents.clear();
-        agents.extend(neighbours.drain(..).map(|(_, a)| Cow::Owned(a)));
-        // The obstacles it could reach within their horizon.
-        let reach = settings.obstacle_time_horizon.max(0.0) * robot.max_speed + robot.radius;
+        agents.extend(neighbours.drain(..).map(|(.., a)| Cow::Owned(a)));
+        // The obstacles it could reach within their horizon (RVO2's range).
+        let reach = settings.time_horizon_obst.max(0.0) * robot.max_speed + me.radius;
         let near: Vec<Cow<dodgy_2d::Obstacle>> = obstacles
             .iter()
             .filter(|(k, _)| shapes[*k].box_distance(position) <= reach)

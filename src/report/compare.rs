@@ -3,14 +3,23 @@
 use serde::Serialize;
 
 use super::{RunOptions, run_scene};
-use crate::plugin::{OrcaSettings, SwarmController};
+use crate::plugin::{OrcaActuation, OrcaSettings, SwarmController};
 use crate::scene::Scene;
 
-/// A controller as the command line names it: `fuzzy`, `orca` or `none`.
+/// The controllers' command-line names, as `--controller` and `--controllers` take them.
+pub const CONTROLLER_NAMES: [&str; 4] = ["fuzzy", "orca", "orca-tracking", "none"];
+
+/// A controller as the command line names it: `fuzzy`, `orca` (ORCA as RVO2 runs it: its
+/// velocity set on the body), `orca-tracking` (ORCA behind the plugin's actuation, as the
+/// fuzzy controller is) or `none` (the goal force only).
 pub fn parse_controller(name: &str) -> Option<SwarmController> {
     match name {
         "fuzzy" => Some(SwarmController::Fuzzy),
         "orca" => Some(SwarmController::Orca(OrcaSettings::default())),
+        "orca-tracking" => Some(SwarmController::Orca(OrcaSettings {
+            actuation: OrcaActuation::Plugin,
+            ..OrcaSettings::default()
+        })),
         "none" => Some(SwarmController::GoalOnly),
         _ => None,
     }
@@ -20,7 +29,8 @@ pub fn parse_controller(name: &str) -> Option<SwarmController> {
 pub fn controller_name(controller: &SwarmController) -> &'static str {
     match controller {
         SwarmController::Fuzzy => "fuzzy",
-        SwarmController::Orca(_) => "orca",
+        SwarmController::Orca(OrcaSettings { actuation: OrcaActuation::Velocity, .. }) => "orca",
+        SwarmController::Orca(_) => "orca-tracking",
         SwarmController::GoalOnly => "none",
     }
 }
@@ -30,7 +40,7 @@ pub fn controller_name(controller: &SwarmController) -> &'static str {
 pub struct CompareRow {
     /// Scene file stem.
     pub scene: String,
-    /// `fuzzy`, `orca` or `none`.
+    /// `fuzzy`, `orca`, `orca-tracking` or `none`.
     pub controller: String,
     /// The verdict passed.
     pub passed: bool,

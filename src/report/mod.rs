@@ -9,7 +9,9 @@ mod plots;
 mod recorder;
 mod write;
 
-pub use compare::{CompareRow, compare_markdown, compare_row, controller_name, parse_controller};
+pub use compare::{
+    CONTROLLER_NAMES, CompareRow, compare_markdown, compare_row, controller_name, parse_controller,
+};
 #[cfg(feature = "plots")]
 pub use controllers::plot_controllers;
 pub use controllers::{ControllerCurve, controllers_csv, sample_inputs, scene_controllers};
