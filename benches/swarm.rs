@@ -13,7 +13,7 @@ use bevy_fuzzy_swarm::harness::{headless_app, headless_physics_app, ring_scene};
 use bevy_fuzzy_swarm::model::internal_forces;
 use bevy_fuzzy_swarm::plugin::{FuzzySwarmPlugin, StepTimings, StepTimingsPlugin};
 use bevy_fuzzy_swarm::report::{RunOptions, run_scene};
-use bevy_fuzzy_swarm::scene::{Scene, spawn_scene};
+use bevy_fuzzy_swarm::scene::{SwarmScene, spawn_scene};
 use bevy_rapier2d::prelude::*;
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use nalgebra::Vector2;
@@ -81,7 +81,7 @@ fn internal(c: &mut Criterion) {
     g.finish();
 }
 
-fn swarm_app(scene: &Scene) -> App {
+fn swarm_app(scene: &SwarmScene) -> App {
     let mut app = headless_app(scene.time.dt, 1, FuzzySwarmPlugin::default());
     app.add_plugins(StepTimingsPlugin::default());
     spawn_scene(app.world_mut(), scene);
@@ -91,7 +91,7 @@ fn swarm_app(scene: &Scene) -> App {
 }
 
 /// The same bodies as `scene`'s robots, with a constant force and no swarm systems.
-fn bare_app(scene: &Scene) -> App {
+fn bare_app(scene: &SwarmScene) -> App {
     let mut app = headless_physics_app(scene.time.dt, 1);
     for swarm in &scene.swarms {
         for p in &swarm.positions {
@@ -122,7 +122,7 @@ fn time_steps(app: &mut App, steps: usize) -> Duration {
     start.elapsed()
 }
 
-fn report_shares(label: &str, scene: &Scene) {
+fn report_shares(label: &str, scene: &SwarmScene) {
     let mut app = swarm_app(scene);
     let mut bare = bare_app(scene);
     time_steps(&mut app, 20);
@@ -167,7 +167,7 @@ fn full_step(c: &mut Criterion) {
 }
 
 fn runner(c: &mut Criterion) {
-    let mut scene = Scene::load("scenes/three_swarms.ron").unwrap();
+    let mut scene = SwarmScene::load("scenes/three_swarms.ron").unwrap();
     scene.time.duration = 20.0;
     let mut g = c.benchmark_group("runner");
     g.sample_size(10);
@@ -180,7 +180,7 @@ fn runner(c: &mut Criterion) {
 }
 
 /// One row of a scaling table: ms per step of the whole step and of each phase.
-fn scaling_row(label: usize, scene: &Scene) {
+fn scaling_row(label: usize, scene: &SwarmScene) {
     let mut app = swarm_app(scene);
     time_steps(&mut app, 10);
     app.world_mut().insert_resource(StepTimings::default());

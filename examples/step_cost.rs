@@ -4,13 +4,13 @@
 //! `cargo run --release --example step_cost -- ring` (or `-- paper`).
 use bevy_fuzzy_swarm::harness::{headless_app, ring_scene};
 use bevy_fuzzy_swarm::plugin::FuzzySwarmPlugin;
-use bevy_fuzzy_swarm::scene::{Scene, spawn_scene};
+use bevy_fuzzy_swarm::scene::{SwarmScene, spawn_scene};
 use std::time::Instant;
 
 fn main() {
     let which = std::env::args().nth(1).unwrap_or_default();
     let scene = if which == "paper" {
-        Scene::load("scenes/three_swarms.ron").unwrap()
+        SwarmScene::load("scenes/three_swarms.ron").unwrap()
     } else {
         ring_scene(100, 100)
     };

@@ -26,7 +26,7 @@ use bevy_rapier2d::prelude::*;
 use bevy_rapier2d::rapier::dynamics::IntegrationParameters;
 
 use crate::prelude::*;
-use crate::scene::Scene;
+use crate::scene::SwarmScene;
 
 /// A headless Bevy app with `MinimalPlugins`, `TransformPlugin`, Rapier (zero gravity,
 /// `TimestepMode::Fixed`) and [`FuzzySwarmPlugin`], where each [`step`](Self::step) is one
@@ -272,7 +272,7 @@ impl SwarmTestApp {
 
 /// The benchmarks' scene: `swarms` swarms of `per` robots (radius 5, 30 apart) in a ring,
 /// each heading across it (`benches/swarm.rs`, `examples/step_cost.rs`).
-pub fn ring_scene(swarms: usize, per: usize) -> Scene {
+pub fn ring_scene(swarms: usize, per: usize) -> SwarmScene {
     let side = (per as f32).sqrt().ceil();
     let ring = (swarms as f32 * side * 30.0 * 1.6 / std::f32::consts::TAU).max(side * 30.0) + 100.0;
     let size = 2.0 * ring + side * 30.0 + 200.0;
@@ -288,5 +288,6 @@ pub fn ring_scene(swarms: usize, per: usize) -> Scene {
             c.x, c.y, g.x, g.y
         );
     }
-    Scene::parse_with_limit(&(text + "])"), "ring.ron", 100_000).expect("the ring scene is valid")
+    SwarmScene::parse_with_limit(&(text + "])"), "ring.ron", 100_000)
+        .expect("the ring scene is valid")
 }

@@ -28,4 +28,7 @@ pub mod prelude {
         Swarm, SwarmArrived, SwarmClock, SwarmColor, SwarmController, SwarmMembers, SwarmMetrics,
         SwarmMetricsPlugin, SwarmSpec, SwarmState, SwarmSystems, Wall, WaypointReached, Waypoints,
     };
+    #[cfg(feature = "asset")]
+    pub use crate::scene::{PartOfScene, SceneParts, SwarmScenePlugin, SwarmSceneRoot};
+    pub use crate::scene::{SwarmScene, spawn_scene};
 }

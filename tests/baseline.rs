@@ -5,7 +5,7 @@ use std::process::Command;
 
 use bevy_fuzzy_swarm::plugin::{OrcaActuation, OrcaSettings, SwarmController};
 use bevy_fuzzy_swarm::report::{RunOptions, parse_controller, run_scene};
-use bevy_fuzzy_swarm::scene::Scene;
+use bevy_fuzzy_swarm::scene::SwarmScene;
 
 fn scenes() -> Vec<PathBuf> {
     let mut files: Vec<PathBuf> = std::fs::read_dir("scenes")
@@ -17,7 +17,7 @@ fn scenes() -> Vec<PathBuf> {
     files
 }
 
-fn report(scene: &Scene, controller: SwarmController) -> String {
+fn report(scene: &SwarmScene, controller: SwarmController) -> String {
     let run =
         run_scene(scene, &RunOptions { controller: Some(controller), ..RunOptions::default() });
     // The clock counts the steps taken: it ran to the end.
@@ -38,7 +38,7 @@ fn report(scene: &Scene, controller: SwarmController) -> String {
 fn orca_runs_every_scene_to_the_end_deterministically() {
     let orca = SwarmController::Orca(OrcaSettings::default());
     for path in scenes() {
-        let scene = Scene::load(&path).unwrap();
+        let scene = SwarmScene::load(&path).unwrap();
         // Determinism does not depend on size; the 1,000-robot scenes would only add minutes.
         if scene.swarms.iter().map(|s| s.positions.len()).sum::<usize>() > 200 {
             continue;
@@ -50,7 +50,7 @@ fn orca_runs_every_scene_to_the_end_deterministically() {
 
 #[test]
 fn goal_only_collides_on_the_head_on_scene_and_fuzzy_does_not() {
-    let scene = Scene::load("scenes/two_swarms_head_on.ron").unwrap();
+    let scene = SwarmScene::load("scenes/two_swarms_head_on.ron").unwrap();
     let run = |c| {
         run_scene(&scene, &RunOptions { controller: Some(c), ..RunOptions::default() })
             .report
@@ -66,7 +66,7 @@ fn goal_only_collides_on_the_head_on_scene_and_fuzzy_does_not() {
 fn orca_steers_robots_off_their_preferred_velocity() {
     // An ORCA that passed the preferred velocity through would hit the other swarm head-on
     // like the goal force alone does.
-    let scene = Scene::load("scenes/two_swarms_head_on.ron").unwrap();
+    let scene = SwarmScene::load("scenes/two_swarms_head_on.ron").unwrap();
     let run =
         |c| run_scene(&scene, &RunOptions { controller: Some(c), ..RunOptions::default() }).report;
     let goal_only = run(SwarmController::GoalOnly);
@@ -89,7 +89,7 @@ fn all_contacts(v: &bevy_fuzzy_swarm::report::Verdict) -> u32 {
 #[test]
 fn orca_taking_its_velocity_at_once_never_touches_and_behind_tracking_it_does() {
     // 16 swarms of 8 swapping places through the centre of a circle.
-    let scene = Scene::load("scenes/circle_16x8.ron").unwrap();
+    let scene = SwarmScene::load("scenes/circle_16x8.ron").unwrap();
     let run = |name| {
         let controller = parse_controller(name).unwrap();
         run_scene(&scene, &RunOptions { controller: Some(controller), ..RunOptions::default() })
@@ -110,7 +110,7 @@ fn orca_brings_every_robot_of_rvo2s_circle_home_without_a_contact() {
     // RVO2's Circle scaled by four: 250 one-robot swarms to their antipodes, at the crate's
     // robot speed (17,893 contact episodes when ORCA's velocity went through Tracking with
     // no radius margin).
-    let scene = Scene::load("scenes/rvo2/circle.ron").unwrap();
+    let scene = SwarmScene::load("scenes/rvo2/circle.ron").unwrap();
     let v = run_scene(
         &scene,
         &RunOptions {
@@ -128,7 +128,7 @@ fn orca_brings_every_robot_of_rvo2s_circle_home_without_a_contact() {
 fn orca_keeps_off_the_obstacles() {
     // Blocks: four swarms of 25 round four blocks (dodgy_2d keeps an agent `obstacle_margin`
     // from obstacles, not its radius: with a zero margin every swarm scraped the blocks).
-    let scene = Scene::load("scenes/blocks.ron").unwrap();
+    let scene = SwarmScene::load("scenes/blocks.ron").unwrap();
     let orca = SwarmController::Orca(OrcaSettings::default());
     let v = run_scene(&scene, &RunOptions { controller: Some(orca), ..RunOptions::default() })
         .report
@@ -142,7 +142,7 @@ fn orca_settings_read_under_rvo2_names_and_the_old_ones() {
     let text = std::fs::read_to_string("scenes/two_swarms_head_on.ron").unwrap();
     let with = |controller: &str| {
         let text = text.replacen("swarms: [", &format!("controller: {controller}, swarms: ["), 1);
-        Scene::parse(&text, "head_on_orca.ron").map(|s| s.controller)
+        SwarmScene::parse(&text, "head_on_orca.ron").map(|s| s.controller)
     };
     let rvo2 = with(
         "Orca(neighbor_dist: 15.0, max_neighbors: 4, time_horizon: 10.0, time_horizon_obst: 5.0, \
@@ -177,12 +177,12 @@ fn orca_settings_read_under_rvo2_names_and_the_old_ones() {
 fn the_scene_file_chooses_the_controller() {
     let text = std::fs::read_to_string("scenes/two_swarms_head_on.ron").unwrap();
     let text = text.replacen("swarms: [", "controller: GoalOnly, swarms: [", 1);
-    let scene = Scene::parse(&text, "head_on_goal_only.ron").unwrap();
+    let scene = SwarmScene::parse(&text, "head_on_goal_only.ron").unwrap();
     assert_eq!(scene.controller, SwarmController::GoalOnly);
     let v = run_scene(&scene, &RunOptions::default()).report.verdict;
     assert!(v.inter_swarm_contacts > 0);
     let orca = text.replace("controller: GoalOnly", "controller: Orca(time_horizon: 3.0)");
-    let scene = Scene::parse(&orca, "head_on_orca.ron").unwrap();
+    let scene = SwarmScene::parse(&orca, "head_on_orca.ron").unwrap();
     assert_eq!(
         scene.controller,
         SwarmController::Orca(OrcaSettings { time_horizon: 3.0, ..OrcaSettings::default() })

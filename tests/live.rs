@@ -10,11 +10,11 @@ use bevy::time::TimeUpdateStrategy;
 use bevy_fuzzy_swarm::prelude::*;
 use bevy_fuzzy_swarm::report::{RunOptions, RunOutput, run_scene};
 use bevy_fuzzy_swarm::scene::{
-    LivePlayback, LiveScene, LiveScenePlugin, RestartScene, Scene, step_once,
+    LivePlayback, LiveScene, LiveScenePlugin, RestartScene, SwarmScene, step_once,
 };
 use bevy_rapier2d::prelude::Velocity;
 
-fn live_app(scene: &Scene) -> App {
+fn live_app(scene: &SwarmScene) -> App {
     let mut app = App::new();
     app.add_plugins((MinimalPlugins, TransformPlugin, LiveScenePlugin::new(scene.clone())))
         // 60 frames a second against 50 steps a second: steps and frames do not line up.
@@ -78,7 +78,7 @@ fn assert_same_end(app: &App, run: &RunOutput) {
 #[test]
 fn a_live_run_with_pauses_steps_and_speed_changes_ends_as_the_runner_does() {
     // Without avoidance the swarms collide: the ledgers must agree episode for episode.
-    let scene = Scene::load(Path::new("scenes/three_swarms_no_avoidance.ron")).unwrap();
+    let scene = SwarmScene::load(Path::new("scenes/three_swarms_no_avoidance.ron")).unwrap();
     let run = run_scene(&scene, &RunOptions::default());
     assert!(run.report.verdict.inter_swarm_contacts > 0);
 
@@ -129,7 +129,7 @@ fn a_live_run_with_pauses_steps_and_speed_changes_ends_as_the_runner_does() {
 
 #[test]
 fn a_restart_replays_the_run_of_a_fresh_start() {
-    let scene = Scene::load(Path::new("scenes/two_swarms_head_on.ron")).unwrap();
+    let scene = SwarmScene::load(Path::new("scenes/two_swarms_head_on.ron")).unwrap();
     let run = run_scene(&scene, &RunOptions::default());
     let mut app = live_app(&scene);
     app.world_mut().resource_mut::<Time<Virtual>>().set_relative_speed(10.0);

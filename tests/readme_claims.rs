@@ -6,7 +6,7 @@ use bevy::prelude::*;
 use bevy_fuzzy_swarm::fuzzy::Peaks;
 use bevy_fuzzy_swarm::harness::SwarmTestApp;
 use bevy_fuzzy_swarm::prelude::*;
-use bevy_fuzzy_swarm::scene::{Scene, spawn_scene};
+use bevy_fuzzy_swarm::scene::{SwarmScene, spawn_scene};
 use bevy_rapier2d::prelude::*;
 
 const DT: f32 = 0.02;
@@ -138,7 +138,7 @@ fn rotated_rectangles_and_polygons_are_obstacles_a_robot_touches_at_their_surfac
             (name: "b", robots: 1, spawn: Points([(300.0, 900.0)]), goal: (900.0, 900.0)),
         ],
     )"#;
-    let scene = Scene::parse(text, "shapes.ron").unwrap();
+    let scene = SwarmScene::parse(text, "shapes.ron").unwrap();
     let mut sim = SwarmTestApp::new(scene.time.dt);
     let swarms = spawn_scene(sim.world_mut(), &scene);
     let (a, b) = (sim.robots(swarms[0])[0], sim.robots(swarms[1])[0]);
@@ -174,7 +174,7 @@ fn random_spawns_keep_robots_three_radii_apart_and_inside_their_disc() {
             r#"(name: "random", seed: {seed}, robot: (radius: 7.0),
                 swarms: [(name: "a", robots: 20, spawn: Random(center: (600.0, 600.0), radius: 160.0), goal: (900.0, 900.0))])"#
         );
-        let scene = Scene::parse(&text, "random.ron").unwrap();
+        let scene = SwarmScene::parse(&text, "random.ron").unwrap();
         let p = &scene.swarms[0].positions;
         assert_eq!(p.len(), 20);
         for i in 0..p.len() {
@@ -284,7 +284,7 @@ fn scenes_choose_how_the_internal_force_adds_up() {
                          (name: "b", robots: 4, spawn: Grid(center: (900.0, 300.0), spacing: 40.0), goal: (300.0, 900.0),
                           controllers: (internal: (sum: Sum)))])"#
         );
-        let scene = Scene::parse(&text, "sum.ron").unwrap();
+        let scene = SwarmScene::parse(&text, "sum.ron").unwrap();
         (scene.swarms[0].controllers.internal.sum, scene.swarms[1].controllers.internal.sum)
     };
     assert_eq!(sum_of(""), (PairSum::MeanAttraction, PairSum::Sum), "the default, a swarm's own");

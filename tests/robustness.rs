@@ -5,7 +5,7 @@ use std::process::{Command, Output, Stdio};
 
 use bevy::math::Vec2;
 use bevy_fuzzy_swarm::report::{RunOptions, run_scene_to};
-use bevy_fuzzy_swarm::scene::Scene;
+use bevy_fuzzy_swarm::scene::SwarmScene;
 use proptest::prelude::*;
 
 fn bin() -> Command {
@@ -186,13 +186,13 @@ fn ctrl_c_leaves_no_output_folder() {
 }
 
 /// A scene from parts, with the given extra top-level fields and swarms.
-fn scene(extra: &str, swarms: &str) -> Scene {
+fn scene(extra: &str, swarms: &str) -> SwarmScene {
     let text = format!("(name: \"hostile\", {extra} swarms: [{swarms}])");
-    Scene::parse(&text, "hostile.ron").unwrap_or_else(|e| panic!("{e}\n{text}"))
+    SwarmScene::parse(&text, "hostile.ron").unwrap_or_else(|e| panic!("{e}\n{text}"))
 }
 
 /// Runs to the end and checks: no NaN anywhere, every robot inside the world.
-fn survives(scene: &Scene) -> bevy_fuzzy_swarm::report::RunOutput {
+fn survives(scene: &SwarmScene) -> bevy_fuzzy_swarm::report::RunOutput {
     let mut csv = Vec::new();
     let run = run_scene_to(scene, &RunOptions::default(), &mut csv).unwrap();
     let (w, h) = scene.world.size;
@@ -359,14 +359,14 @@ proptest! {
     #[test]
     fn arbitrary_bytes_never_panic(bytes in prop::collection::vec(any::<u8>(), 0..400)) {
         let text = String::from_utf8_lossy(&bytes);
-        let _ = Scene::parse(&text, "fuzz.ron");
+        let _ = SwarmScene::parse(&text, "fuzz.ron");
     }
 
     /// 3,000 well-formed scenes with wrong numbers: an error or a valid scene, never a panic;
     /// a valid one has only finite, positive sizes.
     #[test]
     fn well_formed_but_wrong_scenes_never_panic(text in wrong_scene()) {
-        if let Ok(scene) = Scene::parse(&text, "fuzz.ron") {
+        if let Ok(scene) = SwarmScene::parse(&text, "fuzz.ron") {
             prop_assert!(scene.time.dt > 0.0 && scene.time.dt.is_finite());
             prop_assert!(scene.swarms.iter().all(|s| s.robot.radius > 0.0 && s.positions.iter().all(|p: &Vec2| p.is_finite())));
         }

@@ -6,7 +6,7 @@ use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use bevy_fuzzy_swarm::report::{
     REPORT_SCHEMA_VERSION, Report, RunOptions, run_scene, run_scene_to,
 };
-use bevy_fuzzy_swarm::scene::Scene;
+use bevy_fuzzy_swarm::scene::SwarmScene;
 
 /// Bytes the run has written so far.
 static WRITTEN: AtomicUsize = AtomicUsize::new(0);
@@ -46,7 +46,7 @@ const SCENE: &str = r#"(
 
 #[test]
 fn trajectories_are_written_as_the_run_goes_and_the_plot_copies_are_bounded() {
-    let scene = Scene::parse(SCENE, "stream.ron").unwrap();
+    let scene = SwarmScene::parse(SCENE, "stream.ron").unwrap();
     let options = RunOptions { progress: Some(at_half), ..RunOptions::default() };
     let mut out = Counting(Vec::new());
     let run = run_scene_to(&scene, &options, &mut out).unwrap();
@@ -74,7 +74,7 @@ fn trajectories_are_written_as_the_run_goes_and_the_plot_copies_are_bounded() {
 
 #[test]
 fn the_report_does_not_depend_on_where_the_rows_go() {
-    let scene = Scene::parse(SCENE, "stream.ron").unwrap();
+    let scene = SwarmScene::parse(SCENE, "stream.ron").unwrap();
     let a = run_scene(&scene, &RunOptions::default()).report;
     let b = run_scene_to(&scene, &RunOptions::default(), &mut Vec::new()).unwrap().report;
     assert_eq!(serde_json::to_string(&a).unwrap(), serde_json::to_string(&b).unwrap());
@@ -82,7 +82,7 @@ fn the_report_does_not_depend_on_where_the_rows_go() {
 
 #[test]
 fn the_report_reads_back_and_says_its_version() {
-    let scene = Scene::parse(SCENE, "stream.ron").unwrap();
+    let scene = SwarmScene::parse(SCENE, "stream.ron").unwrap();
     let report = run_scene(&scene, &RunOptions::default()).report;
     let json = serde_json::to_string_pretty(&report).unwrap();
     assert!(json.starts_with("{\n  \"schema_version\": 3,"), "{}", &json[..60]);

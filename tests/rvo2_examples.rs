@@ -10,7 +10,7 @@ use bevy_fuzzy_swarm::harness::{headless_app, step_app};
 use bevy_fuzzy_swarm::plugin::{
     ContactLedger, FuzzySwarmPlugin, OrcaSettings, SwarmController, SwarmMembers,
 };
-use bevy_fuzzy_swarm::scene::{Scene, spawn_scene};
+use bevy_fuzzy_swarm::scene::{SwarmScene, spawn_scene};
 
 /// RVO2's `setAgentDefaults(neighborDist, maxNeighbors, timeHorizon, timeHorizonObst, ..)`
 /// with the crate's default radius margin.
@@ -35,7 +35,7 @@ type Agent = ((f32, f32), (f32, f32));
 /// One-robot swarms in RVO2's units. The goal force is RVO2's preferred velocity: unit speed
 /// towards the goal, the distance itself within one unit (`Peaks` clamps beyond its last
 /// point).
-fn scene(name: &str, size: f32, radius: f32, agents: &[Agent], obstacles: &str) -> Scene {
+fn scene(name: &str, size: f32, radius: f32, agents: &[Agent], obstacles: &str) -> SwarmScene {
     let swarms: Vec<String> = agents
         .iter()
         .enumerate()
@@ -54,7 +54,7 @@ fn scene(name: &str, size: f32, radius: f32, agents: &[Agent], obstacles: &str) 
           swarms: [{}], obstacles: [{obstacles}])",
         swarms.join("\n")
     );
-    Scene::parse(&text, format!("{name}.ron")).unwrap()
+    SwarmScene::parse(&text, format!("{name}.ron")).unwrap()
 }
 
 struct Outcome {
@@ -66,7 +66,7 @@ struct Outcome {
 
 /// Steps `scene` under `orca` until every agent is within `within` of its goal at once, as
 /// RVO2's examples do, or `max_steps` pass.
-fn run(scene: &Scene, orca: OrcaSettings, within: f32, max_steps: u64) -> Outcome {
+fn run(scene: &SwarmScene, orca: OrcaSettings, within: f32, max_steps: u64) -> Outcome {
     let mut app = headless_app(scene.time.dt, scene.time.substeps, FuzzySwarmPlugin::default());
     let swarms = spawn_scene(app.world_mut(), scene);
     app.world_mut().insert_resource(SwarmController::Orca(orca));
@@ -104,7 +104,7 @@ fn run(scene: &Scene, orca: OrcaSettings, within: f32, max_steps: u64) -> Outcom
 /// `Circle.cpp`: 250 agents of radius 1.5 evenly on a circle of radius 200, each bound for
 /// the antipode; time step 0.25, neighbour distance 15, 10 neighbours, time horizons 10,
 /// maximum speed 2; done when every agent is within its radius of its goal. Moved by +250.
-fn circle() -> Scene {
+fn circle() -> SwarmScene {
     let agents: Vec<_> = (0..250)
         .map(|i| {
             let a = i as f32 * 2.0 * std::f32::consts::PI / 250.0;
@@ -131,7 +131,7 @@ fn rvo2_circle_every_agent_arrives_without_a_contact() {
 /// for the opposite corner round four 30 × 30 blocks; time step 0.25, neighbour distance 15,
 /// 10 neighbours, time horizons 5, maximum speed 2; done when every agent is within 20 of its
 /// goal. The crate's router stands in for `Roadmap.cpp`'s roadmap. Moved by +100.
-fn blocks() -> Scene {
+fn blocks() -> SwarmScene {
     let mut agents = Vec::new();
     for i in 0..5 {
         for j in 0..5 {

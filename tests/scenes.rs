@@ -4,15 +4,15 @@ use std::path::Path;
 
 use bevy_fuzzy_swarm::plugin::ContactKind;
 use bevy_fuzzy_swarm::report::{Report, RunOptions, run_scene};
-use bevy_fuzzy_swarm::scene::Scene;
+use bevy_fuzzy_swarm::scene::SwarmScene;
 
-fn expected_to_pass(scene: &Scene) -> bool {
+fn expected_to_pass(scene: &SwarmScene) -> bool {
     !scene.description.contains("expected NOT to pass")
 }
 
 /// The report never contradicts itself: an exact clearance (overall or per swarm) at or
 /// below the contact tolerance has an inter-swarm episode of that pair covering its time.
-fn assert_report_consistent(scene: &Scene, report: &Report) {
+fn assert_report_consistent(scene: &SwarmScene, report: &Report) {
     let radius = scene.swarms.iter().map(|s| s.robot.radius).fold(f32::INFINITY, f32::min);
     let clearances = report
         .min_clearance
@@ -40,7 +40,7 @@ fn assert_report_consistent(scene: &Scene, report: &Report) {
 }
 
 fn check(file: &str) {
-    let scene = Scene::load(Path::new("scenes").join(file)).unwrap();
+    let scene = SwarmScene::load(Path::new("scenes").join(file)).unwrap();
     let run = run_scene(&scene, &RunOptions::default());
     assert_report_consistent(&scene, &run.report);
     let v = &run.report.verdict;

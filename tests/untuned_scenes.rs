@@ -3,7 +3,7 @@
 //! centre to the opposite side. Only `name` and `swarms` are given, as most users write.
 
 use bevy_fuzzy_swarm::report::{RunOptions, run_scene};
-use bevy_fuzzy_swarm::scene::Scene;
+use bevy_fuzzy_swarm::scene::SwarmScene;
 
 /// A small deterministic generator (the test must not depend on a rand crate's stream).
 struct Lcg(u64);
@@ -54,8 +54,8 @@ fn ring_scene(seed: u64) -> String {
 
 fn check(seed: u64) {
     let text = ring_scene(seed);
-    let scene =
-        Scene::parse(&text, format!("ring-{seed}.ron")).unwrap_or_else(|e| panic!("{e}\n{text}"));
+    let scene = SwarmScene::parse(&text, format!("ring-{seed}.ron"))
+        .unwrap_or_else(|e| panic!("{e}\n{text}"));
     let run = run_scene(&scene, &RunOptions::default());
     let v = &run.report.verdict;
     assert!(v.passed, "{text}\n{v:?}\n{:#?}", run.report.swarms);
@@ -149,7 +149,7 @@ fn large_swarm_scene(seed: u64) -> String {
 
 /// Every swarm arrives and there is no contact of any kind.
 fn check_strict(text: &str) {
-    let scene = Scene::parse(text, "untuned.ron").unwrap_or_else(|e| panic!("{e}\n{text}"));
+    let scene = SwarmScene::parse(text, "untuned.ron").unwrap_or_else(|e| panic!("{e}\n{text}"));
     let run = run_scene(&scene, &RunOptions::default());
     let v = &run.report.verdict;
     assert!(v.passed, "{text}\n{v:?}\n{:#?}", run.report.swarms);
@@ -362,7 +362,8 @@ fn formation_scene(seed: u64) -> String {
 fn formations_of_every_kind_cross_and_end_in_shape() {
     for seed in 1..=4 {
         let text = formation_scene(seed);
-        let scene = Scene::parse(&text, "untuned.ron").unwrap_or_else(|e| panic!("{e}\n{text}"));
+        let scene =
+            SwarmScene::parse(&text, "untuned.ron").unwrap_or_else(|e| panic!("{e}\n{text}"));
         let run = run_scene(&scene, &RunOptions::default());
         let v = &run.report.verdict;
         assert!(v.passed, "{text}\n{v:?}\n{:#?}", run.report.swarms);
@@ -381,6 +382,7 @@ fn formation_scenes_cover_every_kind() {
     }
 }
 
+#[cfg(feature = "orca")]
 /// `n` one-robot swarms (RVO2's Circle at other sizes): radius 4 to 10, evenly on a circle
 /// whose circumference leaves 3 to 5 radii between neighbours, each bound for the antipode.
 fn circle_of_agents_scene(seed: u64) -> String {
@@ -410,6 +412,7 @@ fn circle_of_agents_scene(seed: u64) -> String {
 /// The ORCA baseline's defaults (its radius margin was chosen on RVO2's Circle, the 16
 /// swarms of 8 and Blocks) on generated scenes: no contact of any kind. (Arrival is ORCA's
 /// own affair, not its defaults': it is printed, not asserted.)
+#[cfg(feature = "orca")]
 #[test]
 fn orca_touches_nothing_on_untuned_scenes() {
     let orca = bevy_fuzzy_swarm::report::parse_controller("orca").unwrap();
@@ -421,7 +424,8 @@ fn orca_touches_nothing_on_untuned_scenes() {
         .chain((1..=2).map(warehouse_scene))
         .collect();
     for text in &scenes {
-        let scene = Scene::parse(text, "untuned.ron").unwrap_or_else(|e| panic!("{e}\n{text}"));
+        let scene =
+            SwarmScene::parse(text, "untuned.ron").unwrap_or_else(|e| panic!("{e}\n{text}"));
         let options = RunOptions { controller: Some(orca), ..RunOptions::default() };
         let run = run_scene(&scene, &options);
         let v = &run.report.verdict;

@@ -12,7 +12,7 @@ use std::sync::OnceLock;
 
 use bevy::math::Vec2;
 use bevy_fuzzy_swarm::report::{RunOptions, run_scene};
-use bevy_fuzzy_swarm::scene::{ObstacleSpec, Scene};
+use bevy_fuzzy_swarm::scene::{ObstacleSpec, SwarmScene};
 use image::{Rgb, RgbImage};
 use serde_json::Value;
 
@@ -182,7 +182,7 @@ fn the_screenshot_shows_the_field_every_swarm_at_its_robots_and_the_goal_stars()
 #[test]
 fn the_window_ends_a_short_scene_where_the_headless_runner_does() {
     let (_, info) = screenshot();
-    let scene = Scene::load(Path::new(SCENE)).unwrap();
+    let scene = SwarmScene::load(Path::new(SCENE)).unwrap();
     let run = run_scene(&scene, &RunOptions { duration: Some(SECONDS), ..Default::default() });
     assert_eq!(info["steps"].as_u64().unwrap(), run.report.steps);
     let runner: Vec<Vec2> = run.recording.last.iter().flatten().map(|s| s.0).collect();
@@ -202,7 +202,7 @@ fn the_window_ends_a_short_scene_where_the_headless_runner_does() {
 fn the_screenshot_shows_walls_and_obstacles_in_their_colours() {
     let scene_file = "scenes/four_way_intersection.ron";
     let (image, info) = take_screenshot_of(scene_file, 0.5, "four_way_intersection");
-    let scene = Scene::load(Path::new(scene_file)).unwrap();
+    let scene = SwarmScene::load(Path::new(scene_file)).unwrap();
     let origin = xy(&info["origin_px"]);
     let scale = info["px_per_unit"].as_f64().unwrap() as f32;
     let to_px = |p: Vec2| origin + Vec2::new(p.x, -p.y) * scale;

@@ -10,7 +10,7 @@ use bevy_fuzzy_swarm::report::{
     CONTROLLER_NAMES, RunOptions, compare_markdown, compare_row, controllers_csv, parse_controller,
     plot_controllers, remove_partial_output, run_and_write, scene_controllers, write_files,
 };
-use bevy_fuzzy_swarm::scene::{DEFAULT_MAX_ROBOTS, Scene};
+use bevy_fuzzy_swarm::scene::{DEFAULT_MAX_ROBOTS, SwarmScene};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -229,7 +229,7 @@ struct ViewArgs {
 }
 
 #[cfg(feature = "viewer")]
-fn open_window(scene: Scene, args: ViewArgs) -> ExitCode {
+fn open_window(scene: SwarmScene, args: ViewArgs) -> ExitCode {
     use bevy_fuzzy_swarm::viewer::{ViewOptions, view_app};
     let options = ViewOptions {
         steps: None,
@@ -246,7 +246,7 @@ fn open_window(scene: Scene, args: ViewArgs) -> ExitCode {
 }
 
 #[cfg(not(feature = "viewer"))]
-fn open_window(_scene: Scene, _args: ViewArgs) -> ExitCode {
+fn open_window(_scene: SwarmScene, _args: ViewArgs) -> ExitCode {
     eprintln!(
         "error: this fuzzy-swarm was built without its window; rebuild it with the viewer \
          feature: cargo run --release --features viewer -- view SCENE"
@@ -260,8 +260,8 @@ const DEFAULT_MAX_STEPS: u64 = 10_000_000;
 /// Set by Ctrl-C: the run stops after the current step and writes nothing.
 static STOP: AtomicBool = AtomicBool::new(false);
 
-fn load(path: &Path, seed: Option<u64>, max_robots: usize) -> Result<Scene, String> {
-    Scene::load_with(path, max_robots, seed).map_err(|e| e.to_string())
+fn load(path: &Path, seed: Option<u64>, max_robots: usize) -> Result<SwarmScene, String> {
+    SwarmScene::load_with(path, max_robots, seed).map_err(|e| e.to_string())
 }
 
 fn stem_of(path: &Path) -> String {
@@ -370,7 +370,7 @@ fn main() -> ExitCode {
         Command::Check { scenes, max_robots } => {
             let mut bad = false;
             for path in &scenes {
-                match Scene::load_with_limit(path, max_robots) {
+                match SwarmScene::load_with_limit(path, max_robots) {
                     Ok(scene) => {
                         for w in scene.warnings() {
                             eprintln!("{}: {w}", path.display());
@@ -391,7 +391,7 @@ fn main() -> ExitCode {
             if bad { ExitCode::from(2) } else { ExitCode::SUCCESS }
         }
         Command::Controllers { scene: path, out, force } => {
-            let scene = match Scene::load(&path) {
+            let scene = match SwarmScene::load(&path) {
                 Ok(scene) => scene,
                 Err(e) => {
                     eprintln!("{e}");

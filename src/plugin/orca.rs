@@ -1,17 +1,25 @@
 //! The baseline: ORCA (optimal reciprocal collision avoidance, via `dodgy_2d`) in place of
 //! the fuzzy inter-swarm avoidance.
 
+#[cfg(feature = "orca")]
 use std::borrow::Cow;
 
 use bevy::prelude::*;
+#[cfg(feature = "orca")]
 use bevy_rapier2d::parry::math::Pose;
+#[cfg(feature = "orca")]
 use bevy_rapier2d::parry::shape::{Ball, Shape};
+#[cfg(feature = "orca")]
 use bevy_rapier2d::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::Robot;
+#[cfg(feature = "orca")]
+use super::RobotForces;
+#[cfg(feature = "orca")]
 use super::contacts::StaticQuery;
+#[cfg(feature = "orca")]
 use super::obstacles::{StaticShape, collect_statics};
-use super::{Robot, RobotForces};
 
 /// ORCA's parameters, under the names RVO2's `setAgentDefaults` gives them.
 #[derive(Debug, Clone, Copy, PartialEq, Reflect, Serialize, Deserialize)]
@@ -108,6 +116,7 @@ impl SwarmController {
 }
 
 /// Buffers the ORCA system reuses from step to step.
+#[cfg(feature = "orca")]
 #[derive(Default)]
 pub(crate) struct OrcaScratch {
     /// Candidate neighbours with their squared distance.
@@ -124,6 +133,7 @@ pub(crate) struct OrcaScratch {
 /// A static collider as a closed ORCA obstacle (vertices counter-clockwise, world frame):
 /// a ball as its circumscribed 16-gon, a cuboid or convex polygon as itself, any other shape
 /// as its bounding box.
+#[cfg(feature = "orca")]
 fn orca_obstacle(shape: &dyn Shape, pose: &Pose, aabb: (Vec2, Vec2)) -> dodgy_2d::Obstacle {
     let local: Vec<Vec2> = if let Some(ball) = shape.as_ball() {
         let sides = 16;
@@ -145,6 +155,7 @@ fn orca_obstacle(shape: &dyn Shape, pose: &Pose, aabb: (Vec2, Vec2)) -> dodgy_2d
     dodgy_2d::Obstacle::Closed { vertices }
 }
 
+#[cfg(feature = "orca")]
 fn glam_29(v: Vec2) -> dodgy_2d::Vec2 {
     dodgy_2d::Vec2::new(v.x, v.y)
 }
@@ -158,6 +169,7 @@ fn glam_29(v: Vec2) -> dodgy_2d::Vec2 {
 /// enlarged by `radius_margin`. `dodgy_2d` picks a random direction for two agents at the
 /// same point; a neighbour exactly on top of a robot is moved a thousandth of a unit along
 /// `x` (away from the smaller entity) first, so the choice is deterministic.
+#[cfg(feature = "orca")]
 pub(crate) fn orca_velocities(
     controller: Res<SwarmController>,
     timestep: Res<TimestepMode>,
@@ -250,5 +262,16 @@ pub(crate) fn orca_velocities(
             forces.swarm = v - forces.commanded;
             forces.commanded = v;
         }
+    }
+}
+
+/// Built without the `orca` feature: ORCA cannot run; chosen anyway (by the app: scenes
+/// refuse it), it is logged once as an error and the robots get the fuzzy internal and goal
+/// forces alone.
+#[cfg(not(feature = "orca"))]
+pub(crate) fn orca_velocities(controller: Res<SwarmController>, mut told: Local<bool>) {
+    if matches!(*controller, SwarmController::Orca(_)) && !*told {
+        error!("SwarmController::Orca needs bevy_fuzzy_swarm's `orca` feature: not avoiding");
+        *told = true;
     }
 }

@@ -4,7 +4,7 @@ use serde::Serialize;
 
 use super::{RunOptions, run_scene};
 use crate::plugin::{OrcaActuation, OrcaSettings, SwarmController};
-use crate::scene::Scene;
+use crate::scene::SwarmScene;
 
 /// The controllers' command-line names, as `--controller` and `--controllers` take them.
 pub const CONTROLLER_NAMES: [&str; 4] = ["fuzzy", "orca", "orca-tracking", "none"];
@@ -68,7 +68,7 @@ pub struct CompareRow {
 }
 
 /// Runs `scene` with `controller` and summarises it.
-pub fn compare_row(stem: &str, scene: &Scene, controller: SwarmController) -> CompareRow {
+pub fn compare_row(stem: &str, scene: &SwarmScene, controller: SwarmController) -> CompareRow {
     let start = std::time::Instant::now();
     let run =
         run_scene(scene, &RunOptions { controller: Some(controller), ..RunOptions::default() });

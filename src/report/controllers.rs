@@ -9,7 +9,7 @@ use plotters::prelude::*;
 #[cfg(feature = "plots")]
 use super::plots::{FONT, PlotResult, register_font};
 use crate::fuzzy::Peaks;
-use crate::scene::Scene;
+use crate::scene::SwarmScene;
 
 /// One fuzzy system of a scene: who uses it, which system it is, and its partition.
 #[derive(Debug, Clone)]
@@ -24,7 +24,7 @@ pub struct ControllerCurve {
 
 /// The systems a scene uses after defaults and overrides: the scene-level four, then one
 /// for every swarm whose system differs from the scene's.
-pub fn scene_controllers(scene: &Scene) -> Vec<ControllerCurve> {
+pub fn scene_controllers(scene: &SwarmScene) -> Vec<ControllerCurve> {
     let systems = |c: &crate::model::SwarmControllers| {
         [
             ("internal", c.internal.system.clone()),

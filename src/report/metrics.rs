@@ -7,7 +7,7 @@ use crate::plugin::{
     Clearance, ContactCounts, ContactKind, ContactLedger, FormationTemplate, FuzzySwarmPlugin,
     MetricsSettings, SwarmMembers, SwarmMetrics, SwarmMetricsPlugin, SwarmState,
 };
-use crate::scene::{Scene, spawn_scene};
+use crate::scene::{SwarmScene, spawn_scene};
 
 /// Options of one run.
 #[derive(Debug, Clone, Default)]
@@ -208,7 +208,7 @@ fn clearance_report(c: &Clearance, name: &dyn Fn(Entity) -> String) -> Clearance
 
 /// Runs a scene headless to its end, keeping nothing of `trajectories.csv` (see
 /// [`run_scene_to`]).
-pub fn run_scene(scene: &Scene, options: &RunOptions) -> RunOutput {
+pub fn run_scene(scene: &SwarmScene, options: &RunOptions) -> RunOutput {
     match run_scene_to(scene, options, &mut std::io::sink()) {
         Ok(run) => run,
         Err(e) => unreachable!("writing to a sink failed: {e}"),
@@ -220,7 +220,7 @@ pub fn run_scene(scene: &Scene, options: &RunOptions) -> RunOutput {
 /// `trajectories.csv` to `csv` as it goes, and collects the report from the plugins'
 /// resources and components.
 pub fn run_scene_to(
-    scene: &Scene,
+    scene: &SwarmScene,
     options: &RunOptions,
     csv: &mut dyn std::io::Write,
 ) -> std::io::Result<RunOutput> {
@@ -393,7 +393,7 @@ pub fn run_scene_to(
 }
 
 /// A report with the scene's identity and nothing measured yet.
-fn empty_report(scene: &Scene, steps: u64) -> Report {
+fn empty_report(scene: &SwarmScene, steps: u64) -> Report {
     Report {
         schema_version: REPORT_SCHEMA_VERSION,
         scene: scene.name.clone(),

@@ -8,7 +8,7 @@ use bevy::math::Vec2;
 use plotters::prelude::*;
 
 use super::RunOutput;
-use crate::scene::{ObstacleSpec, Scene};
+use crate::scene::{ObstacleSpec, SwarmScene};
 
 pub(crate) const FONT: &str = "sans-serif";
 static REGISTER_FONT: Once = Once::new();
@@ -44,7 +44,7 @@ fn draw_obstacles<DB: DrawingBackend>(
         DB,
         Cartesian2d<plotters::coord::types::RangedCoordf32, plotters::coord::types::RangedCoordf32>,
     >,
-    scene: &Scene,
+    scene: &SwarmScene,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let grey = RGBColor(150, 150, 150).filled();
     for o in &scene.obstacles {
@@ -75,7 +75,7 @@ fn draw_obstacles<DB: DrawingBackend>(
 
 /// `trajectories.png`: the field, each swarm's paths in its colour, ■ at starts, ● at the
 /// final positions, ★ at the goals, obstacles in grey (the paper's Figures 7 and 8).
-pub fn plot_trajectories(path: &Path, scene: &Scene, run: &RunOutput) -> PlotResult {
+pub fn plot_trajectories(path: &Path, scene: &SwarmScene, run: &RunOutput) -> PlotResult {
     register_font();
     let (w, h) = scene.world.size;
     let root = BitMapBackend::new(path, (900, 900)).into_drawing_area();
@@ -123,7 +123,7 @@ pub fn plot_trajectories(path: &Path, scene: &Scene, run: &RunOutput) -> PlotRes
 }
 
 /// `snapshots.png`: the swarms at five times of the run, side by side.
-pub fn plot_snapshots(path: &Path, scene: &Scene, run: &RunOutput) -> PlotResult {
+pub fn plot_snapshots(path: &Path, scene: &SwarmScene, run: &RunOutput) -> PlotResult {
     register_font();
     let (w, h) = scene.world.size;
     let n = run.recording.snapshots.len().max(1);
@@ -150,7 +150,7 @@ pub fn plot_snapshots(path: &Path, scene: &Scene, run: &RunOutput) -> PlotResult
 
 /// `metrics.png`: the minimum inter-swarm clearance and each swarm's formation distortion
 /// over time.
-pub fn plot_metrics(path: &Path, scene: &Scene, run: &RunOutput) -> PlotResult {
+pub fn plot_metrics(path: &Path, scene: &SwarmScene, run: &RunOutput) -> PlotResult {
     register_font();
     let root = BitMapBackend::new(path, (900, 700)).into_drawing_area();
     root.fill(&WHITE)?;

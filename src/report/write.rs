@@ -8,7 +8,7 @@ use super::plots::PlotResult;
 use super::{RunOptions, RunOutput, run_scene_to};
 #[cfg(feature = "plots")]
 use super::{plot_metrics, plot_snapshots, plot_trajectories};
-use crate::scene::Scene;
+use crate::scene::SwarmScene;
 
 /// The temporary folder being written now, so an interrupt can remove it.
 static PARTIAL: Mutex<Option<PathBuf>> = Mutex::new(None);
@@ -35,7 +35,7 @@ pub fn run_and_write(
     out: &Path,
     stem: &str,
     force: bool,
-    scene: &Scene,
+    scene: &SwarmScene,
     options: &RunOptions,
 ) -> std::io::Result<(PathBuf, RunOutput)> {
     let mut result = None;
@@ -124,13 +124,13 @@ fn publish(temp: &Path, target: &Path, force: bool) -> std::io::Result<()> {
     fs::write(manifest, ours.join("\n") + "\n")
 }
 
-fn write_rest(dir: &Path, scene: &Scene, run: &RunOutput) -> std::io::Result<()> {
+fn write_rest(dir: &Path, scene: &SwarmScene, run: &RunOutput) -> std::io::Result<()> {
     let json = serde_json::to_string_pretty(&run.report).map_err(std::io::Error::other)?;
     fs::write(dir.join("report.json"), json + "\n")?;
     // The plots need the `plots` feature; without it the report and the CSV are the output.
     #[cfg(feature = "plots")]
     {
-        let plot = |name: &str, f: fn(&Path, &Scene, &RunOutput) -> PlotResult| {
+        let plot = |name: &str, f: fn(&Path, &SwarmScene, &RunOutput) -> PlotResult| {
             let path = dir.join(name);
             f(&path, scene, run).map_err(|e| std::io::Error::other(format!("{name}: {e}")))
         };

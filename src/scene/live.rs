@@ -13,9 +13,9 @@
 //! use bevy::prelude::*;
 //! use bevy::time::TimeUpdateStrategy;
 //! use bevy_fuzzy_swarm::prelude::*;
-//! use bevy_fuzzy_swarm::scene::{LivePlayback, LiveScene, LiveScenePlugin, Scene};
+//! use bevy_fuzzy_swarm::scene::{LivePlayback, LiveScene, LiveScenePlugin, SwarmScene};
 //!
-//! let scene = Scene::parse(
+//! let scene = SwarmScene::parse(
 //!     r#"(name: "pair", time: (dt: 0.02, duration: 1.0), swarms: [
 //!         (name: "a", robots: 3, spawn: Grid(center: (200.0, 600.0), spacing: 40.0), goal: (1000.0, 600.0)),
 //!     ])"#,
@@ -39,14 +39,14 @@ use bevy::prelude::*;
 use bevy_rapier2d::plugin::RapierContextInitialization;
 use bevy_rapier2d::prelude::*;
 
-use super::{Scene, spawn_scene};
+use super::{SwarmScene, spawn_scene};
 use crate::harness;
 use crate::plugin::{
     ActiveContacts, ContactLedger, FuzzySwarmPlugin, MetricsSettings, NonFiniteForces, Obstacle,
     Robot, Swarm, SwarmClock, SwarmMetricsPlugin, SwarmSystems, Wall,
 };
 
-/// Plays a [`Scene`] in `FixedUpdate`: Rapier (zero gravity,
+/// Plays a [`SwarmScene`] in `FixedUpdate`: Rapier (zero gravity,
 /// [`LENGTH_UNIT`](harness::LENGTH_UNIT)), [`FuzzySwarmPlugin`], `Time<Fixed>` of the
 /// scene's `dt`, and the scene spawned when the app finishes building. Add it instead of
 /// `RapierPhysicsPlugin` and `FuzzySwarmPlugin` (it adds both).
@@ -55,13 +55,13 @@ use crate::plugin::{
 /// shorter than the multi-threaded executor's hand-offs.
 #[derive(Debug, Clone)]
 pub struct LiveScenePlugin {
-    scene: Scene,
+    scene: SwarmScene,
     steps: Option<u64>,
 }
 
 impl LiveScenePlugin {
     /// Plays `scene` for its duration.
-    pub fn new(scene: Scene) -> Self {
+    pub fn new(scene: SwarmScene) -> Self {
         Self { scene, steps: None }
     }
 
@@ -76,7 +76,7 @@ impl LiveScenePlugin {
 #[derive(Resource, Debug, Clone)]
 pub struct LiveScene {
     /// The scene.
-    pub scene: Scene,
+    pub scene: SwarmScene,
     /// The run stops after this many steps (the scene's duration over `dt`, as `run`
     /// counts them).
     pub total_steps: u64,

@@ -4,9 +4,9 @@
 //! # Example
 //!
 //! ```
-//! use bevy_fuzzy_swarm::scene::Scene;
+//! use bevy_fuzzy_swarm::scene::SwarmScene;
 //!
-//! let scene = Scene::parse(
+//! let scene = SwarmScene::parse(
 //!     r#"(name: "pair", swarms: [
 //!         (name: "a", robots: 4, spawn: Grid(center: (200.0, 600.0), spacing: 40.0), goal: (1000.0, 600.0)),
 //!         (name: "b", robots: 4, spawn: Disc(center: (1000.0, 600.0), radius: 30.0), goal: (200.0, 600.0)),
@@ -18,6 +18,8 @@
 //! assert_eq!(scene.time.dt, 0.02); // defaulted
 //! ```
 
+#[cfg(feature = "asset")]
+mod asset;
 mod error;
 mod format;
 mod layout;
@@ -25,13 +27,19 @@ mod live;
 mod resolve;
 mod spawn;
 
+#[cfg(feature = "asset")]
+pub use asset::{PartOfScene, SceneParts, SwarmSceneLoader, SwarmScenePlugin, SwarmSceneRoot};
 pub use error::{Problem, SceneError};
 pub use format::{
     AvoidanceSpec, ControllersSpec, GoalSpec, InternalSpec, ObstacleSpec, RobotSpec, SceneFile,
     Spawn, SwarmFile, TimeSpec, WorldSpec,
 };
 pub use live::{LivePlayback, LiveScene, LiveScenePlugin, RestartScene, step_once};
-pub use resolve::{DEFAULT_MAX_ROBOTS, Scene, SceneSwarm};
+pub use resolve::{DEFAULT_MAX_ROBOTS, SceneSwarm, SwarmScene};
+
+/// The old name of [`SwarmScene`] (it clashed with Bevy's `Scene` in glob imports).
+#[deprecated(since = "0.2.0", note = "renamed to `SwarmScene`")]
+pub type Scene = SwarmScene;
 pub use spawn::spawn_scene;
 
 /// A deterministic 64-bit generator (SplitMix64) for seeded spawns.

@@ -1,4 +1,4 @@
-//! From a parsed [`SceneFile`] to a validated [`Scene`]: defaults and overrides applied,
+//! From a parsed [`SceneFile`] to a validated [`SwarmScene`]: defaults and overrides applied,
 //! every problem collected.
 
 use std::path::Path;
@@ -22,8 +22,12 @@ pub const MAX_FILE_BYTES: u64 = 16 * 1024 * 1024;
 pub const DEFAULT_MAX_ROBOTS: usize = 20_000;
 
 /// A validated scene, with defaults and overrides applied and start positions laid out.
+///
+/// With the `asset` feature it is a Bevy [`Asset`](bevy::asset::Asset): see
+/// [`SwarmScenePlugin`](super::SwarmScenePlugin).
 #[derive(Debug, Clone)]
-pub struct Scene {
+#[cfg_attr(feature = "asset", derive(bevy::asset::Asset, bevy::reflect::TypePath))]
+pub struct SwarmScene {
     /// Scene name.
     pub name: String,
     /// Description.
@@ -233,7 +237,7 @@ fn convex(points: &[(f32, f32)]) -> bool {
     sign != 0.0
 }
 
-impl Scene {
+impl SwarmScene {
     /// What may make the run's contacts unreliable without being an error: a robot that can
     /// travel more than its radius in one physics step (`max_speed · dt / substeps`) may
     /// cross another robot between two steps, where no contact check sees it. Each warning
@@ -259,12 +263,15 @@ impl Scene {
     }
 
     /// Reads and validates a scene file.
-    pub fn load(path: impl AsRef<Path>) -> Result<Scene, SceneError> {
+    pub fn load(path: impl AsRef<Path>) -> Result<SwarmScene, SceneError> {
         Self::load_with_limit(path, DEFAULT_MAX_ROBOTS)
     }
 
     /// Reads and validates a scene file allowing at most `max_robots` robots.
-    pub fn load_with_limit(path: impl AsRef<Path>, max_robots: usize) -> Result<Scene, SceneError> {
+    pub fn load_with_limit(
+        path: impl AsRef<Path>,
+        max_robots: usize,
+    ) -> Result<SwarmScene, SceneError> {
         Self::load_with(path, max_robots, None)
     }
 
@@ -274,7 +281,7 @@ impl Scene {
         path: impl AsRef<Path>,
         max_robots: usize,
         seed: Option<u64>,
-    ) -> Result<Scene, SceneError> {
+    ) -> Result<SwarmScene, SceneError> {
         let path = path.as_ref();
         if let Ok(meta) = std::fs::metadata(path)
             && meta.len() > MAX_FILE_BYTES
@@ -289,6 +296,27 @@ impl Scene {
         }
         let bytes = std::fs::read(path)
             .map_err(|e| SceneError::whole_file(path, format!("cannot read the file: {e}")))?;
+        Self::from_bytes(bytes, path, max_robots, seed)
+    }
+
+    /// Validates the bytes of a scene file (what [`load_with`](Self::load_with) reads, and
+    /// what the asset loader is handed); `file` names it in errors.
+    pub fn from_bytes(
+        bytes: Vec<u8>,
+        file: impl AsRef<Path>,
+        max_robots: usize,
+        seed: Option<u64>,
+    ) -> Result<SwarmScene, SceneError> {
+        let path = file.as_ref();
+        if bytes.len() as u64 > MAX_FILE_BYTES {
+            return Err(SceneError::whole_file(
+                path,
+                format!(
+                    "is {} bytes, more than the {MAX_FILE_BYTES} bytes (16 MiB) a scene file may have",
+                    bytes.len()
+                ),
+            ));
+        }
         let text = String::from_utf8(bytes).map_err(|e| {
             SceneError::whole_file(
                 path,
@@ -302,7 +330,7 @@ impl Scene {
     }
 
     /// Parses and validates scene text; `file` names it in errors.
-    pub fn parse(text: &str, file: impl AsRef<Path>) -> Result<Scene, SceneError> {
+    pub fn parse(text: &str, file: impl AsRef<Path>) -> Result<SwarmScene, SceneError> {
         Self::parse_with_limit(text, file, DEFAULT_MAX_ROBOTS)
     }
 
@@ -311,7 +339,7 @@ impl Scene {
         text: &str,
         file: impl AsRef<Path>,
         max_robots: usize,
-    ) -> Result<Scene, SceneError> {
+    ) -> Result<SwarmScene, SceneError> {
         Self::parse_with(text, file, max_robots, None)
     }
 
@@ -320,7 +348,7 @@ impl Scene {
         file: impl AsRef<Path>,
         max_robots: usize,
         seed: Option<u64>,
-    ) -> Result<Scene, SceneError> {
+    ) -> Result<SwarmScene, SceneError> {
         let file = file.as_ref();
         if text.trim().is_empty() {
             return Err(SceneError::single(
@@ -360,7 +388,7 @@ impl Scene {
         text: &str,
         file: &Path,
         max_robots: usize,
-    ) -> Result<Scene, SceneError> {
+    ) -> Result<SwarmScene, SceneError> {
         let mut ck = Checker { text, problems: Vec::new() };
         let (w, h) = f.world.size;
         ck.positive(None, "world.size", "size", w);
@@ -402,6 +430,14 @@ impl Scene {
             );
         }
 
+        if matches!(f.controller, SwarmController::Orca(_)) && !cfg!(feature = "orca") {
+            ck.problem(
+                None,
+                "controller",
+                "controller".into(),
+                "ORCA needs bevy_fuzzy_swarm's `orca` feature (the command line has it)".into(),
+            );
+        }
         let base_robot = merge_robot(crate::defaults::robot(), &f.robot);
         let base = (crate::defaults::controllers(), crate::defaults::ARRIVAL_RADIUS);
         let base = merge_controllers(&base, &f.controllers, None, "", &mut ck);
@@ -604,7 +640,7 @@ impl Scene {
         }
         check_spawn_overlaps(&swarms, &f.world, &f.obstacles, &mut ck);
         if ck.problems.is_empty() {
-            Ok(Scene {
+            Ok(SwarmScene {
                 name: f.name,
                 description: f.description,
                 world: f.world,
@@ -752,5 +788,28 @@ pub(crate) fn obstacle_gap(obstacle: &ObstacleSpec, p: Vec2) -> f32 {
             }
             if inside { max_edge } else { best }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SwarmScene;
+
+    const ORCA: &str = "(name: \"o\",\n controller: Orca(time_horizon: 3.0),\n swarms: [(name: \"a\", robots: 1, spawn: Points([(100.0, 100.0)]), goal: (900.0, 900.0))])";
+
+    #[cfg(not(feature = "orca"))]
+    #[test]
+    fn orca_is_refused_without_the_feature() {
+        let message = SwarmScene::parse(ORCA, "o.ron").unwrap_err().to_string();
+        for words in ["o.ron", "controller", "`orca` feature", "line 2"] {
+            assert!(message.contains(words), "{message}");
+        }
+    }
+
+    #[cfg(feature = "orca")]
+    #[test]
+    fn orca_is_read_with_the_feature() {
+        let scene = SwarmScene::parse(ORCA, "o.ron").unwrap();
+        assert!(matches!(scene.controller, crate::plugin::SwarmController::Orca(_)));
     }
 }

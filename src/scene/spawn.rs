@@ -1,7 +1,7 @@
 use bevy::prelude::*;
 use bevy_rapier2d::prelude::*;
 
-use super::{ObstacleSpec, Scene};
+use super::{ObstacleSpec, SwarmScene};
 use crate::plugin::{Obstacle, SpawnSwarm, SwarmColor, SwarmSpec, Wall};
 
 /// Thickness of the wall boxes laid just outside the field.
@@ -12,9 +12,9 @@ const WALL_THICKNESS: f32 = 50.0;
 ///
 /// ```
 /// use bevy::prelude::*;
-/// use bevy_fuzzy_swarm::scene::{Scene, spawn_scene};
+/// use bevy_fuzzy_swarm::scene::{SwarmScene, spawn_scene};
 ///
-/// let scene = Scene::parse(
+/// let scene = SwarmScene::parse(
 ///     r#"(name: "one", swarms: [(name: "a", robots: 3, spawn: Grid(center: (100.0, 100.0), spacing: 40.0), goal: (900.0, 900.0))])"#,
 ///     "one.ron",
 /// )
@@ -23,8 +23,46 @@ const WALL_THICKNESS: f32 = 50.0;
 /// let swarms = spawn_scene(&mut world, &scene);
 /// assert_eq!(swarms.len(), 1);
 /// ```
-pub fn spawn_scene(world: &mut World, scene: &Scene) -> Vec<Entity> {
+pub fn spawn_scene(world: &mut World, scene: &SwarmScene) -> Vec<Entity> {
     world.insert_resource(scene.controller);
+    for part in static_parts(scene, Vec2::ZERO) {
+        let wall = part.wall;
+        let mut e = world.spawn(part.body());
+        if wall {
+            e.insert(Wall)
+        } else {
+            e.insert(Obstacle)
+        };
+    }
+    swarm_specs(scene, Vec2::ZERO)
+        .map(|(spec, color)| {
+            let swarm = world.spawn_swarm(spec);
+            world.entity_mut(swarm).insert(color);
+            swarm
+        })
+        .collect()
+}
+
+/// A wall or obstacle of a scene.
+pub(crate) struct StaticPart {
+    /// A wall ([`Wall`]) or an obstacle ([`Obstacle`]).
+    pub(crate) wall: bool,
+    collider: Collider,
+    transform: Transform,
+}
+
+impl StaticPart {
+    /// Its name, fixed body, collider and pose (the marker is the caller's to add).
+    pub(crate) fn body(self) -> impl Bundle {
+        let name = Name::new(if self.wall { "wall" } else { "obstacle" });
+        (name, RigidBody::Fixed, self.collider, self.transform)
+    }
+}
+
+/// The scene's walls (when it has them) and obstacles, shifted by `offset`.
+pub(crate) fn static_parts(scene: &SwarmScene, offset: Vec2) -> Vec<StaticPart> {
+    let mut parts = Vec::new();
+    let at = |p: Vec2| Transform::from_translation((p + offset).extend(0.0));
     let (w, h) = scene.world.size;
     if scene.world.walls {
         let t = WALL_THICKNESS;
@@ -34,49 +72,45 @@ pub fn spawn_scene(world: &mut World, scene: &Scene) -> Vec<Entity> {
             (Vec2::new(-t / 2.0, h / 2.0), Vec2::new(t / 2.0, h / 2.0 + t)),
             (Vec2::new(w + t / 2.0, h / 2.0), Vec2::new(t / 2.0, h / 2.0 + t)),
         ] {
-            world.spawn((
-                Wall,
-                Name::new("wall"),
-                RigidBody::Fixed,
-                Collider::cuboid(half.x, half.y),
-                Transform::from_xyz(center.x, center.y, 0.0),
-            ));
+            let collider = Collider::cuboid(half.x, half.y);
+            parts.push(StaticPart { wall: true, collider, transform: at(center) });
         }
     }
     for obstacle in &scene.obstacles {
         let (collider, transform) = match obstacle {
-            &ObstacleSpec::Circle { center, radius } => {
-                (Collider::ball(radius), Transform::from_xyz(center.0, center.1, 0.0))
-            }
+            &ObstacleSpec::Circle { center, radius } => (Collider::ball(radius), at(center.into())),
             &ObstacleSpec::Rect { center, size, angle } => (
                 Collider::cuboid(size.0 / 2.0, size.1 / 2.0),
-                Transform::from_xyz(center.0, center.1, 0.0)
-                    .with_rotation(Quat::from_rotation_z(angle.to_radians())),
+                at(center.into()).with_rotation(Quat::from_rotation_z(angle.to_radians())),
             ),
             ObstacleSpec::Polygon(points) => {
                 let points: Vec<Vec2> = points.iter().map(|&p| Vec2::from(p)).collect();
                 let Some(collider) = Collider::convex_hull(&points) else { continue };
-                (collider, Transform::IDENTITY)
+                (collider, at(Vec2::ZERO))
             }
         };
-        world.spawn((Obstacle, Name::new("obstacle"), RigidBody::Fixed, collider, transform));
+        parts.push(StaticPart { wall: false, collider, transform });
     }
-    scene
-        .swarms
-        .iter()
-        .map(|s| {
-            let swarm = world.spawn_swarm(SwarmSpec {
-                name: s.name.clone(),
-                goal: s.goal,
-                arrival_radius: s.arrival_radius,
-                controllers: s.controllers.clone(),
-                robot: s.robot,
-                positions: s.positions.clone(),
-                waypoints: s.waypoints.clone(),
-                formation: s.formation.clone(),
-            });
-            world.entity_mut(swarm).insert(SwarmColor(s.color));
-            swarm
-        })
-        .collect()
+    parts
+}
+
+/// The scene's swarms as [`SwarmSpec`]s with their colours, shifted by `offset`, in file
+/// order.
+pub(crate) fn swarm_specs(
+    scene: &SwarmScene,
+    offset: Vec2,
+) -> impl Iterator<Item = (SwarmSpec, SwarmColor)> + '_ {
+    scene.swarms.iter().map(move |s| {
+        let spec = SwarmSpec {
+            name: s.name.clone(),
+            goal: s.goal + offset,
+            arrival_radius: s.arrival_radius,
+            controllers: s.controllers.clone(),
+            robot: s.robot,
+            positions: s.positions.iter().map(|&p| p + offset).collect(),
+            waypoints: s.waypoints.iter().map(|&p| p + offset).collect(),
+            formation: s.formation.clone(),
+        };
+        (spec, SwarmColor(s.color))
+    })
 }

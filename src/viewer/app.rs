@@ -11,7 +11,7 @@ use serde::Serialize;
 use super::visuals::{FIELD, OBSTACLE, SwarmColors, WALL, star_radius};
 use super::{SwarmViewerPlugin, ViewerCamera, ViewerField, ViewerSettings};
 use crate::plugin::{Robot, Swarm, SwarmMembers, SwarmState};
-use crate::scene::{LivePlayback, LiveScene, LiveScenePlugin, Scene};
+use crate::scene::{LivePlayback, LiveScene, LiveScenePlugin, SwarmScene};
 
 /// How `fuzzy-swarm view` starts.
 #[derive(Debug, Clone)]
@@ -46,7 +46,7 @@ impl Default for ViewOptions {
 
 /// The windowed app: `DefaultPlugins` (the features `viewer` enables), the scene played by
 /// [`LiveScenePlugin`] and drawn by [`SwarmViewerPlugin`]. Call `.run()` on it.
-pub fn view_app(scene: Scene, options: &ViewOptions) -> App {
+pub fn view_app(scene: SwarmScene, options: &ViewOptions) -> App {
     let mut app = App::new();
     let (w, h) = scene.world.size;
     let title = format!("fuzzy-swarm: {}", scene.name);
