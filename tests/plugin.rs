@@ -486,3 +486,53 @@ fn waypoints_are_passed_in_order_and_arrival_comes_only_at_the_goal() {
     let beyond = sim.state(swarm).beyond;
     assert!((beyond - c.distance(home)).abs() < 1e-3, "{beyond}");
 }
+
+#[test]
+fn a_consequent_edited_through_reflection_changes_the_force() {
+    use bevy::reflect::{GetPath, ReflectRef};
+    let mut sim = SwarmTestApp::new(0.02);
+    // 800 from its goal: the default goal curve saturates at its last consequent (40).
+    let swarm = sim.spawn_swarm(
+        SwarmSpec::new("a", Vec2::new(900.0, 100.0)).with_positions([Vec2::new(100.0, 100.0)]),
+    );
+    let robot = sim.robots(swarm)[0];
+    sim.step();
+    let goal = |sim: &SwarmTestApp| sim.world().get::<RobotForces>(robot).unwrap().goal.length();
+    assert!((goal(&sim) - 40.0).abs() < 1e-3, "{}", goal(&sim));
+
+    // The controllers are reflected field by field and registered, as an inspector needs.
+    {
+        let registry = sim.world().resource::<AppTypeRegistry>().read();
+        for name in ["SwarmControllers", "GoalController", "Peaks", "PairSum", "Passing"] {
+            assert!(registry.get_with_short_type_path(name).is_some(), "{name} not registered");
+        }
+        let s = sim.world().get::<Swarm>(swarm).unwrap();
+        let ReflectRef::Struct(controllers) = s.controllers.reflect_ref() else {
+            panic!("SwarmControllers is not reflected as a struct")
+        };
+        assert_eq!(controllers.field_len(), 4);
+    }
+    // Edit the last consequent through reflection, as an inspector does: the force follows.
+    let edit = |sim: &mut SwarmTestApp, path: &str, value: f32| {
+        let mut s = sim.world_mut().get_mut::<Swarm>(swarm).unwrap();
+        *s.as_reflect_mut().path_mut::<f32>(path).unwrap() = value;
+    };
+    edit(&mut sim, "controllers.goal.system.output[3]", 25.0);
+    sim.step();
+    assert!((goal(&sim) - 25.0).abs() < 1e-3, "{}", goal(&sim));
+    // An invalid edit (peaks out of order) keeps the last valid curve.
+    edit(&mut sim, "controllers.goal.system.input[1]", 900.0);
+    sim.step();
+    assert!((goal(&sim) - 25.0).abs() < 1e-3, "{}", goal(&sim));
+    // So does one that leaves the peaks and consequents of different lengths.
+    {
+        let mut s = sim.world_mut().get_mut::<Swarm>(swarm).unwrap();
+        let input = s.as_reflect_mut().path_mut::<Vec<f32>>("controllers.goal.system.input");
+        input.unwrap().push(2000.0);
+    }
+    sim.step();
+    assert!((goal(&sim) - 25.0).abs() < 1e-3, "{}", goal(&sim));
+    // Defaults where a user expects them.
+    assert_eq!(Swarm::default().controllers, SwarmControllers::default());
+    assert_eq!(SwarmColor::default(), SwarmColor::nth(0));
+}

@@ -160,8 +160,25 @@ fn ramp(u: f32, start: f32, end: f32) -> f32 {
 /// degrees sum to one, and `f` is the paper's segment linearization
 /// `f(u) = ((a^{k+1} − a^k) u + a^k u^{k+1} − a^{k+1} u^k) / (u^{k+1} − u^k)` on
 /// `[u^k, u^{k+1}]`, saturating at `a^1` and `a^m` outside the peaks.
-#[derive(Debug, Clone, PartialEq)]
+///
+/// Reflected as its peaks and consequents (`input`, `output`): an edit through reflection (an
+/// inspector) takes effect once [`Peaks::refresh`] rebuilds the tables evaluation uses, which
+/// `FuzzySwarmPlugin` does for every [`Swarm`](crate::plugin::Swarm) that changed.
+#[derive(Debug, Clone, PartialEq, bevy::reflect::Reflect)]
+#[reflect(Debug, Clone, PartialEq)]
 pub struct Peaks {
+    /// The peaks as reflection edits them (what [`Peaks::refresh`] validates).
+    input: Vec<f32>,
+    /// The consequents as reflection edits them.
+    output: Vec<f32>,
+    /// The last valid partition, which every evaluation uses.
+    #[reflect(ignore)]
+    valid: Partition,
+}
+
+/// A validated partition and its evaluation tables.
+#[derive(Debug, Clone, PartialEq, Default)]
+struct Partition {
     input: Vec<f32>,
     output: Vec<f32>,
     /// Slope of each segment, so evaluation multiplies instead of dividing.
@@ -175,7 +192,7 @@ pub const LOOKUP_PEAKS: usize = 9;
 
 /// Segment `k` of a partition inline: `f = base[k] + slope[k] (u − start[k])`, `k` found by a
 /// branch-free binary search over the interior peaks (padded with +∞).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 struct Lookup {
     /// The partition fits (`m ≤ LOOKUP_PEAKS`).
     fits: bool,
@@ -255,27 +272,45 @@ impl Peaks {
             .map(|k| (output[k + 1] - output[k]) / (input[k + 1] - input[k]))
             .collect();
         let lookup = Lookup::new(&input, &output, &slopes);
-        Ok(Self { input, output, slopes, lookup })
+        Ok(Self {
+            valid: Partition { input: input.clone(), output: output.clone(), slopes, lookup },
+            input,
+            output,
+        })
+    }
+
+    /// Rebuilds the evaluation tables from the peaks and consequents after they were edited
+    /// in place (through reflection). Returns whether anything changed; an invalid edit (see
+    /// [`Peaks::new`]) is an error and leaves the tables as they were, so the curve keeps
+    /// evaluating as it last validly did.
+    pub fn refresh(&mut self) -> Result<bool, FuzzyError> {
+        let fresh = Peaks::new(self.input.clone(), self.output.clone())?;
+        let changed = fresh != *self;
+        if changed {
+            *self = fresh;
+        }
+        Ok(changed)
     }
 
     /// The peaks `u^k`.
     pub fn input(&self) -> &[f32] {
-        &self.input
+        &self.valid.input
     }
 
     /// The consequents `a^k`.
     pub fn output(&self) -> &[f32] {
-        &self.output
+        &self.valid.output
     }
 
     /// The input domain `[u^1, u^m]` (outside it the output saturates).
     pub fn domain(&self) -> (f32, f32) {
-        (self.input[0], self.input[self.input.len() - 1])
+        (self.valid.input[0], self.valid.input[self.valid.input.len() - 1])
     }
 
     /// The output range `[min a, max a]`, which bounds every value of [`eval`](Self::eval).
     pub fn range(&self) -> (f32, f32) {
-        self.output
+        self.valid
+            .output
             .iter()
             .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &a| (lo.min(a), hi.max(a)))
     }
@@ -284,7 +319,7 @@ impl Peaks {
     /// the general evaluator's "no set fires".
     #[inline]
     pub fn eval(&self, u: f32) -> f32 {
-        let t = &self.lookup;
+        let t = &self.valid.lookup;
         if t.fits {
             // The same arithmetic as below, with selects instead of branches.
             let k = t.segment(u).min(7);
@@ -296,16 +331,16 @@ impl Peaks {
         if u.is_nan() {
             return 0.0;
         }
-        let m = self.input.len();
-        let (first, last) = (self.input[0], self.input[m - 1]);
+        let m = self.valid.input.len();
+        let (first, last) = (self.valid.input[0], self.valid.input[m - 1]);
         // Segment k ∈ [0, m-2]: the number of interior peaks at or below u (branch-free count).
-        let k = self.input[1..m - 1].iter().map(|&p| usize::from(p <= u)).sum::<usize>();
-        let inside = self.output[k] + self.slopes[k] * (u - self.input[k]);
+        let k = self.valid.input[1..m - 1].iter().map(|&p| usize::from(p <= u)).sum::<usize>();
+        let inside = self.valid.output[k] + self.valid.slopes[k] * (u - self.valid.input[k]);
         // Shoulders: exactly the end consequents outside the peaks.
         if u <= first {
-            self.output[0]
+            self.valid.output[0]
         } else if u >= last {
-            self.output[m - 1]
+            self.valid.output[m - 1]
         } else {
             inside
         }
@@ -342,30 +377,30 @@ impl Peaks {
     /// The same curve as a sum of ramps ([`Ramps`]), for loops that evaluate it many times;
     /// `None` beyond [`RAMPS`]` + 1` peaks.
     pub fn ramps(&self) -> Option<Ramps> {
-        let m = self.input.len();
+        let m = self.valid.input.len();
         if m > RAMPS + 1 {
             return None;
         }
         let mut r = Ramps {
             used: m - 1,
-            base: self.output[0],
+            base: self.valid.output[0],
             start: [0.0; RAMPS],
             end: [0.0; RAMPS],
             slope: [0.0; RAMPS],
         };
         for k in 0..m - 1 {
-            let width = self.input[k + 1] - self.input[k];
-            r.start[k] = self.input[k];
-            r.end[k] = self.input[k + 1];
-            r.slope[k] = (self.output[k + 1] - self.output[k]) / width;
+            let width = self.valid.input[k + 1] - self.valid.input[k];
+            r.start[k] = self.valid.input[k];
+            r.end[k] = self.valid.input[k + 1];
+            r.slope[k] = (self.valid.output[k + 1] - self.valid.output[k]) / width;
         }
         Some(r)
     }
 
     /// The input sets: a left shoulder, triangles, a right shoulder.
     pub fn sets(&self) -> impl Iterator<Item = Membership> + '_ {
-        let m = self.input.len();
-        let u = &self.input;
+        let m = self.valid.input.len();
+        let u = &self.valid.input;
         (0..m).map(move |k| match k {
             0 => Membership::LeftShoulder { top_end: u[0], right: u[1] },
             k if k == m - 1 => Membership::RightShoulder { left: u[m - 2], top_start: u[m - 1] },
@@ -377,7 +412,7 @@ impl Peaks {
     pub fn to_system(&self) -> FuzzySystem {
         let rules = self
             .sets()
-            .zip(&self.output)
+            .zip(&self.valid.output)
             .map(|(input, &output)| FuzzyRule { input, output })
             .collect();
         FuzzySystem::new(rules, 0.0).expect("a validated Peaks partition is a valid system")

@@ -7,7 +7,9 @@ use super::{AvoidanceController, SwarmDisc, axis, direction, effective_distance}
 ///
 /// Facing the other swarm, each swarm steps to its own right (`Right`, the default, like road
 /// traffic that keeps right) or to its own left (`Left`).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize, bevy::reflect::Reflect,
+)]
 pub enum Passing {
     /// Keep right: `t = (−n_y, n_x)`, a quarter turn counter-clockwise of `n`.
     #[default]

@@ -1,9 +1,12 @@
+use bevy::prelude::ReflectDefault;
+
 use crate::fuzzy::Peaks;
 
 use super::Passing;
 
 /// Parameters of the internal (formation-keeping) force, eq. 4–7.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, bevy::reflect::Reflect)]
+#[reflect(Debug, Clone, PartialEq)]
 pub struct InternalController {
     /// The desired distance `σ*` between two robots of the swarm.
     pub desired_distance: f32,
@@ -22,7 +25,17 @@ pub struct InternalController {
 /// (the default) divides only the attraction: the pull toward the others is their mean, at
 /// most the curve's largest output whatever `N`, while a neighbour closer than `σ*` repels
 /// with the curve's full value, as it would in a swarm of two.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    serde::Serialize,
+    serde::Deserialize,
+    bevy::reflect::Reflect,
+)]
 pub enum PairSum {
     /// `f_i = Σ_j f_ij`, eq. 7 as the paper writes it.
     Sum,
@@ -46,14 +59,16 @@ impl PairSum {
 }
 
 /// Parameters of the goal force, eq. 8–9.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, bevy::reflect::Reflect)]
+#[reflect(Debug, Clone, PartialEq)]
 pub struct GoalController {
     /// `F_goal(σ_goal)`, the Mamdani system over the distance to the goal.
     pub system: Peaks,
 }
 
 /// Parameters of the inter-swarm avoidance force, eq. 15–18.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, bevy::reflect::Reflect)]
+#[reflect(Debug, Clone, PartialEq)]
 pub struct AvoidanceController {
     /// The safe distance `d*`: avoidance acts where the effective distance is below it.
     pub safe_distance: f32,
@@ -65,7 +80,8 @@ pub struct AvoidanceController {
 
 /// Parameters of the obstacle-avoidance force ([`obstacle_force`](super::obstacle_force)),
 /// the swarm avoidance force's form applied between each robot and each static collider.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, bevy::reflect::Reflect)]
+#[reflect(Debug, Clone, PartialEq)]
 pub struct ObstacleController {
     /// The safe gap `d*_obs` between a robot's body and an obstacle's surface: the force acts
     /// where the gap is smaller.
@@ -77,7 +93,8 @@ pub struct ObstacleController {
 }
 
 /// The controllers that steer one swarm.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, bevy::reflect::Reflect)]
+#[reflect(Debug, Clone, PartialEq, Default)]
 pub struct SwarmControllers {
     /// Formation keeping (eq. 4–7).
     pub internal: InternalController,

@@ -1,13 +1,10 @@
 use bevy::ecs::lifecycle::HookContext;
 use bevy::ecs::world::DeferredWorld;
 use bevy::prelude::*;
-use bevy::reflect::impl_reflect_opaque;
 use bevy_rapier2d::prelude::*;
 
 use super::{Route, Waypoints};
 use crate::model::SwarmControllers;
-
-impl_reflect_opaque!((in bevy_fuzzy_swarm::model) SwarmControllers(Debug, Clone));
 
 /// A swarm: its goal and the fuzzy controllers that steer its robots.
 ///
@@ -15,7 +12,7 @@ impl_reflect_opaque!((in bevy_fuzzy_swarm::model) SwarmControllers(Debug, Clone)
 /// them in [`SwarmMembers`], in the order they joined (which fixes the order forces are
 /// summed in, so runs are deterministic). Despawning a swarm despawns its robots.
 #[derive(Component, Reflect, Debug, Clone)]
-#[reflect(Component)]
+#[reflect(Component, Default)]
 #[require(SwarmState, Waypoints, Route, Name::new("swarm"))]
 pub struct Swarm {
     /// Where the swarm's robots are attracted to (eq. 8).
@@ -27,11 +24,29 @@ pub struct Swarm {
     pub controllers: SwarmControllers,
 }
 
+impl Default for Swarm {
+    /// A swarm bound for the origin with the default arrival radius and controllers.
+    fn default() -> Self {
+        Self {
+            goal: Vec2::ZERO,
+            arrival_radius: crate::defaults::ARRIVAL_RADIUS,
+            controllers: SwarmControllers::default(),
+        }
+    }
+}
+
 /// The colour a swarm is drawn in (sRGB bytes). Scenes set it from their `color` field;
 /// the simulation ignores it, viewers and plots read it.
 #[derive(Component, Reflect, Debug, Clone, Copy, PartialEq, Eq)]
-#[reflect(Component)]
+#[reflect(Component, Default)]
 pub struct SwarmColor(pub [u8; 3]);
+
+impl Default for SwarmColor {
+    /// The palette's first colour.
+    fn default() -> Self {
+        Self::nth(0)
+    }
+}
 
 impl SwarmColor {
     /// A qualitative palette (the paper's figures use these hues), for swarms without a

@@ -121,6 +121,30 @@ pub(crate) fn update_geometry(
     }
 }
 
+/// Rebuilds the evaluation tables of every fuzzy curve of a swarm whose [`Swarm`] changed
+/// (an edit through reflection, an inspector, or the app's own code writing the curves'
+/// `input` and `output` in place): see [`Peaks::refresh`](crate::fuzzy::Peaks::refresh). An
+/// invalid edit is logged as an error and the curve keeps its last valid tables.
+pub(crate) fn refresh_edited_controllers(mut swarms: Query<(&mut Swarm, &Name), Changed<Swarm>>) {
+    for (mut swarm, name) in &mut swarms {
+        // Written without marking the swarm changed again.
+        let c = &mut swarm.bypass_change_detection().controllers;
+        let curves = [
+            ("internal", &mut c.internal.system),
+            ("goal", &mut c.goal.system),
+            ("avoidance", &mut c.avoidance.system),
+            ("obstacle", &mut c.obstacle.system),
+        ];
+        for (what, curve) in curves {
+            if let Err(e) = curve.refresh() {
+                error!(
+                    "swarm {name}: its edited {what} curve is not valid ({e}): keeping the last"
+                );
+            }
+        }
+    }
+}
+
 /// The fuzzy forces and the commanded velocity of every robot (eq. 3–18, and the obstacle
 /// force against every static collider near a robot).
 ///

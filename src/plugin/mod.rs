@@ -215,6 +215,14 @@ impl Plugin for FuzzySwarmPlugin {
         register_message_updates::<ContactForceEvent>(app);
         register_message_updates::<MassModifiedEvent>(app);
         app.register_type::<Swarm>()
+            .register_type::<crate::model::SwarmControllers>()
+            .register_type::<crate::model::InternalController>()
+            .register_type::<crate::model::GoalController>()
+            .register_type::<crate::model::AvoidanceController>()
+            .register_type::<crate::model::ObstacleController>()
+            .register_type::<crate::model::PairSum>()
+            .register_type::<crate::model::Passing>()
+            .register_type::<crate::fuzzy::Peaks>()
             .register_type::<SwarmState>()
             .register_type::<SwarmColor>()
             .register_type::<MemberOf>()
@@ -262,6 +270,7 @@ impl Plugin for FuzzySwarmPlugin {
                 self.schedule,
                 (
                     (
+                        forces::refresh_edited_controllers,
                         forces::enable_ccd_for_fast_robots,
                         contacts::cover_tolerance_with_prediction,
                         forces::update_geometry,
