@@ -52,11 +52,15 @@ mod routes;
 mod spawn;
 mod timings;
 
+use bevy::ecs::change_detection::Tick;
 use bevy::ecs::intern::Interned;
 use bevy::ecs::message::MessageRegistry;
 use bevy::ecs::schedule::ScheduleLabel;
+use bevy::ecs::system::SystemChangeTick;
 use bevy::prelude::*;
 use bevy_rapier2d::pipeline::ContactForceEvent;
+use bevy_rapier2d::plugin::DefaultRapierContext;
+use bevy_rapier2d::plugin::context::SimulationToRenderTime;
 use bevy_rapier2d::prelude::*;
 
 pub use components::{
@@ -246,6 +250,7 @@ impl Plugin for FuzzySwarmPlugin {
             .insert_resource(self.actuation)
             .insert_resource(self.substeps)
             .init_resource::<SwarmClock>()
+            .init_resource::<BeforeRapier>()
             .init_resource::<SwarmController>()
             .register_type::<SwarmController>()
             .init_resource::<ContactLedger>()
@@ -264,7 +269,10 @@ impl Plugin for FuzzySwarmPlugin {
                     .run_if(at_step_start)
                     .before(PhysicsSet::SyncBackend),
             )
-            .configure_sets(self.schedule, SwarmSystems::Contacts.after(PhysicsSet::Writeback))
+            .configure_sets(
+                self.schedule,
+                SwarmSystems::Contacts.after(PhysicsSet::Writeback).after(SwarmSystems::Actuate),
+            )
             .configure_sets(self.schedule, SwarmSystems::Metrics.after(SwarmSystems::Contacts))
             .add_systems(
                 self.schedule,
@@ -283,7 +291,8 @@ impl Plugin for FuzzySwarmPlugin {
                         .in_set(SwarmSystems::Forces),
                     forces::actuate.in_set(SwarmSystems::Actuate),
                     // Every physics step, also those of a step's substeps.
-                    forces::apply_actuation
+                    (forces::apply_actuation, note_before_rapier)
+                        .chain()
                         .after(SwarmSystems::Actuate)
                         .before(PhysicsSet::SyncBackend),
                     (
@@ -293,7 +302,10 @@ impl Plugin for FuzzySwarmPlugin {
                         warn_about_hidden_substeps,
                     )
                         .chain()
-                        .in_set(SwarmSystems::Contacts),
+                        .in_set(SwarmSystems::Contacts)
+                        // Ordered after the note even where Rapier's sets are empty (Rapier in
+                        // another schedule), so the clock can tell.
+                        .after(note_before_rapier),
                 ),
             );
     }
@@ -317,24 +329,86 @@ fn at_step_start(clock: Res<SwarmClock>) -> bool {
     clock.substep == 0
 }
 
-/// One physics step has been taken.
+/// What the clock needs from before Rapier's step in this pass: Rapier's render-time lag
+/// (under `TimestepMode::Interpolated`) and the tick our systems had reached.
+#[derive(Resource, Default)]
+pub(crate) struct BeforeRapier {
+    lag: f32,
+    tick: Tick,
+}
+
+/// Notes [`BeforeRapier`] (runs every pass, after the actuation, before Rapier's sync).
+fn note_before_rapier(
+    mut before: ResMut<BeforeRapier>,
+    contexts: Query<Option<&SimulationToRenderTime>, With<DefaultRapierContext>>,
+    ticks: SystemChangeTick,
+) {
+    before.lag = contexts.single().ok().flatten().map_or(0.0, |t| t.diff);
+    before.tick = ticks.this_run();
+}
+
+/// Advances [`SwarmClock`] by the physics steps Rapier really took in this pass: none while
+/// its pipeline is paused, one under `Fixed` and `Variable` (of the time `Variable` took),
+/// and under `Interpolated` as many as its loop ran (0, 1 or several, from its render-time
+/// lag before and after). Says once if Rapier did not run between the plugin's systems (they
+/// are in different schedules: one step a pass is counted then, as nothing better is known)
+/// or took several steps in one pass (the swarm systems and the contact pass then ran once
+/// for all of them).
+#[allow(clippy::too_many_arguments)]
 fn advance_clock(
     mut clock: ResMut<SwarmClock>,
     timestep: Res<TimestepMode>,
     substeps: Res<PhysicsSubsteps>,
     time: Res<Time>,
+    before: Res<BeforeRapier>,
+    contexts: Query<
+        (&RapierConfiguration, Ref<SimulationToRenderTime>),
+        With<DefaultRapierContext>,
+    >,
+    ticks: SystemChangeTick,
+    mut warned: Local<(bool, bool)>,
 ) {
-    let dt = match *timestep {
+    let Ok((config, lag)) = contexts.single() else { return };
+    if !config.physics_pipeline_active {
+        return;
+    }
+    // Rapier's step system, and only it, writes the render-time lag (when not paused).
+    let rapier_ran = lag.last_changed().is_newer_than(before.tick, ticks.this_run());
+    if !rapier_ran && !warned.0 {
+        warned.0 = true;
+        warn!(
+            "Rapier did not run between the swarm systems: RapierPhysicsPlugin and \
+             FuzzySwarmPlugin must be in the same schedule (FuzzySwarmPlugin::in_schedule or \
+             in_fixed_schedule, as Rapier's); counting one step per pass meanwhile"
+        );
+    }
+    let (steps, dt) = match *timestep {
+        _ if !rapier_ran => (1, step_dt(&timestep)),
+        TimestepMode::Fixed { dt, .. } => (1, dt),
         TimestepMode::Variable { max_dt, time_scale, .. } => {
-            (time.delta_secs() * time_scale).min(max_dt)
+            (1, (time.delta_secs() * time_scale).min(max_dt))
         }
-        ref fixed => step_dt(fixed),
+        TimestepMode::Interpolated { dt, time_scale, .. } => {
+            let after = lag.diff;
+            let ran = ((before.lag + time.delta_secs() - after) / dt.max(f32::EPSILON)).round();
+            (ran.max(0.0) as u32, dt * time_scale)
+        }
     };
-    clock.time += f64::from(dt);
-    clock.substep += 1;
-    if clock.substep >= substeps.0.max(1) {
-        clock.substep = 0;
-        clock.step += 1;
+    if steps > 1 && !warned.1 {
+        warned.1 = true;
+        warn!(
+            "Rapier took {steps} steps in one pass (TimestepMode::Interpolated): the swarm \
+             forces and the contact pass ran once for them; use TimestepMode::Fixed, or both \
+             plugins in FixedUpdate"
+        );
+    }
+    for _ in 0..steps {
+        clock.time += f64::from(dt);
+        clock.substep += 1;
+        if clock.substep >= substeps.0.max(1) {
+            clock.substep = 0;
+            clock.step += 1;
+        }
     }
 }
 
