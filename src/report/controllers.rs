@@ -69,13 +69,26 @@ pub fn sample_inputs(peaks: &Peaks) -> Vec<f32> {
 
 /// `controllers.csv`: `swarm,system,u,f`.
 pub fn controllers_csv(curves: &[ControllerCurve]) -> String {
-    let mut out = String::from("swarm,system,u,f\n");
-    for c in curves {
-        for u in sample_inputs(&c.peaks) {
-            out.push_str(&format!("{},{},{u},{}\n", c.owner, c.system, c.peaks.eval(u)));
+    let mut out = Vec::new();
+    {
+        let mut w = super::recorder::csv_writer(&mut out);
+        let mut fields: [String; 4] = Default::default();
+        let record = |w: &mut csv::Writer<_>, fields: &[String]| {
+            w.write_record(fields).expect("writing to memory cannot fail");
+        };
+        record(&mut w, &["swarm", "system", "u", "f"].map(String::from));
+        for c in curves {
+            super::recorder::set_field(&mut fields[0], &c.owner);
+            super::recorder::set_field(&mut fields[1], c.system);
+            for u in sample_inputs(&c.peaks) {
+                super::recorder::set_field(&mut fields[2], u);
+                super::recorder::set_field(&mut fields[3], c.peaks.eval(u));
+                record(&mut w, &fields);
+            }
         }
+        w.flush().expect("writing to memory cannot fail");
     }
-    out
+    String::from_utf8(out).expect("the fields are UTF-8")
 }
 
 /// `controllers.png` (feature `plots`): for each system, its input sets (as in the paper's Figures 1, 3 and 5)
@@ -128,4 +141,21 @@ pub fn plot_controllers(path: &Path, curves: &[ControllerCurve]) -> PlotResult {
     }
     root.present()?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_swarm_named_with_a_comma_is_one_field_of_controllers_csv() {
+        let peaks = Peaks::new(vec![0.0, 1.0], vec![0.0, 2.0]).unwrap();
+        let curves = [ControllerCurve { owner: "a,b".into(), system: "goal", peaks }];
+        let text = controllers_csv(&curves);
+        let mut lines = text.lines();
+        assert_eq!(lines.next(), Some("swarm,system,u,f"));
+        let row = lines.next().unwrap();
+        assert!(row.starts_with("\"a,b\",goal,"), "{row}");
+        assert_eq!(row.matches(',').count(), 4, "{row}");
+    }
 }

@@ -44,13 +44,17 @@ impl<T> Thinned<T> {
     }
 }
 
-/// Writes `s` as one CSV field (quoted when it holds a comma, a quote or a line break).
-pub(crate) fn csv_field(s: &str) -> std::borrow::Cow<'_, str> {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\"")).into()
-    } else {
-        s.into()
-    }
+/// A CSV writer with `\n` line ends (the `csv` crate's quoting: a field with a comma, a
+/// quote or a line break is quoted).
+pub(crate) fn csv_writer<W: Write>(out: W) -> csv::Writer<W> {
+    csv::WriterBuilder::new().terminator(csv::Terminator::Any(b'\n')).from_writer(out)
+}
+
+/// Sets `field` to `value` written with `Display`, reusing its allocation.
+pub(crate) fn set_field(field: &mut String, value: impl std::fmt::Display) {
+    use std::fmt::Write as _;
+    field.clear();
+    let _ = write!(field, "{value}");
 }
 
 /// What the runner keeps of a run for its files and plots.
@@ -70,7 +74,9 @@ pub struct Recording {
 
 /// Streams the recorded steps and keeps the bounded copies.
 pub(crate) struct Recorder<'w> {
-    csv: &'w mut dyn Write,
+    csv: csv::Writer<&'w mut dyn Write>,
+    /// The fields of the row being written, reused.
+    fields: [String; 7],
     names: Vec<String>,
     paths: Thinned<Vec<Vec<Vec2>>>,
     series: Thinned<(f32, Option<f32>, Vec<f32>)>,
@@ -86,10 +92,12 @@ impl<'w> Recorder<'w> {
         names: Vec<String>,
         robots: usize,
     ) -> io::Result<Self> {
-        writeln!(csv, "t,swarm,robot,x,y,vx,vy")?;
+        let mut csv = csv_writer(csv);
+        csv.write_record(["t", "swarm", "robot", "x", "y", "vx", "vy"])?;
         let per_path = (PATH_POINTS_IN_ALL / robots.max(1)).clamp(16, PATH_POINTS);
         Ok(Self {
             csv,
+            fields: Default::default(),
             names,
             paths: Thinned::new(per_path),
             series: Thinned::new(SERIES_POINTS),
@@ -107,10 +115,16 @@ impl<'w> Recorder<'w> {
         clearance: Option<f32>,
         distortions: Vec<f32>,
     ) -> io::Result<()> {
+        let f = &mut self.fields;
+        set_field(&mut f[0], t);
         for (name, robots) in self.names.iter().zip(states) {
-            let name = csv_field(name);
+            set_field(&mut f[1], name);
             for (k, (p, v)) in robots.iter().enumerate() {
-                writeln!(self.csv, "{t},{name},{k},{},{},{},{}", p.x, p.y, v.x, v.y)?;
+                set_field(&mut f[2], k);
+                for (field, x) in f[3..].iter_mut().zip([p.x, p.y, v.x, v.y]) {
+                    set_field(field, x);
+                }
+                self.csv.write_record(f.iter())?;
                 self.rows += 1;
             }
         }
@@ -132,7 +146,7 @@ impl<'w> Recorder<'w> {
     }
 
     /// The bounded copies, with the state after the last step.
-    pub(crate) fn finish(self, last: Vec<Vec<(Vec2, Vec2)>>) -> io::Result<Recording> {
+    pub(crate) fn finish(mut self, last: Vec<Vec<(Vec2, Vec2)>>) -> io::Result<Recording> {
         self.csv.flush()?;
         let swarms = last.len();
         let mut paths: Vec<Vec<Vec<Vec2>>> =
@@ -179,8 +193,12 @@ mod tests {
 
     #[test]
     fn csv_fields_are_quoted_when_needed() {
-        assert_eq!(csv_field("red"), "red");
-        assert_eq!(csv_field("a,b"), "\"a,b\"");
-        assert_eq!(csv_field("say \"hi\""), "\"say \"\"hi\"\"\"");
+        let mut out = Vec::new();
+        {
+            let mut w = csv_writer(&mut out);
+            w.write_record(["red", "a,b", "say \"hi\"", "two\nlines"]).unwrap();
+        }
+        let text = String::from_utf8(out).unwrap();
+        assert_eq!(text, "red,\"a,b\",\"say \"\"hi\"\"\",\"two\nlines\"\n");
     }
 }
