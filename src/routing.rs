@@ -192,11 +192,29 @@ pub fn clear_between(
     step: f32,
     clearance: impl Fn(Vec2) -> f32,
 ) -> bool {
+    along(a, b, step)
+        .all(|p| p.distance(a) < radius || p.distance(b) < radius || clearance(p) >= radius)
+}
+
+/// Whether a swarm at `a` sees `b`: the segment keeps `radius` from every obstacle or, where
+/// the swarm is already closer than that (pushed against one), never comes closer than it is
+/// now; the part within `radius` of `b` is left out (it must reach its target however close
+/// to an obstacle that lies). Sampled every `step`.
+pub fn seen_from(
+    a: Vec2,
+    b: Vec2,
+    radius: f32,
+    step: f32,
+    clearance: impl Fn(Vec2) -> f32,
+) -> bool {
+    let floor = radius.min(clearance(a));
+    along(a, b, step).all(|p| p.distance(b) < radius || clearance(p) >= floor)
+}
+
+/// Points from `a` to `b` (both included) at most `step` apart.
+fn along(a: Vec2, b: Vec2, step: f32) -> impl Iterator<Item = Vec2> {
     let samples = ((a.distance(b) / step.max(1e-3)).ceil() as usize).clamp(1, 100_000);
-    (0..=samples).all(|k| {
-        let p = a.lerp(b, k as f32 / samples as f32);
-        p.distance(a) < radius || p.distance(b) < radius || clearance(p) >= radius
-    })
+    (0..=samples).map(move |k| a.lerp(b, k as f32 / samples as f32))
 }
 
 /// Plans for a swarm of inflation `radius` (its covering disc plus a margin), and where no

@@ -105,36 +105,30 @@ fn orca_taking_its_velocity_at_once_never_touches_and_behind_tracking_it_does() 
     assert!(all_contacts(&tracking.verdict) > 0, "{:?}", tracking.verdict);
 }
 
+/// `file` under the default ORCA (`--controller orca`): it passes with no contact of any kind.
+fn assert_orca_passes_untouched(file: &str) {
+    let scene = SwarmScene::load(file).unwrap();
+    let orca = SwarmController::Orca(OrcaSettings::default());
+    let v = run_scene(&scene, &RunOptions { controller: Some(orca), ..RunOptions::default() })
+        .report
+        .verdict;
+    assert!(v.passed, "{file}: {v:?}");
+    assert_eq!(all_contacts(&v), 0, "{file}");
+}
+
 #[test]
 fn orca_brings_every_robot_of_rvo2s_circle_home_without_a_contact() {
     // RVO2's Circle scaled by four: 250 one-robot swarms to their antipodes, at the crate's
     // robot speed (17,893 contact episodes when ORCA's velocity went through Tracking with
     // no radius margin).
-    let scene = SwarmScene::load("scenes/rvo2/circle.ron").unwrap();
-    let v = run_scene(
-        &scene,
-        &RunOptions {
-            controller: Some(parse_controller("orca").unwrap()),
-            ..RunOptions::default()
-        },
-    )
-    .report
-    .verdict;
-    assert!(v.passed, "{v:?}");
-    assert_eq!(all_contacts(&v), 0);
+    assert_orca_passes_untouched("scenes/rvo2/circle.ron");
 }
 
 #[test]
 fn orca_keeps_off_the_obstacles() {
     // Blocks: four swarms of 25 round four blocks (dodgy_2d keeps an agent `obstacle_margin`
     // from obstacles, not its radius: with a zero margin every swarm scraped the blocks).
-    let scene = SwarmScene::load("scenes/blocks.ron").unwrap();
-    let orca = SwarmController::Orca(OrcaSettings::default());
-    let v = run_scene(&scene, &RunOptions { controller: Some(orca), ..RunOptions::default() })
-        .report
-        .verdict;
-    assert!(v.passed, "{v:?}");
-    assert_eq!(all_contacts(&v), 0);
+    assert_orca_passes_untouched("scenes/blocks.ron");
 }
 
 #[test]

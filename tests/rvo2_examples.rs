@@ -115,16 +115,28 @@ fn circle() -> SwarmScene {
     scene("rvo2-circle", 500.0, 1.5, &agents, "")
 }
 
-#[test]
-fn rvo2_circle_every_agent_arrives_without_a_contact() {
-    let out = run(&circle(), rvo2_orca(15.0, 10, 10.0, 10.0), 1.5, 4000);
+/// Runs `scene` as [`run`] does and asserts RVO2's outcome without its overlaps: every agent
+/// home within `max_steps`, no contact of any kind, a positive clearance; prints the step.
+fn assert_home_without_contact(
+    what: &str,
+    scene: &SwarmScene,
+    orca: OrcaSettings,
+    within: f32,
+    max_steps: u64,
+) {
+    let out = run(scene, orca, within, max_steps);
     eprintln!(
-        "Circle: all within their radius after step {:?}, {} contacts, min clearance {}",
+        "{what}: all within {within} of their goals after step {:?}, {} contacts, min clearance {}",
         out.last_arrival_step, out.contacts, out.min_clearance
     );
-    assert!(out.last_arrival_step.is_some(), "not every agent arrived in 4,000 steps");
-    assert_eq!(out.contacts, 0);
-    assert!(out.min_clearance > 0.0);
+    assert!(out.last_arrival_step.is_some(), "{what}: not every agent home in {max_steps} steps");
+    assert_eq!(out.contacts, 0, "{what}");
+    assert!(out.min_clearance > 0.0, "{what}: {}", out.min_clearance);
+}
+
+#[test]
+fn rvo2_circle_every_agent_arrives_without_a_contact() {
+    assert_home_without_contact("Circle", &circle(), rvo2_orca(15.0, 10, 10.0, 10.0), 1.5, 4000);
 }
 
 /// `Blocks.cpp`: four groups of 25 agents of radius 2 on a 10 grid in the corners, each bound
@@ -152,11 +164,5 @@ fn blocks() -> SwarmScene {
 
 #[test]
 fn rvo2_blocks_every_agent_arrives_without_a_contact() {
-    let out = run(&blocks(), rvo2_orca(15.0, 10, 5.0, 5.0), 20.0, 8000);
-    eprintln!(
-        "Blocks: all within 20 of their goals after step {:?}, {} contacts, min clearance {}",
-        out.last_arrival_step, out.contacts, out.min_clearance
-    );
-    assert!(out.last_arrival_step.is_some(), "not every agent arrived in 8,000 steps");
-    assert_eq!(out.contacts, 0);
+    assert_home_without_contact("Blocks", &blocks(), rvo2_orca(15.0, 10, 5.0, 5.0), 20.0, 8000);
 }

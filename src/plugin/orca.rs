@@ -121,7 +121,7 @@ impl SwarmController {
 pub(crate) struct OrcaScratch {
     /// Candidate neighbours with their squared distance.
     neighbours: Vec<(f32, Entity, dodgy_2d::Agent)>,
-    /// The neighbours in entity order, as `dodgy_2d` takes them.
+    /// The kept neighbours, nearest first, as `dodgy_2d` takes them.
     agents: Vec<Cow<'static, dodgy_2d::Agent>>,
     hits: Vec<Entity>,
     commanded: Vec<(Entity, Vec2)>,
@@ -204,6 +204,8 @@ pub(crate) fn orca_velocities(
         obstacle_time_horizon: settings.time_horizon_obst,
     };
     commanded.clear();
+    // The obstacles within a robot's reach, borrowed for this run (one buffer for all robots).
+    let mut near: Vec<Cow<dodgy_2d::Obstacle>> = Vec::with_capacity(obstacles.len());
     for (entity, transform, velocity, robot, forces) in robots.iter() {
         let me = agent(transform, velocity, robot);
         // `dodgy_2d` keeps agents this far from obstacles (their radius is for agents only).
@@ -222,18 +224,18 @@ pub(crate) fn orca_velocities(
             if other == entity {
                 continue;
             }
-            if let Ok((_, t, v, r, _)) = robots.get(other) {
-                let mut a = agent(t, v, r);
-                if a.position == me.position {
-                    let away = if other > entity { 1e-3 } else { -1e-3 };
-                    a.position.x += away;
-                }
-                // RVO2 counts a neighbour by its centre within the distance.
-                let d2 = t.translation.truncate().distance_squared(position);
-                if d2 < reach * reach {
-                    neighbours.push((d2, other, a));
-                }
+            let Ok((_, t, v, r, _)) = robots.get(other) else { continue };
+            // RVO2 counts a neighbour by its centre within the distance.
+            let d2 = t.translation.truncate().distance_squared(position);
+            if d2 >= reach * reach {
+                continue;
             }
+            let mut a = agent(t, v, r);
+            if a.position == me.position {
+                let away = if other > entity { 1e-3 } else { -1e-3 };
+                a.position.x += away;
+            }
+            neighbours.push((d2, other, a));
         }
         neighbours.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         neighbours.truncate(settings.max_neighbors);
@@ -241,11 +243,13 @@ pub(crate) fn orca_velocities(
         agents.extend(neighbours.drain(..).map(|(.., a)| Cow::Owned(a)));
         // The obstacles it could reach within their horizon (RVO2's range).
         let reach = settings.time_horizon_obst.max(0.0) * robot.max_speed + me.radius;
-        let near: Vec<Cow<dodgy_2d::Obstacle>> = obstacles
-            .iter()
-            .filter(|(k, _)| shapes[*k].box_distance(position) <= reach)
-            .map(|(_, o)| Cow::Borrowed(o))
-            .collect();
+        near.clear();
+        near.extend(
+            obstacles
+                .iter()
+                .filter(|(k, _)| shapes[*k].box_distance(position) <= reach)
+                .map(|(_, o)| Cow::Borrowed(o)),
+        );
         let v = me.compute_avoiding_velocity(
             agents,
             &near,

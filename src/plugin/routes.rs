@@ -9,7 +9,7 @@ use super::SwarmController;
 use super::contacts::StaticQuery;
 use super::obstacles::{StaticShape, collect_statics};
 use super::{Swarm, SwarmClock, SwarmState};
-use crate::routing::{Planned, plan_route};
+use crate::routing::{Planned, plan_route, seen_from};
 
 /// Points a swarm visits in order before its goal (a scene's `waypoints`, or the app's).
 ///
@@ -199,19 +199,9 @@ fn inflation(state: &SwarmState, settings: &RoutingSettings) -> (f32, f32) {
     (state.radius + r + margin, r + margin)
 }
 
-/// Whether a swarm at `a` sees `b`: the segment keeps `radius` from every static collider,
-/// or, where the swarm is already closer than that (pushed against a collider), never
-/// comes closer than it is now; the part within `radius` of `b` is left out (a swarm must
-/// reach its target however close to a collider it lies). Sampled every quarter of
-/// `radius`.
+/// Whether a swarm at `a` sees `b` ([`seen_from`], sampled every quarter of `radius`).
 fn in_sight(a: Vec2, b: Vec2, radius: f32, shapes: &[StaticShape], statics: &StaticQuery) -> bool {
-    let clearance = |p: Vec2| clearance(p, shapes, statics);
-    let floor = radius.min(clearance(a));
-    let samples = ((a.distance(b) / (radius / 4.0).max(1e-3)).ceil() as usize).clamp(1, 100_000);
-    (1..=samples).all(|k| {
-        let p = a.lerp(b, k as f32 / samples as f32);
-        p.distance(b) < radius || clearance(p) >= floor
-    })
+    seen_from(a, b, radius, radius / 4.0, |p| clearance(p, shapes, statics))
 }
 
 /// The distance from `p` to the nearest static collider's surface (0 inside one).

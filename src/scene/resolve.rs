@@ -237,6 +237,16 @@ fn convex(points: &[(f32, f32)]) -> bool {
     sign != 0.0
 }
 
+/// The error of a file over [`MAX_FILE_BYTES`].
+fn too_large(path: &Path, len: u64) -> SceneError {
+    SceneError::whole_file(
+        path,
+        format!(
+            "is {len} bytes, more than the {MAX_FILE_BYTES} bytes (16 MiB) a scene file may have"
+        ),
+    )
+}
+
 impl SwarmScene {
     /// What may make the run's contacts unreliable without being an error: a robot that can
     /// travel more than its radius in one physics step (`max_speed · dt / substeps`) may
@@ -286,13 +296,7 @@ impl SwarmScene {
         if let Ok(meta) = std::fs::metadata(path)
             && meta.len() > MAX_FILE_BYTES
         {
-            return Err(SceneError::whole_file(
-                path,
-                format!(
-                    "is {} bytes, more than the {MAX_FILE_BYTES} bytes (16 MiB) a scene file may have",
-                    meta.len()
-                ),
-            ));
+            return Err(too_large(path, meta.len()));
         }
         let bytes = std::fs::read(path)
             .map_err(|e| SceneError::whole_file(path, format!("cannot read the file: {e}")))?;
@@ -309,13 +313,7 @@ impl SwarmScene {
     ) -> Result<SwarmScene, SceneError> {
         let path = file.as_ref();
         if bytes.len() as u64 > MAX_FILE_BYTES {
-            return Err(SceneError::whole_file(
-                path,
-                format!(
-                    "is {} bytes, more than the {MAX_FILE_BYTES} bytes (16 MiB) a scene file may have",
-                    bytes.len()
-                ),
-            ));
+            return Err(too_large(path, bytes.len() as u64));
         }
         let text = String::from_utf8(bytes).map_err(|e| {
             SceneError::whole_file(
