@@ -2,6 +2,8 @@
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
+#[cfg(feature = "debug")]
+pub mod debug;
 pub mod defaults;
 pub mod fuzzy;
 pub mod harness;
@@ -10,6 +12,7 @@ pub mod plugin;
 pub mod report;
 pub mod routing;
 pub mod scene;
+pub mod sweep;
 #[cfg(feature = "viewer")]
 pub mod viewer;
 

@@ -144,3 +144,37 @@ fn rapier_in_another_schedule_is_named_in_the_log() {
     assert!(!logs.iter().any(|l| l.contains("same schedule")), "{logs:?}");
     assert!(app.world().resource::<SwarmClock>().step > 0);
 }
+
+#[test]
+fn a_fixed_schedule_slower_than_rapiers_max_dt_is_named_in_the_log() {
+    // 50 Hz in `FixedUpdate` against Rapier's default `Variable { max_dt: 1/60 }`: each pass of
+    // 0.02 s simulates 1/60 s.
+    let app_at_50_hz = |timestep: Option<TimestepMode>| {
+        let mut app = App::new();
+        app.add_plugins((MinimalPlugins, TransformPlugin))
+            .add_plugins(
+                RapierPhysicsPlugin::<NoUserData>::pixels_per_meter(10.0).in_fixed_schedule(),
+            )
+            .add_plugins(FuzzySwarmPlugin::default().in_fixed_schedule())
+            .insert_resource(Time::<Fixed>::from_hz(50.0))
+            .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f32(0.02)));
+        if let Some(timestep) = timestep {
+            app.insert_resource(timestep);
+        }
+        app.world_mut().spawn_swarm(
+            SwarmSpec::new("a", Vec2::new(900.0, 100.0)).with_positions([Vec2::new(100.0, 100.0)]),
+        );
+        app
+    };
+    let mut app = app_at_50_hz(None);
+    let logs = run_logged(&mut app);
+    assert!(logs.iter().any(|l| l.contains("caps each step at max_dt")), "{logs:?}");
+    let clock = *app.world().resource::<SwarmClock>();
+    assert!((clock.time - clock.step as f64 / 60.0).abs() < 1e-4, "{clock:?}");
+    // Matched: nothing said, and each step is the schedule's 0.02 s.
+    let mut app = app_at_50_hz(Some(TimestepMode::Fixed { dt: 0.02, substeps: 1 }));
+    let logs = run_logged(&mut app);
+    assert!(!logs.iter().any(|l| l.contains("max_dt")), "{logs:?}");
+    let clock = *app.world().resource::<SwarmClock>();
+    assert!(clock.step > 0 && (clock.time - 0.02 * clock.step as f64).abs() < 1e-4, "{clock:?}");
+}

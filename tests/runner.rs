@@ -90,3 +90,48 @@ fn the_report_reads_back_and_says_its_version() {
     assert_eq!(back, report);
     assert_eq!(back.schema_version, REPORT_SCHEMA_VERSION);
 }
+
+/// A short scene of `n` one-robot swarms on a `w × h` field, crossing it.
+fn many_swarms(n: usize, w: f32, h: f32) -> SwarmScene {
+    let swarms: Vec<String> = (0..n)
+        .map(|k| {
+            let cols = (n as f32).sqrt().ceil() as usize;
+            let x = w * (0.1 + 0.8 * (k % cols) as f32 / cols as f32);
+            let y = h * (0.1 + 0.8 * (k / cols) as f32 / cols as f32);
+            format!(
+                "(name: \"s{k}\", robots: 1, spawn: Points([({x}, {y})]), goal: ({}, {}))",
+                w - x,
+                h - y
+            )
+        })
+        .collect();
+    let text = format!(
+        "(name: \"plots\", world: (size: ({w}, {h})), time: (duration: 0.4), swarms: [{}])",
+        swarms.join(",\n")
+    );
+    SwarmScene::parse(&text, "plots.ron").unwrap()
+}
+
+/// The plots at 1, 10 and 250 swarms on square, wide and tall fields: they draw, and each
+/// picture has the field's shape.
+#[test]
+fn plots_draw_at_any_swarm_count_and_field_shape() {
+    use bevy_fuzzy_swarm::report::{plot_metrics, plot_snapshots, plot_trajectories};
+    let dir = std::env::temp_dir().join(format!("fuzzy-swarm-plots-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for n in [1, 10, 250] {
+        for (w, h) in [(1200.0, 1200.0), (5000.0, 3000.0), (900.0, 3200.0)] {
+            let scene = many_swarms(n, w, h);
+            let run = run_scene(&scene, &RunOptions::default());
+            let trajectories = dir.join(format!("t-{n}-{w}.png"));
+            plot_trajectories(&trajectories, &scene, &run).unwrap();
+            plot_snapshots(&dir.join(format!("s-{n}-{w}.png")), &scene, &run).unwrap();
+            plot_metrics(&dir.join(format!("m-{n}-{w}.png")), &scene, &run).unwrap();
+            let (pw, ph) = image::image_dimensions(&trajectories).unwrap();
+            // The plotting area (less the label margins) has the field's aspect ratio.
+            let ratio = ((pw - 100) as f32 / (ph - 90) as f32) / (w / h);
+            assert!((ratio - 1.0).abs() < 0.01, "{n} swarms on {w}×{h}: {pw}×{ph}");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

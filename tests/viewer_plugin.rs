@@ -11,9 +11,12 @@ use bevy::input::mouse::{AccumulatedMouseMotion, AccumulatedMouseScroll, MouseSc
 use bevy::prelude::*;
 use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured};
 use bevy::window::WindowResolution;
+use bevy_fuzzy_swarm::debug::SwarmDebugSettings;
 use bevy_fuzzy_swarm::prelude::*;
 use bevy_fuzzy_swarm::scene::RestartScene;
-use bevy_fuzzy_swarm::viewer::{SwarmViewerPlugin, ViewerCamera, ViewerSettings, ViewerSystems};
+use bevy_fuzzy_swarm::viewer::{
+    SwarmViewerPlugin, ViewerCamera, ViewerControls, ViewerSettings, ViewerSystems,
+};
 use bevy_rapier2d::prelude::*;
 
 const STEPS: u64 = 40;
@@ -63,6 +66,8 @@ fn scripted_user(
     mut scroll: ResMut<AccumulatedMouseScroll>,
     time: Res<Time<Virtual>>,
     settings: Res<ViewerSettings>,
+    overlay: Res<SwarmDebugSettings>,
+    mut controls: ResMut<ViewerControls>,
     camera: Query<(&Transform, &Projection), With<ViewerCamera>>,
     mut restarts: MessageReader<RestartScene>,
     mut exit: MessageWriter<AppExit>,
@@ -103,12 +108,12 @@ fn scripted_user(
             press(&mut keys, KeyCode::KeyH);
         }
         8 => {
-            expect(settings.show_forces && settings.show_help, "F and H show forces and help");
+            expect(overlay.forces && settings.show_help, "F and H show forces and help");
             press(&mut keys, KeyCode::KeyF);
             press(&mut keys, KeyCode::KeyH);
         }
         9 => {
-            expect(!settings.show_forces && !settings.show_help, "F and H toggle back");
+            expect(!overlay.forces && !settings.show_help, "F and H toggle back");
             script.scale = ortho.scale;
             *scroll = AccumulatedMouseScroll { unit: MouseScrollUnit::Line, delta: Vec2::Y };
         }
@@ -130,6 +135,31 @@ fn scripted_user(
         }
         13 => {
             expect(!time.is_paused(), "Space resumes");
+            // Rebound: P pauses, Space no longer does.
+            controls.pause = vec![KeyCode::KeyP];
+            press(&mut keys, KeyCode::Space);
+        }
+        14 => {
+            expect(!time.is_paused(), "Space unbound");
+            expect(controls.help().contains(&("P".into(), "pause / resume")), "help lists P");
+            press(&mut keys, KeyCode::KeyP);
+        }
+        15 => {
+            expect(time.is_paused(), "P pauses once bound");
+            *controls = ViewerControls::none();
+            press(&mut keys, KeyCode::KeyP);
+            script.scale = ortho.scale;
+            *scroll = AccumulatedMouseScroll { unit: MouseScrollUnit::Line, delta: Vec2::Y };
+        }
+        16 => {
+            expect(time.is_paused(), "no bindings: P does nothing");
+            expect(ortho.scale == script.scale, "no bindings: the wheel does nothing");
+            expect(controls.help().is_empty(), "no bindings, no help lines");
+            *controls = ViewerControls::default();
+            press(&mut keys, KeyCode::Space);
+        }
+        17 => {
+            expect(!time.is_paused(), "the defaults back: Space resumes");
             script.done = true;
             println!("viewer plugin controls: ok");
         }

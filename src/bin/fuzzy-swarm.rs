@@ -11,6 +11,7 @@ use bevy_fuzzy_swarm::report::{
     plot_controllers, remove_partial_output, run_and_write, scene_controllers, write_files,
 };
 use bevy_fuzzy_swarm::scene::{DEFAULT_MAX_ROBOTS, SwarmScene};
+use bevy_fuzzy_swarm::sweep::{Shard, Sweep, merge};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -160,6 +161,49 @@ enum Command {
         #[arg(long, default_value_t = DEFAULT_MAX_ROBOTS)]
         max_robots: usize,
     },
+    /// Run a sweep: its scenes × controllers × varied fields × seeds, or one shard of them.
+    #[command(
+        after_help = "The shard: --shard I/N, else a Slurm job array's SLURM_ARRAY_TASK_ID of \
+                      SLURM_ARRAY_TASK_COUNT, else a Kubernetes Indexed Job's JOB_COMPLETION_INDEX \
+                      of --shard-count N; with none of these every cell runs and the summary is \
+                      merged at the end. Cells already finished in DIR are skipped.\n\n\
+                      Exit codes: 0 every cell of the shard has its report; 1 a cell could not \
+                      run; 2 bad input or DIR holds another sweep; 130 interrupted (finished \
+                      cells stay).\n\n\
+                      Example: fuzzy-swarm sweep sweeps/seeds.ron --out sweep --shard 0/4 --jobs 2"
+    )]
+    Sweep {
+        /// Sweep file (RON).
+        sweep: PathBuf,
+        /// Output folder: plan.json, cells/ID.json, and (merged) summary.csv, summary.json.
+        #[arg(long, default_value = "sweep")]
+        out: PathBuf,
+        /// Run shard I of N (cell k belongs to shard k mod N).
+        #[arg(long, value_parser = Shard::parse)]
+        shard: Option<Shard>,
+        /// The number of shards, for a Kubernetes Indexed Job (JOB_COMPLETION_INDEX).
+        #[arg(long)]
+        shard_count: Option<usize>,
+        /// Cells run at once, each single-threaded (default: one per core).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Print nothing but errors.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Merge a sweep's cell reports: DIR/summary.csv, DIR/summary.json and plots.
+    #[command(
+        after_help = "Exit codes: 0 written, every cell there; 1 written, but cells are missing \
+                      (listed); 2 DIR is not a sweep's folder or cannot be written.\n\n\
+                      Example: fuzzy-swarm merge sweep"
+    )]
+    Merge {
+        /// A sweep's output folder.
+        dir: PathBuf,
+        /// Print nothing but errors.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Validate scenes only (and warn about robots fast enough to cross between steps).
     #[command(
         after_help = "Exit codes: 0 every scene is valid; 2 a scene is not (every problem is \
@@ -290,6 +334,10 @@ fn main() -> ExitCode {
         remove_partial_output();
     });
     match cli.command {
+        Command::Sweep { sweep, out, shard, shard_count, jobs, quiet } => {
+            run_sweep(&sweep, &out, shard, shard_count, jobs, quiet)
+        }
+        Command::Merge { dir, quiet } => merge_sweep(&dir, quiet),
         Command::Compare { scenes, controllers, out, force, seed, strict, quiet } => {
             let mut loaded = Vec::new();
             for path in &scenes {
@@ -562,5 +610,133 @@ fn main() -> ExitCode {
             }
             if strict && failed { ExitCode::from(1) } else { ExitCode::SUCCESS }
         }
+    }
+}
+
+/// `fuzzy-swarm sweep`.
+fn run_sweep(
+    path: &Path,
+    out: &Path,
+    shard: Option<Shard>,
+    shard_count: Option<usize>,
+    jobs: Option<usize>,
+    quiet: bool,
+) -> ExitCode {
+    let sweep = match Sweep::load(path) {
+        Ok(sweep) => sweep,
+        Err(e) => {
+            eprintln!("{e}");
+            return ExitCode::from(2);
+        }
+    };
+    let from_env = match Shard::from_env(shard_count, |name| std::env::var(name).ok()) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if shard.is_none() && from_env.is_none() && shard_count.is_some() {
+        eprintln!(
+            "error: --shard-count is for a Kubernetes Indexed Job, but JOB_COMPLETION_INDEX is not set"
+        );
+        return ExitCode::from(2);
+    }
+    let chosen = shard.or(from_env);
+    let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
+        let bar = ProgressBar::new(0);
+        bar.set_style(
+            ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} cells ({eta})")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        bar.set_message(sweep.name.clone());
+        bar
+    });
+    let done = |k: usize, n: usize| {
+        if let Some(bar) = &bar {
+            bar.set_length(n as u64);
+            bar.set_position(k as u64);
+        }
+    };
+    let ran = sweep.run_shard(out, chosen.unwrap_or(Shard::ALL), jobs.max(1), Some(&STOP), &done);
+    if let Some(bar) = &bar {
+        bar.finish_and_clear();
+    }
+    let ran = match ran {
+        Ok(ran) => ran,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let which = chosen.map_or("all cells".into(), |s| format!("shard {}/{}", s.index, s.count));
+    if !quiet {
+        println!(
+            "{}: {which}: {} cells, {} run, {} finished before -> {}",
+            sweep.name,
+            ran.owned,
+            ran.ran,
+            ran.skipped,
+            out.display()
+        );
+    }
+    for (id, why) in &ran.failed {
+        eprintln!("error: cell {id}: {why}");
+    }
+    if ran.interrupted || STOP.load(Ordering::SeqCst) {
+        eprintln!(
+            "interrupted: the finished cells' reports stay in {}",
+            out.join("cells").display()
+        );
+        return ExitCode::from(130);
+    }
+    if !ran.failed.is_empty() {
+        return ExitCode::from(1);
+    }
+    if chosen.is_none() {
+        return merge_sweep(out, quiet);
+    }
+    ExitCode::SUCCESS
+}
+
+/// `fuzzy-swarm merge`.
+fn merge_sweep(dir: &Path, quiet: bool) -> ExitCode {
+    let merged = match merge(dir) {
+        Ok(merged) => merged,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let s = &merged.summary;
+    if !quiet {
+        for g in &s.groups {
+            let values: Vec<String> =
+                s.vary.iter().zip(&g.values).map(|(f, v)| format!(" {f}={v}")).collect();
+            println!(
+                "{} / {}{}: passed {}/{} ({:.0} %, 95 % CI {:.0}-{:.0} %)",
+                g.scene,
+                g.controller,
+                values.concat(),
+                g.passed,
+                g.runs,
+                100.0 * g.pass_rate,
+                100.0 * g.pass_rate_95[0],
+                100.0 * g.pass_rate_95[1]
+            );
+        }
+        println!("-> {}: {}", dir.display(), merged.files.join(", "));
+    }
+    if s.missing.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        eprintln!(
+            "{} of {} cells have no report yet: {}",
+            s.missing.len(),
+            s.cells,
+            s.missing.join(", ")
+        );
+        ExitCode::from(1)
     }
 }

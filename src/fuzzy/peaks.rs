@@ -166,6 +166,11 @@ fn ramp(u: f32, start: f32, end: f32) -> f32 {
 /// `FuzzySwarmPlugin` does for every [`Swarm`](crate::plugin::Swarm) that changed.
 #[derive(Debug, Clone, PartialEq, bevy::reflect::Reflect)]
 #[reflect(Debug, Clone, PartialEq)]
+#[cfg_attr(
+    feature = "serialize",
+    derive(Serialize, Deserialize),
+    serde(try_from = "FuzzySpec", into = "FuzzySpec")
+)]
 pub struct Peaks {
     /// The peaks as reflection edits them (what [`Peaks::refresh`] validates).
     input: Vec<f32>,
@@ -174,6 +179,23 @@ pub struct Peaks {
     /// The last valid partition, which every evaluation uses.
     #[reflect(ignore)]
     valid: Partition,
+}
+
+/// With feature `serialize`, a [`Peaks`] is written as the partition it evaluates, in a
+/// scene file's form.
+impl From<Peaks> for FuzzySpec {
+    fn from(peaks: Peaks) -> Self {
+        FuzzySpec::Peaks { input: peaks.valid.input, output: peaks.valid.output }
+    }
+}
+
+/// Read back with the validation of [`FuzzySpec::build`].
+impl TryFrom<FuzzySpec> for Peaks {
+    type Error = FuzzyError;
+
+    fn try_from(spec: FuzzySpec) -> Result<Self, FuzzyError> {
+        spec.build()
+    }
 }
 
 /// A validated partition and its evaluation tables.

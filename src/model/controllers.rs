@@ -7,6 +7,7 @@ use super::Passing;
 /// Parameters of the internal (formation-keeping) force, eq. 4–7.
 #[derive(Debug, Clone, PartialEq, bevy::reflect::Reflect)]
 #[reflect(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct InternalController {
     /// The desired distance `σ*` between two robots of the swarm.
     pub desired_distance: f32,
@@ -61,6 +62,7 @@ impl PairSum {
 /// Parameters of the goal force, eq. 8–9.
 #[derive(Debug, Clone, PartialEq, bevy::reflect::Reflect)]
 #[reflect(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct GoalController {
     /// `F_goal(σ_goal)`, the Mamdani system over the distance to the goal.
     pub system: Peaks,
@@ -69,6 +71,7 @@ pub struct GoalController {
 /// Parameters of the inter-swarm avoidance force, eq. 15–18.
 #[derive(Debug, Clone, PartialEq, bevy::reflect::Reflect)]
 #[reflect(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct AvoidanceController {
     /// The safe distance `d*`: avoidance acts where the effective distance is below it.
     pub safe_distance: f32,
@@ -82,6 +85,7 @@ pub struct AvoidanceController {
 /// the swarm avoidance force's form applied between each robot and each static collider.
 #[derive(Debug, Clone, PartialEq, bevy::reflect::Reflect)]
 #[reflect(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct ObstacleController {
     /// The safe gap `d*_obs` between a robot's body and an obstacle's surface: the force acts
     /// where the gap is smaller.
@@ -95,6 +99,7 @@ pub struct ObstacleController {
 /// The controllers that steer one swarm.
 #[derive(Debug, Clone, PartialEq, bevy::reflect::Reflect)]
 #[reflect(Debug, Clone, PartialEq, Default)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct SwarmControllers {
     /// Formation keeping (eq. 4–7).
     pub internal: InternalController,

@@ -14,6 +14,7 @@ use crate::model::SwarmControllers;
 #[derive(Component, Reflect, Debug, Clone)]
 #[reflect(Component, Default)]
 #[require(SwarmState, Waypoints, Route, Name::new("swarm"))]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct Swarm {
     /// Where the swarm's robots are attracted to (eq. 8).
     pub goal: Vec2,
@@ -39,6 +40,7 @@ impl Default for Swarm {
 /// the simulation ignores it, viewers and plots read it.
 #[derive(Component, Reflect, Debug, Clone, Copy, PartialEq, Eq)]
 #[reflect(Component, Default)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct SwarmColor(pub [u8; 3]);
 
 impl Default for SwarmColor {
@@ -71,6 +73,7 @@ impl SwarmColor {
 /// What the plugin computed for a swarm this step (read-only for users).
 #[derive(Component, Reflect, Debug, Clone, Copy, Default, PartialEq)]
 #[reflect(Component, Default)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct SwarmState {
     /// The centroid `c_s` (eq. 10), or the goal while the swarm has no robots.
     pub centroid: Vec2,
@@ -103,6 +106,7 @@ pub struct SwarmState {
 /// internal force falls back to the single desired distance.
 #[derive(Component, Reflect, Debug, Clone, Default, PartialEq)]
 #[reflect(Component, Default)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct FormationTemplate(pub Vec<Vec2>);
 
 impl FormationTemplate {
@@ -116,6 +120,7 @@ impl FormationTemplate {
 #[derive(Component, Reflect, Debug, Clone, Copy, PartialEq, Eq)]
 #[reflect(Component)]
 #[relationship(relationship_target = SwarmMembers)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct MemberOf(pub Entity);
 
 /// The robots of a swarm, in the order they joined (the target of [`MemberOf`]).
@@ -152,6 +157,7 @@ impl SwarmMembers {
     RobotForces,
     Transform
 )]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct Robot {
     /// Radius of the robot's disc.
     pub radius: f32,
@@ -195,6 +201,7 @@ impl Robot {
 /// drawing).
 #[derive(Component, Reflect, Debug, Clone, Copy, Default, PartialEq)]
 #[reflect(Component, Default)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct RobotForces {
     /// Internal force `f_int` (eq. 7).
     pub internal: Vec2,
@@ -214,10 +221,12 @@ pub struct RobotForces {
 /// contacts. Any other non-robot collider counts as an obstacle.
 #[derive(Component, Reflect, Debug, Clone, Copy, Default)]
 #[reflect(Component, Default)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct Wall;
 
 /// Marks a fixed collider as an obstacle (for drawing and reports; contacts with any
 /// non-robot, non-wall collider count as obstacle contacts).
 #[derive(Component, Reflect, Debug, Clone, Copy, Default)]
 #[reflect(Component, Default)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct Obstacle;

@@ -104,6 +104,7 @@ impl ContactCounts {
 /// One contact episode: from the first step a pair touches to the first step it no longer
 /// does.
 #[derive(Debug, Clone, PartialEq, Reflect)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct ContactEpisode {
     /// What was touched.
     pub kind: ContactKind,
@@ -131,6 +132,7 @@ pub struct ContactEpisode {
 
 /// The smallest gap `|p_i − p_j| − r_i − r_j` between robots of different swarms.
 #[derive(Debug, Clone, Copy, PartialEq, Reflect)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct Clearance {
     /// The gap (negative while the two discs overlap).
     pub value: f32,
@@ -156,6 +158,7 @@ impl Clearance {
 /// Contact accounting settings.
 #[derive(Resource, Reflect, Debug, Clone, Copy, PartialEq)]
 #[reflect(Resource)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct ContactSettings {
     /// A pair touches when the distance between the colliders is at most this fraction of
     /// the smaller robot radius (penetration counts). Default `1e-3`.
@@ -175,6 +178,7 @@ impl Default for ContactSettings {
 /// Every true contact of the run, and the minimum inter-swarm clearance.
 #[derive(Resource, Reflect, Debug, Clone, Default)]
 #[reflect(Resource)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct ContactLedger {
     /// Episodes by kind.
     pub counts: ContactCounts,
@@ -204,6 +208,7 @@ impl ContactLedger {
 
 /// Sent when a contact episode starts.
 #[derive(Message, Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct ContactStarted {
     /// Index of the episode in [`ContactLedger::episodes`].
     pub episode: usize,
@@ -217,6 +222,7 @@ pub struct ContactStarted {
 
 /// Sent when a contact episode ends.
 #[derive(Message, Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct ContactEnded {
     /// Index of the episode in [`ContactLedger::episodes`].
     pub episode: usize,

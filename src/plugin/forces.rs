@@ -17,6 +17,7 @@ use crate::model::{self, AvoidanceController, SwarmDisc};
 /// triggered as an entity event on the swarm (for observers, `app.add_observer` or
 /// `commands.entity(swarm).observe`). Once per goal: moving the goal re-arms it.
 #[derive(Message, EntityEvent, Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct SwarmArrived {
     /// The swarm entity.
     #[event_target]
@@ -30,6 +31,7 @@ pub struct SwarmArrived {
 /// Counts robots whose computed force was not finite (and was replaced by zero).
 #[derive(Resource, Reflect, Debug, Clone, Copy, Default, PartialEq, Eq)]
 #[reflect(Resource)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct NonFiniteForces {
     /// How many times a robot's force was zeroed because it was NaN or infinite.
     pub zeroed: u64,

@@ -13,6 +13,7 @@ use super::{FormationTemplate, Swarm, SwarmClock, SwarmMembers, SwarmState, Swar
 /// A swarm's metrics so far (inserted on every [`Swarm`] by [`SwarmMetricsPlugin`]).
 #[derive(Component, Reflect, Debug, Clone, Default, PartialEq)]
 #[reflect(Component, Default)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct SwarmMetrics {
     /// Length of the centroid's path (summed in `f64`).
     pub path_length: f64,
@@ -33,6 +34,7 @@ pub struct SwarmMetrics {
 /// When the metrics sample the formation.
 #[derive(Resource, Reflect, Debug, Clone, Copy, PartialEq)]
 #[reflect(Resource, Default)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct MetricsSettings {
     /// Simulated seconds before the formation's reference is taken.
     pub settle: f32,

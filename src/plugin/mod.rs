@@ -84,6 +84,7 @@ pub use timings::{StepTimings, StepTimingsPlugin};
 /// game's wind or knockback on a robot adds up with the steering.
 #[derive(Resource, Reflect, Debug, Clone, Copy, Default, PartialEq)]
 #[reflect(Resource, Default)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub enum Actuation {
     /// `F = clamp(m · (v_cmd − v) / τ, max_force)`: the body follows the paper's first-order
     /// model (eq. 2) with time constant `τ` and a real force limit.
@@ -104,6 +105,7 @@ pub enum Actuation {
 /// Steps and simulated time, advanced after every physics step (after Rapier's writeback).
 #[derive(Resource, Reflect, Debug, Clone, Copy, Default, PartialEq)]
 #[reflect(Resource, Default)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct SwarmClock {
     /// Control steps completed (each of [`PhysicsSubsteps`] physics steps).
     pub step: u64,
@@ -136,6 +138,7 @@ impl SwarmClock {
 /// from the contact pass.
 #[derive(Resource, Reflect, Debug, Clone, Copy, PartialEq, Eq)]
 #[reflect(Resource, Default)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct PhysicsSubsteps(pub u32);
 
 impl Default for PhysicsSubsteps {
@@ -351,9 +354,10 @@ fn note_before_rapier(
 /// its pipeline is paused, one under `Fixed` and `Variable` (of the time `Variable` took),
 /// and under `Interpolated` as many as its loop ran (0, 1 or several, from its render-time
 /// lag before and after). Says once if Rapier did not run between the plugin's systems (they
-/// are in different schedules: one step a pass is counted then, as nothing better is known)
-/// or took several steps in one pass (the swarm systems and the contact pass then ran once
-/// for all of them).
+/// are in different schedules: one step a pass is counted then, as nothing better is known),
+/// took several steps in one pass (the swarm systems and the contact pass then ran once for
+/// all of them), or, under `Variable`, stepped less time than its schedule advanced (`max_dt`
+/// below a pass of `FixedUpdate`: the simulation falls behind the app's clock).
 #[allow(clippy::too_many_arguments)]
 fn advance_clock(
     mut clock: ResMut<SwarmClock>,
@@ -366,7 +370,7 @@ fn advance_clock(
         With<DefaultRapierContext>,
     >,
     ticks: SystemChangeTick,
-    mut warned: Local<(bool, bool)>,
+    mut warned: Local<(bool, bool, bool)>,
 ) {
     let Ok((config, lag)) = contexts.single() else { return };
     if !config.physics_pipeline_active {
@@ -386,7 +390,18 @@ fn advance_clock(
         _ if !rapier_ran => (1, step_dt(&timestep)),
         TimestepMode::Fixed { dt, .. } => (1, dt),
         TimestepMode::Variable { max_dt, time_scale, .. } => {
-            (1, (time.delta_secs() * time_scale).min(max_dt))
+            let wanted = time.delta_secs() * time_scale;
+            if wanted > max_dt * 1.001 && !warned.2 {
+                warned.2 = true;
+                warn!(
+                    "Rapier's TimestepMode::Variable caps each step at max_dt {max_dt} s while \
+                     its schedule advances {wanted} s a pass: the simulation runs at {:.0} % of \
+                     the app's time; in FixedUpdate set TimestepMode::Fixed {{ dt }} to \
+                     Time<Fixed>'s timestep",
+                    100.0 * max_dt / wanted
+                );
+            }
+            (1, wanted.min(max_dt))
         }
         TimestepMode::Interpolated { dt, time_scale, .. } => {
             let after = lag.diff;

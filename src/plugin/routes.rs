@@ -20,6 +20,7 @@ use crate::routing::{Planned, plan_route, seen_from};
 /// re-arms its arrival).
 #[derive(Component, Reflect, Debug, Clone, Default, PartialEq)]
 #[reflect(Component, Default)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct Waypoints(pub VecDeque<Vec2>);
 
 /// The way the router planned round the static colliders to the swarm's current target (the
@@ -28,6 +29,7 @@ pub struct Waypoints(pub VecDeque<Vec2>);
 /// than the swarm's arrival radius (a new goal, a waypoint passed).
 #[derive(Component, Reflect, Debug, Clone, Default, PartialEq)]
 #[reflect(Component, Default)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct Route {
     /// The target this route leads to.
     pub target: Option<Vec2>,
@@ -39,6 +41,7 @@ pub struct Route {
 
 /// A swarm passed one of its [`Waypoints`] (written as a message and triggered on the swarm).
 #[derive(Message, EntityEvent, Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct WaypointReached {
     /// The swarm entity.
     #[event_target]
@@ -57,6 +60,7 @@ pub struct WaypointReached {
 /// or a `Sensor`). Under [`SwarmController::GoalOnly`] no route is planned.
 #[derive(Resource, Reflect, Debug, Clone, Copy, PartialEq)]
 #[reflect(Resource, Default)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct RoutingSettings {
     /// Plan routes where the straight line to a target is blocked (otherwise every swarm
     /// heads straight for its target and only the obstacle force keeps it off).

@@ -5,7 +5,7 @@ mod compare;
 mod controllers;
 mod metrics;
 #[cfg(feature = "plots")]
-mod plots;
+pub(crate) mod plots;
 mod recorder;
 mod write;
 

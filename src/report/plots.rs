@@ -24,6 +24,55 @@ pub(crate) fn register_font() {
 /// What a plot function returns.
 pub type PlotResult = Result<(), Box<dyn std::error::Error>>;
 
+/// A legend names this many series at most; past it, the first `LEGEND_MAX - 1` and one
+/// line saying how many more there are.
+pub(crate) const LEGEND_MAX: usize = 12;
+
+/// The series a legend names one by one, out of `n`, and the closing line for the rest.
+pub(crate) fn legend_entries(n: usize, what: &str) -> (usize, Option<String>) {
+    if n <= LEGEND_MAX {
+        (n, None)
+    } else {
+        let named = LEGEND_MAX - 1;
+        (named, Some(format!("and {} more {what}", n - named)))
+    }
+}
+
+/// Tick labels an axis of `pixels` holds without their numbers running into each other
+/// (one per 90 pixels, between 2 and 10).
+pub(crate) fn label_count(pixels: u32) -> usize {
+    (pixels / 90).clamp(2, 10) as usize
+}
+
+/// The drawing area of a `w × h` field whose longer side is `long` pixels, the shorter one
+/// in proportion (at least `long / 4`, so a strip of a field stays legible), plus `extra`
+/// pixels each way for captions and labels.
+pub(crate) fn field_canvas(w: f32, h: f32, long: u32, extra: (u32, u32)) -> (u32, u32) {
+    let (w, h) = (w.max(1e-3), h.max(1e-3));
+    let short = |ratio: f32| ((long as f32 * ratio).round() as u32).max(long / 4);
+    let (pw, ph) = if w >= h { (long, short(h / w)) } else { (short(w / h), long) };
+    (pw + extra.0, ph + extra.1)
+}
+
+/// Draws the closing legend line for the series not named (a grey bar).
+fn legend_rest<DB: DrawingBackend>(
+    chart: &mut ChartContext<
+        '_,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf32, plotters::coord::types::RangedCoordf32>,
+    >,
+    rest: Option<String>,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    if let Some(rest) = rest {
+        let grey = RGBColor(150, 150, 150);
+        chart
+            .draw_series(std::iter::empty::<PathElement<(f32, f32)>>())?
+            .label(rest)
+            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], grey.filled()));
+    }
+    Ok(())
+}
+
 fn color(c: [u8; 3]) -> RGBColor {
     RGBColor(c[0], c[1], c[2])
 }
@@ -78,18 +127,27 @@ fn draw_obstacles<DB: DrawingBackend>(
 pub fn plot_trajectories(path: &Path, scene: &SwarmScene, run: &RunOutput) -> PlotResult {
     register_font();
     let (w, h) = scene.world.size;
-    let root = BitMapBackend::new(path, (900, 900)).into_drawing_area();
+    let size = field_canvas(w, h, 820, (100, 90));
+    let root = BitMapBackend::new(path, size).into_drawing_area();
     root.fill(&WHITE)?;
     let mut chart = ChartBuilder::on(&root)
         .caption(format!("{}: trajectories", scene.name), (FONT, 22))
         .margin(12)
+        .margin_right(28)
         .x_label_area_size(36)
-        .y_label_area_size(48)
+        .y_label_area_size(60)
         .build_cartesian_2d(0f32..w, 0f32..h)?;
-    chart.configure_mesh().label_style((FONT, 13)).disable_mesh().draw()?;
+    chart
+        .configure_mesh()
+        .label_style((FONT, 13))
+        .x_labels(label_count(size.0 - 100))
+        .y_labels(label_count(size.1 - 90))
+        .disable_mesh()
+        .draw()?;
+    let (named, rest) = legend_entries(scene.swarms.len(), "swarms");
     draw_obstacles(&mut chart, scene)?;
     // Every robot's path, from the run's thinned copy.
-    for (swarm, robots) in scene.swarms.iter().zip(&run.recording.paths) {
+    for (k, (swarm, robots)) in scene.swarms.iter().zip(&run.recording.paths).enumerate() {
         let c = color(swarm.color);
         for points in robots {
             chart.draw_series(LineSeries::new(
@@ -107,11 +165,14 @@ pub fn plot_trajectories(path: &Path, scene: &SwarmScene, run: &RunOutput) -> Pl
                 chart.draw_series(std::iter::once(Circle::new(last, 4, c.filled())))?;
             }
         }
-        chart
-            .draw_series(std::iter::once(Polygon::new(star(swarm.goal, 18.0), c.filled())))?
-            .label(swarm.name.clone())
-            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], c.filled()));
+        let goal =
+            chart.draw_series(std::iter::once(Polygon::new(star(swarm.goal, 18.0), c.filled())))?;
+        if k < named {
+            goal.label(swarm.name.clone())
+                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], c.filled()));
+        }
     }
+    legend_rest(&mut chart, rest)?;
     chart
         .configure_series_labels()
         .label_font((FONT, 14))
@@ -127,7 +188,8 @@ pub fn plot_snapshots(path: &Path, scene: &SwarmScene, run: &RunOutput) -> PlotR
     register_font();
     let (w, h) = scene.world.size;
     let n = run.recording.snapshots.len().max(1);
-    let root = BitMapBackend::new(path, (340 * n as u32, 380)).into_drawing_area();
+    let (pw, ph) = field_canvas(w, h, 300, (46, 54));
+    let root = BitMapBackend::new(path, (pw * n as u32, ph)).into_drawing_area();
     root.fill(&WHITE)?;
     for (panel, (t, swarms)) in root.split_evenly((1, n)).iter().zip(&run.recording.snapshots) {
         let mut chart = ChartBuilder::on(panel)
@@ -136,7 +198,13 @@ pub fn plot_snapshots(path: &Path, scene: &SwarmScene, run: &RunOutput) -> PlotR
             .x_label_area_size(20)
             .y_label_area_size(30)
             .build_cartesian_2d(0f32..w, 0f32..h)?;
-        chart.configure_mesh().label_style((FONT, 10)).disable_mesh().draw()?;
+        chart
+            .configure_mesh()
+            .label_style((FONT, 10))
+            .x_labels(label_count(pw - 46))
+            .y_labels(label_count(ph - 54))
+            .disable_mesh()
+            .draw()?;
         draw_obstacles(&mut chart, scene)?;
         for (swarm, positions) in scene.swarms.iter().zip(swarms) {
             let c = color(swarm.color);
@@ -187,16 +255,19 @@ pub fn plot_metrics(path: &Path, scene: &SwarmScene, run: &RunOutput) -> PlotRes
         .y_label_area_size(50)
         .build_cartesian_2d(0f32..t_end, 0f32..d_max * 1.05)?;
     chart.configure_mesh().label_style((FONT, 12)).x_desc("time (s)").draw()?;
+    let (named, rest) = legend_entries(scene.swarms.len(), "swarms");
     for (s, swarm) in scene.swarms.iter().enumerate() {
         let c = color(swarm.color);
-        chart
-            .draw_series(LineSeries::new(
-                run.recording.series.iter().filter_map(|x| x.2.get(s).map(|&d| (x.0, d))),
-                c.stroke_width(2),
-            ))?
-            .label(swarm.name.clone())
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], c.stroke_width(2)));
+        let line = chart.draw_series(LineSeries::new(
+            run.recording.series.iter().filter_map(|x| x.2.get(s).map(|&d| (x.0, d))),
+            c.stroke_width(2),
+        ))?;
+        if s < named {
+            line.label(swarm.name.clone())
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], c.stroke_width(2)));
+        }
     }
+    legend_rest(&mut chart, rest)?;
     chart
         .configure_series_labels()
         .label_font((FONT, 13))
@@ -205,4 +276,42 @@ pub fn plot_metrics(path: &Path, scene: &SwarmScene, run: &RunOutput) -> PlotRes
         .draw()?;
     root.present()?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn legends_name_a_dozen_and_count_the_rest() {
+        assert_eq!(legend_entries(1, "swarms"), (1, None));
+        assert_eq!(legend_entries(12, "swarms"), (12, None));
+        assert_eq!(legend_entries(250, "swarms"), (11, Some("and 239 more swarms".into())));
+    }
+
+    #[test]
+    fn canvases_keep_the_fields_shape_and_tick_labels_fit_their_axis() {
+        register_font();
+        for (w, h) in [(1200.0, 1200.0), (5000.0, 3000.0), (800.0, 4000.0), (20000.0, 500.0)] {
+            // The trajectories' canvas and a snapshot panel, with their label fonts.
+            for (long, extra, font) in [(820, (100, 90), 13), (300, (46, 54), 10)] {
+                let (pw, ph) = field_canvas(w, h, long, extra);
+                let (aw, ah) = (pw - extra.0, ph - extra.1);
+                assert_eq!(aw.max(ah), long);
+                let ratio = (aw as f32 / ah as f32) / (w / h);
+                if (w / h).max(h / w) <= 4.0 {
+                    assert!((ratio - 1.0).abs() < 0.01, "{w}×{h}: {aw}×{ah}");
+                }
+                for (axis, range) in [(aw, w), (ah, h)] {
+                    let n = label_count(axis);
+                    let widest = (FONT, font).into_font().box_size(&format!("{range}")).unwrap().0;
+                    let room = axis as f32 / n as f32;
+                    assert!(
+                        room >= 1.5 * widest as f32,
+                        "{w}×{h}: {n} labels of {widest} px on {axis} px"
+                    );
+                }
+            }
+        }
+    }
 }

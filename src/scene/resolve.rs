@@ -341,11 +341,44 @@ impl SwarmScene {
         Self::parse_with(text, file, max_robots, None)
     }
 
+    /// Reads a scene file as [`load_with`](Self::load_with) does, but lets `edit` change the
+    /// parsed file before it is validated (a sweep's seed and varied fields); an error of the
+    /// edit is reported against the file.
+    pub fn load_edited(
+        path: impl AsRef<Path>,
+        max_robots: usize,
+        edit: impl FnOnce(&mut SceneFile) -> Result<(), String>,
+    ) -> Result<SwarmScene, SceneError> {
+        let path = path.as_ref();
+        if let Ok(meta) = std::fs::metadata(path)
+            && meta.len() > MAX_FILE_BYTES
+        {
+            return Err(too_large(path, meta.len()));
+        }
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| SceneError::whole_file(path, format!("cannot read the file: {e}")))?;
+        Self::parse_edited(&text, path, max_robots, edit)
+    }
+
     fn parse_with(
         text: &str,
         file: impl AsRef<Path>,
         max_robots: usize,
         seed: Option<u64>,
+    ) -> Result<SwarmScene, SceneError> {
+        Self::parse_edited(text, file, max_robots, |parsed| {
+            if let Some(seed) = seed {
+                parsed.seed = seed;
+            }
+            Ok(())
+        })
+    }
+
+    fn parse_edited(
+        text: &str,
+        file: impl AsRef<Path>,
+        max_robots: usize,
+        edit: impl FnOnce(&mut SceneFile) -> Result<(), String>,
     ) -> Result<SwarmScene, SceneError> {
         let file = file.as_ref();
         if text.trim().is_empty() {
@@ -375,9 +408,7 @@ impl SwarmScene {
                 },
             )
         })?;
-        if let Some(seed) = seed {
-            parsed.seed = seed;
-        }
+        edit(&mut parsed).map_err(|message| SceneError::whole_file(file, message))?;
         Self::resolve(parsed, text, file, max_robots)
     }
 

@@ -8,8 +8,9 @@ use bevy::render::view::screenshot::{Screenshot, ScreenshotCaptured};
 use bevy::window::{PrimaryWindow, WindowResolution};
 use serde::Serialize;
 
-use super::visuals::{FIELD, OBSTACLE, SwarmColors, WALL, star_radius};
-use super::{SwarmViewerPlugin, ViewerCamera, ViewerField, ViewerSettings};
+use super::visuals::{FIELD, OBSTACLE, WALL};
+use super::{SwarmViewerPlugin, ViewerCamera, ViewerField};
+use crate::debug::{SwarmColors, star_radius};
 use crate::plugin::{Robot, Swarm, SwarmMembers, SwarmState};
 use crate::scene::{LivePlayback, LiveScene, LiveScenePlugin, SwarmScene};
 
@@ -63,9 +64,10 @@ pub fn view_app(scene: SwarmScene, options: &ViewOptions) -> App {
         ..default()
     }))
     .add_plugins(live)
-    .add_plugins(SwarmViewerPlugin {
-        spawn_camera: true,
-        settings: ViewerSettings { show_forces: options.show_forces, ..default() },
+    .add_plugins({
+        let mut viewer = SwarmViewerPlugin::default();
+        viewer.overlay.forces = options.show_forces;
+        viewer
     })
     .insert_resource(ViewerField { min: Vec2::ZERO, max: Vec2::new(w, h) });
     let mut time = Time::<Virtual>::default();

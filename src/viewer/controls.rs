@@ -7,6 +7,7 @@ use bevy::window::PrimaryWindow;
 use super::hud::HUD_WIDTH;
 use super::visuals::ViewerField;
 use super::{ViewerSettings, ViewerSystems};
+use crate::debug::SwarmDebugSettings;
 use crate::plugin::{Robot, Swarm};
 use crate::scene::{RestartScene, step_once};
 
@@ -16,6 +17,117 @@ use crate::scene::{RestartScene, step_once};
 pub struct ViewerCamera {
     /// The camera has been fitted to the field (or the swarms) once.
     pub framed: bool,
+}
+
+/// The viewer's key and mouse bindings, a resource: rebind or unbind any action at run time.
+/// Each action fires on any of its keys; an empty list leaves it unbound.
+#[derive(Resource, Reflect, Debug, Clone, PartialEq)]
+#[reflect(Resource, Default)]
+pub struct ViewerControls {
+    /// Pause / resume `Time<Virtual>`.
+    pub pause: Vec<KeyCode>,
+    /// One physics step (also while paused).
+    pub step: Vec<KeyCode>,
+    /// Simulation speed × 2 (up to 64×).
+    pub faster: Vec<KeyCode>,
+    /// Simulation speed ÷ 2 (down to 1/16×).
+    pub slower: Vec<KeyCode>,
+    /// Restart the scene ([`RestartScene`]).
+    pub restart: Vec<KeyCode>,
+    /// Force vectors on / off ([`SwarmDebugSettings::forces`]).
+    pub toggle_forces: Vec<KeyCode>,
+    /// The help overlay on / off.
+    pub toggle_help: Vec<KeyCode>,
+    /// Drag with this button to pan (`None`: no panning).
+    pub pan: Option<MouseButton>,
+    /// The wheel zooms about the cursor.
+    pub zoom: bool,
+}
+
+impl Default for ViewerControls {
+    /// Space, →, + / −, R, F, H; drag with the left button, wheel zoom.
+    fn default() -> Self {
+        Self {
+            pause: vec![KeyCode::Space],
+            step: vec![KeyCode::ArrowRight],
+            faster: vec![KeyCode::Equal, KeyCode::NumpadAdd],
+            slower: vec![KeyCode::Minus, KeyCode::NumpadSubtract],
+            restart: vec![KeyCode::KeyR],
+            toggle_forces: vec![KeyCode::KeyF],
+            toggle_help: vec![KeyCode::KeyH],
+            pan: Some(MouseButton::Left),
+            zoom: true,
+        }
+    }
+}
+
+impl ViewerControls {
+    /// No bindings: the viewer reads neither keys nor mouse, and leaves time alone.
+    pub fn none() -> Self {
+        Self {
+            pause: Vec::new(),
+            step: Vec::new(),
+            faster: Vec::new(),
+            slower: Vec::new(),
+            restart: Vec::new(),
+            toggle_forces: Vec::new(),
+            toggle_help: Vec::new(),
+            pan: None,
+            zoom: false,
+        }
+    }
+
+    /// The bound actions as the help overlay lists them: (keys, what it does). ASCII only:
+    /// Bevy's default font has no arrows or minus signs.
+    pub fn help(&self) -> Vec<(String, &'static str)> {
+        let keys = |keys: &[KeyCode]| {
+            let mut names: Vec<String> = keys.iter().map(|&k| key_name(k)).collect();
+            names.dedup();
+            names.join(" ")
+        };
+        let mut lines = Vec::new();
+        for (bound, what) in [
+            (&self.pause, "pause / resume"),
+            (&self.step, "one physics step"),
+            (&self.faster, "simulation speed x2"),
+            (&self.slower, "simulation speed /2"),
+            (&self.restart, "restart the scene"),
+        ] {
+            if !bound.is_empty() {
+                lines.push((keys(bound), what));
+            }
+        }
+        if let Some(button) = self.pan {
+            lines.push((format!("drag {button:?}").to_lowercase(), "pan"));
+        }
+        if self.zoom {
+            lines.push(("wheel".to_string(), "zoom"));
+        }
+        for (bound, what) in [
+            (&self.toggle_forces, "force vectors (internal, goal, swarm)"),
+            (&self.toggle_help, "this help"),
+        ] {
+            if !bound.is_empty() {
+                lines.push((keys(bound), what));
+            }
+        }
+        lines
+    }
+}
+
+/// A key's name as printed on it, where that is short (`KeyR` → `R`, `Equal` → `+`).
+fn key_name(key: KeyCode) -> String {
+    let name = format!("{key:?}");
+    match key {
+        KeyCode::Equal | KeyCode::NumpadAdd => "+".to_string(),
+        KeyCode::Minus | KeyCode::NumpadSubtract => "-".to_string(),
+        _ => name
+            .strip_prefix("Key")
+            .or_else(|| name.strip_prefix("Arrow"))
+            .or_else(|| name.strip_prefix("Digit"))
+            .unwrap_or(&name)
+            .to_string(),
+    }
 }
 
 /// Slowest and fastest simulation speeds.
@@ -35,33 +147,37 @@ pub(super) fn plugin(spawn_camera: bool) -> impl Fn(&mut App) {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn keys(
     keys: Res<ButtonInput<KeyCode>>,
+    controls: Res<ViewerControls>,
     mut virtual_time: ResMut<Time<Virtual>>,
     mut fixed: ResMut<Time<Fixed>>,
     mut settings: ResMut<ViewerSettings>,
+    mut overlay: ResMut<SwarmDebugSettings>,
     mut restart: MessageWriter<RestartScene>,
 ) {
-    if keys.just_pressed(KeyCode::Space) {
+    let pressed = |bound: &[KeyCode]| keys.any_just_pressed(bound.iter().copied());
+    if pressed(&controls.pause) {
         virtual_time.toggle();
     }
-    if keys.just_pressed(KeyCode::ArrowRight) {
+    if pressed(&controls.step) {
         step_once(&mut fixed);
     }
-    let faster = keys.any_just_pressed([KeyCode::Equal, KeyCode::NumpadAdd]);
-    let slower = keys.any_just_pressed([KeyCode::Minus, KeyCode::NumpadSubtract]);
-    if faster || slower {
+    let faster = pressed(&controls.faster);
+    let slower = pressed(&controls.slower);
+    if faster != slower {
         let factor = if faster { 2.0 } else { 0.5 };
         let speed = (virtual_time.relative_speed() * factor).clamp(SPEEDS.0, SPEEDS.1);
         virtual_time.set_relative_speed(speed);
     }
-    if keys.just_pressed(KeyCode::KeyR) {
+    if pressed(&controls.restart) {
         restart.write(RestartScene);
     }
-    if keys.just_pressed(KeyCode::KeyF) {
-        settings.show_forces = !settings.show_forces;
+    if pressed(&controls.toggle_forces) {
+        overlay.forces = !overlay.forces;
     }
-    if keys.just_pressed(KeyCode::KeyH) {
+    if pressed(&controls.toggle_help) {
         settings.show_help = !settings.show_help;
     }
 }
@@ -73,6 +189,7 @@ fn world_at(camera: Vec2, scale: f32, cursor: Vec2, window: Vec2) -> Vec2 {
 }
 
 fn pan_and_zoom(
+    controls: Res<ViewerControls>,
     buttons: Res<ButtonInput<MouseButton>>,
     motion: Res<AccumulatedMouseMotion>,
     scroll: Res<AccumulatedMouseScroll>,
@@ -81,7 +198,7 @@ fn pan_and_zoom(
 ) {
     let Ok((mut transform, mut projection)) = camera.single_mut() else { return };
     let Projection::Orthographic(ortho) = projection.as_mut() else { return };
-    if buttons.pressed(MouseButton::Left) && motion.delta != Vec2::ZERO {
+    if controls.pan.is_some_and(|b| buttons.pressed(b)) && motion.delta != Vec2::ZERO {
         transform.translation.x -= motion.delta.x * ortho.scale;
         transform.translation.y += motion.delta.y * ortho.scale;
     }
@@ -89,7 +206,7 @@ fn pan_and_zoom(
         MouseScrollUnit::Line => scroll.delta.y,
         MouseScrollUnit::Pixel => scroll.delta.y / 40.0,
     };
-    if lines != 0.0 {
+    if controls.zoom && lines != 0.0 {
         let new_scale = (ortho.scale * 0.85f32.powf(lines)).clamp(1e-3, 1e3);
         // Keep the point under the cursor where it is.
         if let Ok(window) = window.single()

@@ -5,22 +5,9 @@ use std::fmt::Write;
 
 use bevy::prelude::*;
 
-use super::{ViewerSettings, ViewerSystems};
+use super::{ViewerControls, ViewerSettings, ViewerSystems};
 use crate::plugin::{ContactLedger, Swarm, SwarmClock, SwarmState};
 use crate::scene::LiveScene;
-
-/// The controls, as the help overlay and the README list them (ASCII only: Bevy's default
-/// font has no arrows or minus signs).
-pub const CONTROLS: &[(&str, &str)] = &[
-    ("Space", "pause / resume"),
-    ("Right", "one physics step"),
-    ("+ / -", "simulation speed x2 / /2"),
-    ("R", "restart the scene"),
-    ("drag", "pan"),
-    ("wheel", "zoom"),
-    ("F", "force vectors (internal, goal, swarm)"),
-    ("H", "this help"),
-];
 
 #[derive(Component)]
 struct HudText;
@@ -35,7 +22,7 @@ struct StepRate(VecDeque<(f32, u64)>);
 pub(super) fn plugin(app: &mut App) {
     app.init_resource::<StepRate>()
         .add_systems(Startup, spawn_hud)
-        .add_systems(Update, (update_hud, show_help).in_set(ViewerSystems::Draw));
+        .add_systems(Update, (update_hud, write_help, show_help).in_set(ViewerSystems::Draw));
 }
 
 const PANEL: Color = Color::srgba(0.0, 0.0, 0.0, 0.6);
@@ -60,14 +47,10 @@ fn spawn_hud(mut commands: Commands) {
             ..default()
         },
     ));
-    let mut help = String::from("Controls\n\n");
-    for (key, what) in CONTROLS {
-        let _ = writeln!(help, "{key:>8}   {what}");
-    }
     commands.spawn((
         HelpPanel,
         Name::new("help"),
-        Text::new(help),
+        Text::new(""),
         TextFont::from_font_size(17.0),
         TextColor(Color::WHITE),
         BackgroundColor(PANEL),
@@ -91,6 +74,7 @@ fn update_hud(
     virtual_time: Res<Time<Virtual>>,
     real: Res<Time<Real>>,
     mut rate: ResMut<StepRate>,
+    controls: Res<ViewerControls>,
     swarms: Query<(Entity, &Name, &SwarmState), With<Swarm>>,
 ) {
     let Ok(mut text) = hud.single_mut() else { return };
@@ -135,9 +119,25 @@ fn update_hud(
             None => _ = write!(s, "\n  {name}: -"),
         }
     }
-    s.push_str("\n\nH: help");
+    if let Some(key) = controls.help().into_iter().find(|(_, what)| *what == "this help") {
+        let _ = write!(s, "\n\n{}: help", key.0);
+    }
     if text.0 != s {
         text.0 = s;
+    }
+}
+
+/// The help panel lists the bindings (again whenever they change).
+fn write_help(controls: Res<ViewerControls>, mut panel: Query<&mut Text, With<HelpPanel>>) {
+    if !controls.is_changed() {
+        return;
+    }
+    let mut help = String::from("Controls\n\n");
+    for (keys, what) in controls.help() {
+        let _ = writeln!(help, "{keys:>8}   {what}");
+    }
+    for mut text in &mut panel {
+        text.0.clone_from(&help);
     }
 }
 

@@ -8,7 +8,14 @@
 //! fading trails, per-robot force vectors (internal, goal, swarm), a flash where a true
 //! contact starts, and a HUD (simulated time, steps per second, contacts by kind, arrivals).
 //!
+//! The overlay (rings, goals, routes, forces, contact flashes) is [`SwarmDebugPlugin`]'s,
+//! in its gizmo group [`SwarmGizmos`](crate::debug::SwarmGizmos); the viewer adds the filled
+//! discs, the field, the trails, the HUD, the camera and the controls.
+//!
 //! # Controls
+//!
+//! The default bindings ([`ViewerControls`], a resource: rebind or unbind any of them, or start
+//! with [`ViewerControls::none`]):
 //!
 //! | Key / mouse | Does |
 //! |---|---|
@@ -53,8 +60,10 @@ mod visuals;
 
 use bevy::prelude::*;
 
+use crate::debug::{SwarmDebugPlugin, SwarmDebugSettings, SwarmDebugSystems};
+
 pub use app::{ViewOptions, view_app};
-pub use controls::ViewerCamera;
+pub use controls::{ViewerCamera, ViewerControls};
 pub use visuals::ViewerField;
 
 /// Draws the swarms of the app it is added to (see the [module docs](self)).
@@ -64,42 +73,45 @@ pub struct SwarmViewerPlugin {
     pub spawn_camera: bool,
     /// The settings the viewer starts with.
     pub settings: ViewerSettings,
+    /// What the gizmo overlay draws at the start: the viewer adds [`SwarmDebugPlugin`] with
+    /// these (robot and obstacle outlines off: the viewer fills them), unless the app has
+    /// added it.
+    pub overlay: SwarmDebugSettings,
+    /// The key and mouse bindings ([`ViewerControls::none`]: the viewer reads no input and
+    /// leaves `Time<Virtual>` alone).
+    pub controls: ViewerControls,
+    /// The window's clear colour the viewer sets (`None`: the app's own stays).
+    pub clear_color: Option<Color>,
 }
 
 impl Default for SwarmViewerPlugin {
     fn default() -> Self {
-        Self { spawn_camera: true, settings: ViewerSettings::default() }
+        Self {
+            spawn_camera: true,
+            settings: ViewerSettings::default(),
+            overlay: SwarmDebugSettings { robots: false, obstacles: false, ..default() },
+            controls: ViewerControls::default(),
+            clear_color: Some(visuals::BACKDROP),
+        }
     }
 }
 
-/// What the viewer shows; change it at run time (F and H toggle two of them).
+/// What the viewer shows besides the overlay ([`SwarmDebugSettings`]); change it at run time
+/// (H toggles the help).
 #[derive(Resource, Reflect, Debug, Clone, PartialEq)]
 #[reflect(Resource)]
 pub struct ViewerSettings {
-    /// Draw each robot's internal, goal and swarm force as arrows.
-    pub show_forces: bool,
-    /// Arrow length per unit of force (the forces are velocities: seconds).
-    pub force_scale: f32,
     /// Show the help overlay.
     pub show_help: bool,
     /// Trail points kept per robot (0: no trails).
     pub trail_points: usize,
     /// Physics steps between trail points.
     pub trail_every: u64,
-    /// Seconds (real time) a contact flash lasts.
-    pub flash_seconds: f32,
 }
 
 impl Default for ViewerSettings {
     fn default() -> Self {
-        Self {
-            show_forces: false,
-            force_scale: 1.0,
-            show_help: false,
-            trail_points: 50,
-            trail_every: 5,
-            flash_seconds: 0.8,
-        }
+        Self { show_help: false, trail_points: 50, trail_every: 5 }
     }
 }
 
@@ -114,10 +126,20 @@ pub enum ViewerSystems {
 
 impl Plugin for SwarmViewerPlugin {
     fn build(&self, app: &mut App) {
+        if !app.is_plugin_added::<SwarmDebugPlugin>() {
+            app.add_plugins(SwarmDebugPlugin { settings: self.overlay.clone() });
+        }
+        if let Some(color) = self.clear_color {
+            app.insert_resource(ClearColor(color));
+        }
         app.insert_resource(self.settings.clone())
+            .insert_resource(self.controls.clone())
             .register_type::<ViewerSettings>()
-            .insert_resource(ClearColor(visuals::BACKDROP))
-            .configure_sets(Update, (ViewerSystems::Input, ViewerSystems::Draw).chain())
+            .register_type::<ViewerControls>()
+            .configure_sets(
+                Update,
+                (ViewerSystems::Input, SwarmDebugSystems, ViewerSystems::Draw).chain(),
+            )
             .add_plugins((
                 visuals::plugin,
                 overlays::plugin,

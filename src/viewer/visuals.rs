@@ -10,7 +10,8 @@ use bevy_rapier2d::geometry::ColliderView;
 use bevy_rapier2d::prelude::Collider;
 
 use super::ViewerSystems;
-use crate::plugin::{MemberOf, Obstacle, Robot, Swarm, SwarmColor, SwarmState, Wall};
+use crate::debug::{SwarmColors, star_points, star_radius};
+use crate::plugin::{MemberOf, Obstacle, Robot, Swarm, SwarmState, Wall};
 
 /// Behind everything (the window's clear colour).
 pub(crate) const BACKDROP: Color = Color::srgb_u8(0x0e, 0x11, 0x16);
@@ -32,16 +33,6 @@ pub struct ViewerField {
     pub min: Vec2,
     /// Upper-right corner.
     pub max: Vec2,
-}
-
-/// Each swarm's colour: its [`SwarmColor`], or the palette in the order swarms were seen.
-#[derive(Resource, Default)]
-pub(crate) struct SwarmColors(HashMap<Entity, Color>);
-
-impl SwarmColors {
-    pub(crate) fn get(&self, swarm: Entity) -> Color {
-        self.0.get(&swarm).copied().unwrap_or(Color::WHITE)
-    }
 }
 
 /// Meshes and materials shared by every entity drawn with them.
@@ -110,33 +101,12 @@ struct Drawn;
 pub(crate) struct GoalStar(pub(crate) Entity);
 
 pub(super) fn plugin(app: &mut App) {
-    app.init_resource::<SwarmColors>().init_resource::<Shapes>().add_systems(
+    app.init_resource::<Shapes>().add_systems(
         Update,
-        (
-            assign_colors,
-            draw_field,
-            despawn_orphan_shapes,
-            draw_fixed_bodies,
-            draw_robots,
-            place_goal_stars,
-        )
+        (draw_field, despawn_orphan_shapes, draw_fixed_bodies, draw_robots, place_goal_stars)
             .chain()
             .in_set(ViewerSystems::Draw),
     );
-}
-
-fn assign_colors(
-    mut colors: ResMut<SwarmColors>,
-    swarms: Query<(Entity, Option<&SwarmColor>), With<Swarm>>,
-) {
-    colors.0.retain(|&e, _| swarms.contains(e));
-    for (entity, color) in &swarms {
-        let next = colors.0.len();
-        colors.0.entry(entity).or_insert_with(|| {
-            let [r, g, b] = color.copied().unwrap_or_else(|| SwarmColor::nth(next)).0;
-            Color::srgb_u8(r, g, b)
-        });
-    }
 }
 
 #[derive(Component)]
@@ -229,11 +199,6 @@ fn draw_robots(
     }
 }
 
-/// The outer radius of a goal star for a swarm of robots of `robot_radius`.
-pub(crate) fn star_radius(robot_radius: f32) -> f32 {
-    3.0 * robot_radius.max(4.0)
-}
-
 fn place_goal_stars(
     mut commands: Commands,
     swarms: Query<(Entity, &Swarm, &SwarmState)>,
@@ -264,17 +229,6 @@ fn place_goal_stars(
             Transform::from_translation(swarm.goal.extend(Z_GOAL)),
         ));
     }
-}
-
-/// A five-pointed star's outline, outer radius `r`, one point up.
-pub(crate) fn star_points(r: f32) -> Vec<Vec2> {
-    (0..10)
-        .map(|k| {
-            let angle = std::f32::consts::FRAC_PI_2 + k as f32 * std::f32::consts::PI / 5.0;
-            let radius = if k % 2 == 0 { r } else { 0.42 * r };
-            Vec2::from_angle(angle) * radius
-        })
-        .collect()
 }
 
 /// A triangle fan from `center` over `outline` (which must be star-shaped about `center`:

@@ -1,0 +1,486 @@
+//! The sweep file and the cells it expands to.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::plugin::{OrcaActuation, OrcaSettings, SwarmController};
+use crate::scene::{DEFAULT_MAX_ROBOTS, SceneError, SceneFile, SwarmScene};
+
+/// A sweep file as serde reads it (RON).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SweepFile {
+    name: String,
+    scenes: Vec<PathBuf>,
+    #[serde(default)]
+    seeds: Option<u64>,
+    #[serde(default)]
+    controllers: Vec<SweepController>,
+    #[serde(default, deserialize_with = "ordered_map")]
+    vary: Vec<(String, Vec<ron::Value>)>,
+}
+
+/// A map read in the file's order (the order of the varied fields is part of the cell order).
+fn ordered_map<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> Result<Vec<(String, Vec<ron::Value>)>, D::Error> {
+    struct Ordered;
+    impl<'de> serde::de::Visitor<'de> for Ordered {
+        type Value = Vec<(String, Vec<ron::Value>)>;
+        fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+            f.write_str("a map from scene field paths to lists of values")
+        }
+        fn visit_map<A: serde::de::MapAccess<'de>>(
+            self,
+            mut map: A,
+        ) -> Result<Self::Value, A::Error> {
+            let mut out: Vec<(String, Vec<ron::Value>)> = Vec::new();
+            while let Some((key, values)) = map.next_entry::<String, Vec<ron::Value>>()? {
+                if out.iter().any(|(k, _)| *k == key) {
+                    return Err(serde::de::Error::custom(format!("`{key}` is varied twice")));
+                }
+                out.push((key, values));
+            }
+            Ok(out)
+        }
+    }
+    d.deserialize_map(Ordered)
+}
+
+/// A controller a sweep runs each scene with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum SweepController {
+    /// The scene's own `controller`.
+    Scene,
+    /// The fuzzy controller.
+    Fuzzy,
+    /// ORCA as RVO2 runs it (`--controller orca`).
+    Orca,
+    /// ORCA behind the plugin's actuation (`--controller orca-tracking`).
+    OrcaTracking,
+    /// The goal force only (`--controller none`).
+    GoalOnly,
+}
+
+impl SweepController {
+    /// The name in cell ids and the summary: `scene`, `fuzzy`, `orca`, `orca-tracking`, `none`.
+    pub fn name(self) -> &'static str {
+        match self {
+            SweepController::Scene => "scene",
+            SweepController::Fuzzy => "fuzzy",
+            SweepController::Orca => "orca",
+            SweepController::OrcaTracking => "orca-tracking",
+            SweepController::GoalOnly => "none",
+        }
+    }
+
+    /// What replaces the scene's controller (`None`: the scene's own).
+    pub fn controller(self) -> Option<SwarmController> {
+        match self {
+            SweepController::Scene => None,
+            SweepController::Fuzzy => Some(SwarmController::Fuzzy),
+            SweepController::Orca => Some(SwarmController::Orca(OrcaSettings::default())),
+            SweepController::OrcaTracking => Some(SwarmController::Orca(OrcaSettings {
+                actuation: OrcaActuation::Plugin,
+                ..OrcaSettings::default()
+            })),
+            SweepController::GoalOnly => Some(SwarmController::GoalOnly),
+        }
+    }
+}
+
+/// One run of a sweep: a scene, a seed, a controller and one value of each varied field.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Cell {
+    /// Its place in the sweep's order (shard `k mod N` runs it).
+    pub index: usize,
+    /// Stable id, also the name of its report: `0007-three_swarms-fuzzy-s3`, with `-v1.0` (the
+    /// index of each varied field's value) when fields are varied.
+    pub id: String,
+    /// The scene file as the sweep file names it.
+    pub scene: PathBuf,
+    /// The scene file's stem.
+    pub stem: String,
+    /// The seed (`None`: the scene's own).
+    pub seed: Option<u64>,
+    /// The controller.
+    pub controller: SweepController,
+    /// Each varied field and its value here, as RON text, in the sweep file's order.
+    pub values: Vec<(String, String)>,
+}
+
+/// A validated sweep: every cell's scene has been loaded with its edits.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    /// The sweep's name.
+    pub name: String,
+    /// The sweep file.
+    pub file: PathBuf,
+    /// Every cell, in order.
+    pub cells: Vec<Cell>,
+    /// The varied fields, in order.
+    pub vary: Vec<String>,
+    /// Scene paths as opened (relative to the sweep file's folder), by cell.
+    paths: Vec<PathBuf>,
+    /// The varied values as JSON (for the scene edit), by cell.
+    edits: Vec<Vec<(String, serde_json::Value)>>,
+}
+
+/// A problem with a sweep file: the file, the line (where known) and what is wrong.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepError {
+    /// The sweep file.
+    pub file: PathBuf,
+    /// 1-based line, where known.
+    pub line: Option<usize>,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl fmt::Display for SweepError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.line {
+            Some(line) => write!(f, "{}: line {line}: {}", self.file.display(), self.message),
+            None => write!(f, "{}: {}", self.file.display(), self.message),
+        }
+    }
+}
+
+impl std::error::Error for SweepError {}
+
+/// The 1-based line of the first occurrence of `needle` in `text`.
+fn line_of(text: &str, needle: &str) -> Option<usize> {
+    text.find(needle).map(|at| text[..at].matches('\n').count() + 1)
+}
+
+impl Sweep {
+    /// Reads a sweep file, expands its cells and validates every cell's scene (so that a bad
+    /// path or value is found before anything runs).
+    pub fn load(path: impl AsRef<Path>) -> Result<Sweep, SweepError> {
+        let file = path.as_ref().to_path_buf();
+        let err =
+            |line: Option<usize>, message: String| SweepError { file: file.clone(), line, message };
+        let text = std::fs::read_to_string(&file)
+            .map_err(|e| err(None, format!("cannot read the file: {e}")))?;
+        let parsed: SweepFile = ron::Options::default()
+            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+            .from_str(&text)
+            .map_err(|e| err(Some(e.span.start.line), e.code.to_string()))?;
+        if parsed.scenes.is_empty() {
+            return Err(err(line_of(&text, "scenes"), "`scenes` names no scene".into()));
+        }
+        if parsed.seeds == Some(0) {
+            return Err(err(line_of(&text, "seeds"), "`seeds` must be at least 1".into()));
+        }
+        let mut edits_of_key = Vec::new();
+        for (key, values) in &parsed.vary {
+            let line = line_of(&text, &format!("\"{key}\""));
+            if values.is_empty() {
+                return Err(err(line, format!("`{key}` is varied over no values")));
+            }
+            let json: Vec<serde_json::Value> = values
+                .iter()
+                .map(serde_json::to_value)
+                .collect::<Result<_, _>>()
+                .map_err(|e| err(line, format!("`{key}`: {e}")))?;
+            edits_of_key.push((key.clone(), line, json, values));
+        }
+        let controllers = if parsed.controllers.is_empty() {
+            vec![SweepController::Scene]
+        } else {
+            parsed.controllers.clone()
+        };
+        let seeds: Vec<Option<u64>> = match parsed.seeds {
+            Some(n) => (0..n).map(Some).collect(),
+            None => vec![None],
+        };
+        // Every combination of the varied values, the first field slowest.
+        let mut combos: Vec<Vec<usize>> = vec![Vec::new()];
+        for (_, _, json, _) in &edits_of_key {
+            combos = combos
+                .into_iter()
+                .flat_map(|c| {
+                    (0..json.len()).map(move |k| {
+                        let mut c = c.clone();
+                        c.push(k);
+                        c
+                    })
+                })
+                .collect();
+        }
+        let base = file.parent().unwrap_or(Path::new("")).to_path_buf();
+        let mut sweep = Sweep {
+            name: parsed.name.clone(),
+            file: file.clone(),
+            cells: Vec::new(),
+            vary: parsed.vary.iter().map(|(k, _)| k.clone()).collect(),
+            paths: Vec::new(),
+            edits: Vec::new(),
+        };
+        for scene in &parsed.scenes {
+            let path = base.join(scene);
+            let stem =
+                path.file_stem().map_or("scene".into(), |s| s.to_string_lossy().into_owned());
+            for &controller in &controllers {
+                for combo in &combos {
+                    let edits: Vec<(String, serde_json::Value)> = combo
+                        .iter()
+                        .zip(&edits_of_key)
+                        .map(|(&k, (key, _, json, _))| (key.clone(), json[k].clone()))
+                        .collect();
+                    // The scene with these values must be valid (checked once per
+                    // combination, with the scene's own seed).
+                    Self::scene_with(&path, None, &edits).map_err(|e| {
+                        let line = combo
+                            .iter()
+                            .zip(&edits_of_key)
+                            .map(|(_, (_, line, _, _))| *line)
+                            .next()
+                            .flatten()
+                            .or_else(|| line_of(&text, &scene.to_string_lossy()));
+                        err(line, e.to_string())
+                    })?;
+                    let values: Vec<(String, String)> = combo
+                        .iter()
+                        .zip(&edits_of_key)
+                        .map(|(&k, (key, _, _, raw))| {
+                            (key.clone(), ron::to_string(&raw[k]).unwrap_or_default())
+                        })
+                        .collect();
+                    for &seed in &seeds {
+                        let index = sweep.cells.len();
+                        let mut id = format!("{index:04}-{stem}-{}", controller.name());
+                        if let Some(seed) = seed {
+                            id.push_str(&format!("-s{seed}"));
+                        }
+                        if !combo.is_empty() {
+                            let v: Vec<String> = combo.iter().map(usize::to_string).collect();
+                            id.push_str(&format!("-v{}", v.join(".")));
+                        }
+                        sweep.cells.push(Cell {
+                            index,
+                            id,
+                            scene: scene.clone(),
+                            stem: stem.clone(),
+                            seed,
+                            controller,
+                            values: values.clone(),
+                        });
+                        sweep.paths.push(path.clone());
+                        sweep.edits.push(edits.clone());
+                    }
+                }
+            }
+        }
+        Ok(sweep)
+    }
+
+    /// The scene of cell `index`, its seed and varied fields applied and validated.
+    pub fn scene(&self, index: usize) -> Result<SwarmScene, SceneError> {
+        let mut scene =
+            Self::scene_with(&self.paths[index], self.cells[index].seed, &self.edits[index])?;
+        if let Some(controller) = self.cells[index].controller.controller() {
+            scene.controller = controller;
+        }
+        Ok(scene)
+    }
+
+    fn scene_with(
+        path: &Path,
+        seed: Option<u64>,
+        edits: &[(String, serde_json::Value)],
+    ) -> Result<SwarmScene, SceneError> {
+        SwarmScene::load_edited(path, DEFAULT_MAX_ROBOTS, |file| {
+            if let Some(seed) = seed {
+                file.seed = seed;
+            }
+            apply_edits(file, edits)
+        })
+    }
+}
+
+/// Sets each `(path, value)` in a parsed scene file: the path names fields by their scene-file
+/// names, list items by index (`swarms.1.robots`) or all of them (`swarms.*.robots`), and an
+/// enum's fields under its variant (`swarms.0.spawn.Grid.spacing`).
+pub fn apply_edits(
+    file: &mut SceneFile,
+    edits: &[(String, serde_json::Value)],
+) -> Result<(), String> {
+    if edits.is_empty() {
+        return Ok(());
+    }
+    let mut json = serde_json::to_value(&*file).map_err(|e| e.to_string())?;
+    for (path, value) in edits {
+        let segments: Vec<&str> = path.split('.').collect();
+        set_path(&mut json, &segments, value).map_err(|e| format!("`{path}`: {e}"))?;
+    }
+    *file = serde_json::from_value(json).map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+fn set_path(
+    at: &mut serde_json::Value,
+    path: &[&str],
+    value: &serde_json::Value,
+) -> Result<(), String> {
+    use serde_json::Value;
+    let Some((&first, rest)) = path.split_first() else {
+        *at = value.clone();
+        return Ok(());
+    };
+    match at {
+        Value::Object(fields) => {
+            let names: Vec<String> = fields.keys().cloned().collect();
+            let Some(field) = fields.get_mut(first) else {
+                return Err(format!("no field `{first}` here (fields: {})", names.join(", ")));
+            };
+            set_path(field, rest, value)
+        }
+        Value::Array(items) if first == "*" => {
+            items.iter_mut().try_for_each(|item| set_path(item, rest, value))
+        }
+        Value::Array(items) => {
+            let n = items.len();
+            let item =
+                first.parse::<usize>().ok().and_then(|k| items.get_mut(k)).ok_or_else(|| {
+                    format!("`{first}` is not an index of this list of {n} (or `*`)")
+                })?;
+            set_path(item, rest, value)
+        }
+        Value::Null => Err(format!("cannot go into `{first}`: the field above it is unset")),
+        other => Err(format!("cannot go into `{first}`: the field above it is the value {other}")),
+    }
+}
+
+/// Which cells a process runs: cell `k` belongs to shard `k mod count`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    /// This shard, `0..count`.
+    pub index: usize,
+    /// How many shards there are.
+    pub count: usize,
+}
+
+impl Shard {
+    /// Every cell.
+    pub const ALL: Shard = Shard { index: 0, count: 1 };
+
+    /// Parses `I/N`.
+    pub fn parse(text: &str) -> Result<Shard, String> {
+        let (i, n) = text.split_once('/').ok_or_else(|| format!("expected I/N, got `{text}`"))?;
+        let (index, count) = (i.trim().parse::<usize>(), n.trim().parse::<usize>());
+        match (index, count) {
+            (Ok(index), Ok(count)) if count > 0 && index < count => Ok(Shard { index, count }),
+            _ => Err(format!("expected I/N with 0 ≤ I < N, got `{text}`")),
+        }
+    }
+
+    /// The shard a cluster job says this process is: `SLURM_ARRAY_TASK_ID` (less
+    /// `SLURM_ARRAY_TASK_MIN` when set, so `--array=1-8` works as `0-7`) of
+    /// `SLURM_ARRAY_TASK_COUNT`, or a Kubernetes Indexed Job's `JOB_COMPLETION_INDEX` of
+    /// `shard_count`. `Ok(None)` when neither is set.
+    pub fn from_env(
+        shard_count: Option<usize>,
+        var: impl Fn(&str) -> Option<String>,
+    ) -> Result<Option<Shard>, String> {
+        let number = |name: &str| -> Result<Option<usize>, String> {
+            match var(name) {
+                None => Ok(None),
+                Some(v) => v
+                    .trim()
+                    .parse()
+                    .map(Some)
+                    .map_err(|_| format!("{name} is `{v}`, not a whole number")),
+            }
+        };
+        if let Some(id) = number("SLURM_ARRAY_TASK_ID")? {
+            let count = number("SLURM_ARRAY_TASK_COUNT")?
+                .ok_or("SLURM_ARRAY_TASK_ID is set but SLURM_ARRAY_TASK_COUNT is not")?;
+            let index = id
+                .checked_sub(number("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0))
+                .ok_or("SLURM_ARRAY_TASK_ID is below SLURM_ARRAY_TASK_MIN")?;
+            return Shard::parse(&format!("{index}/{count}")).map(Some);
+        }
+        if let Some(index) = number("JOB_COMPLETION_INDEX")? {
+            let count = shard_count.ok_or(
+                "JOB_COMPLETION_INDEX is set (a Kubernetes Indexed Job): pass --shard-count N, \
+                 N being the job's completions",
+            )?;
+            return Shard::parse(&format!("{index}/{count}")).map(Some);
+        }
+        Ok(None)
+    }
+
+    /// Whether cell `index` is this shard's.
+    pub fn owns(self, index: usize) -> bool {
+        index % self.count == self.index
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn file() -> SceneFile {
+        let text = r#"(name: "t", swarms: [
+            (name: "a", robots: 2, spawn: Grid(center: (100.0, 100.0), spacing: 40.0), goal: (500.0, 100.0)),
+            (name: "b", robots: 3, spawn: Grid(center: (500.0, 100.0), spacing: 40.0), goal: (100.0, 100.0)),
+        ])"#;
+        ron::from_str(text).unwrap()
+    }
+
+    #[test]
+    fn edits_reach_fields_items_all_items_and_enum_variants() {
+        let mut f = file();
+        let edits = [
+            ("controllers.avoidance.safe_distance".to_string(), serde_json::json!(70.0)),
+            ("swarms.1.robots".to_string(), serde_json::json!(5)),
+            ("swarms.*.goal".to_string(), serde_json::json!([300.0, 300.0])),
+            ("swarms.0.spawn.Grid.spacing".to_string(), serde_json::json!(25.0)),
+            ("time.duration".to_string(), serde_json::json!(12)),
+        ];
+        apply_edits(&mut f, &edits).unwrap();
+        assert_eq!(f.controllers.avoidance.safe_distance, Some(70.0));
+        assert_eq!(f.swarms[1].robots, 5);
+        assert!(f.swarms.iter().all(|s| s.goal == (300.0, 300.0)));
+        assert!(matches!(f.swarms[0].spawn, crate::scene::Spawn::Grid { spacing: 25.0, .. }));
+        assert_eq!(f.time.duration, 12.0);
+    }
+
+    #[test]
+    fn a_wrong_path_says_where_it_went_wrong() {
+        let bad = |path: &str, value: serde_json::Value| {
+            apply_edits(&mut file(), &[(path.to_string(), value)]).unwrap_err()
+        };
+        let e = bad("controllers.avoidance.nope", 1.into());
+        assert!(e.contains("no field `nope`") && e.contains("safe_distance"), "{e}");
+        assert!(bad("swarms.7.robots", 1.into()).contains("not an index of this list of 2"));
+        assert!(bad("name.x", 1.into()).contains("cannot go into `x`"));
+        assert!(bad("swarms.0.robots", "many".into()).contains("many"));
+    }
+
+    #[test]
+    fn shards_come_from_flags_slurm_and_kubernetes() {
+        assert_eq!(Shard::parse("2/5"), Ok(Shard { index: 2, count: 5 }));
+        assert!(Shard::parse("5/5").is_err() && Shard::parse("0/0").is_err());
+        assert!(Shard::parse("x").is_err());
+        fn env<'a>(vars: &'a [(&'a str, &'a str)]) -> impl Fn(&str) -> Option<String> + 'a {
+            move |name: &str| vars.iter().find(|(k, _)| *k == name).map(|(_, v)| v.to_string())
+        }
+        let slurm = [
+            ("SLURM_ARRAY_TASK_ID", "3"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+            ("SLURM_ARRAY_TASK_MIN", "1"),
+        ];
+        assert_eq!(Shard::from_env(None, env(&slurm)), Ok(Some(Shard { index: 2, count: 4 })));
+        assert!(Shard::from_env(None, env(&[("SLURM_ARRAY_TASK_ID", "3")])).is_err());
+        let k8s = [("JOB_COMPLETION_INDEX", "1")];
+        assert_eq!(Shard::from_env(Some(3), env(&k8s)), Ok(Some(Shard { index: 1, count: 3 })));
+        assert!(Shard::from_env(None, env(&k8s)).unwrap_err().contains("--shard-count"));
+        assert_eq!(Shard::from_env(Some(3), env(&[])), Ok(None));
+        let owned: Vec<usize> = (0..10).filter(|&k| Shard { index: 1, count: 3 }.owns(k)).collect();
+        assert_eq!(owned, [1, 4, 7]);
+    }
+}

@@ -1,0 +1,157 @@
+//! Running a shard's cells: in parallel, each single-threaded, skipping finished ones.
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use super::plan::{Cell, Shard, Sweep};
+use crate::report::{REPORT_SCHEMA_VERSION, Report, RunOptions, run_scene};
+
+/// `DIR/plan.json`: the sweep's name, varied fields and every cell (what `merge` reads).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Plan {
+    /// The format's version.
+    pub schema_version: u32,
+    /// The sweep's name.
+    pub name: String,
+    /// The varied fields, in order.
+    pub vary: Vec<String>,
+    /// Every cell of the sweep (of every shard).
+    pub cells: Vec<Cell>,
+}
+
+/// The version of `plan.json` and `summary.json`.
+pub const SWEEP_SCHEMA_VERSION: u32 = 1;
+
+/// What a shard did.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ShardRun {
+    /// Cells this shard owns.
+    pub owned: usize,
+    /// Cells run now.
+    pub ran: usize,
+    /// Cells found finished (a requeued shard resumes).
+    pub skipped: usize,
+    /// Cells that could not be run, with why.
+    pub failed: Vec<(String, String)>,
+    /// Stopped before every cell ran.
+    pub interrupted: bool,
+}
+
+/// Where cell `id`'s report lives.
+pub fn cell_report_path(out: &Path, id: &str) -> PathBuf {
+    out.join("cells").join(format!("{id}.json"))
+}
+
+/// The report of a finished cell, if it is there and readable.
+pub fn finished(out: &Path, id: &str) -> Option<Report> {
+    let text = std::fs::read_to_string(cell_report_path(out, id)).ok()?;
+    serde_json::from_str::<Report>(&text).ok().filter(|r| r.schema_version == REPORT_SCHEMA_VERSION)
+}
+
+/// Writes `text` to `path` through a temporary file beside it and a rename, so a reader (or a
+/// shard killed halfway) never sees half a file.
+fn write_atomic(path: &Path, text: &str) -> std::io::Result<()> {
+    let tmp = path.with_extension(format!("tmp{}", std::process::id()));
+    std::fs::write(&tmp, text)?;
+    std::fs::rename(&tmp, path)
+}
+
+impl Sweep {
+    /// The plan every shard writes (the same bytes from each).
+    pub fn plan(&self) -> Plan {
+        Plan {
+            schema_version: SWEEP_SCHEMA_VERSION,
+            name: self.name.clone(),
+            vary: self.vary.clone(),
+            cells: self.cells.clone(),
+        }
+    }
+
+    /// Runs the cells of `shard` not already finished in `out`, over `jobs` threads, each
+    /// run single-threaded; `done` is called after each cell (finished or skipped) with the
+    /// count so far. Writes `out/plan.json` first (refusing a folder that holds another
+    /// sweep's plan) and each cell's report to `out/cells/ID.json` as it finishes. `stop`
+    /// ends the shard after the runs in progress (their reports are not written).
+    pub fn run_shard(
+        &self,
+        out: &Path,
+        shard: Shard,
+        jobs: usize,
+        stop: Option<&'static AtomicBool>,
+        done: &(dyn Fn(usize, usize) + Sync),
+    ) -> std::io::Result<ShardRun> {
+        std::fs::create_dir_all(out.join("cells"))?;
+        let plan =
+            serde_json::to_string_pretty(&self.plan()).map_err(std::io::Error::other)? + "\n";
+        let plan_path = out.join("plan.json");
+        match std::fs::read_to_string(&plan_path) {
+            Ok(existing) if existing != plan => {
+                return Err(std::io::Error::other(format!(
+                    "{} holds another sweep (its plan.json differs from this sweep's cells); \
+                     choose another --out",
+                    out.display()
+                )));
+            }
+            Ok(_) => {}
+            Err(_) => write_atomic(&plan_path, &plan)?,
+        }
+        let owned: Vec<&Cell> = self.cells.iter().filter(|c| shard.owns(c.index)).collect();
+        let mut result = ShardRun { owned: owned.len(), ..ShardRun::default() };
+        let todo: Vec<&Cell> =
+            owned.iter().copied().filter(|c| finished(out, &c.id).is_none()).collect();
+        result.skipped = owned.len() - todo.len();
+        let counted = AtomicUsize::new(result.skipped);
+        done(result.skipped, owned.len());
+        let next = AtomicUsize::new(0);
+        let outcome = Mutex::new((0usize, Vec::new(), false));
+        std::thread::scope(|scope| {
+            for _ in 0..jobs.clamp(1, todo.len().max(1)) {
+                scope.spawn(|| {
+                    loop {
+                        if stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+                            outcome.lock().unwrap().2 = true;
+                            return;
+                        }
+                        let k = next.fetch_add(1, Ordering::Relaxed);
+                        let Some(cell) = todo.get(k) else { return };
+                        let ran = self.run_cell(cell.index, out, stop);
+                        let mut o = outcome.lock().unwrap();
+                        match ran {
+                            Ok(true) => o.0 += 1,
+                            Ok(false) => o.2 = true,
+                            Err(e) => o.1.push((cell.id.clone(), e)),
+                        }
+                        drop(o);
+                        done(counted.fetch_add(1, Ordering::Relaxed) + 1, owned.len());
+                    }
+                });
+            }
+        });
+        let (ran, failed, interrupted) = outcome.into_inner().unwrap();
+        result.ran = ran;
+        result.failed = failed;
+        result.interrupted = interrupted;
+        Ok(result)
+    }
+
+    /// Runs one cell and writes its report; `Ok(false)` when stopped first.
+    fn run_cell(
+        &self,
+        index: usize,
+        out: &Path,
+        stop: Option<&'static AtomicBool>,
+    ) -> Result<bool, String> {
+        let cell = &self.cells[index];
+        let scene = self.scene(index).map_err(|e| e.to_string())?;
+        let options = RunOptions { threads: Some(1), stop, ..RunOptions::default() };
+        let run = run_scene(&scene, &options);
+        if run.interrupted {
+            return Ok(false);
+        }
+        let json = serde_json::to_string_pretty(&run.report).map_err(|e| e.to_string())? + "\n";
+        write_atomic(&cell_report_path(out, &cell.id), &json)
+            .map_err(|e| format!("cannot write its report: {e}"))?;
+        Ok(true)
+    }
+}

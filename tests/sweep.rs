@@ -1,0 +1,294 @@
+//! `fuzzy-swarm sweep` and `merge` as processes: one run and shards (by `--shard`, a Slurm job
+//! array's and a Kubernetes Indexed Job's variables) merge to the same bytes; finished cells
+//! are skipped; missing cells are named; bad sweep files are refused with file, line and
+//! field.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use bevy_fuzzy_swarm::sweep::Sweep;
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_fuzzy-swarm"));
+    for var in [
+        "SLURM_ARRAY_TASK_ID",
+        "SLURM_ARRAY_TASK_COUNT",
+        "SLURM_ARRAY_TASK_MIN",
+        "JOB_COMPLETION_INDEX",
+    ] {
+        c.env_remove(var);
+    }
+    c
+}
+
+fn temp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("fuzzy-swarm-sweep-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn text(o: &Output) -> String {
+    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+}
+
+/// Two swarms of three meet head-on; their robots are placed at random (by the seed) in a
+/// disc. The fuzzy controller passes it, the goal force alone does not.
+const SCENE: &str = r#"(
+    name: "meet",
+    world: (size: (800.0, 400.0)),
+    time: (duration: 60.0),
+    swarms: [
+        (name: "a", robots: 3, spawn: Random(center: (150.0, 200.0), radius: 45.0), goal: (650.0, 200.0)),
+        (name: "b", robots: 3, spawn: Random(center: (650.0, 200.0), radius: 45.0), goal: (150.0, 200.0)),
+    ],
+)"#;
+
+const SWEEP: &str = r#"(
+    name: "meet-sweep",
+    scenes: ["scenes/meet.ron"],
+    seeds: 2,
+    controllers: [Fuzzy, GoalOnly],
+    vary: { "controllers.avoidance.safe_distance": [60.0, 110.0] },
+)"#;
+
+/// A folder with the scene (in `scenes/`) and the sweep file beside it.
+fn sweep_dir(name: &str) -> (PathBuf, PathBuf) {
+    let dir = temp(name);
+    std::fs::create_dir_all(dir.join("scenes")).unwrap();
+    std::fs::write(dir.join("scenes/meet.ron"), SCENE).unwrap();
+    let sweep = dir.join("sweep.ron");
+    std::fs::write(&sweep, SWEEP).unwrap();
+    (dir, sweep)
+}
+
+fn run(args: &[&str], envs: &[(&str, String)]) -> Output {
+    let mut c = bin();
+    c.args(args);
+    for (k, v) in envs {
+        c.env(k, v);
+    }
+    c.output().unwrap()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// The merged outputs of a folder, by file name.
+fn outputs(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_file() && p.file_name().unwrap() != "plan.json")
+        .map(|p| {
+            (p.file_name().unwrap().to_string_lossy().into_owned(), std::fs::read(&p).unwrap())
+        })
+        .collect();
+    files.sort();
+    files
+}
+
+#[test]
+fn shards_merge_to_the_bytes_of_one_run() {
+    let (dir, sweep) = sweep_dir("shards");
+    // One process: every cell, merged at the end.
+    let one = dir.join("one");
+    let o = run(&["sweep", s(&sweep), "--out", s(&one), "--jobs", "2"], &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let reference = outputs(&one);
+    let names: Vec<&str> = reference.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "clearance_controllers_avoidance_safe_distance.png",
+            "pass_rate_controllers_avoidance_safe_distance.png",
+            "summary.csv",
+            "summary.json"
+        ]
+    );
+    let csv = String::from_utf8(reference[2].1.clone()).unwrap();
+    let rows: Vec<&str> = csv.lines().collect();
+    assert_eq!(rows.len(), 9, "a header and 8 cells (2 controllers × 2 values × 2 seeds):\n{csv}");
+    assert!(
+        rows[0].starts_with("id,scene,seed,controller,controllers.avoidance.safe_distance,passed")
+    );
+    assert!(rows[1].starts_with("0000-meet-fuzzy-s0-v0,meet,0,fuzzy,60.0,"), "{}", rows[1]);
+    assert!(rows[8].starts_with("0007-meet-none-s1-v1,meet,1,none,110.0,"), "{}", rows[8]);
+    // The cells really differ: the goal force alone collides, the fuzzy controller does not,
+    // and the seed moves the robots.
+    let summary: serde_json::Value = serde_json::from_slice(&reference[3].1).unwrap();
+    let groups = summary["groups"].as_array().unwrap();
+    assert_eq!(groups.len(), 4);
+    for g in groups {
+        let expected = if g["controller"] == "fuzzy" { 1.0 } else { 0.0 };
+        assert_eq!(g["pass_rate"], expected, "{g}");
+        assert_eq!(g["runs"], 2);
+    }
+    let reports: Vec<String> = (0..2)
+        .map(|seed| {
+            std::fs::read_to_string(one.join(format!("cells/000{seed}-meet-fuzzy-s{seed}-v0.json")))
+                .unwrap()
+        })
+        .collect();
+    assert_ne!(reports[0], reports[1], "two seeds, one run");
+    let clearance = |id: &str| -> f64 {
+        let r: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(one.join(format!("cells/{id}.json"))).unwrap(),
+        )
+        .unwrap();
+        r["min_clearance"]["value"].as_f64().unwrap()
+    };
+    assert_ne!(
+        clearance("0000-meet-fuzzy-s0-v0"),
+        clearance("0002-meet-fuzzy-s0-v1"),
+        "the safe distance applied"
+    );
+
+    // `--shard I/N`, three processes.
+    let flags = dir.join("flags");
+    for i in 0..3 {
+        let o = run(
+            &["sweep", s(&sweep), "--out", s(&flags), "--shard", &format!("{i}/3"), "--quiet"],
+            &[],
+        );
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    }
+    // Before the merge nothing is summarised; after it, the same bytes.
+    assert!(outputs(&flags).is_empty(), "a shard does not merge");
+    let o = run(&["merge", s(&flags)], &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert_eq!(outputs(&flags), reference, "--shard");
+
+    // A Slurm job array --array=1-4 (four tasks, the first numbered 1).
+    let slurm = dir.join("slurm");
+    for id in 1..=4 {
+        let env = [
+            ("SLURM_ARRAY_TASK_ID", id.to_string()),
+            ("SLURM_ARRAY_TASK_COUNT", "4".into()),
+            ("SLURM_ARRAY_TASK_MIN", "1".into()),
+        ];
+        let o = run(&["sweep", s(&sweep), "--out", s(&slurm)], &env);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+        assert!(text(&o).contains(&format!("shard {}/4: 2 cells", id - 1)), "{}", text(&o));
+    }
+    let o = run(&["merge", s(&slurm), "--quiet"], &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert_eq!(outputs(&slurm), reference, "Slurm");
+
+    // A Kubernetes Indexed Job of 2 completions.
+    let k8s = dir.join("k8s");
+    for index in 0..2 {
+        let env = [("JOB_COMPLETION_INDEX", index.to_string())];
+        let o = run(&["sweep", s(&sweep), "--out", s(&k8s), "--shard-count", "2"], &env);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    }
+    let o = run(&["merge", s(&k8s)], &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert_eq!(outputs(&k8s), reference, "Kubernetes");
+
+    // A requeued shard finds its cells finished and runs none.
+    let o = run(&["sweep", s(&sweep), "--out", s(&flags), "--shard", "1/3"], &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(text(&o).contains("3 cells, 0 run, 3 finished before"), "{}", text(&o));
+
+    // A lost report: merge names it, and the shard that owns it runs only it.
+    std::fs::remove_file(flags.join("cells/0004-meet-none-s0-v0.json")).unwrap();
+    let o = run(&["merge", s(&flags)], &[]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(
+        text(&o).contains("1 of 8 cells have no report yet: 0004-meet-none-s0-v0"),
+        "{}",
+        text(&o)
+    );
+    let o = run(&["sweep", s(&sweep), "--out", s(&flags), "--shard", "1/3"], &[]);
+    assert!(text(&o).contains("3 cells, 1 run, 2 finished before"), "{}", text(&o));
+    let o = run(&["merge", s(&flags), "--quiet"], &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert_eq!(outputs(&flags), reference, "after the rerun");
+}
+
+#[test]
+fn bad_sweeps_are_refused_with_file_line_and_field() {
+    let (dir, good) = sweep_dir("bad");
+    let case = |name: &str, text_of: &str| -> String {
+        let path = dir.join(name);
+        std::fs::write(&path, text_of).unwrap();
+        let o = run(&["sweep", s(&path), "--out", s(&dir.join("out"))], &[]);
+        assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+        assert!(!dir.join("out").exists(), "a refused sweep writes nothing");
+        text(&o)
+    };
+    let unknown = case(
+        "unknown.ron",
+        "(\n    name: \"x\",\n    scenes: [\"scenes/meet.ron\"],\n    vary: { \"controllers.avoidance.nope\": [1.0] },\n)",
+    );
+    assert!(unknown.contains("unknown.ron: line 4"), "{unknown}");
+    assert!(unknown.contains("`controllers.avoidance.nope`: no field `nope`"), "{unknown}");
+    assert!(unknown.contains("safe_distance"), "the fields there are listed: {unknown}");
+
+    let typed = case(
+        "typed.ron",
+        "(\n    name: \"x\",\n    scenes: [\"scenes/meet.ron\"],\n    vary: { \"swarms.*.robots\": [2.5] },\n)",
+    );
+    assert!(typed.contains("typed.ron: line 4"), "{typed}");
+    assert!(typed.contains("2.5"), "{typed}");
+
+    // A value the scene's validation refuses (a negative radius), named by that validation.
+    let invalid = case(
+        "invalid.ron",
+        "(\n    name: \"x\",\n    scenes: [\"scenes/meet.ron\"],\n\n    vary: { \"robot.radius\": [8.0, -1.0] },\n)",
+    );
+    assert!(invalid.contains("invalid.ron: line 5"), "{invalid}");
+    assert!(invalid.contains("radius"), "{invalid}");
+
+    let missing = case("missing.ron", "(name: \"x\", scenes: [\"scenes/none.ron\"])");
+    assert!(missing.contains("none.ron") && missing.contains("cannot read"), "{missing}");
+
+    let syntax = case(
+        "syntax.ron",
+        "(\n    name: \"x\",\n    scenes: [\"scenes/meet.ron\"],\n    seeds: \"many\",\n)",
+    );
+    assert!(syntax.contains("syntax.ron: line 4"), "{syntax}");
+
+    let o = run(&["sweep", s(&dir.join("unknown.ron")), "--shard", "3/3"], &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let o = run(&["sweep", s(&good), "--out", s(&dir.join("out")), "--shard-count", "2"], &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("JOB_COMPLETION_INDEX is not set"), "{}", text(&o));
+}
+
+#[test]
+fn a_folder_of_another_sweep_is_refused() {
+    let (dir, sweep) = sweep_dir("other");
+    let out = dir.join("out");
+    let o = run(&["sweep", s(&sweep), "--out", s(&out), "--shard", "0/8", "--quiet"], &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let other = dir.join("other.ron");
+    std::fs::write(&other, SWEEP.replace("seeds: 2", "seeds: 3")).unwrap();
+    let o = run(&["sweep", s(&other), "--out", s(&out), "--shard", "0/8"], &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("holds another sweep"), "{}", text(&o));
+    let o = run(&["merge", s(&dir)], &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("plan.json"), "{}", text(&o));
+}
+
+#[test]
+fn the_shipped_sweep_expands_to_its_64_cells_in_the_documented_order() {
+    let sweep = Sweep::load("sweeps/seeds_and_safe_distance.ron").unwrap();
+    assert_eq!(sweep.cells.len(), 2 * 2 * 2 * 8);
+    let ids: Vec<&str> = sweep.cells.iter().map(|c| c.id.as_str()).collect();
+    assert_eq!(ids[0], "0000-three_swarms-fuzzy-s0-v0");
+    assert_eq!(ids[1], "0001-three_swarms-fuzzy-s1-v0", "seeds fastest");
+    assert_eq!(ids[8], "0008-three_swarms-fuzzy-s0-v1", "then the values");
+    assert_eq!(ids[16], "0016-three_swarms-orca-s0-v0", "then the controllers");
+    assert_eq!(ids[63], "0063-swarms_4-orca-s7-v1", "scenes slowest");
+    // Cell 8's scene: seed 0, the second safe distance on every swarm, the fuzzy controller.
+    let scene = sweep.scene(8).unwrap();
+    assert_eq!(scene.seed, 0);
+    assert!(scene.swarms.iter().all(|s| s.controllers.avoidance.safe_distance == 110.0));
+    let orca = sweep.scene(16).unwrap();
+    assert!(matches!(orca.controller, bevy_fuzzy_swarm::plugin::SwarmController::Orca(_)));
+    assert!(orca.swarms.iter().all(|s| s.controllers.avoidance.safe_distance == 70.0));
+}
