@@ -8,7 +8,7 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use bevy::prelude::*;
-use bevy_fuzzy_swarm::fuzzy::Peaks;
+use bevy_fuzzy_swarm::fuzzy::{ImportedSystem, Peaks};
 use bevy_fuzzy_swarm::harness::{headless_app, headless_physics_app, ring_scene};
 use bevy_fuzzy_swarm::model::internal_forces;
 use bevy_fuzzy_swarm::plugin::{FuzzySwarmPlugin, StepTimings, StepTimingsPlugin};
@@ -64,6 +64,32 @@ fn fuzzy(c: &mut Criterion) {
         b.iter(|| inputs.iter().map(|&u| general.eval(black_box(u))).sum::<f32>())
     });
     g.finish();
+
+    // Imported systems: the compiled table (what the force evaluates each step) against the
+    // exact evaluation it replaces.
+    let fixtures = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/fuzzy");
+    for name in ["mamdani_centroid", "sugeno_wtaver"] {
+        let system = ImportedSystem::load(fixtures.join(format!("{name}.fll"))).unwrap();
+        let table = system.compile().unwrap().peaks;
+        let (lo, hi) = system.input.range;
+        let inputs: Vec<f32> =
+            (0..1024).map(|k| (lo + (hi - lo) * k as f64 / 1024.0) as f32).collect();
+        let mut g = c.benchmark_group(format!("imported_{name}"));
+        g.throughput(Throughput::Elements(inputs.len() as u64));
+        g.bench_function(format!("table_of_{}_points_into_slice", table.input().len()), |b| {
+            b.iter(|| {
+                for (o, &u) in out.iter_mut().zip(&inputs) {
+                    *o = table.eval(u);
+                }
+                black_box(&out);
+            })
+        });
+        g.sample_size(10);
+        g.bench_function("exact", |b| {
+            b.iter(|| inputs.iter().map(|&u| system.eval(black_box(f64::from(u)))).sum::<f64>())
+        });
+        g.finish();
+    }
 }
 
 fn internal(c: &mut Criterion) {

@@ -385,3 +385,60 @@ fn help_lists_exit_codes_and_an_example_for_every_command() {
         assert!(out.contains("Example: fuzzy-swarm "), "{args:?}: {out}");
     }
 }
+
+/// `controllers --export` writes every system of a scene as `.fis` and `.fll`, and they read
+/// back as the curves the scene runs with: the built-in ones and one imported from a file.
+#[test]
+fn controllers_export_every_system_and_they_read_back() {
+    use bevy_fuzzy_swarm::fuzzy::ImportedSystem;
+    let dir = temp("export");
+    let fixture =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/fuzzy/sugeno_wtaver.fll");
+    std::fs::copy(&fixture, dir.join("avoid.fll")).unwrap();
+    let scene = SMALL.replace(
+        "time: (duration: 4.0),",
+        "time: (duration: 4.0),\n    controllers: (avoidance: (sets: Fll(\"avoid.fll\"))),",
+    );
+    let path = write(&dir, "small.ron", scene.as_bytes());
+    let o = bin()
+        .args(["controllers", path.to_str().unwrap(), "--export", "--out"])
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(
+        text(&o).contains(
+            "scene: avoidance from `sugeno_wtaver` (Sugeno, 3 sets over [-1, 1], WeightedAverage)"
+        ),
+        "{}",
+        text(&o)
+    );
+    let loaded = bevy_fuzzy_swarm::scene::SwarmScene::load(&path).unwrap();
+    let out = dir.join("out/small");
+    for (system, peaks) in [
+        ("internal", &loaded.controllers.internal.system),
+        ("goal", &loaded.controllers.goal.system),
+        ("avoidance", &loaded.controllers.avoidance.system),
+        ("obstacle", &loaded.controllers.obstacle.system),
+    ] {
+        for ext in ["fis", "fll"] {
+            let file = out.join(format!("scene-{system}.{ext}"));
+            let back = ImportedSystem::load(&file).unwrap_or_else(|e| panic!("{e}"));
+            let table = back.compile().unwrap().peaks;
+            let (lo, hi) = match peaks.source() {
+                Some(s) => (s.input.range.0 as f32, s.input.range.1 as f32),
+                None => peaks.domain(),
+            };
+            for k in 0..=100 {
+                let u = lo + (hi - lo) * k as f32 / 100.0;
+                let scale = peaks.range().1.abs().max(peaks.range().0.abs()).max(1.0);
+                assert!(
+                    (table.eval(u) - peaks.eval(u)).abs() <= 2e-3 * scale,
+                    "{system}.{ext} at {u}: {} vs {}",
+                    table.eval(u),
+                    peaks.eval(u)
+                );
+            }
+        }
+    }
+}

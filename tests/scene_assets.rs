@@ -137,3 +137,17 @@ fn a_bad_scene_file_fails_to_load_with_the_command_lines_message() {
     assert!(parts(&app, root).is_empty());
     assert_eq!(count::<Swarm>(&mut app), 0);
 }
+
+#[test]
+fn a_scene_asset_reads_its_fuzzylite_file_through_the_asset_server() {
+    let mut app = app("tests/fixtures");
+    let handle =
+        app.world().resource::<AssetServer>().load::<SwarmScene>("imported_scene.swarm.ron");
+    update_until(&mut app, |app| {
+        app.world().resource::<Assets<SwarmScene>>().get(&handle).is_some()
+    });
+    let scene = app.world().resource::<Assets<SwarmScene>>().get(&handle).unwrap();
+    let system = scene.controllers.avoidance.system.source().expect("compiled from the .fll");
+    assert_eq!(system.name, "sugeno_wtaver");
+    assert!((scene.controllers.avoidance.system.eval(-0.9) - (-4.0)).abs() < 1e-3);
+}

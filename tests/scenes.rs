@@ -100,4 +100,5 @@ scene_tests! {
     warehouse => "warehouse.ron",
     patrol_waypoints => "patrol_waypoints.ron",
     formations => "formations.ron",
+    three_swarms_imported => "three_swarms_imported.ron",
 }

@@ -7,8 +7,9 @@ use std::sync::OnceLock;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use bevy_fuzzy_swarm::report::{
-    CONTROLLER_NAMES, RunOptions, compare_markdown, compare_row, controllers_csv, parse_controller,
-    plot_controllers, remove_partial_output, run_and_write, scene_controllers, write_files,
+    CONTROLLER_NAMES, RunOptions, compare_markdown, compare_row, controllers_csv,
+    export_controllers, parse_controller, plot_controllers, remove_partial_output, run_and_write,
+    scene_controllers, write_files,
 };
 use bevy_fuzzy_swarm::scene::{DEFAULT_MAX_ROBOTS, SwarmScene};
 use bevy_fuzzy_swarm::sweep::{Shard, Sweep, merge};
@@ -81,7 +82,7 @@ enum Command {
     /// Plot and tabulate the scene's fuzzy systems (controllers.png, controllers.csv).
     #[command(
         after_help = "Exit codes: 0 written; 2 bad input or the output cannot be written.\n\n\
-                      Example: fuzzy-swarm controllers scenes/three_swarms.ron --out runs"
+                      Example: fuzzy-swarm controllers scenes/three_swarms.ron --out runs --export"
     )]
     Controllers {
         /// Scene file (RON).
@@ -92,6 +93,9 @@ enum Command {
         /// Overwrite files in the output folder that fuzzy-swarm did not write.
         #[arg(long)]
         force: bool,
+        /// Also write every system as OWNER-SYSTEM.fis and .fll (MATLAB, fuzzylite).
+        #[arg(long)]
+        export: bool,
     },
     /// Run every controller on every scene; write compare.md and compare.json.
     #[command(
@@ -438,7 +442,7 @@ fn main() -> ExitCode {
             }
             if bad { ExitCode::from(2) } else { ExitCode::SUCCESS }
         }
-        Command::Controllers { scene: path, out, force } => {
+        Command::Controllers { scene: path, out, force, export } => {
             let scene = match SwarmScene::load(&path) {
                 Ok(scene) => scene,
                 Err(e) => {
@@ -450,19 +454,40 @@ fn main() -> ExitCode {
             let stem = stem_of(&path);
             let written = write_files(&out, &stem, force, |dir| {
                 std::fs::write(dir.join("controllers.csv"), controllers_csv(&curves))?;
+                if export {
+                    for (name, text) in export_controllers(&curves) {
+                        std::fs::write(dir.join(name), text)?;
+                    }
+                }
                 plot_controllers(&dir.join("controllers.png"), &curves)
                     .map_err(|e| std::io::Error::other(e.to_string()))
             });
             match written {
                 Ok(dir) => {
                     for c in &curves {
-                        let (lo, hi) = c.peaks.domain();
-                        println!(
-                            "{}: {} {} sets over [{lo}, {hi}]",
-                            c.owner,
-                            c.system,
-                            c.peaks.input().len()
-                        );
+                        match c.peaks.source() {
+                            Some(system) => println!(
+                                "{}: {} from `{}` ({:?}, {} sets over [{}, {}], {:?}), a table of {} points",
+                                c.owner,
+                                c.system,
+                                system.name,
+                                system.kind,
+                                system.input.terms.len(),
+                                system.input.range.0,
+                                system.input.range.1,
+                                system.defuzzifier,
+                                c.peaks.input().len()
+                            ),
+                            None => {
+                                let (lo, hi) = c.peaks.domain();
+                                println!(
+                                    "{}: {} {} sets over [{lo}, {hi}]",
+                                    c.owner,
+                                    c.system,
+                                    c.peaks.input().len()
+                                );
+                            }
+                        }
                     }
                     println!("-> {}", dir.display());
                     ExitCode::SUCCESS

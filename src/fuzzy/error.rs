@@ -40,6 +40,13 @@ pub enum FuzzyError {
         /// The value itself.
         value: f32,
     },
+    /// A system read from a `.fis` or `.fll` file could not be read (the message names the
+    /// file, the line and what is wrong or unsupported).
+    #[error("{message}")]
+    Import {
+        /// What went wrong, with the file and line.
+        message: String,
+    },
     /// A membership function whose breakpoints are out of order or of zero width.
     #[error("set {index} is degenerate: {reason}")]
     DegenerateSet {

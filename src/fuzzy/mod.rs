@@ -38,11 +38,18 @@
 //! ```
 
 mod error;
+mod fis;
+mod fll;
+mod imported;
 mod membership;
 mod peaks;
 mod system;
 
 pub use error::FuzzyError;
+pub use imported::{
+    Aggregation, Compiled, DEFAULT_RESOLUTION, Defuzzifier, Implication, ImportError,
+    ImportedSystem, Kind, Rule, Shape, Term, Variable,
+};
 pub use membership::Membership;
 pub use peaks::{FuzzySpec, LOOKUP_PEAKS, Peaks, RAMPS, RampLanes, Ramps};
 pub use system::{FuzzyRule, FuzzySystem};

@@ -35,12 +35,67 @@ pub enum FuzzySpec {
         /// `(first consequent, last consequent)`.
         output: (f32, f32),
     },
+    /// A MATLAB Fuzzy Logic Toolbox file (one input, one output; see
+    /// [`ImportedSystem`](super::ImportedSystem)), its path relative to the scene file.
+    Fis(std::path::PathBuf),
+    /// A fuzzylite `.fll` file, its path relative to the scene file.
+    Fll(std::path::PathBuf),
 }
 
 impl FuzzySpec {
-    /// Validates the spec and builds the evaluator.
+    /// The file a `Fis` or `Fll` spec reads.
+    pub fn file(&self) -> Option<&std::path::Path> {
+        match self {
+            FuzzySpec::Fis(path) | FuzzySpec::Fll(path) => Some(path),
+            _ => None,
+        }
+    }
+
+    /// Validates the spec and builds the evaluator; a `Fis` or `Fll` file is read relative to
+    /// `dir` (the scene file's folder).
+    pub fn build_in(&self, dir: &std::path::Path) -> Result<Peaks, FuzzyError> {
+        self.build_with(&|path| {
+            std::fs::read_to_string(dir.join(path))
+                .map_err(|e| format!("{}: cannot read the file: {e}", dir.join(path).display()))
+        })
+    }
+
+    /// [`build`](Self::build), with `read` giving the text of a `Fis` or `Fll` file by its
+    /// path as the spec writes it (the asset loader reads them through the asset server).
+    pub fn build_with(
+        &self,
+        read: &dyn Fn(&std::path::Path) -> Result<String, String>,
+    ) -> Result<Peaks, FuzzyError> {
+        let Some(path) = self.file() else { return self.build() };
+        let text = read(path).map_err(|message| FuzzyError::Import { message })?;
+        let system = super::ImportedSystem::parse(&text, path)
+            .map_err(|e| FuzzyError::Import { message: e.to_string() })?;
+        let expected = if matches!(self, FuzzySpec::Fis(_)) { "fis" } else { "fll" };
+        if path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref()
+            != Some(expected)
+        {
+            return Err(FuzzyError::Import {
+                message: format!(
+                    "{}: a {} system is a .{expected} file",
+                    path.display(),
+                    expected.to_uppercase()
+                ),
+            });
+        }
+        let compiled = system.compile()?;
+        Ok(compiled.peaks.with_source(system))
+    }
+
+    /// Validates the spec and builds the evaluator (a `Fis` or `Fll` spec needs the scene's
+    /// folder: [`build_in`](Self::build_in)).
     pub fn build(&self) -> Result<Peaks, FuzzyError> {
         match self {
+            FuzzySpec::Fis(path) | FuzzySpec::Fll(path) => Err(FuzzyError::Import {
+                message: format!(
+                    "{}: a system in a file is read relative to its scene (FuzzySpec::build_in)",
+                    path.display()
+                ),
+            }),
             FuzzySpec::Peaks { input, output } => Peaks::new(input.clone(), output.clone()),
             &FuzzySpec::Uniform { sets, input, output } => {
                 if sets < 2 {
@@ -179,6 +234,9 @@ pub struct Peaks {
     /// The last valid partition, which every evaluation uses.
     #[reflect(ignore)]
     valid: Partition,
+    /// The `.fis` / `.fll` system this table was compiled from.
+    #[reflect(ignore)]
+    source: Option<std::sync::Arc<super::ImportedSystem>>,
 }
 
 /// With feature `serialize`, a [`Peaks`] is written as the partition it evaluates, in a
@@ -207,6 +265,57 @@ struct Partition {
     slopes: Vec<f32>,
     /// The segments inline, for partitions of up to [`LOOKUP_PEAKS`] peaks.
     lookup: Lookup,
+    /// For long partitions (a compiled table): even buckets over `[u^1, u^m]`, each holding
+    /// the segment its start lies in, so a lookup is a multiplication and a short scan.
+    buckets: Option<Buckets>,
+}
+
+/// Even buckets over a partition's peaks ([`Partition::buckets`]).
+#[derive(Debug, Clone, PartialEq, Default)]
+struct Buckets {
+    start: f32,
+    /// Buckets per unit of input.
+    scale: f32,
+    /// The segment each bucket's start lies in.
+    first: Vec<u32>,
+}
+
+impl Buckets {
+    /// Partitions of more than this many peaks get buckets.
+    const FROM: usize = 32;
+
+    /// Four buckets per segment.
+    fn new(input: &[f32]) -> Option<Buckets> {
+        let m = input.len();
+        if m <= Self::FROM {
+            return None;
+        }
+        let (start, end) = (input[0], input[m - 1]);
+        let count = 4 * (m - 1);
+        let scale = count as f32 / (end - start);
+        let mut first = Vec::with_capacity(count);
+        let mut k = 0;
+        for b in 0..count {
+            let at = start + b as f32 / scale;
+            while k + 2 < m && input[k + 1] <= at {
+                k += 1;
+            }
+            first.push(k as u32);
+        }
+        Some(Buckets { start, scale, first })
+    }
+
+    /// The segment of `u` (inside the peaks): the bucket's first segment, then on past every
+    /// peak at or below `u`.
+    #[inline]
+    fn segment(&self, input: &[f32], u: f32) -> usize {
+        let b = (((u - self.start) * self.scale) as usize).min(self.first.len() - 1);
+        let mut k = self.first[b] as usize;
+        while k + 2 < input.len() && input[k + 1] <= u {
+            k += 1;
+        }
+        k
+    }
 }
 
 /// The most peaks [`Peaks::eval`] looks up in its inline table (more take the general path).
@@ -294,8 +403,16 @@ impl Peaks {
             .map(|k| (output[k + 1] - output[k]) / (input[k + 1] - input[k]))
             .collect();
         let lookup = Lookup::new(&input, &output, &slopes);
+        let buckets = Buckets::new(&input);
         Ok(Self {
-            valid: Partition { input: input.clone(), output: output.clone(), slopes, lookup },
+            valid: Partition {
+                input: input.clone(),
+                output: output.clone(),
+                slopes,
+                lookup,
+                buckets,
+            },
+            source: None,
             input,
             output,
         })
@@ -307,11 +424,24 @@ impl Peaks {
     /// evaluating as it last validly did.
     pub fn refresh(&mut self) -> Result<bool, FuzzyError> {
         let fresh = Peaks::new(self.input.clone(), self.output.clone())?;
-        let changed = fresh != *self;
+        // An edited table is no longer its `.fis` / `.fll` source's: the source goes with it.
+        let changed = fresh.valid != self.valid;
         if changed {
             *self = fresh;
         }
         Ok(changed)
+    }
+
+    /// This table with the `.fis` / `.fll` system it was compiled from (drawn and exported by
+    /// `fuzzy-swarm controllers`).
+    pub fn with_source(mut self, system: super::ImportedSystem) -> Self {
+        self.source = Some(std::sync::Arc::new(system));
+        self
+    }
+
+    /// The `.fis` / `.fll` system this table was compiled from, if it was.
+    pub fn source(&self) -> Option<&super::ImportedSystem> {
+        self.source.as_deref()
     }
 
     /// The peaks `u^k`.
@@ -355,8 +485,12 @@ impl Peaks {
         }
         let m = self.valid.input.len();
         let (first, last) = (self.valid.input[0], self.valid.input[m - 1]);
-        // Segment k ∈ [0, m-2]: the number of interior peaks at or below u (branch-free count).
-        let k = self.valid.input[1..m - 1].iter().map(|&p| usize::from(p <= u)).sum::<usize>();
+        // Segment k ∈ [0, m-2]: the number of interior peaks at or below u, counted without
+        // branches for a few peaks and through the buckets for a compiled table.
+        let k = match &self.valid.buckets {
+            Some(buckets) => buckets.segment(&self.valid.input, u.clamp(first, last)),
+            None => self.valid.input[1..m - 1].iter().map(|&p| usize::from(p <= u)).sum(),
+        };
         let inside = self.valid.output[k] + self.valid.slopes[k] * (u - self.valid.input[k]);
         // Shoulders: exactly the end consequents outside the peaks.
         if u <= first {

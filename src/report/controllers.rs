@@ -8,7 +8,7 @@ use plotters::prelude::*;
 
 #[cfg(feature = "plots")]
 use super::plots::{FONT, PlotResult, register_font};
-use crate::fuzzy::Peaks;
+use crate::fuzzy::{ImportedSystem, Peaks};
 use crate::scene::SwarmScene;
 
 /// One fuzzy system of a scene: who uses it, which system it is, and its partition.
@@ -57,11 +57,18 @@ pub fn scene_controllers(scene: &SwarmScene) -> Vec<ControllerCurve> {
 /// The inputs a curve is tabulated at: 201 evenly spaced over the domain widened by a
 /// quarter on either side, plus every peak, in increasing order.
 pub fn sample_inputs(peaks: &Peaks) -> Vec<f32> {
-    let (lo, hi) = peaks.domain();
+    // An imported system over its own input range (its table's thousands of points are no
+    // peaks to show).
+    let (lo, hi) = match peaks.source() {
+        Some(system) => (system.input.range.0 as f32, system.input.range.1 as f32),
+        None => peaks.domain(),
+    };
     let margin = (hi - lo) / 4.0;
     let (a, b) = (lo - margin, hi + margin);
     let mut u: Vec<f32> = (0..=200).map(|k| a + (b - a) * k as f32 / 200.0).collect();
-    u.extend_from_slice(peaks.input());
+    if peaks.source().is_none() {
+        u.extend_from_slice(peaks.input());
+    }
     u.sort_by(f32::total_cmp);
     u.dedup();
     u
@@ -91,6 +98,27 @@ pub fn controllers_csv(curves: &[ControllerCurve]) -> String {
     String::from_utf8(out).expect("the fields are UTF-8")
 }
 
+/// Every system of a scene as `.fis` and `.fll` files: `(file name, text)`, named
+/// `OWNER-SYSTEM.fis` / `.fll`. An imported system is written as it was read; a built-in
+/// curve as the Sugeno system it is ([`ImportedSystem::from_peaks`]).
+pub fn export_controllers(curves: &[ControllerCurve]) -> Vec<(String, String)> {
+    let mut files = Vec::new();
+    for c in curves {
+        let name = format!("{}-{}", c.owner, c.system);
+        let system = match c.peaks.source() {
+            Some(system) => system.clone(),
+            None => ImportedSystem::from_peaks(&c.peaks, &name),
+        };
+        let stem: String = name
+            .chars()
+            .map(|ch| if ch.is_alphanumeric() || ch == '-' || ch == '_' { ch } else { '_' })
+            .collect();
+        files.push((format!("{stem}.fis"), system.to_fis()));
+        files.push((format!("{stem}.fll"), system.to_fll()));
+    }
+    files
+}
+
 /// `controllers.png` (feature `plots`): for each system, its input sets (as in the paper's Figures 1, 3 and 5)
 /// above its transfer curve `f(u)`.
 #[cfg(feature = "plots")]
@@ -111,14 +139,30 @@ pub fn plot_controllers(path: &Path, curves: &[ControllerCurve]) -> PlotResult {
             .y_label_area_size(36)
             .build_cartesian_2d(a..b, 0f32..1.05)?;
         sets.configure_mesh().label_style((FONT, 11)).y_desc("μ").draw()?;
-        for (k, set) in c.peaks.sets().enumerate() {
-            let colour = Palette99::pick(k).to_rgba();
-            sets.draw_series(LineSeries::new(
-                u.iter().map(|&x| (x, set.degree(x))),
-                colour.stroke_width(2),
-            ))?;
+        match c.peaks.source() {
+            Some(system) => {
+                for (k, term) in system.input.terms.iter().enumerate() {
+                    let colour = Palette99::pick(k).to_rgba();
+                    sets.draw_series(LineSeries::new(
+                        u.iter().map(|&x| (x, term.shape.membership(f64::from(x)) as f32)),
+                        colour.stroke_width(2),
+                    ))?;
+                }
+            }
+            None => {
+                for (k, set) in c.peaks.sets().enumerate() {
+                    let colour = Palette99::pick(k).to_rgba();
+                    sets.draw_series(LineSeries::new(
+                        u.iter().map(|&x| (x, set.degree(x))),
+                        colour.stroke_width(2),
+                    ))?;
+                }
+            }
         }
-        let (lo, hi) = c.peaks.range();
+        let (lo, hi) = u
+            .iter()
+            .map(|&x| c.peaks.eval(x))
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), y| (lo.min(y), hi.max(y)));
         let pad = ((hi - lo) * 0.08).max(1e-3);
         let mut curve = ChartBuilder::on(&bottom)
             .caption(format!("{title}: f(u)"), (FONT, 15))
@@ -131,13 +175,15 @@ pub fn plot_controllers(path: &Path, curves: &[ControllerCurve]) -> PlotResult {
             u.iter().map(|&x| (x, c.peaks.eval(x))),
             BLACK.stroke_width(2),
         ))?;
-        curve.draw_series(
-            c.peaks
-                .input()
-                .iter()
-                .zip(c.peaks.output())
-                .map(|(&x, &y)| Circle::new((x, y), 3, RED.filled())),
-        )?;
+        if c.peaks.source().is_none() {
+            curve.draw_series(
+                c.peaks
+                    .input()
+                    .iter()
+                    .zip(c.peaks.output())
+                    .map(|(&x, &y)| Circle::new((x, y), 3, RED.filled())),
+            )?;
+        }
     }
     root.present()?;
     Ok(())

@@ -14,7 +14,9 @@ pub use compare::{
 };
 #[cfg(feature = "plots")]
 pub use controllers::plot_controllers;
-pub use controllers::{ControllerCurve, controllers_csv, sample_inputs, scene_controllers};
+pub use controllers::{
+    ControllerCurve, controllers_csv, export_controllers, sample_inputs, scene_controllers,
+};
 pub use metrics::{
     ClearanceReport, EpisodeReport, REPORT_SCHEMA_VERSION, Report, RunOptions, RunOutput,
     SwarmReport, TimingSets, Timings, Verdict, run_scene, run_scene_to,

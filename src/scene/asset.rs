@@ -63,7 +63,24 @@ impl AssetLoader for SwarmSceneLoader {
             .read_to_end(&mut bytes)
             .await
             .map_err(|e| SceneError::whole_file(&path, format!("cannot read the file: {e}")))?;
-        SwarmScene::from_bytes(bytes, &path, DEFAULT_MAX_ROBOTS, None)
+        // The controller files it names (`Fis`, `Fll`), through the asset server, relative to
+        // the scene.
+        let text = String::from_utf8_lossy(&bytes).into_owned();
+        let dir = path.parent().unwrap_or(std::path::Path::new("")).to_path_buf();
+        let mut files = std::collections::HashMap::new();
+        for file in SwarmScene::controller_files(&text) {
+            let at = dir.join(&file);
+            let read = load_context.read_asset_bytes(at.clone()).await;
+            files.insert(
+                file,
+                read.map(|b| String::from_utf8_lossy(&b).into_owned())
+                    .map_err(|e| format!("{}: {e}", at.display())),
+            );
+        }
+        let read = |file: &std::path::Path| -> Result<String, String> {
+            files.get(file).cloned().unwrap_or_else(|| Err(format!("{}: not read", file.display())))
+        };
+        SwarmScene::from_bytes_reading(bytes, &path, DEFAULT_MAX_ROBOTS, &read)
     }
 
     fn extensions(&self) -> &[&str] {

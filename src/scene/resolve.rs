@@ -75,6 +75,30 @@ pub struct SceneSwarm {
 struct Checker<'a> {
     text: &'a str,
     problems: Vec<Problem>,
+    /// Reads a controller file the scene names.
+    read: &'a dyn Fn(&Path) -> Result<String, String>,
+}
+
+/// A scene file's bytes as text: at most [`MAX_FILE_BYTES`], UTF-8.
+fn scene_text(bytes: Vec<u8>, path: &Path) -> Result<String, SceneError> {
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(too_large(path, bytes.len() as u64));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        SceneError::whole_file(
+            path,
+            format!("is not UTF-8 text (byte {at} is invalid): not a scene file"),
+        )
+    })
+}
+
+/// How scene files are read: optional fields written bare (`radius: 10.0`, not
+/// `Some(10.0)`), and `Orca(time_horizon: 3.0)` rather than `Orca((time_horizon: 3.0))`.
+fn ron_options() -> ron::Options {
+    ron::Options::default()
+        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+        .with_default_extension(ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES)
 }
 
 impl Checker<'_> {
@@ -138,7 +162,8 @@ fn merge_controllers(
 ) -> (SwarmControllers, f32) {
     let (mut c, mut arrival) = base.clone();
     let build = |sets: &Option<FuzzySpec>, system: &str, checker: &mut Checker| {
-        sets.as_ref().and_then(|s| match s.build() {
+        let read = checker.read;
+        sets.as_ref().and_then(|s| match s.build_with(read) {
             Ok(p) => Some(p),
             Err(e) => {
                 let path = format!("{prefix}controllers.{system}.sets");
@@ -312,18 +337,7 @@ impl SwarmScene {
         seed: Option<u64>,
     ) -> Result<SwarmScene, SceneError> {
         let path = file.as_ref();
-        if bytes.len() as u64 > MAX_FILE_BYTES {
-            return Err(too_large(path, bytes.len() as u64));
-        }
-        let text = String::from_utf8(bytes).map_err(|e| {
-            SceneError::whole_file(
-                path,
-                format!(
-                    "is not UTF-8 text (byte {} is invalid): not a scene file",
-                    e.utf8_error().valid_up_to()
-                ),
-            )
-        })?;
+        let text = scene_text(bytes, path)?;
         Self::parse_with(&text, path, max_robots, seed)
     }
 
@@ -381,6 +395,55 @@ impl SwarmScene {
         edit: impl FnOnce(&mut SceneFile) -> Result<(), String>,
     ) -> Result<SwarmScene, SceneError> {
         let file = file.as_ref();
+        let dir = file.parent().unwrap_or(Path::new("")).to_path_buf();
+        let read = move |path: &Path| -> Result<String, String> {
+            let at = dir.join(path);
+            std::fs::read_to_string(&at)
+                .map_err(|e| format!("{}: cannot read the file: {e}", at.display()))
+        };
+        Self::parse_reading(text, file, max_robots, edit, &read)
+    }
+
+    /// Validates the bytes of a scene file whose `Fis` / `Fll` controller files `read` gives
+    /// (by their paths as the scene writes them): what the asset loader calls, having read
+    /// them through the asset server.
+    pub fn from_bytes_reading(
+        bytes: Vec<u8>,
+        file: impl AsRef<Path>,
+        max_robots: usize,
+        read: &dyn Fn(&Path) -> Result<String, String>,
+    ) -> Result<SwarmScene, SceneError> {
+        let path = file.as_ref();
+        let text = scene_text(bytes, path)?;
+        Self::parse_reading(&text, path, max_robots, |_| Ok(()), read)
+    }
+
+    /// The controller files (`Fis`, `Fll`) a scene's text names, as written; none when it does
+    /// not parse (its errors come when it is loaded).
+    pub fn controller_files(text: &str) -> Vec<std::path::PathBuf> {
+        let Ok(parsed) = ron_options().from_str::<SceneFile>(text) else { return Vec::new() };
+        let of = |c: &ControllersSpec| {
+            [&c.internal.sets, &c.goal.sets, &c.avoidance.sets, &c.obstacle.sets]
+                .into_iter()
+                .filter_map(|s| s.as_ref().and_then(|s| s.file()).map(Path::to_path_buf))
+                .collect::<Vec<_>>()
+        };
+        let mut files = of(&parsed.controllers);
+        for swarm in &parsed.swarms {
+            files.extend(of(&swarm.controllers));
+        }
+        files.sort();
+        files.dedup();
+        files
+    }
+
+    fn parse_reading(
+        text: &str,
+        file: &Path,
+        max_robots: usize,
+        edit: impl FnOnce(&mut SceneFile) -> Result<(), String>,
+        read: &dyn Fn(&Path) -> Result<String, String>,
+    ) -> Result<SwarmScene, SceneError> {
         if text.trim().is_empty() {
             return Err(SceneError::single(
                 file,
@@ -392,12 +455,7 @@ impl SwarmScene {
                 },
             ));
         }
-        // Optional fields are written bare (`radius: 10.0`, not `Some(10.0)`).
-        let options = ron::Options::default()
-            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
-            // `Orca(time_horizon: 3.0)` rather than `Orca((time_horizon: 3.0))`.
-            .with_default_extension(ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES);
-        let mut parsed: SceneFile = options.from_str(text).map_err(|e| {
+        let mut parsed: SceneFile = ron_options().from_str(text).map_err(|e| {
             SceneError::single(
                 file,
                 Problem {
@@ -409,7 +467,7 @@ impl SwarmScene {
             )
         })?;
         edit(&mut parsed).map_err(|message| SceneError::whole_file(file, message))?;
-        Self::resolve(parsed, text, file, max_robots)
+        Self::resolve(parsed, text, file, max_robots, read)
     }
 
     fn resolve(
@@ -417,8 +475,9 @@ impl SwarmScene {
         text: &str,
         file: &Path,
         max_robots: usize,
+        read: &dyn Fn(&Path) -> Result<String, String>,
     ) -> Result<SwarmScene, SceneError> {
-        let mut ck = Checker { text, problems: Vec::new() };
+        let mut ck = Checker { text, problems: Vec::new(), read };
         let (w, h) = f.world.size;
         ck.positive(None, "world.size", "size", w);
         ck.positive(None, "world.size", "size", h);
