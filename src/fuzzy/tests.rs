@@ -127,12 +127,13 @@ fn general_system_with_trapezoids_and_no_fire_value() {
             output: 20.0,
         },
     ];
-    let f = FuzzySystem::new(rules, -1.0).unwrap();
+    let f = FuzzySystem::new(rules.clone(), -2.5).unwrap();
+    assert_eq!((f.rules(), f.no_fire()), (&rules[..], -2.5));
     assert_relative_eq!(f.eval(1.5), 10.0);
     assert_relative_eq!(f.eval(6.5), 20.0);
     // In the gap between the sets nothing fires: the documented no-fire value.
-    assert_relative_eq!(f.eval(4.0), -1.0);
-    assert_relative_eq!(f.eval(f32::NAN), -1.0);
+    assert_relative_eq!(f.eval(4.0), -2.5);
+    assert_relative_eq!(f.eval(f32::NAN), -2.5);
     // Overlapping sets average by degree: at 2.5 the trapezoid fires 0.5, nothing else.
     assert_relative_eq!(f.eval(2.5), 10.0);
 }
@@ -229,4 +230,77 @@ proptest! {
         let jump = (f.eval(u + h) - f.eval(u)).abs();
         prop_assert!(jump <= slope * h * 1.01 + 1e-3, "jump {jump} over h {h}, slope {slope}");
     }
+}
+
+/// Each shape's degree at its breakpoints, on its ramps and beyond, by hand (vertical edges
+/// included).
+#[test]
+fn every_membership_shape_by_hand() {
+    let cases: [(Membership, &[(f32, f32)]); 6] = [
+        (
+            Membership::Triangle { left: 0.0, peak: 10.0, right: 30.0 },
+            &[
+                (-1.0, 0.0),
+                (0.0, 0.0),
+                (5.0, 0.5),
+                (10.0, 1.0),
+                (20.0, 0.5),
+                (30.0, 0.0),
+                (31.0, 0.0),
+            ],
+        ),
+        // A vertical left edge: fully on from the peak, off just below it.
+        (
+            Membership::Triangle { left: 10.0, peak: 10.0, right: 20.0 },
+            &[(9.99, 0.0), (10.0, 1.0), (15.0, 0.5), (20.0, 0.0)],
+        ),
+        (
+            Membership::Trapezoid { left: 0.0, left_top: 10.0, right_top: 20.0, right: 40.0 },
+            &[
+                (-1.0, 0.0),
+                (0.0, 0.0),
+                (5.0, 0.5),
+                (10.0, 1.0),
+                (15.0, 1.0),
+                (20.0, 1.0),
+                (30.0, 0.5),
+                (40.0, 0.0),
+                (41.0, 0.0),
+            ],
+        ),
+        (
+            Membership::Trapezoid { left: 10.0, left_top: 10.0, right_top: 20.0, right: 20.0 },
+            &[(9.99, 0.0), (10.0, 1.0), (20.0, 1.0), (20.01, 0.0)],
+        ),
+        (
+            Membership::LeftShoulder { top_end: 0.0, right: 10.0 },
+            &[(-100.0, 1.0), (0.0, 1.0), (5.0, 0.5), (10.0, 0.0), (11.0, 0.0)],
+        ),
+        (
+            Membership::RightShoulder { left: 0.0, top_start: 10.0 },
+            &[(-1.0, 0.0), (0.0, 0.0), (5.0, 0.5), (10.0, 1.0), (100.0, 1.0)],
+        ),
+    ];
+    for (set, points) in cases {
+        for &(u, mu) in points {
+            assert_eq!(set.degree(u), mu, "{set:?} at {u}");
+        }
+        assert_eq!(set.degree(f32::NAN), 0.0, "{set:?}");
+    }
+    let trapezoid =
+        Membership::Trapezoid { left: 0.0, left_top: 10.0, right_top: 20.0, right: 40.0 };
+    assert_eq!(trapezoid.breakpoints(), [0.0, 10.0, 20.0, 40.0]);
+    assert_eq!(trapezoid.peak(), 15.0);
+    assert_eq!(Membership::Triangle { left: -1.0, peak: 2.0, right: 7.0 }.peak(), 2.0);
+    // Vertical edges are valid sets; zero width and disorder are not.
+    assert!(Membership::Triangle { left: 10.0, peak: 10.0, right: 20.0 }.validate(0).is_ok());
+    assert!(
+        Membership::Trapezoid { left: 1.0, left_top: 1.0, right_top: 2.0, right: 2.0 }
+            .validate(0)
+            .is_ok()
+    );
+    assert!(Membership::Triangle { left: 1.0, peak: 1.0, right: 1.0 }.validate(0).is_err());
+    assert!(Membership::Triangle { left: 2.0, peak: 1.0, right: 3.0 }.validate(0).is_err());
+    assert_eq!(Membership::LeftShoulder { top_end: -3.0, right: 1.0 }.peak(), -3.0);
+    assert_eq!(Membership::RightShoulder { left: -3.0, top_start: 1.0 }.peak(), 1.0);
 }

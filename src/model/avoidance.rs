@@ -54,7 +54,7 @@ pub fn tangent<const D: usize>(n: &SVector<f32, D>, passing: Passing) -> SVector
 /// `u = d − d*` with `d` the [`effective_distance`]; where `u ≥ 0` there is no force.
 /// Otherwise `f = −F_av(u) · (n + t)` with `n = (c_own − c_other)/|c_own − c_other|` and `t`
 /// from [`tangent`]. Where the centroids coincide `n` is `fallback_normal` (which
-/// [`avoidance_forces`] sets to `±` the first axis, opposite for the two swarms).
+/// [`avoidance_forces`] sets to `±` the first axis, opposite for the two swarms: `+` for the lower index).
 ///
 /// **Deviation from the paper.** Eq. 17 multiplies the output `F_av(u) ≤ 0` by `n + t`,
 /// which would pull the swarms *towards* each other; we negate it so the force points away

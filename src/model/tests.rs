@@ -568,3 +568,58 @@ fn a_swarm_on_its_template_feels_no_internal_force_and_a_distorted_one_is_pulled
     internal_forces(&at, &c, &mut plain);
     assert_relative_eq!(shaped[0], plain[0], epsilon = 1e-4);
 }
+
+/// The 3-D side step: a tilted normal's tangent is the unit quarter turn of its horizontal
+/// part; a vertical normal steps along `±y` by the sign of its `z`.
+#[test]
+fn three_d_tangents_are_unit_and_horizontal() {
+    let tilted = tangent(&Vector3::new(0.6, 0.0, 0.8), Passing::Right);
+    assert_relative_eq!(tilted, Vector3::new(0.0, 1.0, 0.0), epsilon = 1e-6);
+    let tilted = tangent(&Vector3::new(0.0, -0.3, 0.9539392), Passing::Left);
+    assert_relative_eq!(tilted, Vector3::new(-1.0, 0.0, 0.0), epsilon = 1e-6);
+    assert_eq!(tangent(&Vector3::new(0.0, 0.0, 1.0), Passing::Right), Vector3::new(0.0, 1.0, 0.0));
+    assert_eq!(
+        tangent(&Vector3::new(0.0, 0.0, -1.0), Passing::Right),
+        Vector3::new(0.0, -1.0, 0.0)
+    );
+}
+
+/// Beyond the safe distance there is no force whatever the curve gives there (one that does
+/// not end at zero included); swarms on one spot part along the first axis, the lower index
+/// towards `+x`.
+#[test]
+fn avoidance_acts_only_inside_the_safe_distance_and_parts_coincident_swarms_by_index() {
+    let offset = AvoidanceController {
+        safe_distance: 100.0,
+        system: peaks(&[-100.0, 0.0], &[-80.0, -5.0]),
+        passing: Passing::Right,
+    };
+    let a = SwarmDisc { centroid: Vector2::new(0.0, 0.0), radius: 10.0, robot_radius: 5.0 };
+    let at = |x: f32| SwarmDisc { centroid: Vector2::new(x, 0.0), radius: 10.0, robot_radius: 5.0 };
+    // Gap 130 - 30 = 100 = d*: on the boundary, nothing; 1 unit inside it, the curve's value.
+    assert_eq!(avoidance_force(&a, &at(130.0), &offset, Vector2::x()), Vector2::zeros());
+    assert_eq!(avoidance_force(&a, &at(400.0), &offset, Vector2::x()), Vector2::zeros());
+    assert!(avoidance_force(&a, &at(129.0), &offset, Vector2::x()).x < -5.0);
+    let d = SwarmDisc { centroid: Vector2::new(10.0, 10.0), radius: 0.0, robot_radius: 8.0 };
+    let c = avoidance(Passing::Right);
+    let mut out = [Vector2::zeros(); 2];
+    avoidance_forces(&[d, d], &[&c, &c], &mut out);
+    assert!(out[0].x > 0.0 && out[1].x < 0.0, "{out:?}");
+}
+
+#[test]
+fn pair_weights_by_sum_and_swarm_size() {
+    assert_eq!(PairSum::Sum.weights(5), (1.0, 1.0));
+    assert_eq!(PairSum::Mean.weights(5), (0.25, 0.25));
+    assert_eq!(PairSum::MeanAttraction.weights(5), (0.25, 1.0));
+    // One robot has no pairs: finite weights all the same.
+    assert_eq!(PairSum::Mean.weights(1), (1.0, 1.0));
+    assert_eq!(PairSum::MeanAttraction.weights(0), (1.0, 1.0));
+}
+
+#[test]
+fn effective_distance_away_from_the_origin() {
+    let a = SwarmDisc { centroid: Vector2::new(100.0, 100.0), radius: 20.0, robot_radius: 5.0 };
+    let b = SwarmDisc { centroid: Vector2::new(400.0, 500.0), radius: 30.0, robot_radius: 5.0 };
+    assert_eq!(effective_distance(&a, &b), 500.0 - 60.0);
+}
