@@ -174,14 +174,12 @@ pub(crate) fn star_radius(robot_radius: f32) -> f32 {
 }
 
 /// A five-pointed star's outline, outer radius `r`, one point up.
-pub(crate) fn star_points(r: f32) -> Vec<Vec2> {
-    (0..10)
-        .map(|k| {
-            let angle = std::f32::consts::FRAC_PI_2 + k as f32 * std::f32::consts::PI / 5.0;
-            let radius = if k % 2 == 0 { r } else { 0.42 * r };
-            Vec2::from_angle(angle) * radius
-        })
-        .collect()
+pub(crate) fn star_points(r: f32) -> [Vec2; 10] {
+    std::array::from_fn(|k| {
+        let angle = std::f32::consts::FRAC_PI_2 + k as f32 * std::f32::consts::PI / 5.0;
+        let radius = if k % 2 == 0 { r } else { 0.42 * r };
+        Vec2::from_angle(angle) * radius
+    })
 }
 
 /// Obstacles and walls: each one's collider, where it is, and whether it is a wall.

@@ -149,13 +149,8 @@ pub(super) fn parse(text: &str, file: &Path) -> Result<ImportedSystem, ImportErr
     let name = value(system, "Name").map_or_else(|| "fis".to_string(), |v| v.0);
 
     let variable = |section: &str, sugeno_output: bool| -> Result<Variable, ImportError> {
-        let (_, line, entries) = sections.get(section).ok_or_else(|| {
-            if section == "Input1" && sections.get("Input2").is_some() {
-                err(None, "only systems of one input are supported".into())
-            } else {
-                err(None, format!("no [{section}] section"))
-            }
-        })?;
+        let (_, line, entries) =
+            sections.get(section).ok_or_else(|| err(None, format!("no [{section}] section")))?;
         let name = required(entries, "Name", *line)?.0;
         let (range, range_line) = required(entries, "Range", *line)?;
         let r = numbers(&range).map_err(|e| err(Some(range_line), format!("Range: {e}")))?;

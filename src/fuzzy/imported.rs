@@ -490,18 +490,14 @@ impl ImportedSystem {
         let mut jumps = Vec::new();
         let cells = 256;
         let h = (end - start) / cells as f64;
-        for k in 0..cells {
-            let (a, b) = (start + h * k as f64, start + h * (k + 1) as f64);
-            let (fa, fb) = (self.eval(a), self.eval(b));
-            self.refine(
-                (a, fa),
-                (b, fb),
-                tolerance,
-                narrowest,
-                &mut points,
-                &mut max_error,
-                &mut jumps,
-            );
+        // Each grid point is evaluated once, as the right end of one cell and the left of the
+        // next.
+        let mut left = (start, self.eval(start));
+        for k in 1..=cells {
+            let b = start + h * k as f64;
+            let right = (b, self.eval(b));
+            self.refine(left, right, tolerance, narrowest, &mut points, &mut max_error, &mut jumps);
+            left = right;
         }
         points.push((end, self.eval(end)));
         let input = points.iter().map(|p| p.0 as f32).collect();
@@ -733,7 +729,7 @@ fn mean(values: impl Iterator<Item = f64>) -> f64 {
 }
 
 /// A number as both formats write it: the shortest text that reads back the same.
-pub(crate) fn num(x: f64) -> String {
+fn num(x: f64) -> String {
     if x.is_nan() {
         "nan".into()
     } else if x == f64::INFINITY {
@@ -751,7 +747,7 @@ fn fll_shape(shape: &Shape) -> String {
     format!("{kind} {}", params.join(" "))
 }
 
-pub(crate) fn fis_defuzz(d: Defuzzifier) -> &'static str {
+fn fis_defuzz(d: Defuzzifier) -> &'static str {
     match d {
         Defuzzifier::Centroid => "centroid",
         Defuzzifier::Bisector => "bisector",
@@ -763,7 +759,7 @@ pub(crate) fn fis_defuzz(d: Defuzzifier) -> &'static str {
     }
 }
 
-pub(crate) fn fll_defuzz(d: Defuzzifier) -> &'static str {
+fn fll_defuzz(d: Defuzzifier) -> &'static str {
     match d {
         Defuzzifier::Centroid => "Centroid",
         Defuzzifier::Bisector => "Bisector",

@@ -1,7 +1,6 @@
 //! `fuzzy-swarm merge DIR`: the cells' reports into one summary, the same bytes however the
 //! sweep was sharded.
 
-use std::collections::BTreeMap;
 use std::path::Path;
 
 use serde::Serialize;
@@ -182,20 +181,21 @@ pub fn summarize(dir: &Path) -> std::io::Result<Summary> {
     }
     // Groups in the order their first row appears.
     let mut order: Vec<(String, String, Vec<String>)> = Vec::new();
-    let mut members: BTreeMap<usize, Vec<&SummaryRow>> = BTreeMap::new();
+    let mut members: Vec<Vec<&SummaryRow>> = Vec::new();
     for r in &rows {
         let key = (r.scene.clone(), r.controller.clone(), r.values.clone());
-        let k = order.iter().position(|o| *o == key).unwrap_or_else(|| {
-            order.push(key);
-            order.len() - 1
-        });
-        members.entry(k).or_default().push(r);
+        match order.iter().position(|o| *o == key) {
+            Some(k) => members[k].push(r),
+            None => {
+                order.push(key);
+                members.push(vec![r]);
+            }
+        }
     }
     let groups = order
         .into_iter()
-        .enumerate()
-        .map(|(k, (scene, controller, values))| {
-            let runs = &members[&k];
+        .zip(&members)
+        .map(|((scene, controller, values), runs)| {
             let passed = runs.iter().filter(|r| r.passed).count();
             Group {
                 scene,

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::plugin::{OrcaActuation, OrcaSettings, SwarmController};
+use crate::plugin::SwarmController;
 use crate::scene::{DEFAULT_MAX_ROBOTS, SceneError, SceneFile, SwarmScene};
 
 /// A sweep file as serde reads it (RON).
@@ -76,18 +76,10 @@ impl SweepController {
         }
     }
 
-    /// What replaces the scene's controller (`None`: the scene's own).
+    /// What replaces the scene's controller (`None`: the scene's own), as the command line's
+    /// `--controller NAME` would.
     pub fn controller(self) -> Option<SwarmController> {
-        match self {
-            SweepController::Scene => None,
-            SweepController::Fuzzy => Some(SwarmController::Fuzzy),
-            SweepController::Orca => Some(SwarmController::Orca(OrcaSettings::default())),
-            SweepController::OrcaTracking => Some(SwarmController::Orca(OrcaSettings {
-                actuation: OrcaActuation::Plugin,
-                ..OrcaSettings::default()
-            })),
-            SweepController::GoalOnly => Some(SwarmController::GoalOnly),
-        }
+        crate::report::parse_controller(self.name())
     }
 }
 
@@ -233,12 +225,9 @@ impl Sweep {
                     // The scene with these values must be valid (checked once per
                     // combination, with the scene's own seed).
                     Self::scene_with(&path, None, &edits).map_err(|e| {
-                        let line = combo
-                            .iter()
-                            .zip(&edits_of_key)
-                            .map(|(_, (_, line, _, _))| *line)
-                            .next()
-                            .flatten()
+                        let line = edits_of_key
+                            .first()
+                            .and_then(|(_, line, _, _)| *line)
                             .or_else(|| line_of(&text, &scene.to_string_lossy()));
                         err(line, e.to_string())
                     })?;
