@@ -13,13 +13,33 @@
 //!   repulsion of only −60, let 12-robot grids collapse into contact while settling.)
 //! - Goal: rises with distance to 40 units/s at 600 units, so a swarm crosses the field
 //!   in about a minute and slows as it arrives.
-//! - Avoidance: acts below a safe gap of 100 between the swarms' covering discs, and
-//!   grows to 80 units/s (above the goal speed) when they nearly touch.
+//! - Avoidance: a safe gap `d*_ij` for each pair of swarms ([`PairDistance`]): 0.625 times
+//!   the sum of their covering radii while they close in at 10 units/s or more (in proportion
+//!   below), or half their robots' radii plus two seconds of their closing speed, whichever is
+//!   larger (100–170 for the paper's swarms of 9–16 robots meeting, their robots' size when
+//!   they stand). The curve (written for a gap of 100) grows to 80 units/s, above the goal
+//!   speed, at a fifth of the safe gap, and to 250 when the discs touch. Measured on RVO2's
+//!   Circle as 250 one-robot swarms (`scenes/rvo2/circle.ron`): with the paper's one
+//!   `d* = 100` for every pair, only 78 of the 250 arrived in 400 s (each neighbour parked 8
+//!   apart at the next goal pushed them off); scaled to the pair (0.625 of the covering radii,
+//!   7.5 at rest) all arrived, but with half a second of closing speed and the old curve (−80
+//!   touching) 1,711 contact episodes came as the ring closed on the centre: a slow squeeze,
+//!   pressed by the goal forces of the rings behind (one second: 1,278; two: 544). A steeper
+//!   curve held it: 0 episodes with one second and −800 (clearance 0.45), two seconds and −250
+//!   (0.60). −800 and −400 then pushed robots at a swarm's edge into obstacles on generated
+//!   obstacle fields and blocks (1–2 obstacle contacts), as did −250 with the old obstacle
+//!   curve; 1.5 s and −250 let the ring of a 300-robot circle touch (10 episodes). With
+//!   the swarms' term at all speeds, 0.625 stopped the swarms of 30 and 300 robots of
+//!   `scenes/sizes_1_to_300.ron` 81 units short of their goals, each in the other's safe gap;
+//!   0.3 let them park but left one robot of a generated obstacle field caught behind a
+//!   block; growing the term with the closing speed (in full from 10 units/s; from 20 the
+//!   paper scenes' swarms came within 7.5 of each other) passes both.
 //!
 //! - Obstacle: acts within 30 of an obstacle's surface and rises steeply (−30 at 20, −150 at
-//!   10, −600 touching), so that no sum of the other forces pushes a robot into an obstacle
-//!   (an earlier curve peaking at −90 let the swarms of the Blocks scene touch the blocks and
-//!   the world's walls).
+//!   10, −400 at 5, −1,500 touching), so that no sum of the other forces pushes a robot into an
+//!   obstacle (an earlier curve peaking at −90 let the swarms of the Blocks scene touch the
+//!   blocks and the world's walls; one ending at −600 let the avoidance's −250 press robots at
+//!   a swarm's edge into blocks of generated scenes).
 //!
 //! Chosen by running every scene in `scenes/` (2 to 8 swarms of 5 to 25 robots, radii 6 to
 //! 10, swarms of different sizes, and the obstacle scenes `obstacle_on_path`, `blocks`,
@@ -29,8 +49,8 @@
 
 use crate::fuzzy::Peaks;
 use crate::model::{
-    AvoidanceController, GoalController, InternalController, ObstacleController, PairSum, Passing,
-    SwarmControllers,
+    AvoidanceController, GoalController, InternalController, ObstacleController, PairDistance,
+    PairSum, Passing, SwarmControllers,
 };
 use crate::plugin::Robot;
 
@@ -68,11 +88,17 @@ pub fn goal() -> GoalController {
     }
 }
 
+/// The default per-pair safe distance (see the module's notes for how it was chosen).
+pub fn pair_distance() -> PairDistance {
+    PairDistance { swarm: 0.625, swarm_speed: 10.0, robot: 0.5, closing_time: 2.0 }
+}
+
 /// The default avoidance controller.
 pub fn avoidance() -> AvoidanceController {
     AvoidanceController {
         safe_distance: 100.0,
-        system: peaks(&[-100.0, -50.0, -20.0, 0.0], &[-80.0, -40.0, -12.0, 0.0]),
+        pair: Some(pair_distance()),
+        system: peaks(&[-100.0, -80.0, -50.0, -20.0, 0.0], &[-250.0, -80.0, -40.0, -12.0, 0.0]),
         passing: Passing::Right,
     }
 }
@@ -81,7 +107,7 @@ pub fn avoidance() -> AvoidanceController {
 pub fn obstacle() -> ObstacleController {
     ObstacleController {
         safe_distance: 30.0,
-        system: peaks(&[-30.0, -20.0, -10.0, 0.0], &[-600.0, -150.0, -30.0, 0.0]),
+        system: peaks(&[-30.0, -25.0, -20.0, -10.0, 0.0], &[-1500.0, -400.0, -150.0, -30.0, 0.0]),
         passing: Passing::Right,
     }
 }

@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
-#![forbid(unsafe_code)]
+// `unsafe` only in `model::dispatch` (runtime AVX2 dispatch; its reason is written there).
+#![deny(unsafe_code)]
 
 #[cfg(feature = "debug")]
 pub mod debug;

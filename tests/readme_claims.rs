@@ -292,3 +292,59 @@ fn scenes_choose_how_the_internal_force_adds_up() {
     assert_eq!(sum_of("normalize: true").0, PairSum::Mean, "the older spelling");
     assert_eq!(sum_of("normalize: false").0, PairSum::Sum);
 }
+
+/// The per-pair safe distance as scenes write it: scaled by default, `Fixed` or a
+/// `safe_distance` alone for the paper's one `d*`, `Scaled(…)` fields over the defaults, a
+/// swarm's own over the scene's; bad values and a pair rule for obstacles are refused with the
+/// file, line and field.
+#[test]
+fn scenes_choose_the_safe_distance_of_each_pair() {
+    use bevy_fuzzy_swarm::defaults;
+    use bevy_fuzzy_swarm::model::PairDistance;
+    let text = |avoidance: &str, own: &str| {
+        format!(
+            "(name: \"pairs\", controllers: (avoidance: ({avoidance})),\n swarms: [\n\
+             (name: \"a\", robots: 1, spawn: Points([(300.0, 300.0)]), goal: (900.0, 900.0)),\n\
+             (name: \"b\", robots: 1, spawn: Points([(900.0, 300.0)]), goal: (300.0, 900.0),\n\
+              controllers: (avoidance: ({own})))])"
+        )
+    };
+    let pairs = |avoidance: &str, own: &str| {
+        let scene = SwarmScene::parse(&text(avoidance, own), "pairs.ron").unwrap();
+        let c = |i: usize| scene.swarms[i].controllers.avoidance.clone();
+        ((c(0).pair, c(0).safe_distance), (c(1).pair, c(1).safe_distance))
+    };
+    let default = Some(defaults::pair_distance());
+    assert_eq!(pairs("", ""), ((default, 100.0), (default, 100.0)));
+    assert_eq!(pairs("pair: Fixed", "").0, (None, 100.0));
+    assert_eq!(pairs("safe_distance: 70.0", "").0, (None, 70.0), "d* alone is the paper's rule");
+    let scaled = PairDistance { closing_time: 2.5, ..defaults::pair_distance() };
+    assert_eq!(
+        pairs("safe_distance: 70.0, pair: Scaled(closing_time: 2.5)", ""),
+        ((Some(scaled), 70.0), (Some(scaled), 70.0)),
+        "a swarm inherits the scene's rule"
+    );
+    let own = PairDistance { swarm: 0.5, ..scaled };
+    assert_eq!(pairs("pair: Scaled(closing_time: 2.5)", "pair: Scaled(swarm: 0.5)").1.0, Some(own));
+    assert_eq!(pairs("pair: Scaled(closing_time: 2.5)", "pair: Fixed").1, (None, 100.0));
+
+    let error = |avoidance: &str, own: &str| {
+        SwarmScene::parse(&text(avoidance, own), "pairs.ron").unwrap_err().to_string()
+    };
+    let message = error("", "pair: Scaled(robot: -1.0)");
+    for words in ["pairs.ron", "line 5", "swarms[1].controllers.avoidance.pair.robot", "-1"] {
+        assert!(message.contains(words), "{words}: {message}");
+    }
+    let message = error("pair: Scaled(closing_time: inf)", "");
+    assert!(message.contains("controllers.avoidance.pair.closing_time"), "{message}");
+    let obstacle = text("", "").replace(
+        "controllers: (avoidance: ()),",
+        "controllers: (avoidance: (), obstacle: (pair: Fixed)),",
+    );
+    let message = SwarmScene::parse(&obstacle, "pairs.ron").unwrap_err().to_string();
+    for words in ["pairs.ron", "line 1", "controllers.obstacle.pair", "between swarms"] {
+        assert!(message.contains(words), "{words}: {message}");
+    }
+    let message = error("pair: Scaled(time: 1.0)", "");
+    assert!(message.contains("time") && message.contains("closing_time"), "{message}");
+}

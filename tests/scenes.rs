@@ -102,3 +102,20 @@ scene_tests! {
     formations => "formations.ron",
     three_swarms_imported => "three_swarms_imported.ron",
 }
+
+/// RVO2's Circle scaled by four as 250 one-robot swarms, the scene the per-pair safe distance
+/// was chosen on: under the fuzzy controller every swarm gets home (all by 100 s; the paper's
+/// one safe distance for every pair let only 78 arrive in 400 s) and no two robots touch. The margin
+/// is a fraction of a radius, not the radius the other scenes keep: 250 robots cross one
+/// centre.
+#[test]
+fn rvo2_circle_passes_under_the_fuzzy_controller() {
+    let scene = SwarmScene::load("scenes/rvo2/circle.ron").unwrap();
+    let run = run_scene(&scene, &RunOptions { duration: Some(100.0), ..RunOptions::default() });
+    assert_report_consistent(&scene, &run.report);
+    let v = &run.report.verdict;
+    assert!(v.passed, "{v:?}");
+    let clearance = run.report.min_clearance.as_ref().unwrap();
+    assert!(clearance.exact && clearance.value > 0.1, "{clearance:?}");
+    assert_eq!(run.report.contacts.len(), 0);
+}

@@ -382,7 +382,6 @@ fn formation_scenes_cover_every_kind() {
     }
 }
 
-#[cfg(feature = "orca")]
 /// `n` one-robot swarms (RVO2's Circle at other sizes): radius 4 to 10, evenly on a circle
 /// whose circumference leaves 3 to 5 radii between neighbours, each bound for the antipode.
 fn circle_of_agents_scene(seed: u64) -> String {
@@ -407,6 +406,31 @@ fn circle_of_agents_scene(seed: u64) -> String {
         );
     }
     text + "])"
+}
+
+/// The fuzzy controller's per-pair safe distance (chosen on `scenes/rvo2/circle.ron`, 250
+/// robots of radius 6 three and a third radii apart) on circles of other sizes, radii and
+/// spacings: every one-robot swarm gets home and nothing touches.
+#[test]
+fn circles_of_one_robot_swarms_swap_without_contact() {
+    for seed in 1..=4 {
+        check_strict(&circle_of_agents_scene(seed));
+    }
+}
+
+#[test]
+fn circle_scenes_cover_the_range() {
+    let scenes: Vec<String> = (1..=4).map(circle_of_agents_scene).collect();
+    let counts: Vec<usize> = scenes.iter().map(|s| s.matches("robots: 1,").count()).collect();
+    assert!(counts.iter().any(|&n| n >= 100) && counts.iter().any(|&n| n < 100), "{counts:?}");
+    let radii: std::collections::BTreeSet<&str> = scenes
+        .iter()
+        .map(|s| {
+            let r = &s[s.find("robot: (radius: ").unwrap() + 16..];
+            &r[..r.find(')').unwrap()]
+        })
+        .collect();
+    assert!(radii.len() >= 2, "{radii:?}");
 }
 
 /// The ORCA baseline's defaults (its radius margin was chosen on RVO2's Circle, the 16

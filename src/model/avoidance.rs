@@ -51,7 +51,9 @@ pub fn tangent<const D: usize>(n: &SVector<f32, D>, passing: Passing) -> SVector
 
 /// The avoidance force of swarm `own` against swarm `other` (eq. 15–17).
 ///
-/// `u = d − d*` with `d` the [`effective_distance`]; where `u ≥ 0` there is no force.
+/// `u = d − d*_ij` with `d` the [`effective_distance`] and `d*_ij` the
+/// [`pair_safe_distance`] (read on the curve's scale, see [`PairDistance`](super::PairDistance));
+/// where `u ≥ 0` there is no force.
 /// Otherwise `f = −F_av(u) · (n + t)` with `n = (c_own − c_other)/|c_own − c_other|` and `t`
 /// from [`tangent`]. Where the centroids coincide `n` is `fallback_normal` (which
 /// [`avoidance_forces`] sets to `±` the first axis, opposite for the two swarms: `+` for the lower index).
@@ -65,12 +67,44 @@ pub fn avoidance_force<const D: usize>(
     controller: &AvoidanceController,
     fallback_normal: SVector<f32, D>,
 ) -> SVector<f32, D> {
-    let u = effective_distance(own, other) - controller.safe_distance;
+    let safe = pair_safe_distance(own, other, controller);
+    let mut u = effective_distance(own, other) - safe;
     if u.is_nan() || u >= 0.0 {
         return SVector::zeros();
     }
+    if controller.pair.is_some() {
+        // The pair's range [−d*_ij, 0] read as the curve's [−d*, 0].
+        u = if safe > 0.0 {
+            u / safe * controller.safe_distance
+        } else {
+            -controller.safe_distance
+        };
+    }
     let n = direction(&other.centroid, &own.centroid).map_or(fallback_normal, |(unit, _)| unit);
     (n + tangent(&n, controller.passing)) * -controller.system.eval(u)
+}
+
+/// The safe distance `d*_ij` between swarms `own` and `other` (eq. 15): the controller's
+/// `safe_distance`, or its [`PairDistance`](super::PairDistance) rule for the pair.
+pub fn pair_safe_distance<const D: usize>(
+    own: &SwarmDisc<D>,
+    other: &SwarmDisc<D>,
+    controller: &AvoidanceController,
+) -> f32 {
+    let Some(pair) = controller.pair else { return controller.safe_distance };
+    let closing = closing_speed(own, other);
+    let share = if pair.swarm_speed > 0.0 { (closing / pair.swarm_speed).min(1.0) } else { 1.0 };
+    let swarms = pair.swarm * (own.outer_radius() + other.outer_radius()) * share;
+    let robots = pair.robot * (own.robot_radius + other.robot_radius) + pair.closing_time * closing;
+    swarms.max(robots)
+}
+
+/// How fast the centroids of `a` and `b` approach each other: `−(v_a − v_b) · n`, `n` the unit
+/// vector from `b` to `a`; 0 while they part, stand, coincide, or a velocity is not finite.
+pub fn closing_speed<const D: usize>(a: &SwarmDisc<D>, b: &SwarmDisc<D>) -> f32 {
+    let Some((n, _)) = direction(&b.centroid, &a.centroid) else { return 0.0 };
+    let closing = -(a.velocity - b.velocity).dot(&n);
+    if closing > 0.0 && closing.is_finite() { closing } else { 0.0 }
 }
 
 /// The total avoidance force on each swarm (eq. 18): `out[i] = Σ_{j≠i} f_ij`, each swarm

@@ -73,12 +73,47 @@ pub struct GoalController {
 #[reflect(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct AvoidanceController {
-    /// The safe distance `d*`: avoidance acts where the effective distance is below it.
+    /// The safe distance `d*`: avoidance acts where the effective distance is below it. With
+    /// a [`pair`](Self::pair) rule it is the distance the curve is written for instead: the
+    /// pair's own `d*_ij` is then mapped onto it.
     pub safe_distance: f32,
+    /// The per-pair safe distance `d*_ij`; `None`: `safe_distance` for every pair, as in the
+    /// paper.
+    pub pair: Option<PairDistance>,
     /// `F_av(u) ≤ 0`, the Mamdani system over `u = d − d* < 0`.
     pub system: Peaks,
     /// Which side a swarm steps to when it meets another.
     pub passing: Passing,
+}
+
+/// A safe distance scaled to each pair of swarms, the paper's `d*_{Csi,Csj}` (eq. 15):
+///
+/// ```text
+/// d*_ij = max( swarm · (R_i + r_i + R_j + r_j) · min(1, v_ij / swarm_speed),
+///              robot · (r_i + r_j) + closing_time · v_ij )
+/// ```
+///
+/// with `R` the swarm radii, `r` their robots' radii and `v_ij ≥ 0` the speed at which the two
+/// centroids close in (0 while they part or stand). Swarms closing in keep room in proportion
+/// to their size; swarms at rest beside each other (parked at neighbouring goals) only their
+/// robots' size, so they do not push each other off their goals; one-robot swarms avoid each
+/// other as close as their robots and their closing speed warrant, so robots rushing at each
+/// other still turn in time. The curve keeps its shape: `u = d − d*_ij` is read as
+/// `u · d* / d*_ij`, `d*` being the controller's `safe_distance`, so a gap of 0 gives the
+/// curve's value at `−d*` for every pair.
+#[derive(Debug, Clone, Copy, PartialEq, bevy::reflect::Reflect)]
+#[reflect(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
+pub struct PairDistance {
+    /// Times the sum of the two swarms' covering radii `R + r`.
+    pub swarm: f32,
+    /// The closing speed from which the swarms' term counts in full (below it, in proportion;
+    /// 0: always in full).
+    pub swarm_speed: f32,
+    /// Times the sum of the two swarms' robot radii.
+    pub robot: f32,
+    /// Seconds of closing speed added to the robots' term.
+    pub closing_time: f32,
 }
 
 /// Parameters of the obstacle-avoidance force ([`obstacle_force`](super::obstacle_force)),

@@ -9,14 +9,23 @@ pub struct SwarmDisc<const D: usize> {
     pub radius: f32,
     /// The largest robot radius `r` of the swarm.
     pub robot_radius: f32,
+    /// The swarm's velocity, the mean of its robots' (zero where unknown): the closing speed
+    /// of a [`PairDistance`](super::PairDistance) reads it.
+    pub velocity: SVector<f32, D>,
 }
 
 impl<const D: usize> SwarmDisc<D> {
-    /// The disc of a swarm from its robots' positions and their largest radius; `None` for an
-    /// empty swarm. A one-robot swarm has `radius = 0`.
+    /// The disc of a swarm from its robots' positions and their largest radius, at rest;
+    /// `None` for an empty swarm. A one-robot swarm has `radius = 0`.
     pub fn new(positions: &[SVector<f32, D>], robot_radius: f32) -> Option<Self> {
         let centroid = centroid(positions)?;
-        Some(Self { centroid, radius: swarm_radius(positions, &centroid), robot_radius })
+        let radius = swarm_radius(positions, &centroid);
+        Some(Self { centroid, radius, robot_radius, velocity: SVector::zeros() })
+    }
+
+    /// The same disc moving at `velocity`.
+    pub fn with_velocity(self, velocity: SVector<f32, D>) -> Self {
+        Self { velocity, ..self }
     }
 
     /// The radius of the disc that covers every robot's body: `R_s + r`.

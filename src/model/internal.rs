@@ -1,7 +1,7 @@
 use nalgebra::SVector;
 
 use super::{InternalController, axis, direction};
-use crate::fuzzy::Ramps;
+use crate::fuzzy::{RampLanes, Ramps};
 
 /// The internal force on every robot of one swarm (eq. 4–7), written into `out` (which must
 /// be as long as `positions`; any extra entries are left untouched).
@@ -43,7 +43,7 @@ fn weighted(f: f32, (attraction, repulsion): (f32, f32)) -> f32 {
 /// Pairs evaluated side by side in [`pairs_fast`]: each lane keeps its own running sum, so
 /// the loop vectorises without reordering any single sum (the lanes are added in a fixed
 /// order at the end, so results do not depend on the machine).
-const LANES: usize = 8;
+pub(super) const LANES: usize = 8;
 
 /// `f_ij` for one pair with the curve as ramps; coincident robots use the first axis.
 #[inline(always)]
@@ -93,6 +93,36 @@ fn pairs_fast<const D: usize>(
                 coords[c * n + j] = p[c];
             }
         }
+        let pairs = PairColumns { positions, coords, ramps, curve: &curve, desired, weights };
+        super::dispatch::pair_columns(&pairs, forces);
+        for (j, f) in out.iter_mut().enumerate() {
+            for c in 0..D {
+                f[c] = forces[c * n + j];
+            }
+        }
+    });
+}
+
+/// What [`pair_columns`] reads: the positions, their coordinate columns and the curve.
+#[derive(Clone, Copy)]
+pub(super) struct PairColumns<'a, const D: usize> {
+    pub positions: &'a [SVector<f32, D>],
+    /// Coordinate `c` of robot `j` at `c * n + j`.
+    pub coords: &'a [f32],
+    pub ramps: &'a Ramps,
+    pub curve: &'a RampLanes<LANES>,
+    pub desired: f32,
+    pub weights: (f32, f32),
+}
+
+/// [`pairs_fast`]'s loop: adds every pair's force into the force columns `forces` (laid out
+/// as the coordinates). Always inlined, so the callers in
+/// [`dispatch`](super::dispatch) compile it for the instruction sets they enable.
+#[inline(always)]
+pub(super) fn pair_columns<const D: usize>(pairs: &PairColumns<'_, D>, forces: &mut [f32]) {
+    let PairColumns { positions, coords, ramps, curve, desired, weights } = *pairs;
+    let n = positions.len();
+    {
         for i in 0..n {
             let pi = positions[i];
             let mut lanes = [[0.0f32; LANES]; D];
@@ -161,12 +191,7 @@ fn pairs_fast<const D: usize>(
                 forces[c * n + i] += sum[c];
             }
         }
-        for (j, f) in out.iter_mut().enumerate() {
-            for c in 0..D {
-                f[c] = forces[c * n + j];
-            }
-        }
-    });
+    }
 }
 
 /// The pair loop for any finite coordinates (directions in `f64` where `f32` overflows).

@@ -1,4 +1,5 @@
-//! The paper's force model (§2.2) as pure functions over positions.
+//! The paper's force model (§2.2) as pure functions over positions (and, for the per-pair
+//! safe distance, the swarms' velocities).
 //!
 //! Everything here is written over nalgebra's [`SVector<f32, D>`](nalgebra::SVector), so it
 //! holds in the paper's `n` dimensions; the plugin calls it with `D = 2`. Functions take
@@ -10,7 +11,7 @@
 //! | eq. 8–9, goal force | [`goal_force`], [`goal_force_along`] (through waypoints) |
 //! | eq. 10–12, centroid and swarm radius | [`centroid`], [`swarm_radius`], [`SwarmDisc`] |
 //! | eq. 13–14, effective distance | [`effective_distance`] (deviates, see there) |
-//! | eq. 15–18, avoidance force | [`avoidance_force`], [`avoidance_forces`] (eq. 17 deviates) |
+//! | eq. 15–18, avoidance force | [`avoidance_force`], [`avoidance_forces`] (eq. 17 deviates); per-pair `d*` [`pair_safe_distance`] |
 //! | eq. 15–17 against obstacles (not in the paper) | [`obstacle_force`] |
 //! | eq. 1–3, commanded velocity | [`commanded_velocity`] |
 //!
@@ -22,15 +23,18 @@
 
 mod avoidance;
 mod controllers;
+mod dispatch;
 mod formation;
 mod geometry;
 mod internal;
 mod obstacle;
 
-pub use avoidance::{Passing, avoidance_force, avoidance_forces, tangent};
+pub use avoidance::{
+    Passing, avoidance_force, avoidance_forces, closing_speed, pair_safe_distance, tangent,
+};
 pub use controllers::{
-    AvoidanceController, GoalController, InternalController, ObstacleController, PairSum,
-    SwarmControllers,
+    AvoidanceController, GoalController, InternalController, ObstacleController, PairDistance,
+    PairSum, SwarmControllers,
 };
 pub use formation::{Formation, OPTIMAL_ASSIGNMENT_UP_TO, assign_slots, formation_template};
 pub use geometry::{SwarmDisc, centroid, effective_distance, swarm_radius};

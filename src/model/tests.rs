@@ -31,6 +31,7 @@ fn goal() -> GoalController {
 fn avoidance(passing: Passing) -> AvoidanceController {
     AvoidanceController {
         safe_distance: 100.0,
+        pair: None,
         system: peaks(&[-100.0, -50.0, -20.0, 0.0], &[-80.0, -40.0, -12.0, 0.0]),
         passing,
     }
@@ -135,8 +136,18 @@ fn goal_force_points_to_goal<const D: usize>() {
 }
 
 fn effective_distance_is_symmetric_gap<const D: usize>() {
-    let a = SwarmDisc { centroid: lift::<D>([0.0, 0.0]), radius: 30.0, robot_radius: 8.0 };
-    let b = SwarmDisc { centroid: lift::<D>([300.0, 400.0]), radius: 50.0, robot_radius: 10.0 };
+    let a = SwarmDisc {
+        centroid: lift::<D>([0.0, 0.0]),
+        radius: 30.0,
+        robot_radius: 8.0,
+        velocity: SVector::zeros(),
+    };
+    let b = SwarmDisc {
+        centroid: lift::<D>([300.0, 400.0]),
+        radius: 50.0,
+        robot_radius: 10.0,
+        velocity: SVector::zeros(),
+    };
     assert_relative_eq!(effective_distance(&a, &b), 500.0 - 38.0 - 60.0);
     assert_eq!(effective_distance(&a, &b), effective_distance(&b, &a));
 }
@@ -144,8 +155,18 @@ fn effective_distance_is_symmetric_gap<const D: usize>() {
 fn head_on_swarms_repel_and_keep_right<const D: usize>(passing: Passing) {
     // Swarm 0 on the left heading +x, swarm 1 on the right heading -x; gap 60 < d* = 100.
     let discs = [
-        SwarmDisc { centroid: lift::<D>([0.0, 0.0]), radius: 40.0, robot_radius: 8.0 },
-        SwarmDisc { centroid: lift::<D>([156.0, 0.0]), radius: 40.0, robot_radius: 8.0 },
+        SwarmDisc {
+            centroid: lift::<D>([0.0, 0.0]),
+            radius: 40.0,
+            robot_radius: 8.0,
+            velocity: SVector::zeros(),
+        },
+        SwarmDisc {
+            centroid: lift::<D>([156.0, 0.0]),
+            radius: 40.0,
+            robot_radius: 8.0,
+            velocity: SVector::zeros(),
+        },
     ];
     let c = avoidance(passing);
     let mut out = [SVector::<f32, D>::zeros(); 2];
@@ -162,8 +183,18 @@ fn head_on_swarms_repel_and_keep_right<const D: usize>(passing: Passing) {
 }
 
 fn far_swarms_feel_nothing<const D: usize>() {
-    let a = SwarmDisc { centroid: lift::<D>([0.0, 0.0]), radius: 40.0, robot_radius: 8.0 };
-    let b = SwarmDisc { centroid: lift::<D>([500.0, 0.0]), radius: 40.0, robot_radius: 8.0 };
+    let a = SwarmDisc {
+        centroid: lift::<D>([0.0, 0.0]),
+        radius: 40.0,
+        robot_radius: 8.0,
+        velocity: SVector::zeros(),
+    };
+    let b = SwarmDisc {
+        centroid: lift::<D>([500.0, 0.0]),
+        radius: 40.0,
+        robot_radius: 8.0,
+        velocity: SVector::zeros(),
+    };
     assert_eq!(
         avoidance_force(&a, &b, &avoidance(Passing::Right), lift::<D>([1.0, 0.0])),
         SVector::<f32, D>::zeros()
@@ -171,7 +202,12 @@ fn far_swarms_feel_nothing<const D: usize>() {
 }
 
 fn coincident_centroids_are_finite_and_opposite<const D: usize>() {
-    let d = SwarmDisc { centroid: lift::<D>([10.0, 10.0]), radius: 0.0, robot_radius: 8.0 };
+    let d = SwarmDisc {
+        centroid: lift::<D>([10.0, 10.0]),
+        radius: 0.0,
+        robot_radius: 8.0,
+        velocity: SVector::zeros(),
+    };
     let c = avoidance(Passing::Right);
     let mut out = [SVector::<f32, D>::zeros(); 2];
     avoidance_forces(&[d, d], &[&c, &c], &mut out);
@@ -440,8 +476,8 @@ proptest! {
         ca in [any_finite(), any_finite()], cb in [any_finite(), any_finite()],
         ra in 0.0f32..500.0, rb in 0.0f32..500.0,
     ) {
-        let a = SwarmDisc { centroid: lift::<2>(ca), radius: ra, robot_radius: 8.0 };
-        let b = SwarmDisc { centroid: lift::<2>(cb), radius: rb, robot_radius: 10.0 };
+        let a = SwarmDisc { centroid: lift::<2>(ca), radius: ra, robot_radius: 8.0, velocity: SVector::zeros() };
+        let b = SwarmDisc { centroid: lift::<2>(cb), radius: rb, robot_radius: 10.0, velocity: SVector::zeros() };
         prop_assert_eq!(effective_distance(&a, &b), effective_distance(&b, &a));
         prop_assert!(!effective_distance(&a, &b).is_nan());
     }
@@ -591,16 +627,32 @@ fn three_d_tangents_are_unit_and_horizontal() {
 fn avoidance_acts_only_inside_the_safe_distance_and_parts_coincident_swarms_by_index() {
     let offset = AvoidanceController {
         safe_distance: 100.0,
+        pair: None,
         system: peaks(&[-100.0, 0.0], &[-80.0, -5.0]),
         passing: Passing::Right,
     };
-    let a = SwarmDisc { centroid: Vector2::new(0.0, 0.0), radius: 10.0, robot_radius: 5.0 };
-    let at = |x: f32| SwarmDisc { centroid: Vector2::new(x, 0.0), radius: 10.0, robot_radius: 5.0 };
+    let a = SwarmDisc {
+        centroid: Vector2::new(0.0, 0.0),
+        radius: 10.0,
+        robot_radius: 5.0,
+        velocity: SVector::zeros(),
+    };
+    let at = |x: f32| SwarmDisc {
+        centroid: Vector2::new(x, 0.0),
+        radius: 10.0,
+        robot_radius: 5.0,
+        velocity: SVector::zeros(),
+    };
     // Gap 130 - 30 = 100 = d*: on the boundary, nothing; 1 unit inside it, the curve's value.
     assert_eq!(avoidance_force(&a, &at(130.0), &offset, Vector2::x()), Vector2::zeros());
     assert_eq!(avoidance_force(&a, &at(400.0), &offset, Vector2::x()), Vector2::zeros());
     assert!(avoidance_force(&a, &at(129.0), &offset, Vector2::x()).x < -5.0);
-    let d = SwarmDisc { centroid: Vector2::new(10.0, 10.0), radius: 0.0, robot_radius: 8.0 };
+    let d = SwarmDisc {
+        centroid: Vector2::new(10.0, 10.0),
+        radius: 0.0,
+        robot_radius: 8.0,
+        velocity: SVector::zeros(),
+    };
     let c = avoidance(Passing::Right);
     let mut out = [Vector2::zeros(); 2];
     avoidance_forces(&[d, d], &[&c, &c], &mut out);
@@ -619,7 +671,97 @@ fn pair_weights_by_sum_and_swarm_size() {
 
 #[test]
 fn effective_distance_away_from_the_origin() {
-    let a = SwarmDisc { centroid: Vector2::new(100.0, 100.0), radius: 20.0, robot_radius: 5.0 };
-    let b = SwarmDisc { centroid: Vector2::new(400.0, 500.0), radius: 30.0, robot_radius: 5.0 };
+    let a = SwarmDisc {
+        centroid: Vector2::new(100.0, 100.0),
+        radius: 20.0,
+        robot_radius: 5.0,
+        velocity: SVector::zeros(),
+    };
+    let b = SwarmDisc {
+        centroid: Vector2::new(400.0, 500.0),
+        radius: 30.0,
+        robot_radius: 5.0,
+        velocity: SVector::zeros(),
+    };
     assert_eq!(effective_distance(&a, &b), 500.0 - 60.0);
+}
+
+/// A one-robot swarm at `x` on the first axis, moving at `vx`.
+fn robot_at(x: f32, vx: f32) -> SwarmDisc<2> {
+    SwarmDisc {
+        centroid: Vector2::new(x, 0.0),
+        radius: 0.0,
+        robot_radius: 6.0,
+        velocity: Vector2::new(vx, 0.0),
+    }
+}
+
+fn scaled(passing: Passing) -> AvoidanceController {
+    AvoidanceController {
+        pair: Some(PairDistance { swarm: 0.625, swarm_speed: 10.0, robot: 0.5, closing_time: 0.5 }),
+        ..avoidance(passing)
+    }
+}
+
+/// The pair rule: robots at rest keep `0.5 · 12 = 6`; closing at 120 adds `0.5 s · 120`;
+/// parting adds nothing; big swarms closing in take the swarms' term, in proportion below
+/// 10 units/s and none at rest; the paper's rule (`pair: None`) keeps one `d*`.
+#[test]
+fn pair_safe_distance_scales_with_the_pair_and_its_closing_speed() {
+    let c = scaled(Passing::Right);
+    let d = |a: &SwarmDisc<2>, b: &SwarmDisc<2>| pair_safe_distance(a, b, &c);
+    assert_eq!(d(&robot_at(0.0, 0.0), &robot_at(20.0, 0.0)), 6.0);
+    assert_eq!(d(&robot_at(0.0, 60.0), &robot_at(100.0, -60.0)), 6.0 + 60.0);
+    assert_eq!(d(&robot_at(100.0, -60.0), &robot_at(0.0, 60.0)), 66.0);
+    // Moving together, or apart: no closing speed.
+    assert_eq!(d(&robot_at(0.0, 60.0), &robot_at(100.0, 60.0)), 6.0);
+    assert_eq!(d(&robot_at(0.0, -60.0), &robot_at(100.0, 60.0)), 6.0);
+    // One side's speed counts as much as both halves.
+    assert_eq!(d(&robot_at(0.0, 0.0), &robot_at(100.0, -40.0)), 6.0 + 20.0);
+    let big = |x: f32, vx: f32| SwarmDisc { radius: 74.0, ..robot_at(x, vx) };
+    assert_eq!(d(&big(0.0, 0.0), &big(500.0, 0.0)), 6.0);
+    assert_eq!(d(&big(0.0, 5.0), &big(500.0, 0.0)), 0.625 * 160.0 * 0.5);
+    assert_eq!(d(&big(0.0, 20.0), &big(500.0, 0.0)), 0.625 * 160.0);
+    let always = AvoidanceController {
+        pair: Some(PairDistance { swarm_speed: 0.0, ..c.pair.unwrap() }),
+        ..c.clone()
+    };
+    assert_eq!(pair_safe_distance(&big(0.0, 0.0), &big(500.0, 0.0), &always), 100.0);
+    let fixed = avoidance(Passing::Right);
+    assert_eq!(pair_safe_distance(&robot_at(0.0, 60.0), &robot_at(20.0, -60.0), &fixed), 100.0);
+}
+
+#[test]
+fn closing_speed_is_zero_for_coincident_or_non_finite_swarms() {
+    assert_eq!(closing_speed(&robot_at(5.0, 60.0), &robot_at(5.0, -60.0)), 0.0);
+    assert_eq!(closing_speed(&robot_at(0.0, f32::NAN), &robot_at(50.0, 0.0)), 0.0);
+    assert_eq!(closing_speed(&robot_at(0.0, f32::INFINITY), &robot_at(50.0, 0.0)), 0.0);
+    assert_eq!(closing_speed(&robot_at(0.0, 30.0), &robot_at(50.0, 0.0)), 30.0);
+    // Sideways motion does not close in.
+    let mut side = robot_at(0.0, 0.0);
+    side.velocity = Vector2::new(0.0, 60.0);
+    assert_eq!(closing_speed(&side, &robot_at(50.0, 0.0)), 0.0);
+}
+
+/// Under the pair rule the curve is read on the pair's own range: two parked neighbours 8
+/// apart feel nothing, 5 apart a little, touching the curve's value at `−d*`; two robots
+/// rushing at each other 40 apart already turn, and parting from there they do not.
+#[test]
+fn pair_rule_reads_the_curve_on_the_pairs_range() {
+    let c = scaled(Passing::Right);
+    let f = |a: SwarmDisc<2>, b: SwarmDisc<2>| avoidance_force(&a, &b, &c, Vector2::x());
+    assert_eq!(f(robot_at(0.0, 0.0), robot_at(20.0, 0.0)), Vector2::zeros());
+    let near = f(robot_at(0.0, 0.0), robot_at(17.0, 0.0));
+    // u = 5 − 6 = −1, read as −1 / 6 · 100 = −16.7: F = −12 · 16.7 / 20 = −10.
+    assert_relative_eq!(near.x, -10.0, epsilon = 1e-3);
+    assert_relative_eq!(near.y, -10.0, epsilon = 1e-3);
+    let touching = f(robot_at(0.0, 0.0), robot_at(12.0, 0.0));
+    assert_relative_eq!(touching.x, -80.0, epsilon = 1e-3);
+    assert!(f(robot_at(0.0, 60.0), robot_at(52.0, -60.0)).x < -20.0);
+    assert_eq!(f(robot_at(0.0, -60.0), robot_at(52.0, 60.0)), Vector2::zeros());
+    // The fixed rule would push the parked pair apart (gap 8 < 100).
+    let fixed = avoidance(Passing::Right);
+    assert!(
+        avoidance_force(&robot_at(0.0, 0.0), &robot_at(20.0, 0.0), &fixed, Vector2::x()).x < -50.0
+    );
 }

@@ -81,6 +81,9 @@ pub struct SwarmState {
     pub radius: f32,
     /// The largest robot radius in the swarm.
     pub robot_radius: f32,
+    /// The mean of its robots' velocities (what the per-pair safe distance's closing speed
+    /// reads, [`PairDistance`](crate::model::PairDistance)).
+    pub velocity: Vec2,
     /// Robots in the swarm.
     pub robots: usize,
     /// The avoidance force every robot of the swarm receives (eq. 18).

@@ -84,7 +84,7 @@ pub(crate) fn enable_ccd_for_fast_robots(
 /// Swarm geometry (eq. 10–12) and arrival (re-armed when the goal moves).
 pub(crate) fn update_geometry(
     mut swarms: Query<(Entity, &Swarm, Option<&SwarmMembers>, &mut SwarmState, &Waypoints)>,
-    robots: Query<(&Transform, &Robot), With<MemberOf>>,
+    robots: Query<(&Transform, &Robot, Option<&Velocity>), With<MemberOf>>,
     clock: Res<SwarmClock>,
     mut arrived: MessageWriter<SwarmArrived>,
     mut commands: Commands,
@@ -93,14 +93,17 @@ pub(crate) fn update_geometry(
     for (entity, swarm, members, mut state, waypoints) in &mut swarms {
         scratch.positions.clear();
         let mut robot_radius = 0.0f32;
+        let mut velocity = Vec2::ZERO;
         for &robot in members.map_or(&[][..], SwarmMembers::robots) {
-            if let Ok((transform, r)) = robots.get(robot) {
+            if let Ok((transform, r, v)) = robots.get(robot) {
                 scratch.positions.push(to_na(transform.translation.truncate()));
                 robot_radius = robot_radius.max(r.radius);
+                velocity += v.map_or(Vec2::ZERO, |v| v.linear);
             }
         }
         let disc = SwarmDisc::new(&scratch.positions, robot_radius);
         state.robots = scratch.positions.len();
+        state.velocity = velocity / scratch.positions.len().max(1) as f32;
         state.avoidance = Vec2::ZERO;
         state.robot_radius = robot_radius;
         (state.centroid, state.radius) =
@@ -178,6 +181,7 @@ pub(crate) fn compute_forces(
             centroid: to_na(state.centroid),
             radius: state.radius,
             robot_radius: state.robot_radius,
+            velocity: to_na(state.velocity),
         });
         controllers.push(&swarm.controllers.avoidance);
     }

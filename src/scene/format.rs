@@ -139,12 +139,41 @@ pub struct GoalSpec {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct AvoidanceSpec {
-    /// `d*` (between swarms' discs) or `d*_obs` (between a robot and an obstacle).
+    /// `d*` (between swarms' discs) or `d*_obs` (between a robot and an obstacle). Given
+    /// without `pair`, it is every pair's `d*` (the paper's rule, `pair: Fixed`).
     pub safe_distance: Option<f32>,
+    /// Between swarms only: `Fixed` (one `d*` for every pair) or `Scaled(swarm: …,
+    /// swarm_speed: …, robot: …, closing_time: …)` (a `d*_ij` for each pair, the default;
+    /// fields left out keep theirs).
+    pub pair: Option<PairSpec>,
     /// Passing side.
     pub passing: Option<Passing>,
     /// `F_av` or `F_obs`.
     pub sets: Option<FuzzySpec>,
+}
+
+/// How a scene sets the safe distance of each pair of swarms
+/// ([`PairDistance`](crate::model::PairDistance)).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum PairSpec {
+    /// `safe_distance` for every pair, as in the paper.
+    Fixed,
+    /// Scaled to the pair; a field left out keeps its default.
+    Scaled {
+        /// Times the sum of the swarms' covering radii.
+        #[serde(default)]
+        swarm: Option<f32>,
+        /// The closing speed from which the swarms' term counts in full.
+        #[serde(default)]
+        swarm_speed: Option<f32>,
+        /// Times the sum of their robots' radii.
+        #[serde(default)]
+        robot: Option<f32>,
+        /// Seconds of closing speed.
+        #[serde(default)]
+        closing_time: Option<f32>,
+    },
 }
 
 /// One swarm of a scene file.

@@ -7,8 +7,8 @@ use bevy::math::Vec2;
 
 use super::layout;
 use super::{
-    ControllersSpec, ObstacleSpec, Problem, RobotSpec, SceneError, SceneFile, SplitMix64, TimeSpec,
-    WorldSpec,
+    ControllersSpec, ObstacleSpec, PairSpec, Problem, RobotSpec, SceneError, SceneFile, SplitMix64,
+    TimeSpec, WorldSpec,
 };
 use crate::fuzzy::FuzzySpec;
 use crate::model::{Formation, PairSum, SwarmControllers};
@@ -224,6 +224,39 @@ fn merge_controllers(
     };
     if let Some(d) = spec.avoidance.safe_distance {
         c.avoidance.safe_distance = safe_distance("avoidance", d, checker);
+        if spec.avoidance.pair.is_none() {
+            c.avoidance.pair = None;
+        }
+    }
+    match &spec.avoidance.pair {
+        None => {}
+        Some(PairSpec::Fixed) => c.avoidance.pair = None,
+        Some(PairSpec::Scaled { swarm, swarm_speed, robot, closing_time }) => {
+            let mut pair = c.avoidance.pair.unwrap_or_else(crate::defaults::pair_distance);
+            let fields = [
+                ("swarm", swarm, &mut pair.swarm),
+                ("swarm_speed", swarm_speed, &mut pair.swarm_speed),
+                ("robot", robot, &mut pair.robot),
+                ("closing_time", closing_time, &mut pair.closing_time),
+            ];
+            for (key, given, value) in fields {
+                let Some(v) = *given else { continue };
+                if !v.is_finite() || v < 0.0 {
+                    let path = format!("{prefix}controllers.avoidance.pair.{key}");
+                    let message = format!("must be a finite number ≥ 0, got {v}");
+                    checker.problem(anchor, key, path, message);
+                }
+                *value = v;
+            }
+            c.avoidance.pair = Some(pair);
+        }
+    }
+    if spec.obstacle.pair.is_some() {
+        let path = format!("{prefix}controllers.obstacle.pair");
+        let message = "a pair rule is for the avoidance between swarms; an obstacle's \
+                       safe distance is one gap for every robot"
+            .to_string();
+        checker.problem(anchor, "pair", path, message);
     }
     if let Some(d) = spec.obstacle.safe_distance {
         c.obstacle.safe_distance = safe_distance("obstacle", d, checker);
