@@ -765,3 +765,18 @@ fn pair_rule_reads_the_curve_on_the_pairs_range() {
         avoidance_force(&robot_at(0.0, 0.0), &robot_at(20.0, 0.0), &fixed, Vector2::x()).x < -50.0
     );
 }
+
+/// A pair rule of all zeros gives `d*_ij = 0`: overlapping robots get the curve's value at
+/// `−d*` (the touching value), robots apart get nothing.
+#[test]
+fn a_zero_pair_distance_still_parts_overlapping_swarms() {
+    let c = AvoidanceController {
+        pair: Some(PairDistance { swarm: 0.0, swarm_speed: 10.0, robot: 0.0, closing_time: 0.0 }),
+        ..avoidance(Passing::Right)
+    };
+    let (a, b) = (robot_at(0.0, 0.0), robot_at(10.0, 0.0));
+    assert_eq!(pair_safe_distance(&a, &b, &c), 0.0);
+    let f = avoidance_force(&a, &b, &c, Vector2::x());
+    assert_relative_eq!(f.x, -80.0, epsilon = 1e-3);
+    assert_eq!(avoidance_force(&a, &robot_at(13.0, 0.0), &c, Vector2::x()), Vector2::zeros());
+}
