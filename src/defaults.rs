@@ -16,8 +16,8 @@
 //! - Avoidance: a safe gap `d*_ij` for each pair of swarms ([`PairDistance`]): 0.625 times
 //!   the sum of their covering radii while they close in at 10 units/s or more (in proportion
 //!   below), or half their robots' radii plus two seconds of their closing speed, whichever is
-//!   larger (100–170 for the paper's swarms of 9–16 robots meeting, their robots' size when
-//!   they stand). The curve (written for a gap of 100) grows to 80 units/s, above the goal
+//!   larger (two swarms of covering radius 80 closing in at 80 units/s: `max(100, 168)`; their
+//!   robots' size when they stand). The curve (written for a gap of 100) grows to 80 units/s, above the goal
 //!   speed, at a fifth of the safe gap, and to 250 when the discs touch. Measured on RVO2's
 //!   Circle as 250 one-robot swarms (`scenes/rvo2/circle.ron`): with the paper's one
 //!   `d* = 100` for every pair, only 78 of the 250 arrived in 400 s (each neighbour parked 8

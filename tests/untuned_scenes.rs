@@ -89,18 +89,22 @@ fn ring_scene_5() {
     check(5);
 }
 
+/// The robot radii generated scenes use, read from their `robot: (radius: R)` fields.
+fn radii_of(scenes: &[String]) -> std::collections::BTreeSet<String> {
+    scenes
+        .iter()
+        .flat_map(|s| {
+            s.split("robot: (radius: ").skip(1).map(|r| r[..r.find(')').unwrap()].to_string())
+        })
+        .collect()
+}
+
 #[test]
 fn ring_scenes_cover_the_range() {
     let scenes: Vec<String> = (1..=5).map(ring_scene).collect();
     let counts: Vec<usize> = scenes.iter().map(|s| s.matches("(name: \"s").count()).collect();
     assert!(counts.iter().any(|&c| c >= 5) && counts.iter().any(|&c| c <= 3), "{counts:?}");
-    // The robot radii the scenes use, read from their `robot: (radius: R)` fields.
-    let radii: std::collections::BTreeSet<String> = scenes
-        .iter()
-        .flat_map(|s| {
-            s.split("robot: (radius: ").skip(1).map(|r| r[..r.find(')').unwrap()].to_string())
-        })
-        .collect();
+    let radii = radii_of(&scenes);
     assert!(radii.contains("12") && radii.contains("6"), "radii {radii:?}");
 }
 
@@ -423,13 +427,7 @@ fn circle_scenes_cover_the_range() {
     let scenes: Vec<String> = (1..=4).map(circle_of_agents_scene).collect();
     let counts: Vec<usize> = scenes.iter().map(|s| s.matches("robots: 1,").count()).collect();
     assert!(counts.iter().any(|&n| n >= 100) && counts.iter().any(|&n| n < 100), "{counts:?}");
-    let radii: std::collections::BTreeSet<&str> = scenes
-        .iter()
-        .map(|s| {
-            let r = &s[s.find("robot: (radius: ").unwrap() + 16..];
-            &r[..r.find(')').unwrap()]
-        })
-        .collect();
+    let radii = radii_of(&scenes);
     assert!(radii.len() >= 2, "{radii:?}");
 }
 

@@ -67,7 +67,8 @@ pub fn avoidance_force<const D: usize>(
     controller: &AvoidanceController,
     fallback_normal: SVector<f32, D>,
 ) -> SVector<f32, D> {
-    let safe = pair_safe_distance(own, other, controller);
+    let towards = direction(&other.centroid, &own.centroid);
+    let safe = safe_distance_along(own, other, controller, towards.map(|(n, _)| n));
     let mut u = effective_distance(own, other) - safe;
     if u.is_nan() || u >= 0.0 {
         return SVector::zeros();
@@ -80,7 +81,7 @@ pub fn avoidance_force<const D: usize>(
             -controller.safe_distance
         };
     }
-    let n = direction(&other.centroid, &own.centroid).map_or(fallback_normal, |(unit, _)| unit);
+    let n = towards.map_or(fallback_normal, |(unit, _)| unit);
     (n + tangent(&n, controller.passing)) * -controller.system.eval(u)
 }
 
@@ -91,8 +92,20 @@ pub fn pair_safe_distance<const D: usize>(
     other: &SwarmDisc<D>,
     controller: &AvoidanceController,
 ) -> f32 {
+    let normal = direction(&other.centroid, &own.centroid).map(|(n, _)| n);
+    safe_distance_along(own, other, controller, normal)
+}
+
+/// [`pair_safe_distance`] with the unit vector from `other` to `own` already known (`None`
+/// where the centroids coincide), so [`avoidance_force`] finds it once.
+fn safe_distance_along<const D: usize>(
+    own: &SwarmDisc<D>,
+    other: &SwarmDisc<D>,
+    controller: &AvoidanceController,
+    normal: Option<SVector<f32, D>>,
+) -> f32 {
     let Some(pair) = controller.pair else { return controller.safe_distance };
-    let closing = closing_speed(own, other);
+    let closing = normal.map_or(0.0, |n| closing_along(own, other, &n));
     let share = if pair.swarm_speed > 0.0 { (closing / pair.swarm_speed).min(1.0) } else { 1.0 };
     let swarms = pair.swarm * (own.outer_radius() + other.outer_radius()) * share;
     let robots = pair.robot * (own.robot_radius + other.robot_radius) + pair.closing_time * closing;
@@ -102,8 +115,12 @@ pub fn pair_safe_distance<const D: usize>(
 /// How fast the centroids of `a` and `b` approach each other: `−(v_a − v_b) · n`, `n` the unit
 /// vector from `b` to `a`; 0 while they part, stand, coincide, or a velocity is not finite.
 pub fn closing_speed<const D: usize>(a: &SwarmDisc<D>, b: &SwarmDisc<D>) -> f32 {
-    let Some((n, _)) = direction(&b.centroid, &a.centroid) else { return 0.0 };
-    let closing = -(a.velocity - b.velocity).dot(&n);
+    direction(&b.centroid, &a.centroid).map_or(0.0, |(n, _)| closing_along(a, b, &n))
+}
+
+/// [`closing_speed`] along the known unit vector `n` from `b` to `a`.
+fn closing_along<const D: usize>(a: &SwarmDisc<D>, b: &SwarmDisc<D>, n: &SVector<f32, D>) -> f32 {
+    let closing = -(a.velocity - b.velocity).dot(n);
     if closing > 0.0 && closing.is_finite() { closing } else { 0.0 }
 }
 

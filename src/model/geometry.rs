@@ -23,11 +23,6 @@ impl<const D: usize> SwarmDisc<D> {
         Some(Self { centroid, radius, robot_radius, velocity: SVector::zeros() })
     }
 
-    /// The same disc moving at `velocity`.
-    pub fn with_velocity(self, velocity: SVector<f32, D>) -> Self {
-        Self { velocity, ..self }
-    }
-
     /// The radius of the disc that covers every robot's body: `R_s + r`.
     pub fn outer_radius(&self) -> f32 {
         self.radius + self.robot_radius

@@ -122,74 +122,72 @@ pub(super) struct PairColumns<'a, const D: usize> {
 pub(super) fn pair_columns<const D: usize>(pairs: &PairColumns<'_, D>, forces: &mut [f32]) {
     let PairColumns { positions, coords, ramps, curve, desired, weights } = *pairs;
     let n = positions.len();
-    {
-        for i in 0..n {
-            let pi = positions[i];
-            let mut lanes = [[0.0f32; LANES]; D];
-            let mut j = i + 1;
-            while j + LANES <= n {
-                let mut offset = [[0.0f32; LANES]; D];
-                for c in 0..D {
-                    let column: &[f32; LANES] =
-                        coords[c * n + j..c * n + j + LANES].try_into().unwrap();
-                    for l in 0..LANES {
-                        offset[c][l] = column[l] - pi[c];
-                    }
-                }
-                let mut d2 = [0.0f32; LANES];
-                for axis in &offset {
-                    for l in 0..LANES {
-                        d2[l] += axis[l] * axis[l];
-                    }
-                }
-                let mut d = [0.0f32; LANES];
-                let mut e = [0.0f32; LANES];
+    for i in 0..n {
+        let pi = positions[i];
+        let mut lanes = [[0.0f32; LANES]; D];
+        let mut j = i + 1;
+        while j + LANES <= n {
+            let mut offset = [[0.0f32; LANES]; D];
+            for c in 0..D {
+                let column: &[f32; LANES] =
+                    coords[c * n + j..c * n + j + LANES].try_into().unwrap();
                 for l in 0..LANES {
-                    d[l] = d2[l].sqrt();
-                    e[l] = d[l] - desired;
-                }
-                let mut f = curve.eval(&e);
-                for f in &mut f {
-                    *f = weighted(*f, weights);
-                }
-                let mut scale = [0.0f32; LANES];
-                let mut along_x = [0.0f32; LANES];
-                for l in 0..LANES {
-                    let coincident = d2[l] == 0.0;
-                    scale[l] = if coincident { 0.0 } else { f[l] / d[l] };
-                    along_x[l] = if coincident { f[l] } else { 0.0 };
-                }
-                for c in 0..D {
-                    let column: &mut [f32; LANES] =
-                        (&mut forces[c * n + j..c * n + j + LANES]).try_into().unwrap();
-                    for l in 0..LANES {
-                        let mut force = offset[c][l] * scale[l];
-                        if c == 0 {
-                            force += along_x[l];
-                        }
-                        lanes[c][l] += force;
-                        column[l] -= force;
-                    }
-                }
-                j += LANES;
-            }
-            let mut sum = SVector::<f32, D>::zeros();
-            for (pj, k) in positions[j..].iter().zip(j..) {
-                let force = pair_force(&pi, pj, ramps, desired, weights);
-                sum += force;
-                for c in 0..D {
-                    forces[c * n + k] -= force[c];
+                    offset[c][l] = column[l] - pi[c];
                 }
             }
-            // Each component adds its lanes in lane order, as `sum += lane` per lane would.
-            for (s, lane) in sum.iter_mut().zip(&lanes) {
-                for &v in lane {
-                    *s += v;
+            let mut d2 = [0.0f32; LANES];
+            for axis in &offset {
+                for l in 0..LANES {
+                    d2[l] += axis[l] * axis[l];
                 }
+            }
+            let mut d = [0.0f32; LANES];
+            let mut e = [0.0f32; LANES];
+            for l in 0..LANES {
+                d[l] = d2[l].sqrt();
+                e[l] = d[l] - desired;
+            }
+            let mut f = curve.eval(&e);
+            for f in &mut f {
+                *f = weighted(*f, weights);
+            }
+            let mut scale = [0.0f32; LANES];
+            let mut along_x = [0.0f32; LANES];
+            for l in 0..LANES {
+                let coincident = d2[l] == 0.0;
+                scale[l] = if coincident { 0.0 } else { f[l] / d[l] };
+                along_x[l] = if coincident { f[l] } else { 0.0 };
             }
             for c in 0..D {
-                forces[c * n + i] += sum[c];
+                let column: &mut [f32; LANES] =
+                    (&mut forces[c * n + j..c * n + j + LANES]).try_into().unwrap();
+                for l in 0..LANES {
+                    let mut force = offset[c][l] * scale[l];
+                    if c == 0 {
+                        force += along_x[l];
+                    }
+                    lanes[c][l] += force;
+                    column[l] -= force;
+                }
             }
+            j += LANES;
+        }
+        let mut sum = SVector::<f32, D>::zeros();
+        for (pj, k) in positions[j..].iter().zip(j..) {
+            let force = pair_force(&pi, pj, ramps, desired, weights);
+            sum += force;
+            for c in 0..D {
+                forces[c * n + k] -= force[c];
+            }
+        }
+        // Each component adds its lanes in lane order, as `sum += lane` per lane would.
+        for (s, lane) in sum.iter_mut().zip(&lanes) {
+            for &v in lane {
+                *s += v;
+            }
+        }
+        for c in 0..D {
+            forces[c * n + i] += sum[c];
         }
     }
 }
