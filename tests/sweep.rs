@@ -292,3 +292,59 @@ fn the_shipped_sweep_expands_to_its_64_cells_in_the_documented_order() {
     assert!(matches!(orca.controller, bevy_fuzzy_swarm::plugin::SwarmController::Orca(_)));
     assert!(orca.swarms.iter().all(|s| s.controllers.avoidance.safe_distance == 70.0));
 }
+
+/// Ctrl-C during a sweep: the cell running is stopped and not written, the finished cells
+/// stay, the exit code is 130, and the sweep run again resumes from them.
+#[test]
+fn ctrl_c_keeps_the_finished_cells_and_a_rerun_resumes() {
+    let dir = temp("interrupt");
+    std::fs::create_dir_all(dir.join("scenes")).unwrap();
+    std::fs::write(dir.join("scenes/meet.ron"), SCENE).unwrap();
+    let long = SCENE.replace("duration: 60.0", "duration: 100000.0");
+    std::fs::write(dir.join("scenes/long.ron"), &long).unwrap();
+    let sweep = dir.join("sweep.ron");
+    std::fs::write(
+        &sweep,
+        r#"(name: "stop", scenes: ["scenes/meet.ron", "scenes/long.ron"], controllers: [Fuzzy])"#,
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let cells = out.join("cells");
+    let mut child = bin()
+        .args(["sweep", s(&sweep), "--out", s(&out), "--jobs", "1", "--quiet"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Ready when the first cell's report is there: one job, so the long cell runs next.
+    let first = cells.join("0000-meet-fuzzy.json");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    while !first.exists() {
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!("the sweep ended before its first cell was written: {status}");
+        }
+        assert!(std::time::Instant::now() < deadline, "the first cell never finished");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let report = std::fs::read(&first).unwrap();
+    let kill = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(kill.success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", text(&o));
+    assert!(text(&o).contains("interrupted: the finished cells' reports stay"), "{}", text(&o));
+    let mut left: Vec<String> = std::fs::read_dir(&cells)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["0000-meet-fuzzy.json"], "the long cell is neither written nor half there");
+    assert!(!dir.join("summary.csv").exists() && !out.join("summary.csv").exists());
+    // The long scene made short: the rerun runs only the missing cell and merges both.
+    std::fs::write(dir.join("scenes/long.ron"), SCENE).unwrap();
+    let o = run(&["sweep", s(&sweep), "--out", s(&out), "--jobs", "1"], &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(text(&o).contains("2 cells, 1 run, 1 finished before"), "{}", text(&o));
+    assert_eq!(std::fs::read(&first).unwrap(), report, "the finished cell was not run again");
+    assert!(cells.join("0001-long-fuzzy.json").exists());
+    assert!(out.join("summary.csv").exists());
+}

@@ -152,6 +152,16 @@ impl Ramps {
         f
     }
 
+    /// Where the curve turns flat on the right, and its value there: every `u ≥ from` gives
+    /// `value` from [`RampLanes::eval`], bit for bit (each ramp is then its whole width).
+    pub fn right_shoulder(&self) -> (f32, f32) {
+        let from = match self.used {
+            0 => f32::NEG_INFINITY,
+            used => self.end[used.min(RAMPS) - 1],
+        };
+        (from, self.lanes::<1>().eval(&[from])[0])
+    }
+
     /// The curve laid out for `L` lanes at once ([`RampLanes`]).
     pub fn lanes<const L: usize>(&self) -> RampLanes<L> {
         let mut lanes = RampLanes {

@@ -58,24 +58,33 @@ mod tests {
             (0..37).map(|_| Vector2::new(next(), next())).collect();
         positions[5] = positions[4];
         let n = positions.len();
-        let mut coords = vec![0.0; 2 * n];
+        let stride = n + super::super::internal::LANES;
+        let mut coords = vec![0.0; 2 * stride];
         for (j, p) in positions.iter().enumerate() {
             coords[j] = p.x;
-            coords[n + j] = p.y;
+            coords[stride + j] = p.y;
         }
         let pairs = PairColumns {
             positions: &positions,
             coords: &coords,
-            ramps: &ramps,
+            stride,
             curve: &lanes,
             desired: 40.0,
             weights: (1.0 / 36.0, 1.0),
+            far: (ramps.right_shoulder().0, ramps.right_shoulder().1 * (1.0 / 36.0)),
         };
-        let (mut dispatched, mut plain) = (vec![0.0; 2 * n], vec![0.0; 2 * n]);
+        let (mut dispatched, mut plain) = (vec![0.0; 2 * stride], vec![0.0; 2 * stride]);
         pair_columns(&pairs, &mut dispatched);
         portable(&pairs, &mut plain);
         assert!(dispatched.iter().any(|&f| f != 0.0));
         let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(&dispatched), bits(&plain));
+        // The shortcut for eight pairs past the last peak gives what the curve gives.
+        let mut curve_only = vec![0.0; 2 * stride];
+        portable(&PairColumns { far: (f32::INFINITY, 0.0), ..pairs }, &mut curve_only);
+        assert_eq!(bits(&curve_only), bits(&plain));
+        let mut wrong = vec![0.0; 2 * stride];
+        portable(&PairColumns { far: (pairs.far.0, pairs.far.1 * 2.0), ..pairs }, &mut wrong);
+        assert_ne!(bits(&wrong), bits(&plain), "no block of eight took the shortcut");
     }
 }

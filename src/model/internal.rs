@@ -45,25 +45,6 @@ fn weighted(f: f32, (attraction, repulsion): (f32, f32)) -> f32 {
 /// order at the end, so results do not depend on the machine).
 pub(super) const LANES: usize = 8;
 
-/// `f_ij` for one pair with the curve as ramps; coincident robots use the first axis.
-#[inline(always)]
-fn pair_force<const D: usize>(
-    pi: &SVector<f32, D>,
-    pj: &SVector<f32, D>,
-    ramps: &Ramps,
-    desired: f32,
-    weights: (f32, f32),
-) -> SVector<f32, D> {
-    let offset = pj - pi;
-    let d2 = offset.norm_squared();
-    let d = d2.sqrt();
-    let f = weighted(ramps.eval(d - desired), weights);
-    let coincident = d2 == 0.0;
-    let mut force = offset * if coincident { 0.0 } else { f / d };
-    force[0] += if coincident { f } else { 0.0 };
-    force
-}
-
 thread_local! {
     /// [`pairs_fast`]'s coordinate and force columns, kept between calls (one per thread).
     static COLUMNS: std::cell::RefCell<Vec<f32>> = const { std::cell::RefCell::new(Vec::new()) };
@@ -71,11 +52,10 @@ thread_local! {
 
 /// The pair loop for ordinary coordinates: branch-free (the curve as a sum of ramps, the
 /// coincident case as a select), over coordinate columns (structure of arrays) and
-/// [`LANES`] pairs at a time, so it vectorises. Each lane's pair force is computed exactly
-/// as [`pair_force`] computes it (the curve over its used segments only,
-/// [`RampLanes::eval`](crate::fuzzy::RampLanes::eval)) and summed in the same order, so the result is the same, bit for
-/// bit, as one pair at a time in that order.
-fn pairs_fast<const D: usize>(
+/// [`LANES`] pairs at a time, so it vectorises; the last block of each robot's pairs is
+/// masked, so every pair goes through the same vector code. Robot `i`'s pairs `j > i` are
+/// summed lane by lane (pair `j` in lane `(j − i − 1) mod LANES`), then the lanes in order.
+pub(super) fn pairs_fast<const D: usize>(
     positions: &[SVector<f32, D>],
     ramps: &Ramps,
     desired: f32,
@@ -83,21 +63,25 @@ fn pairs_fast<const D: usize>(
     out: &mut [SVector<f32, D>],
 ) {
     let n = positions.len();
+    // Room for a whole block past the last robot, so the masked block reads in bounds.
+    let stride = n + LANES;
     let curve = ramps.lanes::<LANES>();
+    let (flat_from, flat) = ramps.right_shoulder();
+    let far = (flat_from, weighted(flat, weights));
     COLUMNS.with_borrow_mut(|columns| {
         columns.clear();
-        columns.resize(2 * D * n, 0.0);
-        let (coords, forces) = columns.split_at_mut(D * n);
+        columns.resize(2 * D * stride, 0.0);
+        let (coords, forces) = columns.split_at_mut(D * stride);
         for (j, p) in positions.iter().enumerate() {
             for c in 0..D {
-                coords[c * n + j] = p[c];
+                coords[c * stride + j] = p[c];
             }
         }
-        let pairs = PairColumns { positions, coords, ramps, curve: &curve, desired, weights };
+        let pairs = PairColumns { positions, coords, stride, curve: &curve, desired, weights, far };
         super::dispatch::pair_columns(&pairs, forces);
         for (j, f) in out.iter_mut().enumerate() {
             for c in 0..D {
-                f[c] = forces[c * n + j];
+                f[c] = forces[c * stride + j];
             }
         }
     });
@@ -107,12 +91,16 @@ fn pairs_fast<const D: usize>(
 #[derive(Clone, Copy)]
 pub(super) struct PairColumns<'a, const D: usize> {
     pub positions: &'a [SVector<f32, D>],
-    /// Coordinate `c` of robot `j` at `c * n + j`.
+    /// Coordinate `c` of robot `j` at `c * stride + j`.
     pub coords: &'a [f32],
-    pub ramps: &'a Ramps,
+    /// At least `positions.len() + LANES`: the columns run on past the last robot.
+    pub stride: usize,
     pub curve: &'a RampLanes<LANES>,
     pub desired: f32,
     pub weights: (f32, f32),
+    /// `(e, F)`: from `e` on the curve is flat, its weighted value there `F` (see
+    /// [`Ramps::right_shoulder`]).
+    pub far: (f32, f32),
 }
 
 /// [`pairs_fast`]'s loop: adds every pair's force into the force columns `forces` (laid out
@@ -120,80 +108,98 @@ pub(super) struct PairColumns<'a, const D: usize> {
 /// [`dispatch`](super::dispatch) compile it for the instruction sets they enable.
 #[inline(always)]
 pub(super) fn pair_columns<const D: usize>(pairs: &PairColumns<'_, D>, forces: &mut [f32]) {
-    let PairColumns { positions, coords, ramps, curve, desired, weights } = *pairs;
-    let n = positions.len();
+    let n = pairs.positions.len();
     for i in 0..n {
-        let pi = positions[i];
         let mut lanes = [[0.0f32; LANES]; D];
         let mut j = i + 1;
         while j + LANES <= n {
-            let mut offset = [[0.0f32; LANES]; D];
-            for c in 0..D {
-                let column: &[f32; LANES] =
-                    coords[c * n + j..c * n + j + LANES].try_into().unwrap();
-                for l in 0..LANES {
-                    offset[c][l] = column[l] - pi[c];
-                }
-            }
-            let mut d2 = [0.0f32; LANES];
-            for axis in &offset {
-                for l in 0..LANES {
-                    d2[l] += axis[l] * axis[l];
-                }
-            }
-            let mut d = [0.0f32; LANES];
-            let mut e = [0.0f32; LANES];
-            for l in 0..LANES {
-                d[l] = d2[l].sqrt();
-                e[l] = d[l] - desired;
-            }
-            let mut f = curve.eval(&e);
-            for f in &mut f {
-                *f = weighted(*f, weights);
-            }
-            let mut scale = [0.0f32; LANES];
-            let mut along_x = [0.0f32; LANES];
-            for l in 0..LANES {
-                let coincident = d2[l] == 0.0;
-                scale[l] = if coincident { 0.0 } else { f[l] / d[l] };
-                along_x[l] = if coincident { f[l] } else { 0.0 };
-            }
-            for c in 0..D {
-                let column: &mut [f32; LANES] =
-                    (&mut forces[c * n + j..c * n + j + LANES]).try_into().unwrap();
-                for l in 0..LANES {
-                    let mut force = offset[c][l] * scale[l];
-                    if c == 0 {
-                        force += along_x[l];
-                    }
-                    lanes[c][l] += force;
-                    column[l] -= force;
-                }
-            }
+            block::<D, false>(pairs, i, j, &mut lanes, forces);
             j += LANES;
         }
-        let mut sum = SVector::<f32, D>::zeros();
-        for (pj, k) in positions[j..].iter().zip(j..) {
-            let force = pair_force(&pi, pj, ramps, desired, weights);
-            sum += force;
-            for c in 0..D {
-                forces[c * n + k] -= force[c];
-            }
+        if j < n {
+            block::<D, true>(pairs, i, j, &mut lanes, forces);
         }
-        // Each component adds its lanes in lane order, as `sum += lane` per lane would.
-        for (s, lane) in sum.iter_mut().zip(&lanes) {
+        // Each component adds its lanes in lane order.
+        for (c, lane) in lanes.iter().enumerate() {
+            let mut sum = 0.0;
             for &v in lane {
-                *s += v;
+                sum += v;
             }
+            forces[c * pairs.stride + i] += sum;
         }
-        for c in 0..D {
-            forces[c * n + i] += sum[c];
+    }
+}
+
+/// The pairs of robot `i` with robots `j..j + LANES` (only those below `n` when `MASKED`):
+/// each pair's force added to `i`'s lanes and taken from robot `j`'s column.
+#[inline(always)]
+fn block<const D: usize, const MASKED: bool>(
+    pairs: &PairColumns<'_, D>,
+    i: usize,
+    j: usize,
+    lanes: &mut [[f32; LANES]; D],
+    forces: &mut [f32],
+) {
+    let PairColumns { positions, coords, stride, curve, desired, weights, far } = *pairs;
+    let pi = positions[i];
+    let mut offset = [[0.0f32; LANES]; D];
+    for c in 0..D {
+        let column: &[f32; LANES] =
+            coords[c * stride + j..c * stride + j + LANES].try_into().unwrap();
+        for l in 0..LANES {
+            offset[c][l] = column[l] - pi[c];
+        }
+    }
+    let mut d2 = [0.0f32; LANES];
+    for axis in &offset {
+        for l in 0..LANES {
+            d2[l] += axis[l] * axis[l];
+        }
+    }
+    let mut d = [0.0f32; LANES];
+    let mut e = [0.0f32; LANES];
+    for l in 0..LANES {
+        d[l] = d2[l].sqrt();
+        e[l] = d[l] - desired;
+    }
+    // Eight pairs all past the curve's last peak (most of a big swarm's pairs, on its
+    // saturated attraction) skip the curve: the same bits, a third of the work.
+    let f = if !MASKED && e.iter().all(|&e| e >= far.0) {
+        [far.1; LANES]
+    } else {
+        let mut f = curve.eval(&e);
+        for f in &mut f {
+            *f = weighted(*f, weights);
+        }
+        f
+    };
+    let mut scale = [0.0f32; LANES];
+    let mut along_x = [0.0f32; LANES];
+    for l in 0..LANES {
+        // Coincident robots are pushed apart along the first axis.
+        let coincident = d2[l] == 0.0;
+        scale[l] = if coincident { 0.0 } else { f[l] / d[l] };
+        along_x[l] = if coincident { f[l] } else { 0.0 };
+    }
+    let valid = positions.len() - j;
+    for c in 0..D {
+        let column: &mut [f32; LANES] =
+            (&mut forces[c * stride + j..c * stride + j + LANES]).try_into().unwrap();
+        for l in 0..LANES {
+            let mut force = offset[c][l] * scale[l];
+            if c == 0 {
+                force += along_x[l];
+            }
+            if !MASKED || l < valid {
+                lanes[c][l] += force;
+                column[l] -= force;
+            }
         }
     }
 }
 
 /// The pair loop for any finite coordinates (directions in `f64` where `f32` overflows).
-fn pairs_robust<const D: usize>(
+pub(super) fn pairs_robust<const D: usize>(
     positions: &[SVector<f32, D>],
     controller: &InternalController,
     weights: (f32, f32),

@@ -133,6 +133,13 @@ fn goal_force_points_to_goal<const D: usize>() {
     // Distance 500: F_goal(500) = 40·(500/600); direction (0.6, 0.8).
     let magnitude = 40.0 * 500.0 / 600.0;
     assert_relative_eq!(f, lift::<D>([0.6 * magnitude, 0.8 * magnitude]), epsilon = 1e-3);
+    // On a route: pulled towards the next point as hard as the whole way left (here 500 to
+    // the point and 100 beyond it) warrants; a negative length beyond counts as none.
+    let along = goal_force_along(&lift::<D>([100.0, 100.0]), &lift::<D>([400.0, 500.0]), 100.0, &g);
+    let magnitude = 40.0 * 600.0 / 600.0;
+    assert_relative_eq!(along, lift::<D>([0.6 * magnitude, 0.8 * magnitude]), epsilon = 1e-3);
+    let back = goal_force_along(&lift::<D>([100.0, 100.0]), &lift::<D>([400.0, 500.0]), -100.0, &g);
+    assert_relative_eq!(back, f, epsilon = 1e-6);
 }
 
 fn effective_distance_is_symmetric_gap<const D: usize>() {
@@ -779,4 +786,53 @@ fn a_zero_pair_distance_still_parts_overlapping_swarms() {
     let f = avoidance_force(&a, &b, &c, Vector2::x());
     assert_relative_eq!(f.x, -80.0, epsilon = 1e-3);
     assert_eq!(avoidance_force(&a, &robot_at(13.0, 0.0), &c, Vector2::x()), Vector2::zeros());
+}
+
+#[test]
+fn ordinary_directions_are_computed_in_f32() {
+    // The fast path: `offset / |offset|` in `f32`, bit for bit (the `f64` fallback is only
+    // for offsets whose `f32` norm overflows). These offsets round differently in `f64`.
+    let mut differs = 0;
+    for k in 1..200 {
+        let from = Vector2::new(0.37 * k as f32, -1.3);
+        let to = Vector2::new(17.0 / k as f32, 0.1 * k as f32);
+        let offset = to - from;
+        let (unit, distance) = direction(&from, &to).unwrap();
+        assert_eq!((unit, distance), (offset / offset.norm(), offset.norm()));
+        let wide = to.cast::<f64>() - from.cast::<f64>();
+        differs += usize::from((wide / wide.norm()).cast::<f32>() != unit);
+    }
+    assert!(differs > 0, "no offset tells the two paths apart");
+    assert_eq!(direction(&Vector2::new(1.0, 2.0), &Vector2::new(1.0, 2.0)), None);
+    let far = direction(&Vector2::new(-3e38, 0.0), &Vector2::new(3e38, 0.0)).unwrap();
+    assert_eq!(far, (Vector2::new(1.0, 0.0), f32::MAX));
+}
+
+#[test]
+fn ordinary_swarms_take_the_vector_loop_and_huge_ones_the_robust_sum() {
+    let c = internal(PairSum::MeanAttraction);
+    let weights = c.sum.weights(37);
+    let ramps = c.system.ramps().unwrap();
+    let mut seed = 11u32;
+    let mut next = || {
+        seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+        (seed >> 8) as f32 / (1u32 << 24) as f32 * 400.0
+    };
+    let p: Vec<Vector2<f32>> = (0..37).map(|_| Vector2::new(next(), next())).collect();
+    let bits = |v: &[Vector2<f32>]| {
+        v.iter().flat_map(|f| [f.x.to_bits(), f.y.to_bits()]).collect::<Vec<_>>()
+    };
+    let (mut out, mut fast, mut robust) =
+        (vec![Vector2::zeros(); 37], vec![Vector2::zeros(); 37], vec![Vector2::zeros(); 37]);
+    internal_forces(&p, &c, &mut out);
+    internal::pairs_fast(&p, &ramps, c.desired_distance, weights, &mut fast);
+    internal::pairs_robust(&p, &c, weights, &mut robust);
+    assert_eq!(bits(&out), bits(&fast));
+    assert_ne!(bits(&fast), bits(&robust), "the two sums round alike here: no test of the path");
+    // Far beyond `f32`'s squared range the robust sum still pulls the pair together.
+    let huge = [Vector2::new(-1e20, 0.0), Vector2::new(1e20, 0.0)];
+    let mut out = vec![Vector2::zeros(); 2];
+    internal_forces(&huge, &c, &mut out);
+    assert_eq!(out[0], Vector2::new(12.0, 0.0));
+    assert_eq!(out[1], Vector2::new(-12.0, 0.0));
 }

@@ -25,3 +25,6 @@ pub use metrics::{
 pub use plots::{plot_metrics, plot_snapshots, plot_trajectories};
 pub use recorder::Recording;
 pub use write::{MANIFEST, remove_partial_output, run_and_write, write_files};
+
+#[cfg(test)]
+mod tests;
