@@ -281,3 +281,23 @@ fn a_formation_is_measured_against_its_template_and_a_plain_swarm_against_its_se
     assert_eq!(reference(swarms[1]).len(), 15);
     assert_ne!(reference(swarms[1]), template);
 }
+
+#[test]
+fn every_recorded_step_and_the_last_are_written() {
+    let mut scene = SwarmScene::parse(MEET, "meet.ron").unwrap();
+    scene.time.record_every = 7;
+    let mut csv = Vec::new();
+    let options = RunOptions { duration: Some(4.0), ..RunOptions::default() };
+    let out = run_scene_to(&scene, &options, &mut csv).unwrap();
+    let text = String::from_utf8(csv).unwrap();
+    let mut steps: Vec<u64> = text
+        .lines()
+        .skip(1)
+        .map(|l| (l.split(',').next().unwrap().parse::<f64>().unwrap() / 0.02).round() as u64)
+        .collect();
+    steps.dedup();
+    let mut expected: Vec<u64> = (0..=200).step_by(7).collect();
+    expected.push(200);
+    assert_eq!(steps, expected);
+    assert_eq!(out.recording.rows, 6 * expected.len() as u64);
+}
