@@ -64,6 +64,7 @@ mod tests {
             coords[j] = p.x;
             coords[stride + j] = p.y;
         }
+        let (flat_from, flat) = ramps.right_shoulder();
         let pairs = PairColumns {
             positions: &positions,
             coords: &coords,
@@ -71,7 +72,7 @@ mod tests {
             curve: &lanes,
             desired: 40.0,
             weights: (1.0 / 36.0, 1.0),
-            far: (ramps.right_shoulder().0, ramps.right_shoulder().1 * (1.0 / 36.0)),
+            far: (flat_from, flat * (1.0 / 36.0)),
         };
         let (mut dispatched, mut plain) = (vec![0.0; 2 * stride], vec![0.0; 2 * stride]);
         pair_columns(&pairs, &mut dispatched);

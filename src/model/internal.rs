@@ -163,7 +163,7 @@ fn block<const D: usize, const MASKED: bool>(
         e[l] = d[l] - desired;
     }
     // Eight pairs all past the curve's last peak (most of a big swarm's pairs, on its
-    // saturated attraction) skip the curve: the same bits, a third of the work.
+    // saturated attraction) skip the curve: the same bits.
     let f = if !MASKED && e.iter().all(|&e| e >= far.0) {
         [far.1; LANES]
     } else {
