@@ -434,6 +434,8 @@ fn clearance_and_contacts_match_brute_force_on_random_swarms() {
         let wall = sim.spawn_wall(wall_at, Vec2::new(30.0, 200.0));
         w.statics.push((wall, StaticShape::Box { center: wall_at, half: Vec2::new(15.0, 100.0) }));
         let (mut seen, mut deepest) = (0, Gaps::new());
+        // Each swarm's smallest gap to the others over the run, by brute force.
+        let mut swarm_best = std::collections::BTreeMap::<Entity, f64>::new();
         for step in 0..1500 {
             sim.step();
             seen +=
@@ -452,6 +454,10 @@ fn clearance_and_contacts_match_brute_force_on_random_swarms() {
                         .distance(sim.position(w.robots[j].0).as_dvec2())
                         - f64::from(w.robots[i].1 + w.robots[j].1);
                     best = best.min(gap);
+                    for swarm in [swarm_of[i], swarm_of[j]] {
+                        let b = swarm_best.entry(swarm).or_insert(f64::INFINITY);
+                        *b = b.min(gap);
+                    }
                 }
             }
             let c = sim.ledger().last_clearance.unwrap();
@@ -460,6 +466,15 @@ fn clearance_and_contacts_match_brute_force_on_random_swarms() {
             } else {
                 assert!(best >= f64::from(c.value) - 1e-3, "seed {seed}: bound {c:?} vs {best}");
             }
+        }
+        let ledger = sim.ledger();
+        assert_eq!(ledger.swarm_min_clearance.len(), 4);
+        for (swarm, &best) in &swarm_best {
+            let c = ledger.swarm_min_clearance[swarm];
+            assert!(
+                c.exact && (f64::from(c.value) - best).abs() < 1e-3,
+                "seed {seed}: {c:?} vs {best}"
+            );
         }
         assert!(seen > 0, "seed {seed}: the swarms never touched, the test shows nothing");
         assert!(sim.ledger().counts.inter > 0 && sim.ledger().counts.intra > 0);
@@ -560,6 +575,58 @@ fn a_robot_spawned_touching_a_wall_is_in_contact_after_the_first_step() {
     assert_eq!(ledger.counts.wall, 1, "{:?}", ledger.episodes);
     assert_eq!((ledger.episodes[0].robot, ledger.episodes[0].other), (robot, wall));
     assert_eq!(ledger.episodes[0].start_step, 1);
+}
+
+#[test]
+fn the_clearance_is_exact_within_its_horizon_wherever_the_grid_falls() {
+    // Two resting robots of radius 8 from different swarms, a gap just inside the horizon
+    // apart, slid across the grid's cells: the clearance is exact at every offset. The
+    // horizon is at least four radii (32) whatever the settings say, and an infinite one
+    // measures every pair (and still hands the contact pass its touches).
+    let cases = [(Some(0.0), 31.9), (Some(50.0), 49.9), (None, 99.9), (Some(f32::INFINITY), 900.0)];
+    for (horizon, gap) in cases {
+        for k in 0..12 {
+            let mut sim = SwarmTestApp::new(DT);
+            sim.world_mut()
+                .insert_resource(ContactSettings { clearance_horizon: horizon, ..default() });
+            let at = Vec2::new(7.3 * k as f32, 3.1 * k as f32);
+            let (_, a) = resting_robot(&mut sim, "a", at);
+            let (_, b) = resting_robot(&mut sim, "b", at + Vec2::new(16.0 + gap, 0.0));
+            sim.step();
+            let c = sim.ledger().last_clearance.unwrap();
+            let what = format!("horizon {horizon:?}, offset {at}: {c:?}");
+            assert!(c.exact && (c.value - gap).abs() < 1e-3, "{what}");
+            assert_eq!(c.robots, Some((a.min(b), a.max(b))), "{what}");
+        }
+        // Just beyond the horizon only the bound is known.
+        if horizon.is_some_and(f32::is_finite) {
+            let mut sim = SwarmTestApp::new(DT);
+            sim.world_mut()
+                .insert_resource(ContactSettings { clearance_horizon: horizon, ..default() });
+            resting_robot(&mut sim, "a", Vec2::ZERO);
+            resting_robot(&mut sim, "b", Vec2::new(16.0 + gap + 0.2, 0.0));
+            sim.step();
+            let c = sim.ledger().last_clearance.unwrap();
+            assert!(!c.exact && (c.value - gap).abs() < 0.2, "horizon {horizon:?}: {c:?}");
+        }
+    }
+    // A long swarm whose far end comes near another swarm: its covering disc, not its
+    // first robot, decides which robots need the grid.
+    let mut sim = SwarmTestApp::new(DT);
+    let line: Vec<Vec2> = (0..11).map(|i| Vec2::new(40.0 * i as f32, 0.0)).collect();
+    resting_robot(&mut sim, "b", Vec2::new(400.0 + 16.0 + 20.0, 0.0));
+    sim.spawn_swarm(SwarmSpec::new("line", Vec2::new(200.0, 0.0)).with_positions(line));
+    sim.step();
+    let c = sim.ledger().last_clearance.unwrap();
+    assert!(c.exact && (c.value - 20.0).abs() < 1e-3, "a long swarm: {c:?}");
+    // Touching, with the infinite horizon: an inter-swarm contact.
+    let mut sim = SwarmTestApp::new(DT);
+    sim.world_mut()
+        .insert_resource(ContactSettings { clearance_horizon: Some(f32::INFINITY), ..default() });
+    resting_robot(&mut sim, "a", Vec2::ZERO);
+    resting_robot(&mut sim, "b", Vec2::new(16.002, 0.0));
+    sim.step();
+    assert_eq!(sim.ledger().counts.inter, 1, "{:?}", sim.ledger().episodes);
 }
 
 #[test]

@@ -82,10 +82,12 @@ pub(crate) fn measure_clearance(
         }
     }
     let horizon = settings.clearance_horizon.unwrap_or(safe).max(4.0 * max_radius);
-    let cell = horizon + 2.0 * max_radius;
-    if !(cell.is_finite() && cell > 0.0) {
-        return;
-    }
+    // An infinite horizon (or robots of no size) puts every robot in one cell: every pair is
+    // measured. (Returning here instead would hand the contact pass no inter-swarm touches.)
+    let cell = match horizon + 2.0 * max_radius {
+        cell if cell > 0.0 => cell,
+        _ => f32::INFINITY,
+    };
     // The discs covering each swarm (robots were pushed swarm by swarm). A robot farther
     // than the horizon from every other swarm's disc has no pair within the horizon: only
     // the others go into the grid, so swarms far apart cost one pass over the robots.

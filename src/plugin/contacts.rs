@@ -165,7 +165,8 @@ pub struct ContactSettings {
     pub relative_tolerance: f32,
     /// Gaps below this are measured exactly every step (a grid of this cell size finds the
     /// pairs); beyond it only a lower bound is known. `None`: the largest `safe_distance` of
-    /// the swarms' avoidance controllers, but at least four robot radii.
+    /// the swarms' avoidance controllers. Either way at least four robot radii (the largest
+    /// radius present); `Some(f32::INFINITY)` measures every pair exactly (quadratic cost).
     pub clearance_horizon: Option<f32>,
 }
 
