@@ -315,12 +315,16 @@ impl Buckets {
         Some(Buckets { start, scale, first })
     }
 
-    /// The segment of `u` (inside the peaks): the bucket's first segment, then on past every
-    /// peak at or below `u`.
+    /// The segment of `u` (inside the peaks): the bucket's first segment, back past a peak
+    /// above `u` (rounding can put `u` in a bucket whose start, as `new` computed it, lies
+    /// just beyond `u` and beyond a peak), then on past every peak at or below `u`.
     #[inline]
     fn segment(&self, input: &[f32], u: f32) -> usize {
         let b = (((u - self.start) * self.scale) as usize).min(self.first.len() - 1);
         let mut k = self.first[b] as usize;
+        while k > 0 && input[k] > u {
+            k -= 1;
+        }
         while k + 2 < input.len() && input[k + 1] <= u {
             k += 1;
         }

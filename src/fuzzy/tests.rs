@@ -156,6 +156,54 @@ fn spec_reads_from_ron_and_rejects_unknown_fields() {
     );
 }
 
+#[test]
+fn uniform_with_two_sets_is_its_two_end_points() {
+    let two =
+        FuzzySpec::Uniform { sets: 2, input: (0.0, 10.0), output: (-1.0, 3.0) }.build().unwrap();
+    assert_eq!((two.input(), two.output()), (&[0.0, 10.0][..], &[-1.0, 3.0][..]));
+    assert!(matches!(
+        FuzzySpec::Uniform { sets: 0, input: (0.0, 5.0), output: (0.0, 1.0) }.build(),
+        Err(FuzzyError::TooFewSets { count: 0 })
+    ));
+}
+
+#[test]
+fn a_system_in_a_file_is_read_through_the_reader_and_its_extension_checked() {
+    let fll = include_str!("../../tests/fixtures/fuzzy/sugeno_wtaver.fll");
+    let fis = include_str!("../../tests/fixtures/fuzzy/sugeno_wtaver.fis");
+    let read = |path: &std::path::Path| match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
+        Some("fll") => Ok(fll.to_string()),
+        Some("fis") => Ok(fis.to_string()),
+        _ => Err(format!("{}: no such file", path.display())),
+    };
+    let peaks = |x: f32| FuzzySpec::Peaks { input: vec![0.0, x], output: vec![0.0, 1.0] };
+    assert_eq!(peaks(1.0).file(), None);
+    for spec in [FuzzySpec::Fll("c/a.fll".into()), FuzzySpec::Fis("c/a.FIS".into())] {
+        let built = spec.build_with(&read).unwrap();
+        assert!(built.source().is_some(), "{spec:?}");
+        assert!(matches!(spec.build(), Err(FuzzyError::Import { .. })), "{spec:?}");
+    }
+    assert!(FuzzySpec::Fll("c/a.fll".into()).file().unwrap().ends_with("c/a.fll"));
+    assert!(FuzzySpec::Fis("c/a.fis".into()).file().unwrap().ends_with("c/a.fis"));
+    // A system in the other format's file is refused, naming the file.
+    for (spec, expected) in [
+        (FuzzySpec::Fll("c/a.fis".into()), "c/a.fis: a FLL system is a .fll file"),
+        (FuzzySpec::Fis("c/a.fll".into()), "c/a.fll: a FIS system is a .fis file"),
+    ] {
+        let err = spec.build_with(&read).unwrap_err().to_string();
+        assert!(err.contains(expected), "{err}");
+    }
+    // The reader's error is the message; a table spec never calls it.
+    let err = FuzzySpec::Fll("c/a.txt".into()).build_with(&read).unwrap_err().to_string();
+    assert!(err.contains("c/a.txt: no such file"), "{err}");
+    assert_eq!(peaks(2.0).build_with(&|_| unreachable!()).unwrap().input(), &[0.0, 2.0]);
+}
+
 /// A random Peaks partition: 2 to 13 strictly increasing peaks (so both the inline lookup,
 /// up to `LOOKUP_PEAKS`, and the general path) and finite consequents.
 fn partition() -> impl Strategy<Value = Peaks> {
@@ -176,6 +224,64 @@ fn partition() -> impl Strategy<Value = Peaks> {
         })
 }
 
+#[test]
+fn an_edit_through_reflection_takes_effect_on_refresh_and_a_bad_one_is_refused() {
+    use bevy::reflect::{GetPath, Reflect};
+    let edit = |p: &mut Peaks, input: Vec<f32>| {
+        *p.as_reflect_mut().path_mut::<Vec<f32>>("input").unwrap() = input;
+    };
+    let mut p = Peaks::new(vec![0.0, 10.0], vec![0.0, 1.0]).unwrap();
+    assert_eq!(p.domain(), (0.0, 10.0));
+    assert!(!p.refresh().unwrap(), "nothing was edited");
+    edit(&mut p, vec![0.0, 20.0]);
+    assert_eq!(p.eval(10.0), 1.0, "an edit waits for refresh");
+    assert!(p.refresh().unwrap());
+    assert_eq!((p.eval(10.0), p.domain(), p.input()), (0.5, (0.0, 20.0), &[0.0, 20.0][..]));
+    assert!(!p.refresh().unwrap(), "refreshed already");
+    edit(&mut p, vec![5.0, 5.0]);
+    assert!(matches!(p.refresh(), Err(FuzzyError::NotIncreasing { index: 1, .. })));
+    assert_eq!((p.eval(10.0), p.domain()), (0.5, (0.0, 20.0)), "the last valid curve is kept");
+    assert_eq!(p.as_reflect().path::<Vec<f32>>("input").unwrap(), &vec![5.0, 5.0]);
+}
+
+/// A long partition, as a compiled `.fis` / `.fll` table is: 33 to 400 peaks (past
+/// `Buckets::FROM`, so evaluation goes through the buckets), gaps from 0.01 to 300.
+fn long_partition() -> impl Strategy<Value = Peaks> {
+    (33usize..400)
+        .prop_flat_map(|m| {
+            (
+                -1000.0f32..1000.0,
+                prop::collection::vec(prop_oneof![0.01f32..1.0, 1.0f32..300.0], m - 1),
+                prop::collection::vec(-500.0f32..500.0, m),
+            )
+        })
+        .prop_map(|(start, gaps, output)| {
+            let mut input = vec![start];
+            for gap in gaps {
+                input.push(input.last().unwrap() + gap);
+            }
+            Peaks::new(input, output).unwrap()
+        })
+}
+
+/// `f(u)` with the segment found by scanning every peak: eval's arithmetic, no lookup.
+fn by_scan(f: &Peaks, u: f32) -> f32 {
+    let (input, output) = (f.input(), f.output());
+    let m = input.len();
+    if u.is_nan() {
+        return 0.0;
+    }
+    if u <= input[0] {
+        return output[0];
+    }
+    if u >= input[m - 1] {
+        return output[m - 1];
+    }
+    let k = (1..m - 1).filter(|&k| input[k] <= u).count();
+    let slope = (output[k + 1] - output[k]) / (input[k + 1] - input[k]);
+    output[k] + slope * (u - input[k])
+}
+
 proptest! {
     #[test]
     fn fast_path_equals_general_evaluator(f in partition(), s in -0.5f32..1.5) {
@@ -185,6 +291,20 @@ proptest! {
         let scale = f.range().1.abs().max(f.range().0.abs()).max(1.0);
         prop_assert!((f.eval(u) - general.eval(u)).abs() <= 1e-4 * scale,
             "u = {u}: fast {} vs general {}", f.eval(u), general.eval(u));
+    }
+
+    #[test]
+    fn long_partitions_find_every_segment(f in long_partition(), s in prop::collection::vec(-0.1f32..1.1, 50)) {
+        // Every peak, the points between and just beside them, random points and beyond.
+        let input = f.input().to_vec();
+        let mut points: Vec<f32> = s.iter().map(|&s| input[0] + (input[input.len() - 1] - input[0]) * s).collect();
+        for w in input.windows(2) {
+            points.extend([w[0], 0.5 * (w[0] + w[1]), w[0].next_up(), w[1].next_down()]);
+        }
+        points.extend([f32::NAN, f32::INFINITY, f32::NEG_INFINITY]);
+        for u in points {
+            prop_assert_eq!(f.eval(u).to_bits(), by_scan(&f, u).to_bits(), "u = {}", u);
+        }
     }
 
     #[test]
