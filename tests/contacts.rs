@@ -610,6 +610,23 @@ fn the_clearance_is_exact_within_its_horizon_wherever_the_grid_falls() {
             assert!(!c.exact && (c.value - gap).abs() < 0.2, "horizon {horizon:?}: {c:?}");
         }
     }
+    // Robots of a quarter unit: the grid's cell is the horizon plus a diameter, however
+    // small the robots (a pair just inside the horizon is in neighbouring cells).
+    for k in 0..12 {
+        let mut sim = SwarmTestApp::new(DT);
+        sim.world_mut().insert_resource(SwarmController::GoalOnly);
+        sim.world_mut()
+            .insert_resource(ContactSettings { clearance_horizon: Some(50.0), ..default() });
+        let at = Vec2::new(7.3 * k as f32, 3.1 * k as f32);
+        for (name, p) in [("a", at), ("b", at + Vec2::new(0.5 + 49.9, 0.0))] {
+            sim.spawn_swarm(
+                SwarmSpec::new(name, p).with_positions([p]).with_robot(robot(0.25, 100.0)),
+            );
+        }
+        sim.step();
+        let c = sim.ledger().last_clearance.unwrap();
+        assert!(c.exact && (c.value - 49.9).abs() < 1e-3, "robots of 0.25, offset {at}: {c:?}");
+    }
     // A long swarm whose far end comes near another swarm: its covering disc, not its
     // first robot, decides which robots need the grid.
     let mut sim = SwarmTestApp::new(DT);

@@ -168,6 +168,22 @@ fn uniform_with_two_sets_is_its_two_end_points() {
 }
 
 #[test]
+fn a_curve_of_up_to_ramps_plus_one_peaks_has_its_ramps() {
+    for m in 2..=RAMPS + 2 {
+        let input: Vec<f32> = (0..m).map(|k| 10.0 * k as f32).collect();
+        let output: Vec<f32> = (0..m).map(|k| ((k * 7) % 5) as f32 - 2.0).collect();
+        let f = Peaks::new(input, output).unwrap();
+        let ramps = f.ramps();
+        assert_eq!(ramps.is_some(), m <= RAMPS + 1, "{m} peaks");
+        if let Some(r) = ramps {
+            for u in [-5.0, 0.0, 3.0, 10.0, 47.5, 10.0 * (m - 1) as f32, 1e4] {
+                assert_relative_eq!(r.eval(u), f.eval(u), epsilon = 1e-5);
+            }
+        }
+    }
+}
+
+#[test]
 fn a_system_in_a_file_is_read_through_the_reader_and_its_extension_checked() {
     let fll = include_str!("../../tests/fixtures/fuzzy/sugeno_wtaver.fll");
     let fis = include_str!("../../tests/fixtures/fuzzy/sugeno_wtaver.fis");
