@@ -294,7 +294,10 @@ impl Buckets {
     /// Partitions of more than this many peaks get buckets.
     const FROM: usize = 32;
 
-    /// Four buckets per segment.
+    /// Four buckets per segment. Each bucket holds the interior peaks that [`Self::bucket`]
+    /// puts in earlier buckets: the mapping is monotonic, so they all lie below any `u` of
+    /// this bucket, whatever the rounding (a table built from the buckets' nominal starts
+    /// could be one peak past `u`).
     fn new(input: &[f32]) -> Option<Buckets> {
         let m = input.len();
         if m <= Self::FROM {
@@ -302,29 +305,29 @@ impl Buckets {
         }
         let (start, end) = (input[0], input[m - 1]);
         let count = 4 * (m - 1);
-        let scale = count as f32 / (end - start);
-        let mut first = Vec::with_capacity(count);
+        let mut buckets =
+            Buckets { start, scale: count as f32 / (end - start), first: vec![0; count] };
         let mut k = 0;
         for b in 0..count {
-            let at = start + b as f32 / scale;
-            while k + 2 < m && input[k + 1] <= at {
+            while k + 2 < m && buckets.bucket(input[k + 1]) < b {
                 k += 1;
             }
-            first.push(k as u32);
+            buckets.first[b] = k as u32;
         }
-        Some(Buckets { start, scale, first })
+        Some(buckets)
     }
 
-    /// The segment of `u` (inside the peaks): the bucket's first segment, back past a peak
-    /// above `u` (rounding can put `u` in a bucket whose start, as `new` computed it, lies
-    /// just beyond `u` and beyond a peak), then on past every peak at or below `u`.
+    /// The bucket of `u`, the same rounding for building the table and reading it.
+    #[inline]
+    fn bucket(&self, u: f32) -> usize {
+        (((u - self.start) * self.scale) as usize).min(self.first.len() - 1)
+    }
+
+    /// The segment of `u` (inside the peaks): the bucket's first segment, then on past every
+    /// peak at or below `u`.
     #[inline]
     fn segment(&self, input: &[f32], u: f32) -> usize {
-        let b = (((u - self.start) * self.scale) as usize).min(self.first.len() - 1);
-        let mut k = self.first[b] as usize;
-        while k > 0 && input[k] > u {
-            k -= 1;
-        }
+        let mut k = self.first[self.bucket(u)] as usize;
         while k + 2 < input.len() && input[k + 1] <= u {
             k += 1;
         }

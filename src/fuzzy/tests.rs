@@ -220,26 +220,6 @@ fn a_system_in_a_file_is_read_through_the_reader_and_its_extension_checked() {
     assert_eq!(peaks(2.0).build_with(&|_| unreachable!()).unwrap().input(), &[0.0, 2.0]);
 }
 
-/// A random Peaks partition: 2 to 13 strictly increasing peaks (so both the inline lookup,
-/// up to `LOOKUP_PEAKS`, and the general path) and finite consequents.
-fn partition() -> impl Strategy<Value = Peaks> {
-    (2usize..14)
-        .prop_flat_map(|m| {
-            (
-                -1000.0f32..1000.0,
-                prop::collection::vec(0.01f32..300.0, m - 1),
-                prop::collection::vec(-500.0f32..500.0, m),
-            )
-        })
-        .prop_map(|(start, gaps, output)| {
-            let mut input = vec![start];
-            for gap in gaps {
-                input.push(input.last().unwrap() + gap);
-            }
-            Peaks::new(input, output).unwrap()
-        })
-}
-
 #[test]
 fn an_edit_through_reflection_takes_effect_on_refresh_and_a_bad_one_is_refused() {
     use bevy::reflect::{GetPath, Reflect};
@@ -260,24 +240,45 @@ fn an_edit_through_reflection_takes_effect_on_refresh_and_a_bad_one_is_refused()
     assert_eq!(p.as_reflect().path::<Vec<f32>>("input").unwrap(), &vec![5.0, 5.0]);
 }
 
+/// The partition whose first peak is `start` and whose next peaks follow `gaps` apart.
+fn from_gaps(start: f32, gaps: Vec<f32>, output: Vec<f32>) -> Peaks {
+    let mut input = vec![start];
+    for gap in gaps {
+        input.push(input.last().unwrap() + gap);
+    }
+    Peaks::new(input, output).unwrap()
+}
+
+/// A random Peaks partition: 2 to 13 strictly increasing peaks (so both the inline lookup,
+/// up to `LOOKUP_PEAKS`, and the general path) and finite consequents.
+fn partition() -> impl Strategy<Value = Peaks> {
+    (2usize..14)
+        .prop_flat_map(|m| {
+            (
+                -1000.0f32..1000.0,
+                prop::collection::vec(0.01f32..300.0, m - 1),
+                prop::collection::vec(-500.0f32..500.0, m),
+            )
+        })
+        .prop_map(|(start, gaps, output)| from_gaps(start, gaps, output))
+}
+
 /// A long partition, as a compiled `.fis` / `.fll` table is: 33 to 400 peaks (past
-/// `Buckets::FROM`, so evaluation goes through the buckets), gaps from 0.01 to 300.
+/// `Buckets::FROM`, so evaluation goes through the buckets), gaps from 0.01 to 300 mixed,
+/// or all under 1 (a dense table: many buckets a unit, on either side of zero).
 fn long_partition() -> impl Strategy<Value = Peaks> {
     (33usize..400)
         .prop_flat_map(|m| {
             (
                 -1000.0f32..1000.0,
-                prop::collection::vec(prop_oneof![0.01f32..1.0, 1.0f32..300.0], m - 1),
+                prop_oneof![
+                    prop::collection::vec(prop_oneof![0.01f32..1.0, 1.0f32..300.0], m - 1),
+                    prop::collection::vec(0.01f32..1.0, m - 1),
+                ],
                 prop::collection::vec(-500.0f32..500.0, m),
             )
         })
-        .prop_map(|(start, gaps, output)| {
-            let mut input = vec![start];
-            for gap in gaps {
-                input.push(input.last().unwrap() + gap);
-            }
-            Peaks::new(input, output).unwrap()
-        })
+        .prop_map(|(start, gaps, output)| from_gaps(start, gaps, output))
 }
 
 /// `f(u)` with the segment found by scanning every peak: eval's arithmetic, no lookup.
@@ -296,6 +297,31 @@ fn by_scan(f: &Peaks, u: f32) -> f32 {
     let k = (1..m - 1).filter(|&k| input[k] <= u).count();
     let slope = (output[k + 1] - output[k]) / (input[k + 1] - input[k]);
     output[k] + slope * (u - input[k])
+}
+
+#[test]
+fn compiled_tables_find_the_segment_beside_every_peak() {
+    // Evenly spaced tables, as the importer compiles them: every peak sits where a bucket
+    // nominally starts, so rounding decides the bucket of the values just beside it.
+    for m in [33, 101, 305, 365, 1001] {
+        for (start, width) in
+            [(0.0, 1.0), (-1000.0, 30.0), (-3.7, 0.9), (12.5, 700.0), (-250.0, 500.0)]
+        {
+            let input: Vec<f32> =
+                (0..m).map(|k| start + width * k as f32 / (m - 1) as f32).collect();
+            let output: Vec<f32> = (0..m).map(|k| ((k * 37) % 23) as f32 * 40.0 - 450.0).collect();
+            let f = Peaks::new(input, output).unwrap();
+            for &p in f.input() {
+                for u in [p.next_down(), p, p.next_up()] {
+                    assert_eq!(
+                        f.eval(u).to_bits(),
+                        by_scan(&f, u).to_bits(),
+                        "{m} peaks from {start}: u = {u}"
+                    );
+                }
+            }
+        }
+    }
 }
 
 proptest! {
