@@ -73,7 +73,45 @@ fn the_compiled_table_keeps_its_bound_and_is_a_peaks_table() {
         assert!(compiled.max_error <= compiled.tolerance, "{name}");
         let (lo, hi) = system.input.range;
         let w = hi - lo;
+        let (out_lo, out_hi) = system.output.range;
+        // The narrowest cell: 2⁻²⁰ of the compiled domain, three widths wide.
         let narrow = 3.0 * w / 1_048_576.0;
+        // The staircase of a sampled defuzzifier: the output range over its samples.
+        let sampled = system.kind == Kind::Mamdani && !name.contains("centroid");
+        let step = if sampled { (out_hi - out_lo) / system.resolution as f64 } else { 0.0 };
+        assert_eq!(compiled.step, step, "{name}");
+        // Jumps are listed once each, in order.
+        assert!(
+            compiled.jumps.windows(2).all(|j| j[1] - j[0] > 2.0 * narrow),
+            "{name}: {:?}",
+            compiled.jumps
+        );
+        // The table spans the input range widened by its width on either side.
+        let table = compiled.peaks.input();
+        assert_eq!(
+            (table[0], table[table.len() - 1]),
+            ((lo - w) as f32, (hi + w) as f32),
+            "{name}"
+        );
+        // The tolerance is 10⁻⁴ of the output's span: the output range for Mamdani, and for
+        // Sugeno the larger of that and the values' own span over the compiled domain.
+        let span: f64 = match system.kind {
+            Kind::Mamdani => out_hi - out_lo,
+            Kind::Sugeno => {
+                let values: Vec<f64> =
+                    (0..=4000).map(|k| system.eval(lo - w + 3.0 * w * k as f64 / 4000.0)).collect();
+                let (a, b) =
+                    values.iter().fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+                assert!(compiled.tolerance >= 1e-4 * (out_hi - out_lo), "{name}");
+                (b - a).max(out_hi - out_lo)
+            }
+        };
+        assert!(
+            compiled.tolerance <= 1e-4 * span * (1.0 + 1e-12)
+                && compiled.tolerance >= 1e-4 * span * 0.99,
+            "{name}: tolerance {} for a span of {span}",
+            compiled.tolerance
+        );
         // 4,001 inputs over the compiled domain, none of them the compile's check points.
         let mut worst: f64 = 0.0;
         for k in 0..=4000 {
@@ -253,4 +291,210 @@ fn systems_round_trip_through_both_formats() {
             assert!(off <= 1.25 * compiled.tolerance + 1e-5, "{file} at {u}: {back} vs {original}");
         }
     }
+}
+
+/// Every shape by fuzzylite's formula at its vertices, on its slopes, beyond its ends and
+/// with infinite shoulders (the fixtures' shapes are all finite and their vertices distinct).
+#[test]
+fn each_shape_is_fuzzylites_at_its_vertices_and_shoulders() {
+    use bevy_fuzzy_swarm::fuzzy::Shape::{self, *};
+    let inf = f64::INFINITY;
+    let e = std::f64::consts::E;
+    // Widths other than 1 and 2, vertices other than 0: a mutated formula gives another value.
+    let cases: &[(Shape, &[(f64, f64)])] = &[
+        (
+            Triangle(1.0, 3.0, 5.0),
+            &[(0.9, 0.0), (1.0, 0.0), (2.0, 0.5), (3.0, 1.0), (4.5, 0.25), (5.0, 0.0), (5.1, 0.0)],
+        ),
+        // A vertical edge: at the vertex 1 (fuzzylite tests `x == b` before the slopes).
+        (Triangle(0.0, 0.0, 1.0), &[(0.0, 1.0), (0.25, 0.75), (-1e-9, 0.0)]),
+        (Triangle(0.0, 1.0, 1.0), &[(1.0, 1.0), (0.25, 0.25), (1.0 + 1e-9, 0.0)]),
+        // An infinite vertex is a shoulder: 1 all the way out.
+        (Triangle(-inf, 0.0, 1.0), &[(-1e12, 1.0), (-1.0, 1.0), (0.5, 0.5), (1.5, 0.0)]),
+        (Triangle(-1.0, 0.0, inf), &[(1e12, 1.0), (1.0, 1.0), (-0.5, 0.5), (-1.5, 0.0)]),
+        (
+            Trapezoid(1.0, 3.0, 5.0, 9.0),
+            &[
+                (0.9, 0.0),
+                (1.0, 0.0),
+                (2.0, 0.5),
+                (3.0, 1.0),
+                (4.0, 1.0),
+                (5.0, 1.0),
+                (7.0, 0.5),
+                (9.0, 0.0),
+                (9.1, 0.0),
+            ],
+        ),
+        (Trapezoid(0.0, 0.0, 1.0, 1.0), &[(0.0, 1.0), (1.0, 1.0), (-1e-9, 0.0), (1.0 + 1e-9, 0.0)]),
+        (Trapezoid(-inf, -inf, 0.0, 2.0), &[(-1e12, 1.0), (1.0, 0.5), (2.5, 0.0)]),
+        (Trapezoid(-inf, 0.0, 1.0, 2.0), &[(-1e12, 1.0), (-1.0, 1.0), (1.5, 0.5)]),
+        (Trapezoid(-2.0, -1.0, 0.0, inf), &[(1e12, 1.0), (1.0, 1.0), (-1.5, 0.5), (-3.0, 0.0)]),
+        (Gaussian { mean: 1.0, sd: 3.0 }, &[(1.0, 1.0), (4.0, e.powf(-0.5)), (-5.0, e.powf(-2.0))]),
+        // The left Gaussian below c1, the right above c2, 1 between, their product where
+        // they overlap (c1 > c2).
+        (
+            Gaussian2 { mean_a: 0.0, sd_a: 3.0, mean_b: 2.0, sd_b: 0.5 },
+            &[(-3.0, e.powf(-0.5)), (0.0, 1.0), (1.0, 1.0), (2.0, 1.0), (3.0, e.powf(-2.0))],
+        ),
+        (
+            Gaussian2 { mean_a: 2.0, sd_a: 1.0, mean_b: 0.0, sd_b: 2.0 },
+            &[(1.0, e.powf(-0.5) * e.powf(-0.125)), (3.0, e.powf(-1.125)), (-1.0, e.powf(-4.5))],
+        ),
+        (
+            Bell { center: 1.0, width: 2.0, slope: 3.0 },
+            &[(1.0, 1.0), (3.0, 0.5), (-1.0, 0.5), (5.0, 1.0 / 65.0), (-3.0, 1.0 / 65.0)],
+        ),
+        (
+            Sigmoid { inflection: 1.0, slope: 2.0 },
+            &[(1.0, 0.5), (2.0, 1.0 / (1.0 + e.powf(-2.0))), (0.0, 1.0 / (1.0 + e.powf(2.0)))],
+        ),
+        (Sigmoid { inflection: 0.0, slope: -0.5 }, &[(4.0, 1.0 / (1.0 + e.powf(2.0)))]),
+        (Constant(-3.0), &[(0.0, -3.0), (7.0, -3.0)]),
+        (Linear(2.0, -1.0), &[(0.0, -1.0), (3.0, 5.0), (-2.0, -5.0)]),
+    ];
+    for (shape, points) in cases {
+        for &(x, expected) in *points {
+            let got = shape.membership(x);
+            assert!((got - expected).abs() <= 1e-12, "{shape:?} at {x}: {got}, not {expected}");
+        }
+    }
+    assert!(Constant(1.0).is_sugeno_output() && Linear(1.0, 0.0).is_sugeno_output());
+    assert!(!Triangle(0.0, 1.0, 2.0).is_sugeno_output());
+}
+
+/// A `.fll` system written here: one input term `mid` over -1..1, two Sugeno outputs.
+fn sugeno(rules: &str, defuzzifier: &str, default: &str) -> ImportedSystem {
+    let text = format!(
+        "Engine: small\nInputVariable: e\n  range: -10 10\n  term: mid Triangle -1 0 1\n\
+         OutputVariable: f\n  range: -1 1\n  default: {default}\n  defuzzifier: {defuzzifier}\n\
+         \x20 term: up Constant 1\n  term: down Constant -1\nRuleBlock: r\n{rules}"
+    );
+    ImportedSystem::parse(&text, "small.fll").unwrap_or_else(|e| panic!("{e}\n{text}"))
+}
+
+/// Where no rule fires the output is the file's `default:` when it is a number and 0
+/// otherwise; an `any` rule fires everywhere at its weight; weights and `not` scale the
+/// activations the weighted average and sum combine.
+#[test]
+fn defaults_any_rules_weights_and_negation_evaluate_as_fuzzylite_does() {
+    let one = "  rule: if e is mid then f is up\n";
+    let system = sugeno(one, "WeightedAverage", "0.25");
+    assert_eq!(system.default, Some(0.25));
+    assert_eq!(system.eval(5.0), 0.25);
+    assert_eq!(system.eval(0.5), 1.0);
+    assert_eq!(sugeno(one, "WeightedSum", "0.25").eval(5.0), 0.25);
+    assert_eq!(sugeno(one, "WeightedSum", "0.25").eval(0.5), 0.5);
+    assert_eq!(sugeno(one, "WeightedAverage", "nan").eval(5.0), 0.0);
+    // `any` at 0.5 and `mid` at 1 − |e|: (0.5·1 + μ·(−1)) / (0.5 + μ), and the plain sum.
+    let both = "  rule: if e is any then f is up with 0.5\n  rule: if e is mid then f is down\n";
+    for (e, mid) in [(0.0, 1.0), (0.5, 0.5), (5.0, 0.0)] {
+        let average = sugeno(both, "WeightedAverage", "nan").eval(e);
+        assert!((average - (0.5 - mid) / (0.5 + mid)).abs() < 1e-12, "{e}: {average}");
+        let sum = sugeno(both, "WeightedSum", "nan").eval(e);
+        assert!((sum - (0.5 - mid)).abs() < 1e-12, "{e}: {sum}");
+    }
+    // `not mid` at 1 − μ, weighted 0.5: at e = 0.75, μ = 0.25.
+    let negated =
+        "  rule: if e is not mid then f is up with 0.5\n  rule: if e is mid then f is down\n";
+    let got = sugeno(negated, "WeightedSum", "nan").eval(0.75);
+    assert!((got - (0.5 * 0.75 - 0.25)).abs() < 1e-12, "{got}");
+}
+
+/// One small Mamdani system under every aggregation, implication and defuzzifier, and a rule
+/// whose output set lies outside the output range (pyfuzzylite 8.0.6's values, from
+/// `scripts/fuzzylite_reference/mamdani_combinations.py`; its NaN is the crate's 0).
+#[test]
+fn every_mamdani_combination_evaluates_as_fuzzylite_does() {
+    let system = |aggregation: &str, implication: &str, defuzzifier: &str, rules: &str| {
+        let text = format!(
+            "Engine: combinations\nInputVariable: e\n  range: -10 10\n  term: mid Triangle -1 0 1\n\
+             \x20 term: far Triangle 5 8 11\nOutputVariable: f\n  range: 0 4\n\
+             \x20 aggregation: {aggregation}\n  defuzzifier: {defuzzifier} 4\n  default: nan\n\
+             \x20 term: a Trapezoid 0 0.5 2.5 3\n  term: b Triangle 1 2.5 4\n\
+             \x20 term: out Triangle 10 11 12\nRuleBlock: rules\n  implication: {implication}\n{rules}"
+        );
+        ImportedSystem::parse(&text, "combinations.fll").unwrap_or_else(|e| panic!("{e}\n{text}"))
+    };
+    let rules = "  rule: if e is any then f is a\n  rule: if e is mid then f is b with 0.5\n";
+    let outside = "  rule: if e is far then f is out\n";
+    let reference: &[(&str, &str, &str, [f64; 3])] = &[
+        ("Maximum", "Minimum", "Centroid", [1.6999999999999997, 1.6538461538461537, 1.5]),
+        ("Maximum", "Minimum", "Bisector", [1.5, 1.5, 1.5]),
+        ("Maximum", "Minimum", "MeanOfMaximum", [1.5, 1.5, 1.5]),
+        ("Maximum", "Minimum", "SmallestOfMaximum", [0.5, 0.5, 0.5]),
+        ("Maximum", "Minimum", "LargestOfMaximum", [2.5, 2.5, 2.5]),
+        ("Maximum", "AlgebraicProduct", "Centroid", [1.6052631578947367, 1.5540540540540542, 1.5]),
+        ("Maximum", "AlgebraicProduct", "Bisector", [1.5, 1.5, 1.5]),
+        ("Maximum", "AlgebraicProduct", "MeanOfMaximum", [1.5, 1.5, 1.5]),
+        ("Maximum", "AlgebraicProduct", "SmallestOfMaximum", [0.5, 0.5, 0.5]),
+        ("Maximum", "AlgebraicProduct", "LargestOfMaximum", [2.5, 2.5, 2.5]),
+        ("UnboundedSum", "Minimum", "Centroid", [1.78, 1.7, 1.5]),
+        ("UnboundedSum", "Minimum", "Bisector", [1.5, 1.5, 1.5]),
+        ("UnboundedSum", "Minimum", "MeanOfMaximum", [2.5, 2.0, 1.5]),
+        ("UnboundedSum", "Minimum", "SmallestOfMaximum", [2.5, 1.5, 0.5]),
+        ("UnboundedSum", "Minimum", "LargestOfMaximum", [2.5, 2.5, 2.5]),
+        (
+            "UnboundedSum",
+            "AlgebraicProduct",
+            "Centroid",
+            [1.717391304347826, 1.6219512195121952, 1.5],
+        ),
+        ("UnboundedSum", "AlgebraicProduct", "Bisector", [1.5, 1.5, 1.5]),
+        ("UnboundedSum", "AlgebraicProduct", "MeanOfMaximum", [2.5, 2.5, 1.5]),
+        ("UnboundedSum", "AlgebraicProduct", "SmallestOfMaximum", [2.5, 2.5, 0.5]),
+        ("UnboundedSum", "AlgebraicProduct", "LargestOfMaximum", [2.5, 2.5, 2.5]),
+        ("AlgebraicSum", "Minimum", "Centroid", [1.6999999999999997, 1.6538461538461537, 1.5]),
+        ("AlgebraicSum", "Minimum", "Bisector", [1.5, 1.5, 1.5]),
+        ("AlgebraicSum", "Minimum", "MeanOfMaximum", [1.5, 1.5, 1.5]),
+        ("AlgebraicSum", "Minimum", "SmallestOfMaximum", [0.5, 0.5, 0.5]),
+        ("AlgebraicSum", "Minimum", "LargestOfMaximum", [2.5, 2.5, 2.5]),
+        (
+            "AlgebraicSum",
+            "AlgebraicProduct",
+            "Centroid",
+            [1.6052631578947367, 1.5540540540540542, 1.5],
+        ),
+        ("AlgebraicSum", "AlgebraicProduct", "Bisector", [1.5, 1.5, 1.5]),
+        ("AlgebraicSum", "AlgebraicProduct", "MeanOfMaximum", [1.5, 1.5, 1.5]),
+        ("AlgebraicSum", "AlgebraicProduct", "SmallestOfMaximum", [0.5, 0.5, 0.5]),
+        ("AlgebraicSum", "AlgebraicProduct", "LargestOfMaximum", [2.5, 2.5, 2.5]),
+    ];
+    let beyond: &[(&str, &str, &str, [f64; 3])] = &[
+        ("UnboundedSum", "Minimum", "Centroid", [f64::NAN, f64::NAN, f64::NAN]),
+        ("UnboundedSum", "Minimum", "Bisector", [f64::NAN, f64::NAN, f64::NAN]),
+        ("UnboundedSum", "Minimum", "MeanOfMaximum", [f64::NAN, f64::NAN, f64::NAN]),
+        ("UnboundedSum", "Minimum", "SmallestOfMaximum", [f64::NAN, f64::NAN, f64::NAN]),
+        ("UnboundedSum", "Minimum", "LargestOfMaximum", [f64::NAN, f64::NAN, f64::NAN]),
+    ];
+    for (set, inputs, rules) in
+        [(reference, [0.0, 0.5, 5.0], rules), (beyond, [8.0, 0.0, 6.5], outside)]
+    {
+        for &(aggregation, implication, defuzzifier, expected) in set {
+            let system = system(aggregation, implication, defuzzifier, rules);
+            for (x, y) in inputs.into_iter().zip(expected) {
+                let got = system.eval(x);
+                let y = if y.is_nan() { 0.0 } else { y };
+                assert!(
+                    (got - y).abs() <= 1e-12,
+                    "{aggregation} {implication} {defuzzifier} at {x}: {got}, fuzzylite {y}"
+                );
+            }
+        }
+    }
+}
+
+/// A Sugeno output that leaves its stated range (`2·e` over a range of ±1): the compiled
+/// tolerance follows the values' own span over the compiled domain (±15 gives ±30), not the
+/// range.
+#[test]
+fn a_sugeno_tables_tolerance_follows_its_values() {
+    let text = "Engine: steep\nInputVariable: e\n  range: -5 5\n  term: all Trapezoid -20 -15 15 20\n\
+                OutputVariable: f\n  range: -1 1\n  term: up Linear 2 0\n\
+                RuleBlock: r\n  rule: if e is all then f is up\n";
+    let system = ImportedSystem::parse(text, "steep.fll").unwrap();
+    let compiled = system.compile().unwrap();
+    assert!((compiled.tolerance - 1e-4 * 60.0).abs() < 1e-12, "{}", compiled.tolerance);
+    assert_eq!(compiled.peaks.eval(15.0), 30.0);
+    assert_eq!(compiled.peaks.eval(-12.5), -25.0);
 }

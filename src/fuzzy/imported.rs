@@ -325,7 +325,7 @@ pub struct Compiled {
     pub max_error: f64,
     /// The tolerance each cell was refined to (10⁻⁴ of the output's span).
     pub tolerance: f64,
-    /// Where the curve jumps: cells refined down to the narrowest width (10⁻⁶ of the domain)
+    /// Where the curve jumps: cells refined down to the narrowest width (2⁻²⁰ of the domain)
     /// without meeting the tolerance; the table ramps across them.
     pub jumps: Vec<f64>,
     /// The height of the steps a sampled defuzzifier makes (bisector and the maxima pick one
