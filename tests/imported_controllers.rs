@@ -6,7 +6,7 @@
 
 use std::path::{Path, PathBuf};
 
-use bevy_fuzzy_swarm::fuzzy::{FuzzySpec, ImportedSystem, Kind};
+use bevy_fuzzy_swarm::fuzzy::{Defuzzifier, FuzzySpec, ImportedSystem, Kind};
 use bevy_fuzzy_swarm::scene::SwarmScene;
 
 fn fixtures() -> PathBuf {
@@ -77,10 +77,11 @@ fn the_compiled_table_keeps_its_bound_and_is_a_peaks_table() {
         // The narrowest cell: 2⁻²⁰ of the compiled domain, three widths wide.
         let narrow = 3.0 * w / 1_048_576.0;
         // The staircase of a sampled defuzzifier: the output range over its samples.
-        let sampled = system.kind == Kind::Mamdani && !name.contains("centroid");
+        let sampled = system.kind == Kind::Mamdani && system.defuzzifier != Defuzzifier::Centroid;
         let step = if sampled { (out_hi - out_lo) / system.resolution as f64 } else { 0.0 };
         assert_eq!(compiled.step, step, "{name}");
-        // Jumps are listed once each, in order.
+        // Jumps are listed once each, in order (no fixture has two jumps close enough to be
+        // merged, so this holds the order, not the merging).
         assert!(
             compiled.jumps.windows(2).all(|j| j[1] - j[0] > 2.0 * narrow),
             "{name}: {:?}",
@@ -98,10 +99,9 @@ fn the_compiled_table_keeps_its_bound_and_is_a_peaks_table() {
         let span: f64 = match system.kind {
             Kind::Mamdani => out_hi - out_lo,
             Kind::Sugeno => {
-                let values: Vec<f64> =
-                    (0..=4000).map(|k| system.eval(lo - w + 3.0 * w * k as f64 / 4000.0)).collect();
-                let (a, b) =
-                    values.iter().fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+                let (a, b) = (0..=4000)
+                    .map(|k| system.eval(lo - w + 3.0 * w * k as f64 / 4000.0))
+                    .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v), b.max(v)));
                 assert!(compiled.tolerance >= 1e-4 * (out_hi - out_lo), "{name}");
                 (b - a).max(out_hi - out_lo)
             }
@@ -402,86 +402,38 @@ fn defaults_any_rules_weights_and_negation_evaluate_as_fuzzylite_does() {
 }
 
 /// One small Mamdani system under every aggregation, implication and defuzzifier, and a rule
-/// whose output set lies outside the output range (pyfuzzylite 8.0.6's values, from
-/// `scripts/fuzzylite_reference/mamdani_combinations.py`; its NaN is the crate's 0).
+/// whose output set lies outside the output range: pyfuzzylite 8.0.6's values, written to
+/// `combinations.json` with each case's `.fll` text by
+/// `scripts/fuzzylite_reference/mamdani_combinations.py` (its NaN, written as null, is the
+/// crate's 0).
 #[test]
 fn every_mamdani_combination_evaluates_as_fuzzylite_does() {
-    let system = |aggregation: &str, implication: &str, defuzzifier: &str, rules: &str| {
-        let text = format!(
-            "Engine: combinations\nInputVariable: e\n  range: -10 10\n  term: mid Triangle -1 0 1\n\
-             \x20 term: far Triangle 5 8 11\nOutputVariable: f\n  range: 0 4\n\
-             \x20 aggregation: {aggregation}\n  defuzzifier: {defuzzifier} 4\n  default: nan\n\
-             \x20 term: a Trapezoid 0 0.5 2.5 3\n  term: b Triangle 1 2.5 4\n\
-             \x20 term: out Triangle 10 11 12\nRuleBlock: rules\n  implication: {implication}\n{rules}"
-        );
-        ImportedSystem::parse(&text, "combinations.fll").unwrap_or_else(|e| panic!("{e}\n{text}"))
-    };
-    let rules = "  rule: if e is any then f is a\n  rule: if e is mid then f is b with 0.5\n";
-    let outside = "  rule: if e is far then f is out\n";
-    let reference: &[(&str, &str, &str, [f64; 3])] = &[
-        ("Maximum", "Minimum", "Centroid", [1.6999999999999997, 1.6538461538461537, 1.5]),
-        ("Maximum", "Minimum", "Bisector", [1.5, 1.5, 1.5]),
-        ("Maximum", "Minimum", "MeanOfMaximum", [1.5, 1.5, 1.5]),
-        ("Maximum", "Minimum", "SmallestOfMaximum", [0.5, 0.5, 0.5]),
-        ("Maximum", "Minimum", "LargestOfMaximum", [2.5, 2.5, 2.5]),
-        ("Maximum", "AlgebraicProduct", "Centroid", [1.6052631578947367, 1.5540540540540542, 1.5]),
-        ("Maximum", "AlgebraicProduct", "Bisector", [1.5, 1.5, 1.5]),
-        ("Maximum", "AlgebraicProduct", "MeanOfMaximum", [1.5, 1.5, 1.5]),
-        ("Maximum", "AlgebraicProduct", "SmallestOfMaximum", [0.5, 0.5, 0.5]),
-        ("Maximum", "AlgebraicProduct", "LargestOfMaximum", [2.5, 2.5, 2.5]),
-        ("UnboundedSum", "Minimum", "Centroid", [1.78, 1.7, 1.5]),
-        ("UnboundedSum", "Minimum", "Bisector", [1.5, 1.5, 1.5]),
-        ("UnboundedSum", "Minimum", "MeanOfMaximum", [2.5, 2.0, 1.5]),
-        ("UnboundedSum", "Minimum", "SmallestOfMaximum", [2.5, 1.5, 0.5]),
-        ("UnboundedSum", "Minimum", "LargestOfMaximum", [2.5, 2.5, 2.5]),
-        (
-            "UnboundedSum",
-            "AlgebraicProduct",
-            "Centroid",
-            [1.717391304347826, 1.6219512195121952, 1.5],
-        ),
-        ("UnboundedSum", "AlgebraicProduct", "Bisector", [1.5, 1.5, 1.5]),
-        ("UnboundedSum", "AlgebraicProduct", "MeanOfMaximum", [2.5, 2.5, 1.5]),
-        ("UnboundedSum", "AlgebraicProduct", "SmallestOfMaximum", [2.5, 2.5, 0.5]),
-        ("UnboundedSum", "AlgebraicProduct", "LargestOfMaximum", [2.5, 2.5, 2.5]),
-        ("AlgebraicSum", "Minimum", "Centroid", [1.6999999999999997, 1.6538461538461537, 1.5]),
-        ("AlgebraicSum", "Minimum", "Bisector", [1.5, 1.5, 1.5]),
-        ("AlgebraicSum", "Minimum", "MeanOfMaximum", [1.5, 1.5, 1.5]),
-        ("AlgebraicSum", "Minimum", "SmallestOfMaximum", [0.5, 0.5, 0.5]),
-        ("AlgebraicSum", "Minimum", "LargestOfMaximum", [2.5, 2.5, 2.5]),
-        (
-            "AlgebraicSum",
-            "AlgebraicProduct",
-            "Centroid",
-            [1.6052631578947367, 1.5540540540540542, 1.5],
-        ),
-        ("AlgebraicSum", "AlgebraicProduct", "Bisector", [1.5, 1.5, 1.5]),
-        ("AlgebraicSum", "AlgebraicProduct", "MeanOfMaximum", [1.5, 1.5, 1.5]),
-        ("AlgebraicSum", "AlgebraicProduct", "SmallestOfMaximum", [0.5, 0.5, 0.5]),
-        ("AlgebraicSum", "AlgebraicProduct", "LargestOfMaximum", [2.5, 2.5, 2.5]),
-    ];
-    let beyond: &[(&str, &str, &str, [f64; 3])] = &[
-        ("UnboundedSum", "Minimum", "Centroid", [f64::NAN, f64::NAN, f64::NAN]),
-        ("UnboundedSum", "Minimum", "Bisector", [f64::NAN, f64::NAN, f64::NAN]),
-        ("UnboundedSum", "Minimum", "MeanOfMaximum", [f64::NAN, f64::NAN, f64::NAN]),
-        ("UnboundedSum", "Minimum", "SmallestOfMaximum", [f64::NAN, f64::NAN, f64::NAN]),
-        ("UnboundedSum", "Minimum", "LargestOfMaximum", [f64::NAN, f64::NAN, f64::NAN]),
-    ];
-    for (set, inputs, rules) in
-        [(reference, [0.0, 0.5, 5.0], rules), (beyond, [8.0, 0.0, 6.5], outside)]
-    {
-        for &(aggregation, implication, defuzzifier, expected) in set {
-            let system = system(aggregation, implication, defuzzifier, rules);
-            for (x, y) in inputs.into_iter().zip(expected) {
-                let got = system.eval(x);
-                let y = if y.is_nan() { 0.0 } else { y };
-                assert!(
-                    (got - y).abs() <= 1e-12,
-                    "{aggregation} {implication} {defuzzifier} at {x}: {got}, fuzzylite {y}"
-                );
-            }
+    let text = std::fs::read_to_string(fixtures().join("combinations.json")).unwrap();
+    let cases: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let cases = cases.as_array().unwrap();
+    // 3 aggregations × 2 implications × 5 defuzzifiers, and the 5 beyond the range.
+    assert_eq!(cases.len(), 35);
+    let mut nowhere = 0;
+    for case in cases {
+        let name = ["aggregation", "implication", "defuzzifier"].map(|k| case[k].as_str().unwrap());
+        let fll = case["fll"].as_str().unwrap();
+        let system = ImportedSystem::parse(fll, "combinations.fll")
+            .unwrap_or_else(|e| panic!("{name:?}: {e}"));
+        let inputs = case["inputs"].as_array().unwrap();
+        let values = case["values"].as_array().unwrap();
+        assert_eq!(inputs.len(), values.len());
+        for (x, y) in inputs.iter().zip(values) {
+            let x = x.as_f64().unwrap();
+            let got = system.eval(x);
+            let y = y.as_f64().unwrap_or_else(|| {
+                nowhere += 1;
+                0.0
+            });
+            assert!((got - y).abs() <= 1e-12, "{name:?} at {x}: {got}, fuzzylite {y}");
         }
     }
+    // Only the rule beyond the range leaves fuzzylite without a value, under every defuzzifier.
+    assert_eq!(nowhere, 15);
 }
 
 /// A Sugeno output that leaves its stated range (`2·e` over a range of ±1): the compiled
@@ -497,4 +449,26 @@ fn a_sugeno_tables_tolerance_follows_its_values() {
     assert!((compiled.tolerance - 1e-4 * 60.0).abs() < 1e-12, "{}", compiled.tolerance);
     assert_eq!(compiled.peaks.eval(15.0), 30.0);
     assert_eq!(compiled.peaks.eval(-12.5), -25.0);
+}
+
+/// Jumps closer than two of the narrowest cells (2⁻²⁰ of the compiled domain, here
+/// 60 · 2⁻²⁰ ≈ 5.7 · 10⁻⁵) are listed once; farther ones, each. The curve is 1, −1 and 1
+/// on three sets and 0 where none fires: between 1 and 1.00006 (adjacent cells, one jump),
+/// between 5 and 5.00016 (three cells apart, two jumps), and beyond −1 and 7.
+#[test]
+fn jumps_closer_than_two_narrowest_cells_are_listed_once() {
+    let text = "Engine: gaps\nInputVariable: e\n  range: -10 10\n  term: a Triangle -1 0 1\n\
+                \x20 term: b Trapezoid 1.00006 1.5 4.5 5\n  term: c Triangle 5.00016 6 7\n\
+                OutputVariable: f\n  range: -1 1\n  defuzzifier: WeightedAverage\n\
+                \x20 term: up Constant 1\n  term: down Constant -1\nRuleBlock: r\n\
+                \x20 rule: if e is a then f is up\n  rule: if e is b then f is down\n\
+                \x20 rule: if e is c then f is up\n";
+    let system = ImportedSystem::parse(text, "gaps.fll").unwrap();
+    let compiled = system.compile().unwrap();
+    let narrow = 60.0 / 1_048_576.0;
+    let expected = [-1.0, 1.00003, 5.0, 5.00016, 7.0];
+    assert_eq!(compiled.jumps.len(), expected.len(), "{:?}", compiled.jumps);
+    for (got, want) in compiled.jumps.iter().zip(expected) {
+        assert!((got - want).abs() <= 1.5 * narrow, "{:?}", compiled.jumps);
+    }
 }

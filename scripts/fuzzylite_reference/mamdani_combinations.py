@@ -6,15 +6,20 @@
 
 One small Mamdani system (a plateau and a triangle overlapping it, four samples, an `any` rule and a
 weighted one) under each aggregation, implication and defuzzifier, at three inputs; and a
-rule whose output set lies outside the output range (fuzzylite: NaN). Prints the rows of
-the test's table.
+rule whose output set lies outside the output range (fuzzylite: NaN). Writes
+tests/fixtures/fuzzy/combinations.json: each case's `.fll` text, its inputs and fuzzylite's
+values (NaN written as null).
 """
 
+import json
+import pathlib
 import warnings
 
 import fuzzylite as fl
 
 warnings.simplefilter("ignore")
+
+OUT = pathlib.Path(__file__).resolve().parents[2] / "tests" / "fixtures" / "fuzzy"
 
 RULES = "  rule: if e is any then f is a\n  rule: if e is mid then f is b with 0.5\n"
 OUTSIDE = "  rule: if e is far then f is out\n"
@@ -55,19 +60,25 @@ def evaluate(text, x):
     return float(engine.output_variable("f").value)
 
 
-def row(aggregation, implication, defuzzifier, rules, inputs):
-    values = ", ".join(
-        "f64::NAN" if v != v else repr(v)
-        for v in (evaluate(system(aggregation, defuzzifier, implication, rules), x) for x in inputs)
-    )
-    return f'("{aggregation}", "{implication}", "{defuzzifier}", [{values}]),'
+def case(aggregation, implication, defuzzifier, rules, inputs):
+    text = system(aggregation, defuzzifier, implication, rules)
+    values = [evaluate(text, x) for x in inputs]
+    return {
+        "aggregation": aggregation,
+        "implication": implication,
+        "defuzzifier": defuzzifier,
+        "fll": text,
+        "inputs": list(inputs),
+        "values": [None if v != v else v for v in values],
+    }
 
 
 DEFUZZIFIERS = ["Centroid", "Bisector", "MeanOfMaximum", "SmallestOfMaximum", "LargestOfMaximum"]
-for aggregation in ["Maximum", "UnboundedSum", "AlgebraicSum"]:
-    for implication in ["Minimum", "AlgebraicProduct"]:
-        for defuzzifier in DEFUZZIFIERS:
-            print(row(aggregation, implication, defuzzifier, RULES, (0.0, 0.5, 5.0)))
-print("outside:")
-for defuzzifier in DEFUZZIFIERS:
-    print(row("UnboundedSum", "Minimum", defuzzifier, OUTSIDE, (8.0, 0.0, 6.5)))
+cases = [
+    case(aggregation, implication, defuzzifier, RULES, (0.0, 0.5, 5.0))
+    for aggregation in ["Maximum", "UnboundedSum", "AlgebraicSum"]
+    for implication in ["Minimum", "AlgebraicProduct"]
+    for defuzzifier in DEFUZZIFIERS
+]
+cases += [case("UnboundedSum", "Minimum", d, OUTSIDE, (8.0, 0.0, 6.5)) for d in DEFUZZIFIERS]
+(OUT / "combinations.json").write_text(json.dumps(cases, indent=1) + "\n")

@@ -326,7 +326,8 @@ pub struct Compiled {
     /// The tolerance each cell was refined to (10⁻⁴ of the output's span).
     pub tolerance: f64,
     /// Where the curve jumps: cells refined down to the narrowest width (2⁻²⁰ of the domain)
-    /// without meeting the tolerance; the table ramps across them.
+    /// without meeting the tolerance; the table ramps across them. Each is a cell's middle,
+    /// in order; cells within two narrowest widths of each other are listed once.
     pub jumps: Vec<f64>,
     /// The height of the steps a sampled defuzzifier makes (bisector and the maxima pick one
     /// of `resolution` samples: the output range / resolution; 0 for the centroid and
