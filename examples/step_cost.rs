@@ -1,30 +1,79 @@
 //! The cost of one step, for side-by-side comparisons between commits: the 100 × 100 ring
-//! of the benchmarks or the paper scene, 20 steps of warm-up, then the mean of 300 (3,000).
+//! of the benchmarks, its 10 × 1,000 ring or the paper scene, 20 steps of warm-up, then the
+//! mean of 300 (3,000 for the paper scene) or of the count given, split by the plugin's
+//! sets: the swarm systems (geometry, forces, actuation and, after Rapier, the contact
+//! accounting) and their share of the step, as `StepTimings` and the benchmark count it.
 //!
-//! `cargo run --release --example step_cost -- ring` (or `-- paper`).
+//! `cargo run --release --example step_cost -- ring` (or `-- big`, `-- paper`; `-- ring 30`
+//! for 30 steps, as under callgrind, where two counts' difference leaves the set-up out).
+use bevy::prelude::*;
 use bevy_fuzzy_swarm::harness::{headless_app, ring_scene};
-use bevy_fuzzy_swarm::plugin::FuzzySwarmPlugin;
+use bevy_fuzzy_swarm::plugin::{FuzzySwarmPlugin, SwarmSystems};
 use bevy_fuzzy_swarm::scene::{SwarmScene, spawn_scene};
-use std::time::Instant;
+use bevy_rapier2d::prelude::PhysicsSet;
+use std::time::{Duration, Instant};
+
+/// Wall time between the markers: geometry, forces, actuation, Rapier, contacts.
+#[derive(Resource, Default)]
+struct Phases {
+    last: Option<Instant>,
+    time: [Duration; 5],
+}
+
+/// Adds the time since the previous marker to phase `K - 1` (marker 0 only starts).
+fn mark<const K: usize>(mut phases: ResMut<Phases>) {
+    let now = Instant::now();
+    if let (Some(last), Some(k)) = (phases.last, K.checked_sub(1)) {
+        phases.time[k] += now - last;
+    }
+    phases.last = Some(now);
+}
 
 fn main() {
     let which = std::env::args().nth(1).unwrap_or_default();
-    let scene = if which == "paper" {
-        SwarmScene::load("scenes/three_swarms.ron").unwrap()
-    } else {
-        ring_scene(100, 100)
+    let scene = match which.as_str() {
+        "paper" => SwarmScene::load("scenes/three_swarms.ron").unwrap(),
+        "big" => ring_scene(10, 1000),
+        _ => ring_scene(100, 100),
     };
-    let steps = if which == "paper" { 3000 } else { 300 };
+    let steps = std::env::args()
+        .nth(2)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(if which == "paper" { 3000 } else { 300 });
     let mut app = headless_app(scene.time.dt, 1, FuzzySwarmPlugin::default());
+    app.init_resource::<Phases>().add_systems(
+        PostUpdate,
+        (
+            mark::<0>.before(SwarmSystems::Geometry),
+            mark::<1>.after(SwarmSystems::Geometry).before(SwarmSystems::Forces),
+            mark::<2>.after(SwarmSystems::Forces).before(SwarmSystems::Actuate),
+            mark::<3>.after(SwarmSystems::Actuate).before(PhysicsSet::SyncBackend),
+            mark::<4>.after(PhysicsSet::Writeback).before(SwarmSystems::Contacts),
+            mark::<5>.after(SwarmSystems::Contacts),
+        ),
+    );
     spawn_scene(app.world_mut(), &scene);
     app.finish();
     app.cleanup();
     for _ in 0..20 {
         app.update();
     }
+    app.world_mut().insert_resource(Phases::default());
     let t = Instant::now();
     for _ in 0..steps {
         app.update();
     }
-    println!("{which}: {:.4} ms/step", t.elapsed().as_secs_f64() * 1e3 / steps as f64);
+    let whole = t.elapsed().as_secs_f64() * 1e3 / steps as f64;
+    let ms = app.world().resource::<Phases>().time.map(|d| d.as_secs_f64() * 1e3 / steps as f64);
+    let swarm = ms[0] + ms[1] + ms[2] + ms[4];
+    println!(
+        "{which}: {whole:.4} ms/step, swarm systems {swarm:.4} ms ({:.1} %): geometry {:.3}, \
+         forces {:.3}, actuation {:.3}, contacts {:.3}; Rapier {:.3}",
+        100.0 * swarm / whole,
+        ms[0],
+        ms[1],
+        ms[2],
+        ms[4],
+        ms[3]
+    );
 }

@@ -60,6 +60,54 @@ pub(crate) struct Scratch {
     discs: Vec<SwarmDisc<2>>,
     avoidance: Vec<Vector2<f32>>,
     statics: Vec<StaticShape>,
+    /// Per swarm: its robots' [`Reach`].
+    swarm_reach: Vec<Reach>,
+    /// Per swarm: each robot's radius and top speed (as `swarm_positions`).
+    swarm_bodies: Vec<Vec<(f32, f32)>>,
+    /// The swarm being visited: each robot's goal force, obstacle force and commanded
+    /// velocity, computed before any is written.
+    commands: Vec<[Vector2<f32>; 3]>,
+    /// The static colliders the swarm being visited may feel (a subset of `statics`, in
+    /// its order).
+    near_statics: Vec<StaticShape>,
+}
+
+/// Where a swarm's robots are: the bounding box of their finite positions and their largest
+/// radius (NaN if one is NaN).
+#[derive(Clone, Copy)]
+struct Reach {
+    lo: Vec2,
+    hi: Vec2,
+    radius: f32,
+}
+
+impl Default for Reach {
+    fn default() -> Self {
+        Self { lo: Vec2::INFINITY, hi: Vec2::NEG_INFINITY, radius: 0.0 }
+    }
+}
+
+impl Reach {
+    fn add(&mut self, p: Vec2, radius: f32) {
+        if p.is_finite() {
+            (self.lo, self.hi) = (self.lo.min(p), self.hi.max(p));
+        }
+        if radius.is_nan() || radius > self.radius {
+            self.radius = radius;
+        }
+    }
+
+    /// Whether a robot of the swarm may feel `shape` within `reach`. Where this says no,
+    /// [`obstacle_force_on`] skips the shape for every robot, so leaving it out changes no
+    /// bit: its box test `|max(mins − p, p − maxs, 0)| − r ≥ reach` is, term by term, at
+    /// least this one with `p` at the box's far side and `r` the largest radius, and `f32`
+    /// rounding keeps each subtraction, maximum, square and root monotone. (Robots with a
+    /// non-finite position get no obstacle force.)
+    fn may_feel(&self, shape: &StaticShape, reach: f32) -> bool {
+        let gap = (shape.mins - self.hi).max(self.lo - shape.maxs).max(Vec2::ZERO).length();
+        // Felt unless surely beyond reach (a NaN keeps the shape).
+        (gap - self.radius).partial_cmp(&reach).is_none_or(|o| o.is_lt())
+    }
 }
 
 /// Below this many internal-force pairs in all, the swarms are computed on the calling
@@ -202,18 +250,25 @@ pub(crate) fn compute_forces(
     scratch.swarm_positions.resize_with(count, Vec::new);
     scratch.swarm_internal.resize_with(count, Vec::new);
     scratch.swarm_templates.resize_with(count, Vec::new);
+    scratch.swarm_bodies.resize_with(count, Vec::new);
+    scratch.swarm_reach.clear();
     let mut pairs = 0usize;
     for (k, &entity) in scratch.swarms.iter().enumerate() {
         let (_, _, members, _) = swarms.get(entity).expect("listed above");
         let positions = &mut scratch.swarm_positions[k];
+        let bodies = &mut scratch.swarm_bodies[k];
         positions.clear();
-        positions.extend(
-            members
-                .map_or(&[][..], SwarmMembers::robots)
-                .iter()
-                .filter_map(|&r| robots.get(r).ok())
-                .map(|(t, ..)| to_na(t.translation.truncate())),
-        );
+        bodies.clear();
+        let mut reach = Reach::default();
+        for (t, r, _) in
+            members.map_or(&[][..], SwarmMembers::robots).iter().filter_map(|&r| robots.get(r).ok())
+        {
+            let p = t.translation.truncate();
+            reach.add(p, r.radius);
+            positions.push(to_na(p));
+            bodies.push((r.radius, r.max_speed));
+        }
+        scratch.swarm_reach.push(reach);
         scratch.swarm_internal[k].clear();
         scratch.swarm_internal[k].resize(positions.len(), Vector2::zeros());
         // A formation's template, while the swarm has one robot per point (else empty).
@@ -258,33 +313,50 @@ pub(crate) fn compute_forces(
         let held = state.arrived_at.map(|_| {
             model::goal_force(&to_na(state.centroid), &to_na(swarm.goal), &swarm.controllers.goal)
         });
-        let mut i = 0;
-        for &robot in members.robots() {
-            let Ok((transform, r, mut forces)) = robots.get_mut(robot) else { continue };
-            let p = to_na(transform.translation.truncate());
+        // Only the static colliders some robot of the swarm may feel: most swarms are far
+        // from every wall, and their robots then skip the obstacle force and its heading.
+        let safe = swarm.controllers.obstacle.safe_distance;
+        let reach = scratch.swarm_reach[k];
+        scratch.near_statics.clear();
+        scratch
+            .near_statics
+            .extend(scratch.statics.iter().filter(|s| reach.may_feel(s, safe)).cloned());
+        // The forces from the gathered positions first, in a loop of arithmetic alone (the
+        // robots' square roots and divisions overlap), then one write per robot.
+        scratch.commands.clear();
+        let robots_of_swarm = scratch.swarm_positions[k]
+            .iter()
+            .zip(&scratch.swarm_bodies[k])
+            .zip(&scratch.swarm_internal[k]);
+        scratch.commands.extend(robots_of_swarm.map(|((p, &(radius, max_speed)), f_int)| {
             let f_goal = held.unwrap_or_else(|| {
-                model::goal_force_along(&p, &aim, beyond, &swarm.controllers.goal)
+                model::goal_force_along(p, &aim, beyond, &swarm.controllers.goal)
             });
-            let f_int = scratch.swarm_internal[k][i];
-            let heading = f_goal.try_normalize(0.0).unwrap_or_else(Vector2::zeros);
-            let f_obs = match scratch.statics.is_empty() {
+            let f_obs = match scratch.near_statics.is_empty() {
                 true => Vector2::zeros(),
                 false => obstacle_force_on(
-                    transform.translation.truncate(),
-                    r.radius,
-                    heading,
+                    to_vec2(*p),
+                    radius,
+                    f_goal.try_normalize(0.0).unwrap_or_else(Vector2::zeros),
                     &swarm.controllers.obstacle,
-                    &scratch.statics,
+                    &scratch.near_statics,
                     &statics,
                 ),
             };
-            let v = model::commanded_velocity(&f_int, &f_goal, &avoidance, &f_obs, r.max_speed);
-            forces.internal = to_vec2(f_int);
+            let v = model::commanded_velocity(f_int, &f_goal, &avoidance, &f_obs, max_speed);
+            [f_goal, f_obs, v]
+        }));
+        // The same robots as gathered, in the same order: `get` and `get_mut` of one query
+        // find the same entities.
+        let mut computed = scratch.commands.iter().zip(&scratch.swarm_internal[k]);
+        for &robot in members.robots() {
+            let Ok((.., mut forces)) = robots.get_mut(robot) else { continue };
+            let Some((&[f_goal, f_obs, v], f_int)) = computed.next() else { break };
+            forces.internal = to_vec2(*f_int);
             forces.goal = to_vec2(f_goal);
             forces.swarm = to_vec2(avoidance);
             forces.obstacle = to_vec2(f_obs);
             forces.commanded = to_vec2(v);
-            i += 1;
         }
     }
     for (&entity, &avoidance) in scratch.swarms.iter().zip(&scratch.avoidance) {
@@ -374,5 +446,70 @@ pub(crate) fn apply_actuation(
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use bevy_rapier2d::parry::math::Pose;
+    use proptest::prelude::*;
+
+    fn shape(mins: Vec2, maxs: Vec2) -> StaticShape {
+        let pose = Pose::translation(0.0, 0.0);
+        StaticShape { entity: Entity::PLACEHOLDER, pose, mins, maxs, wall: true }
+    }
+
+    proptest! {
+        /// Where a swarm may not feel a shape, no robot of it does: each robot's own box test
+        /// (`obstacle_force_on`'s) skips it too, whatever the rounding.
+        #[test]
+        fn a_shape_a_swarm_may_not_feel_no_robot_feels(
+            robots in prop::collection::vec(
+                ((-1e4f32..1e4, -1e4f32..1e4), 0.0f32..20.0), 1..12),
+            // The wall's near corner beyond the box's far corner by about reach + radius.
+            off in (-0.5f32..0.5, -1e3f32..1e3),
+            size in (0.0f32..500.0, 0.0f32..500.0),
+            reach in 0.0f32..300.0,
+        ) {
+            let mut swarm = Reach::default();
+            for &((x, y), r) in &robots {
+                swarm.add(Vec2::new(x, y), r);
+            }
+            let mins = Vec2::new(swarm.hi.x + reach + swarm.radius + off.0, swarm.lo.y + off.1);
+            let wall = shape(mins, mins + Vec2::from(size));
+            if !swarm.may_feel(&wall, reach) {
+                for &((x, y), r) in &robots {
+                    prop_assert!(wall.box_distance(Vec2::new(x, y)) - r >= reach);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_swarm_feels_a_shape_within_reach_of_its_box_and_largest_robot() {
+        let mut swarm = Reach::default();
+        swarm.add(Vec2::new(0.0, 0.0), 2.0);
+        swarm.add(Vec2::new(10.0, 0.0), 5.0);
+        // A wall whose box begins 30 beyond the swarm's box: felt by a robot of radius 5
+        // within a reach above 25, not at 25 (where the robot's own test skips it).
+        let wall = shape(Vec2::new(40.0, -100.0), Vec2::new(50.0, 100.0));
+        assert!(swarm.may_feel(&wall, 25.5));
+        assert!(!swarm.may_feel(&wall, 25.0));
+        assert!(!swarm.may_feel(&wall, 10.0));
+        // Beyond the box's other side, across its width and diagonally.
+        assert!(swarm.may_feel(&shape(Vec2::new(-30.0, 0.0), Vec2::new(-29.0, 1.0)), 25.5));
+        assert!(!swarm.may_feel(&shape(Vec2::new(-30.0, 0.0), Vec2::new(-29.0, 1.0)), 24.0));
+        let corner = shape(Vec2::new(13.0, 4.0), Vec2::new(20.0, 20.0));
+        assert!(swarm.may_feel(&corner, 0.1) && !swarm.may_feel(&corner, 0.0));
+        // A NaN radius or reach keeps every shape; non-finite positions are left out.
+        let mut odd = swarm;
+        odd.add(Vec2::new(0.0, 0.0), f32::NAN);
+        assert!(odd.may_feel(&wall, 1.0));
+        assert!(swarm.may_feel(&wall, f32::NAN));
+        let mut lost = Reach::default();
+        lost.add(Vec2::new(f32::NAN, 0.0), 1.0);
+        lost.add(Vec2::new(f32::INFINITY, 0.0), 1.0);
+        assert!(!lost.may_feel(&wall, 1e9));
     }
 }
