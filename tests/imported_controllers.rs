@@ -6,7 +6,9 @@
 
 use std::path::{Path, PathBuf};
 
-use bevy_fuzzy_swarm::fuzzy::{Defuzzifier, FuzzySpec, ImportedSystem, Kind};
+use bevy_fuzzy_swarm::fuzzy::{
+    Aggregation, Defuzzifier, FuzzySpec, Implication, ImportedSystem, Kind,
+};
 use bevy_fuzzy_swarm::scene::SwarmScene;
 
 fn fixtures() -> PathBuf {
@@ -204,6 +206,7 @@ fn two_inputs() -> String {
 #[test]
 fn unsupported_parts_are_refused_with_file_line_and_what() {
     let fis = std::fs::read_to_string(fixtures().join("mamdani_centroid.fis")).unwrap();
+    let sugeno_fis = std::fs::read_to_string(fixtures().join("sugeno_wtaver.fis")).unwrap();
     let fll = std::fs::read_to_string(fixtures().join("mamdani_centroid.fll")).unwrap();
     let cases: Vec<(String, &str, &str)> = vec![
         (
@@ -219,7 +222,33 @@ fn unsupported_parts_are_refused_with_file_line_and_what() {
         (
             fis.replace("DefuzzMethod='centroid'", "DefuzzMethod='wtaver'"),
             "x.fis",
-            "line 12: DefuzzMethod='wtaver' is not supported here",
+            "line 12: DefuzzMethod='wtaver' is not supported here (centroid, bisector, mom, lom, som)",
+        ),
+        (
+            sugeno_fis.replace("DefuzzMethod='wtaver'", "DefuzzMethod='centroid'"),
+            "x.fis",
+            "line 12: DefuzzMethod='centroid' is not supported here (wtaver, wtsum)",
+        ),
+        (format!("\n\njunk=1\n{fis}"), "x.fis", "line 3: text before the first [section]"),
+        (
+            fis.replace("NumInputs=1", "NumInputs 1"),
+            "x.fis",
+            "line 5: expected `Key=value`, got `NumInputs 1`",
+        ),
+        (
+            fis.replace("Range=[-100 100]", "Range=[-100 0 100]"),
+            "x.fis",
+            "line 16: Range=[-100 0 100]: expected [min max] with min < max",
+        ),
+        (
+            fis.replace("Range=[-100 100]", "Range=[100 -100]"),
+            "x.fis",
+            "line 16: Range=[100 -100]: expected [min max] with min < max",
+        ),
+        (
+            fis.replace("Range=[-100 100]", "Range=[NaN 100]"),
+            "x.fis",
+            "line 16: Range=[NaN 100]: expected [min max] with min < max",
         ),
         (
             fis.replace("Type='mamdani'", "Type='tsk'"),
@@ -255,6 +284,24 @@ fn unsupported_parts_are_refused_with_file_line_and_what() {
             err.starts_with(file) && err.contains(expected),
             "{file}: expected `{expected}`, got `{err}`"
         );
+    }
+}
+
+/// A `.fis` file without its methods takes MATLAB's defaults: implication `min`, aggregation
+/// `max`, and `centroid` for Mamdani, `wtaver` for Sugeno.
+#[test]
+fn a_fis_file_without_its_methods_takes_matlabs_defaults() {
+    for (name, defuzzifier) in [
+        ("mamdani_centroid", Defuzzifier::Centroid),
+        ("sugeno_wtaver", Defuzzifier::WeightedAverage),
+    ] {
+        let fis = std::fs::read_to_string(fixtures().join(format!("{name}.fis"))).unwrap();
+        let bare: String =
+            fis.lines().filter(|l| !l.contains("Method=")).map(|l| format!("{l}\n")).collect();
+        assert_ne!(bare, fis);
+        let system = ImportedSystem::parse(&bare, "bare.fis").unwrap();
+        assert_eq!(system.defuzzifier, defuzzifier, "{name}");
+        assert_eq!((system.implication, system.aggregation), (Implication::Min, Aggregation::Max));
     }
 }
 

@@ -157,7 +157,7 @@ pub(super) fn parse(text: &str, file: &Path) -> Result<ImportedSystem, ImportErr
         if r.len() != 2 || r[0] >= r[1] || r.iter().any(|v| v.is_nan()) {
             return Err(err(
                 Some(range_line),
-                format!("Range=[{range}]: expected [min max] with min < max"),
+                format!("Range={range}: expected [min max] with min < max"),
             ));
         }
         let mut terms = Vec::new();
