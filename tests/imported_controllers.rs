@@ -276,6 +276,61 @@ fn unsupported_parts_are_refused_with_file_line_and_what() {
             "x.fll",
             "line 29: a second input variable (`second`)",
         ),
+        (
+            format!("{fll}RuleBlock: more\n  rule: if e is Z then f is Z\n"),
+            "x.fll",
+            "line 29: a second rule block: only one is supported",
+        ),
+        (
+            fll.replace("range: -100 100", "range: -100 0 100"),
+            "x.fll",
+            "line 4: range -100 0 100: expected `min max` with min < max",
+        ),
+        (
+            fll.replace("range: -100 100", "range: 100 -100"),
+            "x.fll",
+            "line 4: range 100 -100: expected `min max` with min < max",
+        ),
+        (
+            fll.replace("range: -100 100", "range: nan 100"),
+            "x.fll",
+            "line 4: range nan 100: expected `min max` with min < max",
+        ),
+        (
+            fll.replace("defuzzifier: Centroid 1000", "defuzzifier: Centroid 0"),
+            "x.fll",
+            "line 14: resolution `0` is not a positive whole number",
+        ),
+        (
+            fll.replace("defuzzifier: Centroid 1000", "defuzzifier: Centroid Automatic"),
+            "x.fll",
+            "line 14: resolution `Automatic` is not a positive whole number",
+        ),
+        (
+            fll.replace("term: Z Triangle -4 0 4", "term: Z Constant 0"),
+            "x.fll",
+            "line 9: the output mixes sets and Sugeno terms",
+        ),
+        (
+            fll.replace("rule: if e is Z then f is Z", "rule: if x is Z then f is Z"),
+            "x.fll",
+            "line 27: rule `if x is Z then f is Z`: expected `if e is [not] TERM`",
+        ),
+        (
+            fll.replace("rule: if e is Z then f is Z", "rule: if x is not Z then f is Z"),
+            "x.fll",
+            "line 27: rule `if x is not Z then f is Z`: expected `if e is [not] TERM`",
+        ),
+        (
+            fll.replace("rule: if e is Z then f is Z", "rule: if e is Z then g is Z"),
+            "x.fll",
+            "line 27: rule `if e is Z then g is Z`: expected `then f is TERM [with WEIGHT]`",
+        ),
+        (
+            fll.replace("rule: if e is Z then f is Z", "rule: if e is Z then g is Z with 0.5"),
+            "x.fll",
+            "line 27: rule `if e is Z then g is Z with 0.5`: expected `then f is TERM [with WEIGHT]`",
+        ),
         (fll.clone(), "x.txt", "ends in .fis (MATLAB) or .fll (fuzzylite)"),
     ];
     for (text, file, expected) in cases {
@@ -302,6 +357,45 @@ fn a_fis_file_without_its_methods_takes_matlabs_defaults() {
         let system = ImportedSystem::parse(&bare, "bare.fis").unwrap();
         assert_eq!(system.defuzzifier, defuzzifier, "{name}");
         assert_eq!((system.implication, system.aggregation), (Implication::Min, Aggregation::Max));
+    }
+}
+
+/// What fuzzylite writes besides a Mamdani system's own: a Sugeno defuzzifier's second word
+/// (`TakagiSugeno`, `Automatic`: not a resolution), the rule block's `AlgebraicProduct` and
+/// `AlgebraicSum` (kept for the export), and in a `.fis` rule an input term 0, MATLAB's
+/// "any".
+#[test]
+fn fuzzylites_extra_words_and_matlabs_any_term_are_read() {
+    let fll = std::fs::read_to_string(fixtures().join("sugeno_wtaver.fll")).unwrap();
+    let plain = ImportedSystem::parse(&fll, "plain.fll").unwrap();
+    let typed =
+        fll.replace("defuzzifier: WeightedAverage", "defuzzifier: WeightedAverage Automatic");
+    let typed = ImportedSystem::parse(&typed, "typed.fll").unwrap();
+    assert_eq!(typed, plain);
+    assert_eq!((plain.and_method.as_str(), plain.or_method.as_str()), ("min", "max"));
+    let algebraic = fll
+        .replace("conjunction: Minimum", "conjunction: AlgebraicProduct")
+        .replace("disjunction: Maximum", "disjunction: AlgebraicSum");
+    let algebraic = ImportedSystem::parse(&algebraic, "algebraic.fll").unwrap();
+    assert_eq!((algebraic.and_method.as_str(), algebraic.or_method.as_str()), ("prod", "probor"));
+    assert!(algebraic.to_fis().contains("AndMethod='prod'\nOrMethod='probor'"));
+    // Infinite shoulders as fuzzylite writes them.
+    let shoulders = fll
+        .replace("term: neg Trapezoid -2 -1.5 -0.8 0", "term: neg Trapezoid -inf -Inf -0.8 0")
+        .replace("term: pos Trapezoid 0 0.8 1.5 2", "term: pos Trapezoid 0 0.8 inf Inf");
+    let shoulders = ImportedSystem::parse(&shoulders, "shoulders.fll").unwrap();
+    let ends = [0, 2].map(|k| shoulders.input.terms[k].shape.membership(1e300 * (k as f64 - 1.0)));
+    assert_eq!(ends, [1.0, 1.0]);
+
+    let fis = std::fs::read_to_string(fixtures().join("sugeno_wtaver.fis")).unwrap();
+    let any = ImportedSystem::parse(&fis.replace("2, 2 (0.5) : 1", "0, 2 (0.5) : 1"), "any.fis");
+    let any = any.unwrap();
+    assert_eq!((any.rules[1].input, any.rules[1].negated), (None, false));
+    let written =
+        fll.replace("rule: if e is zero then f is flat", "rule: if e is any then f is flat");
+    let written = ImportedSystem::parse(&written, "any.fll").unwrap();
+    for x in [-1.0, -0.2, 0.0, 0.3, 1.2] {
+        assert_eq!(any.eval(x), written.eval(x), "at {x}");
     }
 }
 

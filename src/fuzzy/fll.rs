@@ -282,13 +282,10 @@ pub(super) fn parse(text: &str, file: &Path) -> Result<ImportedSystem, ImportErr
     })
 }
 
+/// The numbers of a line; `inf`, `-inf` and `nan` (any case) as Rust reads them.
 fn numbers(text: &str) -> Result<Vec<f64>, String> {
     text.split_whitespace()
-        .map(|s| match s {
-            "inf" | "Inf" => Ok(f64::INFINITY),
-            "-inf" | "-Inf" => Ok(f64::NEG_INFINITY),
-            _ => s.parse::<f64>().map_err(|_| format!("`{s}` is not a number")),
-        })
+        .map(|s| s.parse::<f64>().map_err(|_| format!("`{s}` is not a number")))
         .collect()
 }
 

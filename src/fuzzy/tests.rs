@@ -388,8 +388,11 @@ proptest! {
         let slope = (0..inp.len() - 1)
             .map(|k| ((out[k + 1] - out[k]) / (inp[k + 1] - inp[k])).abs())
             .fold(0.0f32, f32::max);
-        let h = 1e-3 * (hi - lo).max(1.0);
-        let jump = (f.eval(u + h) - f.eval(u)).abs();
+        // The step `u + h` really takes (rounded to f32 it can be 2 % longer than `h` far
+        // from 0: a 962-unit input moved 1.65e-3 for an `h` of 1.62e-3).
+        let v = u + 1e-3 * (hi - lo).max(1.0);
+        let h = v - u;
+        let jump = (f.eval(v) - f.eval(u)).abs();
         prop_assert!(jump <= slope * h * 1.01 + 1e-3, "jump {jump} over h {h}, slope {slope}");
     }
 }
