@@ -434,6 +434,30 @@ fn systems_round_trip_through_both_formats() {
     }
 }
 
+/// A built-in curve as a Sugeno system (`from_peaks`): one rule a peak, the curve itself over
+/// the system's input range (the peaks' span widened by that span on either side), its
+/// shoulders firing out to twice the span, and nothing beyond (the crate's 0).
+#[test]
+fn a_built_in_curve_is_the_sugeno_system_it_stands_for() {
+    let curve =
+        |input: Vec<f32>, output: Vec<f32>| FuzzySpec::Peaks { input, output }.build().unwrap();
+    let peaks = curve(vec![-90.0, -30.0, 0.0, 20.0, 80.0], vec![-15.0, -5.0, 0.0, 5.0, 15.0]);
+    let system = ImportedSystem::from_peaks(&peaks, "internal");
+    assert_eq!((system.kind, system.defuzzifier), (Kind::Sugeno, Defuzzifier::WeightedAverage));
+    assert_eq!((system.name.as_str(), system.rules.len()), ("internal", 5));
+    assert_eq!(system.input.range, (-260.0, 250.0));
+    assert_eq!(system.output.range, (-15.0, 15.0));
+    for k in 0..=510 {
+        let u = -260.0 + f64::from(k);
+        let (got, want) = (system.eval(u), f64::from(peaks.eval(u as f32)));
+        assert!((got - want).abs() < 1e-4, "at {u}: {got} vs {want}");
+    }
+    // The shoulders reach 170 past the range, then nothing fires.
+    for (u, want) in [(-429.0, -15.0), (419.0, 15.0), (-431.0, 0.0), (421.0, 0.0)] {
+        assert!((system.eval(u) - want).abs() < 1e-9, "at {u}: {}", system.eval(u));
+    }
+}
+
 /// Every shape by fuzzylite's formula at its vertices, on its slopes, beyond its ends and
 /// with infinite shoulders (the fixtures' shapes are all finite and their vertices distinct).
 #[test]

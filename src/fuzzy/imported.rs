@@ -554,16 +554,14 @@ impl ImportedSystem {
         let pad = hi - lo;
         let terms = (0..m)
             .map(|k| {
+                // A `Peaks` has at least two peaks: the first and last are distinct.
                 let p = f64::from(u[k]);
-                let left = if k == 0 { None } else { Some(f64::from(u[k - 1])) };
-                let right = if k + 1 == m { None } else { Some(f64::from(u[k + 1])) };
-                let shape = match (left, right) {
-                    (None, Some(r)) => Shape::Trapezoid(lo - 2.0 * pad, lo - pad, p, r),
-                    (Some(l), None) => Shape::Trapezoid(l, p, hi + pad, hi + 2.0 * pad),
-                    (Some(l), Some(r)) => Shape::Triangle(l, p, r),
-                    (None, None) => {
-                        Shape::Trapezoid(lo - 2.0 * pad, lo - pad, hi + pad, hi + 2.0 * pad)
-                    }
+                let shape = if k == 0 {
+                    Shape::Trapezoid(lo - 2.0 * pad, lo - pad, p, f64::from(u[1]))
+                } else if k + 1 == m {
+                    Shape::Trapezoid(f64::from(u[k - 1]), p, hi + pad, hi + 2.0 * pad)
+                } else {
+                    Shape::Triangle(f64::from(u[k - 1]), p, f64::from(u[k + 1]))
                 };
                 Term { name: format!("set{}", k + 1), shape }
             })
