@@ -136,6 +136,16 @@ fn the_compiled_table_keeps_its_bound_and_is_a_peaks_table() {
             compiled.jumps.len()
         );
         assert!(worst <= slack, "{name}: table off by {worst} (tolerance {})", compiled.tolerance);
+        // A smooth curve needs few points: a few hundred here, jumps only where rules stop
+        // firing (a wrong straight line between a cell's ends would refine every cell).
+        if !sampled {
+            assert!(
+                compiled.peaks.input().len() < 1000 && compiled.jumps.len() <= 2,
+                "{name}: {} points, {} jumps",
+                compiled.peaks.input().len(),
+                compiled.jumps.len()
+            );
+        }
         // Beyond the compiled domain the value is held.
         let far = compiled.peaks.eval((hi + 10.0 * w) as f32);
         assert_eq!(far, compiled.peaks.eval((hi + w) as f32), "{name}");
