@@ -389,6 +389,14 @@ fn fuzzylites_extra_words_and_matlabs_any_term_are_read() {
     let algebraic = ImportedSystem::parse(&algebraic, "algebraic.fll").unwrap();
     assert_eq!((algebraic.and_method.as_str(), algebraic.or_method.as_str()), ("prod", "probor"));
     assert!(algebraic.to_fis().contains("AndMethod='prod'\nOrMethod='probor'"));
+    let norms = |s: &ImportedSystem| {
+        let fll = s.to_fll();
+        ["conjunction", "disjunction"]
+            .map(|k| fll.lines().find_map(|l| l.trim().strip_prefix(k)).map(str::to_string))
+    };
+    let written = [": AlgebraicProduct", ": AlgebraicSum"].map(|v| Some(v.to_string()));
+    assert_eq!(norms(&algebraic), written);
+    assert_eq!(norms(&plain), [": Minimum", ": Maximum"].map(|v| Some(v.to_string())));
     // Infinite shoulders as fuzzylite writes them.
     let shoulders = fll
         .replace("term: neg Trapezoid -2 -1.5 -0.8 0", "term: neg Trapezoid -inf -Inf -0.8 0")
@@ -457,6 +465,19 @@ fn a_built_in_curve_is_the_sugeno_system_it_stands_for() {
     assert_eq!((system.name.as_str(), system.rules.len()), ("internal", 5));
     assert_eq!(system.input.range, (-260.0, 250.0));
     assert_eq!(system.output.range, (-15.0, 15.0));
+    // The sets a plot of the system draws: shoulders out to twice the span, triangles between.
+    use bevy_fuzzy_swarm::fuzzy::Shape::{Trapezoid, Triangle};
+    let sets: Vec<_> = system.input.terms.iter().map(|t| t.shape.clone()).collect();
+    assert_eq!(
+        sets,
+        [
+            Trapezoid(-430.0, -260.0, -90.0, -30.0),
+            Triangle(-90.0, -30.0, 0.0),
+            Triangle(-30.0, 0.0, 20.0),
+            Triangle(0.0, 20.0, 80.0),
+            Trapezoid(20.0, 80.0, 250.0, 420.0),
+        ]
+    );
     for k in 0..=510 {
         let u = -260.0 + f64::from(k);
         let (got, want) = (system.eval(u), f64::from(peaks.eval(u as f32)));
@@ -466,6 +487,10 @@ fn a_built_in_curve_is_the_sugeno_system_it_stands_for() {
     for (u, want) in [(-429.0, -15.0), (419.0, 15.0), (-431.0, 0.0), (421.0, 0.0)] {
         assert!((system.eval(u) - want).abs() < 1e-9, "at {u}: {}", system.eval(u));
     }
+    // A flat curve still has an output range of some width.
+    let flat = ImportedSystem::from_peaks(&curve(vec![0.0, 10.0], vec![2.0, 2.0]), "flat");
+    assert_eq!(flat.output.range, (2.0, 2.0 + 1e-6));
+    assert_eq!(flat.eval(5.0), 2.0);
 }
 
 /// Every shape by fuzzylite's formula at its vertices, on its slopes, beyond its ends and
