@@ -99,12 +99,11 @@ impl Reach {
 
     /// Whether a robot of the swarm may feel `shape` within `reach`. Where this says no,
     /// [`obstacle_force_on`] skips the shape for every robot, so leaving it out changes no
-    /// bit: its box test `|max(mins − p, p − maxs, 0)| − r ≥ reach` is, term by term, at
-    /// least this one with `p` at the box's far side and `r` the largest radius, and `f32`
-    /// rounding keeps each subtraction, maximum, square and root monotone. (Robots with a
-    /// non-finite position get no obstacle force.)
+    /// bit: its box test `box_distance(p) − r ≥ reach` holds whenever this one does, with
+    /// [`StaticShape::box_gap`] of the swarm's box (at most `box_distance(p)`) and `r` the
+    /// largest radius. (Robots with a non-finite position get no obstacle force.)
     fn may_feel(&self, shape: &StaticShape, reach: f32) -> bool {
-        let gap = (shape.mins - self.hi).max(self.lo - shape.maxs).max(Vec2::ZERO).length();
+        let gap = shape.box_gap(self.lo, self.hi);
         // Felt unless surely beyond reach (a NaN keeps the shape).
         (gap - self.radius).partial_cmp(&reach).is_none_or(|o| o.is_lt())
     }

@@ -26,7 +26,14 @@ impl StaticShape {
     /// The distance from `p` to the bounding box (0 inside it): a lower bound of the
     /// distance to the shape.
     pub(crate) fn box_distance(&self, p: Vec2) -> f32 {
-        (self.mins - p).max(p - self.maxs).max(Vec2::ZERO).length()
+        self.box_gap(p, p)
+    }
+
+    /// The distance from the box `lo..hi` to the bounding box (0 where they overlap), with
+    /// the same operations as [`box_distance`](Self::box_distance): for every `p` in
+    /// `lo..hi` it is at most `box_distance(p)`, rounding included (each step is monotone).
+    pub(crate) fn box_gap(&self, lo: Vec2, hi: Vec2) -> f32 {
+        (self.mins - hi).max(lo - self.maxs).max(Vec2::ZERO).length()
     }
 }
 
