@@ -243,8 +243,10 @@ fn controllers_tabulates_and_plots_every_system_a_scene_uses() {
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
 }
 
-/// Spreading the internal forces over the task pool changes no bit: a scene big enough to
-/// go parallel gives the same report with one thread and with two.
+/// Spreading the swarms' forces over the task pool changes no bit: a scene big enough to go
+/// parallel gives the same report with one thread and with two. Its swarms feel each other,
+/// a formation's template and, from the first step, the obstacle between them (10 units
+/// from both big swarms' nearest robots, within the obstacle force's 30).
 #[test]
 fn report_is_byte_identical_with_one_and_two_threads() {
     let dir = temp("threads");
@@ -253,7 +255,9 @@ fn report_is_byte_identical_with_one_and_two_threads() {
         swarms: [
             (name: "a", robots: 400, spawn: Grid(center: (500.0, 1000.0), spacing: 30.0), goal: (1500.0, 1000.0)),
             (name: "b", robots: 400, spawn: Grid(center: (1500.0, 1000.0), spacing: 30.0), goal: (500.0, 1000.0)),
-        ])"#;
+            (name: "c", robots: 12, spawn: Grid(center: (1000.0, 300.0), spacing: 40.0), goal: (1000.0, 1700.0), formation: Ring),
+        ],
+        obstacles: [ Circle(center: (1000.0, 1000.0), radius: 200.0) ])"#;
     let scene = write(&dir, "big.ron", scene.as_bytes());
     let report = |threads: &str| {
         let out = dir.join(format!("t{threads}"));

@@ -135,13 +135,25 @@ pub fn avoidance_forces<const D: usize>(
     out: &mut [SVector<f32, D>],
 ) {
     let n = discs.len().min(controllers.len()).min(out.len());
-    for i in 0..n {
-        out[i] = SVector::zeros();
-        for j in 0..n {
-            if i != j {
-                let fallback = if i < j { axis(0) } else { -axis::<D>(0) };
-                out[i] += avoidance_force(&discs[i], &discs[j], controllers[i], fallback);
-            }
+    for (i, out) in out[..n].iter_mut().enumerate() {
+        *out = avoidance_force_sum(i, &discs[..n], controllers[i]);
+    }
+}
+
+/// Swarm `i`'s term of [`avoidance_forces`]: `Σ_{j≠i} f_ij` over every disc, in index order,
+/// with its own `controller` (eq. 18). Each swarm's sum depends on no other's, so callers may
+/// compute them on different threads.
+pub fn avoidance_force_sum<const D: usize>(
+    i: usize,
+    discs: &[SwarmDisc<D>],
+    controller: &AvoidanceController,
+) -> SVector<f32, D> {
+    let mut sum = SVector::zeros();
+    for (j, other) in discs.iter().enumerate() {
+        if i != j {
+            let fallback = if i < j { axis(0) } else { -axis::<D>(0) };
+            sum += avoidance_force(&discs[i], other, controller, fallback);
         }
     }
+    sum
 }

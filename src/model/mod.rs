@@ -11,7 +11,7 @@
 //! | eq. 8–9, goal force | [`goal_force`], [`goal_force_along`] (through waypoints) |
 //! | eq. 10–12, centroid and swarm radius | [`centroid`], [`swarm_radius`], [`SwarmDisc`] |
 //! | eq. 13–14, effective distance | [`effective_distance`] (deviates, see there) |
-//! | eq. 15–18, avoidance force | [`avoidance_force`], [`avoidance_forces`] (eq. 17 deviates); per-pair `d*` [`pair_safe_distance`] |
+//! | eq. 15–18, avoidance force | [`avoidance_force`], [`avoidance_forces`] ([`avoidance_force_sum`] for one swarm; eq. 17 deviates); per-pair `d*` [`pair_safe_distance`] |
 //! | eq. 15–17 against obstacles (not in the paper) | [`obstacle_force`] |
 //! | eq. 1–3, commanded velocity | [`commanded_velocity`] |
 //!
@@ -30,7 +30,8 @@ mod internal;
 mod obstacle;
 
 pub use avoidance::{
-    Passing, avoidance_force, avoidance_forces, closing_speed, pair_safe_distance, tangent,
+    Passing, avoidance_force, avoidance_force_sum, avoidance_forces, closing_speed,
+    pair_safe_distance, tangent,
 };
 pub use controllers::{
     AvoidanceController, GoalController, InternalController, ObstacleController, PairDistance,

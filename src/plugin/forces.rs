@@ -11,7 +11,7 @@ use super::{
     Actuation, FormationTemplate, MemberOf, PhysicsSubsteps, Robot, RobotForces, Swarm, SwarmClock,
     SwarmController, SwarmMembers, SwarmState, Waypoints,
 };
-use crate::model::{self, AvoidanceController, SwarmDisc};
+use crate::model::{self, SwarmDisc};
 
 /// A swarm's centroid came within its arrival radius of its goal: written as a message and
 /// triggered as an entity event on the swarm (for observers, `app.add_observer` or
@@ -51,25 +51,32 @@ fn to_vec2(v: Vector2<f32>) -> Vec2 {
 #[derive(Default)]
 pub(crate) struct Scratch {
     positions: Vec<Vector2<f32>>,
-    /// Per swarm (in `swarms` order): robot positions and internal forces.
-    swarm_positions: Vec<Vec<Vector2<f32>>>,
-    swarm_internal: Vec<Vec<Vector2<f32>>>,
-    /// Per swarm: its formation's template points (empty without one).
-    swarm_templates: Vec<Vec<Vector2<f32>>>,
     swarms: Vec<Entity>,
     discs: Vec<SwarmDisc<2>>,
     avoidance: Vec<Vector2<f32>>,
     statics: Vec<StaticShape>,
-    /// Per swarm: its robots' [`Reach`].
-    swarm_reach: Vec<Reach>,
-    /// Per swarm: each robot's radius and top speed (as `swarm_positions`).
-    swarm_bodies: Vec<Vec<(f32, f32)>>,
-    /// The swarm being visited: each robot's goal force, obstacle force and commanded
-    /// velocity, computed before any is written.
+    /// Per swarm, in `swarms` order.
+    per_swarm: Vec<SwarmBuffers>,
+}
+
+/// One swarm's robots as [`compute_forces`] gathered them (in joining order) and what it
+/// computes for them, kept from step to step.
+#[derive(Default)]
+struct SwarmBuffers {
+    positions: Vec<Vector2<f32>>,
+    /// Each robot's radius and top speed.
+    bodies: Vec<(f32, f32)>,
+    /// The formation's points, one a robot (empty without one).
+    template: Vec<Vector2<f32>>,
+    /// Each robot's internal force.
+    internal: Vec<Vector2<f32>>,
+    reach: Reach,
+    /// Each robot's goal force, obstacle force and commanded velocity, computed before any
+    /// is written.
     commands: Vec<[Vector2<f32>; 3]>,
-    /// The static colliders the swarm being visited may feel (a subset of `statics`, in
-    /// its order).
-    near_statics: Vec<StaticShape>,
+    /// The static colliders some robot of the swarm may feel (a subset of the statics, in
+    /// their order).
+    near: Vec<StaticShape>,
 }
 
 /// Where a swarm's robots are: the bounding box of their finite positions and their largest
@@ -203,6 +210,9 @@ pub(crate) fn refresh_edited_controllers(mut swarms: Query<(&mut Swarm, &Name), 
 /// Swarms are visited in entity order and robots in joining order, so every sum runs in a
 /// fixed order. After arrival a swarm holds at its goal: every robot then gets the goal
 /// force of the centroid, so the formation stays put instead of collapsing onto the goal.
+/// Large runs spread the swarms over the compute task pool, one task a swarm; each swarm's
+/// sums run in the same order on one thread, so the result does not depend on how many
+/// threads there are.
 pub(crate) fn compute_forces(
     mut swarms: Query<(Entity, &Swarm, Option<&SwarmMembers>, &mut SwarmState)>,
     mut robots: Query<(&Transform, &Robot, &mut RobotForces)>,
@@ -211,54 +221,41 @@ pub(crate) fn compute_forces(
     controller: Res<SwarmController>,
     mut scratch: Local<Scratch>,
 ) {
-    let scratch = &mut *scratch;
-    let (formation, fuzzy_avoidance) = match *controller {
-        SwarmController::Fuzzy => (true, true),
-        SwarmController::Orca(_) => (true, false),
-        SwarmController::GoalOnly => (false, false),
+    let Scratch { swarms: order, discs, avoidance, statics: shapes, per_swarm, .. } = &mut *scratch;
+    let forces = match *controller {
+        SwarmController::Fuzzy => Terms { internal: true, avoidance: true },
+        SwarmController::Orca(_) => Terms { internal: true, avoidance: false },
+        SwarmController::GoalOnly => Terms { internal: false, avoidance: false },
     };
-    scratch.swarms.clear();
-    scratch.swarms.extend(swarms.iter().filter(|(_, _, _, s)| s.robots > 0).map(|(e, ..)| e));
-    scratch.swarms.sort_unstable();
-    scratch.discs.clear();
-    let mut controllers: Vec<&AvoidanceController> = Vec::with_capacity(scratch.swarms.len());
-    for &entity in &scratch.swarms {
-        let (_, swarm, _, state) = swarms.get(entity).expect("listed above");
-        scratch.discs.push(SwarmDisc {
+    order.clear();
+    order.extend(swarms.iter().filter(|(_, _, _, s)| s.robots > 0).map(|(e, ..)| e));
+    order.sort_unstable();
+    discs.clear();
+    discs.extend(order.iter().map(|&entity| {
+        let (.., state) = swarms.get(entity).expect("listed above");
+        SwarmDisc {
             centroid: to_na(state.centroid),
             radius: state.radius,
             robot_radius: state.robot_radius,
             velocity: to_na(state.velocity),
-        });
-        controllers.push(&swarm.controllers.avoidance);
+        }
+    }));
+    avoidance.clear();
+    avoidance.resize(order.len(), Vector2::zeros());
+    shapes.clear();
+    if forces.avoidance {
+        collect_statics(&statics, shapes);
     }
-    scratch.avoidance.clear();
-    scratch.avoidance.resize(scratch.swarms.len(), Vector2::zeros());
-    if fuzzy_avoidance {
-        model::avoidance_forces(&scratch.discs, &controllers, &mut scratch.avoidance);
-        collect_statics(&statics, &mut scratch.statics);
-    } else {
-        scratch.statics.clear();
-    }
-    drop(controllers);
 
-    // Internal forces (eq. 4-7): each swarm on its own, the large ones spread over the
-    // compute task pool. Each swarm's sum runs in a fixed order on one thread, so the result
-    // does not depend on how many threads there are.
-    let count = scratch.swarms.len();
-    scratch.swarm_positions.resize_with(count, Vec::new);
-    scratch.swarm_internal.resize_with(count, Vec::new);
-    scratch.swarm_templates.resize_with(count, Vec::new);
-    scratch.swarm_bodies.resize_with(count, Vec::new);
-    scratch.swarm_reach.clear();
+    // Each swarm's robots, gathered once.
+    per_swarm.resize_with(order.len(), SwarmBuffers::default);
     let mut pairs = 0usize;
-    for (k, &entity) in scratch.swarms.iter().enumerate() {
+    for (&entity, buffers) in order.iter().zip(per_swarm.iter_mut()) {
         let (_, _, members, _) = swarms.get(entity).expect("listed above");
-        let positions = &mut scratch.swarm_positions[k];
-        let bodies = &mut scratch.swarm_bodies[k];
+        let SwarmBuffers { positions, bodies, template, internal, reach, .. } = buffers;
         positions.clear();
         bodies.clear();
-        let mut reach = Reach::default();
+        *reach = Reach::default();
         for (t, r, _) in
             members.map_or(&[][..], SwarmMembers::robots).iter().filter_map(|&r| robots.get(r).ok())
         {
@@ -267,87 +264,41 @@ pub(crate) fn compute_forces(
             positions.push(to_na(p));
             bodies.push((r.radius, r.max_speed));
         }
-        scratch.swarm_reach.push(reach);
-        scratch.swarm_internal[k].clear();
-        scratch.swarm_internal[k].resize(positions.len(), Vector2::zeros());
+        internal.clear();
+        internal.resize(positions.len(), Vector2::zeros());
         // A formation's template, while the swarm has one robot per point (else empty).
-        let template = &mut scratch.swarm_templates[k];
         template.clear();
         if let Some(t) = formations.get(entity).ok().filter(|t| t.0.len() == positions.len()) {
             template.extend(t.0.iter().map(|&p| to_na(p)));
         }
         pairs += positions.len() * positions.len().saturating_sub(1) / 2;
     }
-    if formation {
-        let jobs = scratch
-            .swarms
-            .iter()
-            .zip(&scratch.swarm_positions)
-            .zip(&scratch.swarm_templates)
-            .zip(&mut scratch.swarm_internal);
-        let controller_of =
-            |e: Entity| &swarms.get(e).expect("listed above").1.controllers.internal;
-        match ComputeTaskPool::try_get().filter(|p| p.thread_num() > 1 && pairs >= PARALLEL_PAIRS) {
-            Some(pool) => {
-                pool.scope(|scope| {
-                    for (((&entity, positions), template), out) in jobs {
-                        let controller = controller_of(entity);
-                        scope.spawn(async move { internal(positions, template, controller, out) });
-                    }
-                });
-            }
-            None => {
-                for (((&entity, positions), template), out) in jobs {
-                    internal(positions, template, controller_of(entity), out);
+
+    let world = &World { discs, shapes, statics: &statics };
+    let jobs = order.iter().zip(per_swarm.iter_mut()).zip(avoidance.iter_mut()).enumerate().map(
+        |(index, ((&entity, buffers), avoidance))| {
+            let (_, swarm, _, state) = swarms.get(entity).expect("listed above");
+            SwarmJob { swarm, state, index, avoidance, buffers }
+        },
+    );
+    match ComputeTaskPool::try_get().filter(|p| p.thread_num() > 1 && pairs >= PARALLEL_PAIRS) {
+        Some(pool) => {
+            pool.scope(|scope| {
+                for job in jobs {
+                    scope.spawn(async move { job.run(forces, world) });
                 }
-            }
+            });
         }
+        None => jobs.for_each(|job| job.run(forces, world)),
     }
 
-    for (k, &entity) in scratch.swarms.iter().enumerate() {
-        let (_, swarm, members, state) = swarms.get(entity).expect("listed above");
+    for ((&entity, buffers), &avoidance) in order.iter().zip(per_swarm.iter()).zip(avoidance.iter())
+    {
+        let (_, _, members, _) = swarms.get(entity).expect("listed above");
         let Some(members) = members else { continue };
-        let avoidance = scratch.avoidance[k];
-        let (aim, beyond) = (to_na(state.aim), state.beyond);
-        let held = state.arrived_at.map(|_| {
-            model::goal_force(&to_na(state.centroid), &to_na(swarm.goal), &swarm.controllers.goal)
-        });
-        // Only the static colliders some robot of the swarm may feel: most swarms are far
-        // from every wall, and their robots then skip the obstacle force and its heading.
-        let safe = swarm.controllers.obstacle.safe_distance;
-        let reach = scratch.swarm_reach[k];
-        scratch.near_statics.clear();
-        scratch
-            .near_statics
-            .extend(scratch.statics.iter().filter(|s| reach.may_feel(s, safe)).cloned());
-        // The forces from the gathered positions first, in a loop of arithmetic alone (the
-        // robots' square roots and divisions overlap), then one write per robot.
-        scratch.commands.clear();
-        let robots_of_swarm = scratch.swarm_positions[k]
-            .iter()
-            .zip(&scratch.swarm_bodies[k])
-            .zip(&scratch.swarm_internal[k]);
-        scratch.commands.extend(robots_of_swarm.map(|((p, &(radius, max_speed)), f_int)| {
-            let f_goal = held.unwrap_or_else(|| {
-                model::goal_force_along(p, &aim, beyond, &swarm.controllers.goal)
-            });
-            let f_obs = match scratch.near_statics.is_empty() {
-                true => Vector2::zeros(),
-                false => obstacle_force_on(
-                    to_vec2(*p),
-                    radius,
-                    f_goal.try_normalize(0.0).unwrap_or_else(Vector2::zeros),
-                    &swarm.controllers.obstacle,
-                    &scratch.near_statics,
-                    &statics,
-                ),
-            };
-            let v = model::commanded_velocity(f_int, &f_goal, &avoidance, &f_obs, max_speed);
-            [f_goal, f_obs, v]
-        }));
         // The same robots as gathered, in the same order: `get` and `get_mut` of one query
         // find the same entities.
-        let mut computed = scratch.commands.iter().zip(&scratch.swarm_internal[k]);
+        let mut computed = buffers.commands.iter().zip(&buffers.internal);
         for &robot in members.robots() {
             let Ok((.., mut forces)) = robots.get_mut(robot) else { continue };
             let Some((&[f_goal, f_obs, v], f_int)) = computed.next() else { break };
@@ -358,11 +309,28 @@ pub(crate) fn compute_forces(
             forces.commanded = to_vec2(v);
         }
     }
-    for (&entity, &avoidance) in scratch.swarms.iter().zip(&scratch.avoidance) {
+    for (&entity, &avoidance) in order.iter().zip(avoidance.iter()) {
         if let Ok((.., mut state)) = swarms.get_mut(entity) {
             state.avoidance = to_vec2(avoidance);
         }
     }
+}
+
+/// Which swarm-level terms the controller computes (the goal and obstacle forces always).
+#[derive(Clone, Copy)]
+struct Terms {
+    /// The internal force (eq. 4–7).
+    internal: bool,
+    /// The swarm avoidance force (eq. 13–18).
+    avoidance: bool,
+}
+
+/// What every swarm's job reads: every swarm's disc (in `compute_forces`' order) and the
+/// static colliders.
+struct World<'a, 'w, 's> {
+    discs: &'a [SwarmDisc<2>],
+    shapes: &'a [StaticShape],
+    statics: &'a StaticQuery<'w, 's>,
 }
 
 /// One swarm's internal force: shaped by its formation's `template` (one point a robot), with
@@ -377,6 +345,64 @@ fn internal(
         model::internal_forces(positions, controller, out);
     } else {
         model::internal_forces_shaped(positions, template, controller, out);
+    }
+}
+
+/// One swarm's share of [`compute_forces`]: the swarm, its index among the discs, where its
+/// avoidance force goes, and its buffers.
+struct SwarmJob<'a> {
+    swarm: &'a Swarm,
+    state: &'a SwarmState,
+    index: usize,
+    avoidance: &'a mut Vector2<f32>,
+    buffers: &'a mut SwarmBuffers,
+}
+
+impl SwarmJob<'_> {
+    /// The swarm's avoidance force, its internal force (each where `terms` asks), then every
+    /// robot's goal force, obstacle force (against the static colliders within the swarm's
+    /// reach) and commanded velocity, in robot order.
+    fn run(self, terms: Terms, world: &World) {
+        let SwarmJob { swarm, state, index, avoidance, buffers } = self;
+        let SwarmBuffers { positions, bodies, template, internal, reach, commands, near } = buffers;
+        let controllers = &swarm.controllers;
+        if terms.avoidance {
+            *avoidance = model::avoidance_force_sum(index, world.discs, &controllers.avoidance);
+        }
+        let avoidance = *avoidance;
+        if terms.internal {
+            self::internal(positions, template, &controllers.internal, internal);
+        }
+        let (aim, beyond) = (to_na(state.aim), state.beyond);
+        let held = state.arrived_at.map(|_| {
+            model::goal_force(&to_na(state.centroid), &to_na(swarm.goal), &controllers.goal)
+        });
+        // Only the static colliders some robot of the swarm may feel: most swarms are far
+        // from every wall, and their robots then skip the obstacle force and its heading.
+        let safe = controllers.obstacle.safe_distance;
+        near.clear();
+        near.extend(world.shapes.iter().filter(|s| reach.may_feel(s, safe)).cloned());
+        // A loop of arithmetic alone (the robots' square roots and divisions overlap); the
+        // system writes the results.
+        commands.clear();
+        let robots = positions.iter().zip(bodies.iter()).zip(internal.iter());
+        commands.extend(robots.map(|((p, &(radius, max_speed)), f_int)| {
+            let f_goal =
+                held.unwrap_or_else(|| model::goal_force_along(p, &aim, beyond, &controllers.goal));
+            let f_obs = match near.is_empty() {
+                true => Vector2::zeros(),
+                false => obstacle_force_on(
+                    to_vec2(*p),
+                    radius,
+                    f_goal.try_normalize(0.0).unwrap_or_else(Vector2::zeros),
+                    &controllers.obstacle,
+                    near,
+                    world.statics,
+                ),
+            };
+            let v = model::commanded_velocity(f_int, &f_goal, &avoidance, &f_obs, max_speed);
+            [f_goal, f_obs, v]
+        }));
     }
 }
 
