@@ -1,23 +1,23 @@
 //! The cost of one step, for side-by-side comparisons between commits: the 100 × 100 ring
 //! of the benchmarks, its 10 × 1,000 ring or the paper scene, 20 steps of warm-up, then the
-//! mean of 300 (3,000 for the paper scene) or of the count given, split by the plugin's
-//! sets: the swarm systems (geometry, forces, actuation and, after Rapier, the contact
-//! accounting) and their share of the step, as `StepTimings` and the benchmark count it.
+//! mean of 300 (3,000 for the paper scene) or of the count given: the swarm systems and
+//! their share of the step as [`StepTimings`] counts them (the runner's `--timings` and the
+//! benchmarks read the same), Rapier's sets, and the swarm time split into geometry, forces,
+//! actuation (with its hand-off to the bodies) and, after Rapier, the contact accounting.
 //!
 //! `cargo run --release --example step_cost -- ring` (or `-- big`, `-- paper`; `-- ring 30`
 //! for 30 steps, as under callgrind, where two counts' difference leaves the set-up out).
 use bevy::prelude::*;
 use bevy_fuzzy_swarm::harness::{headless_app, ring_scene};
-use bevy_fuzzy_swarm::plugin::{FuzzySwarmPlugin, SwarmSystems};
+use bevy_fuzzy_swarm::plugin::{FuzzySwarmPlugin, StepTimings, StepTimingsPlugin, SwarmSystems};
 use bevy_fuzzy_swarm::scene::{SwarmScene, spawn_scene};
-use bevy_rapier2d::prelude::PhysicsSet;
 use std::time::{Duration, Instant};
 
-/// Wall time between the markers: geometry, forces, actuation, Rapier, contacts.
+/// Wall time between the markers: geometry, forces.
 #[derive(Resource, Default)]
 struct Phases {
     last: Option<Instant>,
-    time: [Duration; 5],
+    time: [Duration; 2],
 }
 
 /// Adds the time since the previous marker to phase `K - 1` (marker 0 only starts).
@@ -41,15 +41,13 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(if which == "paper" { 3000 } else { 300 });
     let mut app = headless_app(scene.time.dt, 1, FuzzySwarmPlugin::default());
+    app.add_plugins(StepTimingsPlugin::default());
     app.init_resource::<Phases>().add_systems(
         PostUpdate,
         (
             mark::<0>.before(SwarmSystems::Geometry),
             mark::<1>.after(SwarmSystems::Geometry).before(SwarmSystems::Forces),
             mark::<2>.after(SwarmSystems::Forces).before(SwarmSystems::Actuate),
-            mark::<3>.after(SwarmSystems::Actuate).before(PhysicsSet::SyncBackend),
-            mark::<4>.after(PhysicsSet::Writeback).before(SwarmSystems::Contacts),
-            mark::<5>.after(SwarmSystems::Contacts),
         ),
     );
     spawn_scene(app.world_mut(), &scene);
@@ -59,21 +57,22 @@ fn main() {
         app.update();
     }
     app.world_mut().insert_resource(Phases::default());
+    app.world_mut().insert_resource(StepTimings::default());
     let t = Instant::now();
     for _ in 0..steps {
         app.update();
     }
-    let whole = t.elapsed().as_secs_f64() * 1e3 / steps as f64;
-    let ms = app.world().resource::<Phases>().time.map(|d| d.as_secs_f64() * 1e3 / steps as f64);
-    let swarm = ms[0] + ms[1] + ms[2] + ms[4];
+    let per_step = |d: Duration| d.as_secs_f64() * 1e3 / steps as f64;
+    let whole = per_step(t.elapsed());
+    let [geometry, forces] = app.world().resource::<Phases>().time.map(per_step);
+    let timings = app.world().resource::<StepTimings>();
+    let (before, contacts) = (per_step(timings.swarm_forces), per_step(timings.contacts));
+    let swarm = before + contacts;
     println!(
-        "{which}: {whole:.4} ms/step, swarm systems {swarm:.4} ms ({:.1} %): geometry {:.3}, \
-         forces {:.3}, actuation {:.3}, contacts {:.3}; Rapier {:.3}",
+        "{which}: {whole:.4} ms/step, swarm systems {swarm:.4} ms ({:.1} %): geometry \
+         {geometry:.3}, forces {forces:.3}, actuation {:.3}, contacts {contacts:.3}; Rapier {:.3}",
         100.0 * swarm / whole,
-        ms[0],
-        ms[1],
-        ms[2],
-        ms[4],
-        ms[3]
+        before - geometry - forces,
+        per_step(timings.physics),
     );
 }

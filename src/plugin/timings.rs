@@ -15,7 +15,8 @@ use super::SwarmSystems;
 pub struct StepTimings {
     /// Steps measured.
     pub steps: u64,
-    /// Geometry, forces and actuation (`SwarmSystems::Geometry..=Actuate`).
+    /// Geometry, forces and actuation (`SwarmSystems::Geometry..=Actuate`), and the actuation
+    /// handed to the bodies before each physics step.
     pub swarm_forces: Duration,
     /// Rapier's sets (`PhysicsSet::SyncBackend..=Writeback`).
     pub physics: Duration,
@@ -77,7 +78,12 @@ impl Plugin for StepTimingsPlugin {
             self.schedule,
             (
                 start_swarm.before(SwarmSystems::Geometry),
-                end_swarm.after(SwarmSystems::Actuate).before(PhysicsSet::SyncBackend),
+                // After the hand-off of the actuation to Rapier (the plugin's last system
+                // before Rapier's sets), so it counts as the swarm's.
+                end_swarm
+                    .after(SwarmSystems::Actuate)
+                    .after(super::note_before_rapier)
+                    .before(PhysicsSet::SyncBackend),
                 end_physics.after(PhysicsSet::Writeback).before(SwarmSystems::Contacts),
                 end_contacts.after(SwarmSystems::Contacts),
             ),
