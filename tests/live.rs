@@ -73,6 +73,24 @@ fn assert_same_end(app: &App, run: &RunOutput) {
         .collect();
     let arrivals: Vec<Option<f32>> = run.report.swarms.iter().map(|s| s.arrived_at).collect();
     assert_eq!(live_arrivals, arrivals);
+    // The metrics were kept after every step too (in the fixed schedule, not once a frame:
+    // frames of several steps would lose path, top speeds and distortion samples).
+    let live_metrics: Vec<(f32, f32, f32)> = world
+        .resource::<LiveScene>()
+        .swarms
+        .iter()
+        .map(|&s| {
+            let m = world.get::<SwarmMetrics>(s).unwrap();
+            (m.path_length as f32, m.max_speed, m.max_distortion)
+        })
+        .collect();
+    let metrics: Vec<(f32, f32, f32)> = run
+        .report
+        .swarms
+        .iter()
+        .map(|s| (s.path_length, s.max_speed, s.max_formation_distortion))
+        .collect();
+    assert_eq!(live_metrics, metrics);
 }
 
 #[test]
