@@ -3,6 +3,7 @@
 use bevy::prelude::*;
 use bevy_fuzzy_swarm::fuzzy::Peaks;
 use bevy_fuzzy_swarm::harness::SwarmTestApp;
+use bevy_fuzzy_swarm::model;
 use bevy_fuzzy_swarm::prelude::*;
 use bevy_rapier2d::prelude::*;
 
@@ -535,4 +536,51 @@ fn a_consequent_edited_through_reflection_changes_the_force() {
     // Defaults where a user expects them.
     assert_eq!(Swarm::default().controllers, SwarmControllers::default());
     assert_eq!(SwarmColor::default(), SwarmColor::nth(0));
+}
+
+/// The obstacle force on a robot at rest (at its goal, so it heads nowhere) is the model's
+/// curve at the robot's gap to the obstacle, pointing away from it (each side of it, so both
+/// components of the normal count); a gap beyond the safe distance gives none, and so does any
+/// gap with a safe distance of zero, overlapping included.
+#[test]
+fn the_obstacle_force_is_the_models_at_the_gap_pointing_away() {
+    let reach = SwarmControllers::default().obstacle.safe_distance;
+    let cases = [
+        (Vec2::X, 10.0, reach),
+        // Within the safe distance of the surface, though not within it plus two radii of the
+        // box's near side.
+        (Vec2::NEG_X, reach - 5.0, reach),
+        (Vec2::Y, 10.0, reach),
+        (Vec2::NEG_Y, 2.0, reach),
+        (Vec2::X, reach + 5.0, reach),
+        (Vec2::X, -2.0, 0.0),
+    ];
+    for (side, gap, safe_distance) in cases {
+        let mut controllers = SwarmControllers::default();
+        controllers.obstacle.safe_distance = safe_distance;
+        let at = Vec2::new(500.0, 500.0);
+        let mut sim = SwarmTestApp::new(DT);
+        let swarm = sim.spawn_swarm(
+            SwarmSpec::new("one", at).with_controllers(controllers.clone()).with_positions([at]),
+        );
+        let robot = sim.robots(swarm)[0];
+        let radius = sim.world().get::<Robot>(robot).unwrap().radius;
+        sim.spawn_circle_obstacle(at + side * (radius + gap + 50.0), 50.0);
+        sim.step();
+        let force = sim.world().get::<RobotForces>(robot).unwrap().obstacle;
+        let away = nalgebra::Vector2::new(-side.x, -side.y);
+        let expected =
+            model::obstacle_force(&away, gap, &nalgebra::Vector2::zeros(), &controllers.obstacle);
+        let expected = Vec2::new(expected.x, expected.y);
+        let case = format!("side {side}, gap {gap}, safe distance {safe_distance}");
+        assert!(
+            force.distance(expected) <= 1e-3 * expected.length().max(1.0),
+            "{case}: {force}, expected {expected}"
+        );
+        if gap < safe_distance {
+            assert!(force.dot(-side) > 0.0, "{case}: {force} does not push away");
+        } else {
+            assert_eq!(force, Vec2::ZERO, "{case}");
+        }
+    }
 }

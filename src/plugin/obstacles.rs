@@ -49,8 +49,8 @@ pub(crate) fn collect_statics(statics: &StaticQuery, out: &mut Vec<StaticShape>)
 
 /// The obstacle force on a robot (a ball of `radius` at `position`, wanting to go along
 /// `heading`): [`model::obstacle_force`] summed over the static colliders whose surface is
-/// within the safe distance, in `shapes` order. Colliders whose bounding box is farther are
-/// skipped without a query.
+/// within the safe distance, in `shapes` order (with a safe distance of 0, those the robot
+/// overlaps). Colliders whose bounding box is farther are skipped without a query.
 pub(crate) fn obstacle_force_on(
     position: Vec2,
     radius: f32,
@@ -61,7 +61,7 @@ pub(crate) fn obstacle_force_on(
 ) -> Vector2<f32> {
     let reach = controller.safe_distance;
     let mut force = Vector2::zeros();
-    if reach.is_nan() || reach <= 0.0 || !position.is_finite() {
+    if reach.is_nan() || !position.is_finite() {
         return force;
     }
     let ball = Ball::new(radius.max(0.0));
@@ -72,7 +72,7 @@ pub(crate) fn obstacle_force_on(
         }
         let Ok((_, collider, ..)) = statics.get(s.entity) else { continue };
         if let Ok(Some(contact)) =
-            query::contact(&robot, &ball, &s.pose, collider.raw.as_ref(), reach)
+            query::contact(&robot, &ball, &s.pose, collider.raw.as_ref(), reach.max(0.0))
         {
             // `normal1` is the robot's outward normal toward the obstacle.
             let away = Vector2::new(-contact.normal1.x, -contact.normal1.y);
