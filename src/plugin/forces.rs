@@ -47,30 +47,67 @@ fn to_vec2(v: Vector2<f32>) -> Vec2 {
     Vec2::new(v.x, v.y)
 }
 
+/// Every swarm's robots as [`update_geometry`] gathered them this step, by swarm entity:
+/// [`compute_forces`] reads them instead of gathering every robot again.
+#[derive(Resource, Default)]
+pub(crate) struct GatheredSwarms {
+    /// Sorted by entity; the first `len` slots are this step's (the rest are kept buffers).
+    swarms: Vec<(Entity, GatheredRobots)>,
+    len: usize,
+}
+
+impl GatheredSwarms {
+    fn get(&self, swarm: Entity) -> Option<&GatheredRobots> {
+        let this_step = &self.swarms[..self.len];
+        this_step.binary_search_by_key(&swarm, |(e, _)| *e).ok().map(|k| &this_step[k].1)
+    }
+}
+
+/// One swarm's robots (in joining order) with what the forces read of them.
+#[derive(Default)]
+struct GatheredRobots {
+    entities: Vec<Entity>,
+    positions: Vec<Vector2<f32>>,
+    /// Each robot's radius and top speed.
+    bodies: Vec<(f32, f32)>,
+    reach: Reach,
+}
+
+impl GatheredRobots {
+    fn clear(&mut self) {
+        self.entities.clear();
+        self.positions.clear();
+        self.bodies.clear();
+        self.reach = Reach::default();
+    }
+
+    fn push(&mut self, entity: Entity, p: Vec2, robot: &Robot) {
+        self.entities.push(entity);
+        self.reach.add(p, robot.radius);
+        self.positions.push(to_na(p));
+        self.bodies.push((robot.radius, robot.max_speed));
+    }
+}
+
 /// Reused buffers, so the per-step systems allocate nothing once warm.
 #[derive(Default)]
 pub(crate) struct Scratch {
-    positions: Vec<Vector2<f32>>,
     swarms: Vec<Entity>,
     discs: Vec<SwarmDisc<2>>,
     avoidance: Vec<Vector2<f32>>,
     statics: Vec<StaticShape>,
     /// Per swarm, in `swarms` order.
-    per_swarm: Vec<SwarmBuffers>,
+    per_swarm: Vec<SwarmWork>,
 }
 
-/// One swarm's robots as [`compute_forces`] gathered them (in joining order) and what it
-/// computes for them, kept from step to step.
+/// What [`compute_forces`] computes for one swarm's robots, in the order they were gathered,
+/// kept from step to step.
 #[derive(Default)]
-struct SwarmBuffers {
-    positions: Vec<Vector2<f32>>,
-    /// Each robot's radius and top speed.
-    bodies: Vec<(f32, f32)>,
+struct SwarmWork {
     /// The formation's points, one a robot (empty without one).
     template: Vec<Vector2<f32>>,
     /// Each robot's internal force.
     internal: Vec<Vector2<f32>>,
-    reach: Reach,
     /// Each robot's goal force, obstacle force and commanded velocity, computed before any
     /// is written.
     commands: Vec<[Vector2<f32>; 3]>,
@@ -142,22 +179,31 @@ pub(crate) fn update_geometry(
     clock: Res<SwarmClock>,
     mut arrived: MessageWriter<SwarmArrived>,
     mut commands: Commands,
-    mut scratch: Local<Scratch>,
+    mut gathered: ResMut<GatheredSwarms>,
 ) {
+    let gathered = &mut *gathered;
+    gathered.len = 0;
     for (entity, swarm, members, mut state, waypoints) in &mut swarms {
-        scratch.positions.clear();
+        if gathered.len == gathered.swarms.len() {
+            gathered.swarms.push((entity, GatheredRobots::default()));
+        }
+        let (slot, robots_now) = &mut gathered.swarms[gathered.len];
+        gathered.len += 1;
+        *slot = entity;
+        robots_now.clear();
         let mut robot_radius = 0.0f32;
         let mut velocity = Vec2::ZERO;
         for &robot in members.map_or(&[][..], SwarmMembers::robots) {
             if let Ok((transform, r, v)) = robots.get(robot) {
-                scratch.positions.push(to_na(transform.translation.truncate()));
+                robots_now.push(robot, transform.translation.truncate(), r);
                 robot_radius = robot_radius.max(r.radius);
                 velocity += v.map_or(Vec2::ZERO, |v| v.linear);
             }
         }
-        let disc = SwarmDisc::new(&scratch.positions, robot_radius);
-        state.robots = scratch.positions.len();
-        state.velocity = velocity / scratch.positions.len().max(1) as f32;
+        let positions = &robots_now.positions;
+        let disc = SwarmDisc::new(positions, robot_radius);
+        state.robots = positions.len();
+        state.velocity = velocity / positions.len().max(1) as f32;
         state.avoidance = Vec2::ZERO;
         state.robot_radius = robot_radius;
         (state.centroid, state.radius) =
@@ -178,6 +224,7 @@ pub(crate) fn update_geometry(
             commands.trigger(event);
         }
     }
+    gathered.swarms[..gathered.len].sort_unstable_by_key(|(e, _)| *e);
 }
 
 /// Rebuilds the evaluation tables of every fuzzy curve of a swarm whose [`Swarm`] changed
@@ -210,25 +257,33 @@ pub(crate) fn refresh_edited_controllers(mut swarms: Query<(&mut Swarm, &Name), 
 /// Swarms are visited in entity order and robots in joining order, so every sum runs in a
 /// fixed order. After arrival a swarm holds at its goal: every robot then gets the goal
 /// force of the centroid, so the formation stays put instead of collapsing onto the goal.
-/// Large runs spread the swarms over the compute task pool, one task a swarm; each swarm's
-/// sums run in the same order on one thread, so the result does not depend on how many
-/// threads there are.
+/// The robots are those the geometry set gathered this step ([`GatheredSwarms`]). Large runs
+/// spread the swarms over the compute task pool, one task a swarm; each swarm's sums run in
+/// the same order on one thread, so the result does not depend on how many threads there
+/// are.
 pub(crate) fn compute_forces(
     mut swarms: Query<(Entity, &Swarm, Option<&SwarmMembers>, &mut SwarmState)>,
-    mut robots: Query<(&Transform, &Robot, &mut RobotForces)>,
+    mut robots: Query<&mut RobotForces>,
     formations: Query<&FormationTemplate>,
     statics: StaticQuery,
     controller: Res<SwarmController>,
+    gathered: Res<GatheredSwarms>,
     mut scratch: Local<Scratch>,
 ) {
-    let Scratch { swarms: order, discs, avoidance, statics: shapes, per_swarm, .. } = &mut *scratch;
+    let Scratch { swarms: order, discs, avoidance, statics: shapes, per_swarm } = &mut *scratch;
     let forces = match *controller {
         SwarmController::Fuzzy => Terms { internal: true, avoidance: true },
         SwarmController::Orca(_) => Terms { internal: true, avoidance: false },
         SwarmController::GoalOnly => Terms { internal: false, avoidance: false },
     };
     order.clear();
-    order.extend(swarms.iter().filter(|(_, _, _, s)| s.robots > 0).map(|(e, ..)| e));
+    // The swarms with robots, as the geometry set gathered them this step.
+    order.extend(
+        swarms
+            .iter()
+            .filter(|&(e, _, _, s)| s.robots > 0 && gathered.get(e).is_some())
+            .map(|(e, ..)| e),
+    );
     order.sort_unstable();
     discs.clear();
     discs.extend(order.iter().map(|&entity| {
@@ -247,38 +302,26 @@ pub(crate) fn compute_forces(
         collect_statics(&statics, shapes);
     }
 
-    // Each swarm's robots, gathered once.
-    per_swarm.resize_with(order.len(), SwarmBuffers::default);
+    per_swarm.resize_with(order.len(), SwarmWork::default);
     let mut pairs = 0usize;
-    for (&entity, buffers) in order.iter().zip(per_swarm.iter_mut()) {
-        let (_, _, members, _) = swarms.get(entity).expect("listed above");
-        let SwarmBuffers { positions, bodies, template, internal, reach, .. } = buffers;
-        positions.clear();
-        bodies.clear();
-        *reach = Reach::default();
-        for (t, r, _) in
-            members.map_or(&[][..], SwarmMembers::robots).iter().filter_map(|&r| robots.get(r).ok())
-        {
-            let p = t.translation.truncate();
-            reach.add(p, r.radius);
-            positions.push(to_na(p));
-            bodies.push((r.radius, r.max_speed));
-        }
-        internal.clear();
-        internal.resize(positions.len(), Vector2::zeros());
+    for (&entity, work) in order.iter().zip(per_swarm.iter_mut()) {
+        let n = gathered.get(entity).expect("listed above").positions.len();
+        work.internal.clear();
+        work.internal.resize(n, Vector2::zeros());
         // A formation's template, while the swarm has one robot per point (else empty).
-        template.clear();
-        if let Some(t) = formations.get(entity).ok().filter(|t| t.0.len() == positions.len()) {
-            template.extend(t.0.iter().map(|&p| to_na(p)));
+        work.template.clear();
+        if let Some(t) = formations.get(entity).ok().filter(|t| t.0.len() == n) {
+            work.template.extend(t.0.iter().map(|&p| to_na(p)));
         }
-        pairs += positions.len() * positions.len().saturating_sub(1) / 2;
+        pairs += n * n.saturating_sub(1) / 2;
     }
 
     let world = &World { discs, shapes, statics: &statics };
     let jobs = order.iter().zip(per_swarm.iter_mut()).zip(avoidance.iter_mut()).enumerate().map(
-        |(index, ((&entity, buffers), avoidance))| {
+        |(index, ((&entity, work), avoidance))| {
             let (_, swarm, _, state) = swarms.get(entity).expect("listed above");
-            SwarmJob { swarm, state, index, avoidance, buffers }
+            let robots = gathered.get(entity).expect("listed above");
+            SwarmJob { swarm, state, index, avoidance, robots, work }
         },
     );
     match ComputeTaskPool::try_get().filter(|p| p.thread_num() > 1 && pairs >= PARALLEL_PAIRS) {
@@ -292,16 +335,12 @@ pub(crate) fn compute_forces(
         None => jobs.for_each(|job| job.run(forces, world)),
     }
 
-    for ((&entity, buffers), &avoidance) in order.iter().zip(per_swarm.iter()).zip(avoidance.iter())
-    {
-        let (_, _, members, _) = swarms.get(entity).expect("listed above");
-        let Some(members) = members else { continue };
-        // The same robots as gathered, in the same order: `get` and `get_mut` of one query
-        // find the same entities.
-        let mut computed = buffers.commands.iter().zip(&buffers.internal);
-        for &robot in members.robots() {
-            let Ok((.., mut forces)) = robots.get_mut(robot) else { continue };
-            let Some((&[f_goal, f_obs, v], f_int)) = computed.next() else { break };
+    for ((&entity, work), &avoidance) in order.iter().zip(per_swarm.iter()).zip(avoidance.iter()) {
+        // The robots as gathered, with what was computed for each.
+        let robots_now = gathered.get(entity).expect("listed above");
+        let computed = work.commands.iter().zip(&work.internal);
+        for (&robot, (&[f_goal, f_obs, v], f_int)) in robots_now.entities.iter().zip(computed) {
+            let Ok(mut forces) = robots.get_mut(robot) else { continue };
             forces.internal = to_vec2(*f_int);
             forces.goal = to_vec2(f_goal);
             forces.swarm = to_vec2(avoidance);
@@ -355,7 +394,8 @@ struct SwarmJob<'a> {
     state: &'a SwarmState,
     index: usize,
     avoidance: &'a mut Vector2<f32>,
-    buffers: &'a mut SwarmBuffers,
+    robots: &'a GatheredRobots,
+    work: &'a mut SwarmWork,
 }
 
 impl SwarmJob<'_> {
@@ -363,8 +403,9 @@ impl SwarmJob<'_> {
     /// robot's goal force, obstacle force (against the static colliders within the swarm's
     /// reach) and commanded velocity, in robot order.
     fn run(self, terms: Terms, world: &World) {
-        let SwarmJob { swarm, state, index, avoidance, buffers } = self;
-        let SwarmBuffers { positions, bodies, template, internal, reach, commands, near } = buffers;
+        let SwarmJob { swarm, state, index, avoidance, robots, work } = self;
+        let GatheredRobots { positions, bodies, reach, .. } = robots;
+        let SwarmWork { template, internal, commands, near } = work;
         let controllers = &swarm.controllers;
         if terms.avoidance {
             *avoidance = model::avoidance_force_sum(index, world.discs, &controllers.avoidance);

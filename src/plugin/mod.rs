@@ -255,6 +255,7 @@ impl Plugin for FuzzySwarmPlugin {
             .init_resource::<SwarmClock>()
             .init_resource::<BeforeRapier>()
             .init_resource::<SwarmController>()
+            .init_resource::<forces::GatheredSwarms>()
             .register_type::<SwarmController>()
             .init_resource::<ContactLedger>()
             .init_resource::<ContactSettings>()
