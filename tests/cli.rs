@@ -243,14 +243,15 @@ fn controllers_tabulates_and_plots_every_system_a_scene_uses() {
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
 }
 
-/// Spreading the swarms' forces over the task pool changes no bit: a scene big enough to go
-/// parallel gives the same report with one thread and with two. Its swarms feel each other,
-/// a formation's template and, from the first step, the obstacle between them (10 units
-/// from both big swarms' nearest robots, within the obstacle force's 30).
+/// Spreading the swarms' forces over the task pool changes no bit: scenes big enough to go
+/// parallel give the same report with one thread and with two. In the first, the swarms feel
+/// each other, a formation's template and, from the first step, the obstacle between them (10
+/// units from both big swarms' nearest robots, within the obstacle force's 30); the second,
+/// 90 one-robot swarms crossing a circle, goes parallel for its 8,010 avoidance pairs alone.
 #[test]
 fn report_is_byte_identical_with_one_and_two_threads() {
     let dir = temp("threads");
-    let scene = r#"(name: "big", world: (size: (2000.0, 2000.0)), time: (duration: 1.0), robot: (radius: 5.0),
+    let big = r#"(name: "big", world: (size: (2000.0, 2000.0)), time: (duration: 1.0), robot: (radius: 5.0),
         controllers: (internal: (desired_distance: 30.0)),
         swarms: [
             (name: "a", robots: 400, spawn: Grid(center: (500.0, 1000.0), spacing: 30.0), goal: (1500.0, 1000.0)),
@@ -258,18 +259,35 @@ fn report_is_byte_identical_with_one_and_two_threads() {
             (name: "c", robots: 12, spawn: Grid(center: (1000.0, 300.0), spacing: 40.0), goal: (1000.0, 1700.0), formation: Ring),
         ],
         obstacles: [ Circle(center: (1000.0, 1000.0), radius: 200.0) ])"#;
-    let scene = write(&dir, "big.ron", scene.as_bytes());
-    let report = |threads: &str| {
-        let out = dir.join(format!("t{threads}"));
-        let o = bin()
-            .args(["run", "--quiet", "--threads", threads, scene.to_str().unwrap(), "--out"])
-            .arg(&out)
-            .output()
-            .unwrap();
-        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-        std::fs::read(out.join("big/report.json")).unwrap()
-    };
-    assert_eq!(report("1"), report("2"));
+    let singles: Vec<String> = (0..90)
+        .map(|k| {
+            let a = k as f32 * std::f32::consts::TAU / 90.0;
+            let (x, y) = (1000.0 + 600.0 * a.cos(), 1000.0 + 600.0 * a.sin());
+            format!(
+                "(name: \"s{k}\", robots: 1, spawn: Grid(center: ({x:.1}, {y:.1}), spacing: 20.0), goal: ({:.1}, {:.1}))",
+                2000.0 - x,
+                2000.0 - y
+            )
+        })
+        .collect();
+    let circle = format!(
+        "(name: \"circle\", world: (size: (2000.0, 2000.0)), time: (duration: 2.0), swarms: [{}])",
+        singles.join(",\n")
+    );
+    for (stem, text_of_scene) in [("big", big.to_string()), ("circle", circle)] {
+        let scene = write(&dir, &format!("{stem}.ron"), text_of_scene.as_bytes());
+        let report = |threads: &str| {
+            let out = dir.join(format!("{stem}{threads}"));
+            let o = bin()
+                .args(["run", "--quiet", "--threads", threads, scene.to_str().unwrap(), "--out"])
+                .arg(&out)
+                .output()
+                .unwrap();
+            assert_eq!(o.status.code(), Some(0), "{stem}: {}", text(&o));
+            std::fs::read(out.join(format!("{stem}/report.json"))).unwrap()
+        };
+        assert_eq!(report("1"), report("2"), "{stem}");
+    }
 }
 
 #[test]

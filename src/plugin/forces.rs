@@ -153,9 +153,13 @@ impl Reach {
     }
 }
 
-/// Below this many internal-force pairs in all, the swarms are computed on the calling
-/// thread (the task pool's hand-off costs more than it saves).
+/// Below this much work in all, counted in internal-force pairs, the swarms are computed on
+/// the calling thread (the task pool's hand-off costs more than it saves).
 const PARALLEL_PAIRS: usize = 100_000;
+
+/// One swarm pair of the avoidance sum costs about this many internal-force pairs (the
+/// pair's own distance, safe distance and curve against eight pairs a vector step).
+const AVOIDANCE_PAIR_WORK: usize = 16;
 
 /// Gives continuous collision detection to robots fast enough to cross half their radius in
 /// one step, so they cannot tunnel through each other or a wall.
@@ -324,7 +328,10 @@ pub(crate) fn compute_forces(
             SwarmJob { swarm, state, index, avoidance, robots, work }
         },
     );
-    match ComputeTaskPool::try_get().filter(|p| p.thread_num() > 1 && pairs >= PARALLEL_PAIRS) {
+    let swarm_pairs =
+        if forces.avoidance { order.len() * order.len().saturating_sub(1) } else { 0 };
+    let work = pairs + AVOIDANCE_PAIR_WORK * swarm_pairs;
+    match ComputeTaskPool::try_get().filter(|p| p.thread_num() > 1 && work >= PARALLEL_PAIRS) {
         Some(pool) => {
             pool.scope(|scope| {
                 for job in jobs {
