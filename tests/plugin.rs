@@ -584,3 +584,23 @@ fn the_obstacle_force_is_the_models_at_the_gap_pointing_away() {
         }
     }
 }
+
+/// A game may despawn a swarm, robots and all, the moment it arrives (an observer of
+/// `SwarmArrived`, applied before the forces): the step goes on, and the other swarm keeps
+/// steering to its goal.
+#[test]
+fn a_swarm_despawned_by_its_arrival_observer_leaves_the_others_steering() {
+    let mut sim = SwarmTestApp::new(DT);
+    sim.app.add_observer(|event: On<SwarmArrived>, mut commands: Commands| {
+        commands.entity(event.event().swarm).despawn();
+    });
+    let here = Vec2::new(300.0, 300.0);
+    let gone = sim.spawn_swarm(SwarmSpec::new("gone", here).with_positions(grid(here, 4, 40.0)));
+    let start = Vec2::new(300.0, 800.0);
+    let other = sim.spawn_swarm(
+        SwarmSpec::new("other", Vec2::new(900.0, 800.0)).with_positions(grid(start, 4, 40.0)),
+    );
+    sim.run(50);
+    assert!(sim.world().get_entity(gone).is_err(), "the arrived swarm was not despawned");
+    assert!(sim.state(other).centroid.x > start.x + 10.0, "{:?}", sim.state(other));
+}

@@ -57,9 +57,9 @@ pub(crate) struct GatheredSwarms {
 }
 
 impl GatheredSwarms {
-    fn get(&self, swarm: Entity) -> Option<&GatheredRobots> {
-        let this_step = &self.swarms[..self.len];
-        this_step.binary_search_by_key(&swarm, |(e, _)| *e).ok().map(|k| &this_step[k].1)
+    /// This step's swarms, in entity order, with their robots.
+    fn this_step(&self) -> &[(Entity, GatheredRobots)] {
+        &self.swarms[..self.len]
     }
 }
 
@@ -92,11 +92,12 @@ impl GatheredRobots {
 /// Reused buffers, so the per-step systems allocate nothing once warm.
 #[derive(Default)]
 pub(crate) struct Scratch {
-    swarms: Vec<Entity>,
+    /// The gathered swarms that have robots and still exist (their indices, in entity order).
+    live: Vec<usize>,
     discs: Vec<SwarmDisc<2>>,
     avoidance: Vec<Vector2<f32>>,
     statics: Vec<StaticShape>,
-    /// Per swarm, in `swarms` order.
+    /// Per live swarm (as `discs`).
     per_swarm: Vec<SwarmWork>,
 }
 
@@ -157,8 +158,9 @@ impl Reach {
 /// the calling thread (the task pool's hand-off costs more than it saves).
 const PARALLEL_PAIRS: usize = 100_000;
 
-/// One swarm pair of the avoidance sum costs about this many internal-force pairs (the
-/// pair's own distance, safe distance and curve against eight pairs a vector step).
+/// What one swarm pair of the avoidance sum weighs, in internal-force pairs: an estimate, from
+/// about 20 ns a swarm pair (0.2 ms for the 9,900 of 100 swarms, hand-timed) against
+/// 1.5–2 ns an internal pair (the benchmarks' 484–672 M pairs/s), so 10 to 13, rounded up.
 const AVOIDANCE_PAIR_WORK: usize = 16;
 
 /// Gives continuous collision detection to robots fast enough to cross half their radius in
@@ -266,7 +268,7 @@ pub(crate) fn refresh_edited_controllers(mut swarms: Query<(&mut Swarm, &Name), 
 /// the same order on one thread, so the result does not depend on how many threads there
 /// are.
 pub(crate) fn compute_forces(
-    mut swarms: Query<(Entity, &Swarm, Option<&SwarmMembers>, &mut SwarmState)>,
+    mut swarms: Query<(&Swarm, &mut SwarmState)>,
     mut robots: Query<&mut RobotForces>,
     formations: Query<&FormationTemplate>,
     statics: StaticQuery,
@@ -274,24 +276,24 @@ pub(crate) fn compute_forces(
     gathered: Res<GatheredSwarms>,
     mut scratch: Local<Scratch>,
 ) {
-    let Scratch { swarms: order, discs, avoidance, statics: shapes, per_swarm } = &mut *scratch;
+    let Scratch { live, discs, avoidance, statics: shapes, per_swarm } = &mut *scratch;
     let forces = match *controller {
         SwarmController::Fuzzy => Terms { internal: true, avoidance: true },
         SwarmController::Orca(_) => Terms { internal: true, avoidance: false },
         SwarmController::GoalOnly => Terms { internal: false, avoidance: false },
     };
-    order.clear();
-    // The swarms with robots, as the geometry set gathered them this step.
-    order.extend(
-        swarms
-            .iter()
-            .filter(|&(e, _, _, s)| s.robots > 0 && gathered.get(e).is_some())
-            .map(|(e, ..)| e),
-    );
-    order.sort_unstable();
+    // The swarms with robots, as the geometry set gathered them this step (in entity order),
+    // that still exist (an observer of `SwarmArrived` may have despawned one since).
+    let this_step = gathered.this_step();
+    live.clear();
+    live.extend((0..this_step.len()).filter(|&k| {
+        let (entity, robots_now) = &this_step[k];
+        !robots_now.positions.is_empty() && swarms.contains(*entity)
+    }));
+    let live_swarms = || live.iter().map(|&k| (this_step[k].0, &this_step[k].1));
     discs.clear();
-    discs.extend(order.iter().map(|&entity| {
-        let (.., state) = swarms.get(entity).expect("listed above");
+    discs.extend(live_swarms().map(|(entity, _)| {
+        let (.., state) = swarms.get(entity).expect("a live swarm");
         SwarmDisc {
             centroid: to_na(state.centroid),
             radius: state.radius,
@@ -299,17 +301,18 @@ pub(crate) fn compute_forces(
             velocity: to_na(state.velocity),
         }
     }));
+    let count = discs.len();
     avoidance.clear();
-    avoidance.resize(order.len(), Vector2::zeros());
+    avoidance.resize(count, Vector2::zeros());
     shapes.clear();
     if forces.avoidance {
         collect_statics(&statics, shapes);
     }
 
-    per_swarm.resize_with(order.len(), SwarmWork::default);
+    per_swarm.resize_with(count, SwarmWork::default);
     let mut pairs = 0usize;
-    for (&entity, work) in order.iter().zip(per_swarm.iter_mut()) {
-        let n = gathered.get(entity).expect("listed above").positions.len();
+    for ((entity, robots_now), work) in live_swarms().zip(per_swarm.iter_mut()) {
+        let n = robots_now.positions.len();
         work.internal.clear();
         work.internal.resize(n, Vector2::zeros());
         // A formation's template, while the swarm has one robot per point (else empty).
@@ -320,31 +323,29 @@ pub(crate) fn compute_forces(
         pairs += n * n.saturating_sub(1) / 2;
     }
 
-    let world = &World { discs, shapes, statics: &statics };
-    let jobs = order.iter().zip(per_swarm.iter_mut()).zip(avoidance.iter_mut()).enumerate().map(
-        |(index, ((&entity, work), avoidance))| {
-            let (_, swarm, _, state) = swarms.get(entity).expect("listed above");
-            let robots = gathered.get(entity).expect("listed above");
+    let shared = &Shared { discs, shapes, statics: &statics };
+    let jobs = live_swarms().zip(per_swarm.iter_mut()).zip(avoidance.iter_mut()).enumerate().map(
+        |(index, (((entity, robots), work), avoidance))| {
+            let (swarm, state) = swarms.get(entity).expect("a live swarm");
             SwarmJob { swarm, state, index, avoidance, robots, work }
         },
     );
-    let swarm_pairs =
-        if forces.avoidance { order.len() * order.len().saturating_sub(1) } else { 0 };
+    let swarm_pairs = if forces.avoidance { count * count.saturating_sub(1) } else { 0 };
     let work = pairs + AVOIDANCE_PAIR_WORK * swarm_pairs;
     match ComputeTaskPool::try_get().filter(|p| p.thread_num() > 1 && work >= PARALLEL_PAIRS) {
         Some(pool) => {
             pool.scope(|scope| {
                 for job in jobs {
-                    scope.spawn(async move { job.run(forces, world) });
+                    scope.spawn(async move { job.run(forces, shared) });
                 }
             });
         }
-        None => jobs.for_each(|job| job.run(forces, world)),
+        None => jobs.for_each(|job| job.run(forces, shared)),
     }
 
-    for ((&entity, work), &avoidance) in order.iter().zip(per_swarm.iter()).zip(avoidance.iter()) {
+    let computed_swarms = live_swarms().zip(per_swarm.iter()).zip(avoidance.iter());
+    for (((entity, robots_now), work), &avoidance) in computed_swarms {
         // The robots as gathered, with what was computed for each.
-        let robots_now = gathered.get(entity).expect("listed above");
         let computed = work.commands.iter().zip(&work.internal);
         for (&robot, (&[f_goal, f_obs, v], f_int)) in robots_now.entities.iter().zip(computed) {
             let Ok(mut forces) = robots.get_mut(robot) else { continue };
@@ -354,9 +355,7 @@ pub(crate) fn compute_forces(
             forces.obstacle = to_vec2(f_obs);
             forces.commanded = to_vec2(v);
         }
-    }
-    for (&entity, &avoidance) in order.iter().zip(avoidance.iter()) {
-        if let Ok((.., mut state)) = swarms.get_mut(entity) {
+        if let Ok((_, mut state)) = swarms.get_mut(entity) {
             state.avoidance = to_vec2(avoidance);
         }
     }
@@ -373,7 +372,7 @@ struct Terms {
 
 /// What every swarm's job reads: every swarm's disc (in `compute_forces`' order) and the
 /// static colliders.
-struct World<'a, 'w, 's> {
+struct Shared<'a, 'w, 's> {
     discs: &'a [SwarmDisc<2>],
     shapes: &'a [StaticShape],
     statics: &'a StaticQuery<'w, 's>,
@@ -409,13 +408,13 @@ impl SwarmJob<'_> {
     /// The swarm's avoidance force, its internal force (each where `terms` asks), then every
     /// robot's goal force, obstacle force (against the static colliders within the swarm's
     /// reach) and commanded velocity, in robot order.
-    fn run(self, terms: Terms, world: &World) {
+    fn run(self, terms: Terms, shared: &Shared) {
         let SwarmJob { swarm, state, index, avoidance, robots, work } = self;
         let GatheredRobots { positions, bodies, reach, .. } = robots;
         let SwarmWork { template, internal, commands, near } = work;
         let controllers = &swarm.controllers;
         if terms.avoidance {
-            *avoidance = model::avoidance_force_sum(index, world.discs, &controllers.avoidance);
+            *avoidance = model::avoidance_force_sum(index, shared.discs, &controllers.avoidance);
         }
         let avoidance = *avoidance;
         if terms.internal {
@@ -429,7 +428,7 @@ impl SwarmJob<'_> {
         // from every wall, and their robots then skip the obstacle force and its heading.
         let safe = controllers.obstacle.safe_distance;
         near.clear();
-        near.extend(world.shapes.iter().filter(|s| reach.may_feel(s, safe)).cloned());
+        near.extend(shared.shapes.iter().filter(|s| reach.may_feel(s, safe)).cloned());
         // A loop of arithmetic alone (the robots' square roots and divisions overlap); the
         // system writes the results.
         commands.clear();
@@ -445,7 +444,7 @@ impl SwarmJob<'_> {
                     f_goal.try_normalize(0.0).unwrap_or_else(Vector2::zeros),
                     &controllers.obstacle,
                     near,
-                    world.statics,
+                    shared.statics,
                 ),
             };
             let v = model::commanded_velocity(f_int, &f_goal, &avoidance, &f_obs, max_speed);
