@@ -149,11 +149,187 @@ pub fn avoidance_force_sum<const D: usize>(
     controller: &AvoidanceController,
 ) -> SVector<f32, D> {
     let mut sum = SVector::zeros();
+    let own = &discs[i];
     for (j, other) in discs.iter().enumerate() {
-        if i != j {
+        // A pair surely beyond its safe distance adds `+0`, which changes no bit of a sum
+        // that starts at `+0` (it never becomes `−0`): skipping it gives the same sum.
+        if i != j && !surely_beyond_safe_distance(own, other, controller) {
             let fallback = if i < j { axis(0) } else { -axis::<D>(0) };
-            sum += avoidance_force(&discs[i], other, controller, fallback);
+            sum += avoidance_force(own, other, controller, fallback);
         }
     }
     sum
+}
+
+/// Relative margin of [`surely_beyond_safe_distance`] over the rounding of [`avoidance_force`]'s
+/// `f32` arithmetic (a few units of `2⁻²⁴ ≈ 6·10⁻⁸` each).
+const ROUNDING_MARGIN: f64 = 1e-5;
+
+/// Whether `own` and `other` are surely farther apart than any safe distance `controller`
+/// gives the pair, so that [`avoidance_force`] is exactly zero (`u ≥ 0`) whatever its
+/// rounding: their centroids at least [`beyond_safe_distance`] apart (in `f64`, squared).
+fn surely_beyond_safe_distance<const D: usize>(
+    own: &SwarmDisc<D>,
+    other: &SwarmDisc<D>,
+    controller: &AvoidanceController,
+) -> bool {
+    beyond_safe_distance(own, other, controller).is_some_and(|reach| {
+        let offset = own.centroid.cast::<f64>() - other.centroid.cast::<f64>();
+        offset.norm_squared() >= reach * reach
+    })
+}
+
+/// The centre distance beyond which two swarms surely feel no avoidance: `(O + S)(1 + ε)²`,
+/// `O` the two covering radii and `S` an upper bound of the pair's safe distance
+/// (`safe_distance`, or for a [`PairDistance`](super::PairDistance) rule its two terms at their
+/// largest: the share at 1, the closing speed at most `|v_own − v_other|₁`), `ε` the
+/// [`ROUNDING_MARGIN`]. `None` where something is not finite or a radius sum is negative (the
+/// exact path decides those pairs).
+fn beyond_safe_distance<const D: usize>(
+    own: &SwarmDisc<D>,
+    other: &SwarmDisc<D>,
+    controller: &AvoidanceController,
+) -> Option<f64> {
+    let f = f64::from;
+    let safe = match controller.pair {
+        None => f(controller.safe_distance),
+        Some(pair) => {
+            let covering = f(own.outer_radius()) + f(other.outer_radius());
+            let robots = f(own.robot_radius) + f(other.robot_radius);
+            let closing: f64 = (own.velocity - other.velocity).iter().map(|&v| f(v).abs()).sum();
+            let swarms = f(pair.swarm).abs() * covering;
+            let robots = f(pair.robot).abs() * robots + f(pair.closing_time).abs() * closing;
+            swarms.max(robots)
+        }
+    };
+    let safe = safe * (1.0 + ROUNDING_MARGIN);
+    let covering = f(own.radius) + f(own.robot_radius) + f(other.radius) + f(other.robot_radius);
+    (covering >= 0.0 && safe <= f(f32::MAX))
+        .then(|| (covering + safe.max(0.0)) * (1.0 + ROUNDING_MARGIN))
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::Vector2;
+    use proptest::prelude::*;
+
+    use super::*;
+    use crate::fuzzy::Peaks;
+    use crate::model::PairDistance;
+
+    fn controller(safe_distance: f32, pair: Option<PairDistance>) -> AvoidanceController {
+        let system = Peaks::new(vec![-100.0, -50.0, -20.0, 0.0], vec![-80.0, -40.0, -12.0, 0.0]);
+        AvoidanceController {
+            safe_distance,
+            pair,
+            system: system.unwrap(),
+            passing: Passing::Right,
+        }
+    }
+
+    fn disc(x: f32, y: f32, radius: f32, robot_radius: f32, v: (f32, f32)) -> SwarmDisc<2> {
+        let (centroid, velocity) = (Vector2::new(x, y), Vector2::new(v.0, v.1));
+        SwarmDisc { centroid, radius, robot_radius, velocity }
+    }
+
+    /// The sum as eq. 18 writes it: every other swarm's force, none skipped.
+    fn every_pair(i: usize, discs: &[SwarmDisc<2>], c: &AvoidanceController) -> Vector2<f32> {
+        let mut sum = Vector2::zeros();
+        for (j, other) in discs.iter().enumerate().filter(|&(j, _)| j != i) {
+            let fallback = if i < j { Vector2::x() } else { -Vector2::x() };
+            sum += avoidance_force(&discs[i], other, c, fallback);
+        }
+        sum
+    }
+
+    fn rule() -> impl Strategy<Value = Option<PairDistance>> {
+        prop::option::of((0.0f32..4.0, 0.0f32..60.0, 0.0f32..4.0, 0.0f32..3.0).prop_map(
+            |(swarm, swarm_speed, robot, closing_time)| PairDistance {
+                swarm,
+                swarm_speed,
+                robot,
+                closing_time,
+            },
+        ))
+    }
+
+    proptest! {
+        /// At the edge of the skip, within a few margins either side: a skipped pair feels
+        /// exactly no force. Velocities along the line of centres (or none), so the pair's
+        /// closing speed reaches the bound's.
+        #[test]
+        fn a_pair_surely_beyond_its_safe_distance_feels_no_force(
+            (x, y) in (-1e4f32..1e4, -1e4f32..1e4),
+            radii in (0.0f32..400.0, 0.0f32..20.0, 0.0f32..400.0, 0.0f32..20.0),
+            speeds in (-80.0f32..80.0, -80.0f32..80.0),
+            along in any::<bool>(),
+            angle in 0.0f32..std::f32::consts::TAU,
+            t in -4e-5f64..4e-5,
+            safe in 0.0f32..500.0,
+            pair in rule(),
+        ) {
+            let c = controller(safe, pair);
+            let (dx, dy) = if along { (1.0, 0.0) } else { (angle.cos(), angle.sin()) };
+            let own = disc(x, y, radii.0, radii.1, (speeds.0, 0.0));
+            let mut other = disc(x, y, radii.2, radii.3, (speeds.1, 0.0));
+            let reach = beyond_safe_distance(&own, &other, &c).unwrap();
+            let d = (reach * (1.0 + t)) as f32;
+            other.centroid = Vector2::new(x + d * dx, y + d * dy);
+            if surely_beyond_safe_distance(&own, &other, &c) {
+                let f = avoidance_force(&own, &other, &c, Vector2::x());
+                prop_assert_eq!(f, Vector2::zeros(), "reach {} at {}", reach, d);
+            }
+        }
+
+        /// The row sum with the skip is bit for bit the sum over every pair.
+        #[test]
+        fn skipping_changes_no_bit_of_the_sum(
+            swarms in prop::collection::vec(
+                ((-3e3f32..3e3, -3e3f32..3e3), (0.0f32..300.0, 1.0f32..15.0),
+                 (-60.0f32..60.0, -60.0f32..60.0)),
+                2..24),
+            safe in 0.0f32..600.0,
+            pair in rule(),
+        ) {
+            let c = controller(safe, pair);
+            let discs: Vec<_> =
+                swarms.iter().map(|&((x, y), (r, s), v)| disc(x, y, r, s, v)).collect();
+            for i in 0..discs.len() {
+                let (kept, all) = (avoidance_force_sum(i, &discs, &c), every_pair(i, &discs, &c));
+                prop_assert_eq!((kept.x.to_bits(), kept.y.to_bits()), (all.x.to_bits(), all.y.to_bits()));
+            }
+        }
+    }
+
+    #[test]
+    fn only_pairs_beyond_every_safe_distance_they_could_have_are_skipped() {
+        let fixed = controller(100.0, None);
+        let a = disc(0.0, 0.0, 40.0, 8.0, (0.0, 0.0));
+        // Covering radii 48 + 48 and 100 of safe distance: the force ends at 196.
+        let at = |x: f32| disc(x, 0.0, 40.0, 8.0, (0.0, 0.0));
+        assert!(surely_beyond_safe_distance(&a, &at(197.0), &fixed));
+        assert!(surely_beyond_safe_distance(&a, &at(-1e6), &fixed));
+        // At 196 the force is zero too, but within the margin: computed, not skipped.
+        assert_eq!(avoidance_force(&a, &at(196.0), &fixed, Vector2::x()), Vector2::zeros());
+        assert!(!surely_beyond_safe_distance(&a, &at(196.0), &fixed));
+        assert!(!surely_beyond_safe_distance(&a, &at(150.0), &fixed));
+        // A pair rule: robots' term 2 · 16 + 1 s of closing speed, the swarms' 0.5 · 96.
+        let rule = PairDistance { swarm: 0.5, swarm_speed: 10.0, robot: 2.0, closing_time: 1.0 };
+        let paired = controller(100.0, Some(rule));
+        assert!(surely_beyond_safe_distance(&a, &at(145.0), &paired));
+        assert!(!surely_beyond_safe_distance(&a, &at(143.0), &paired));
+        // Closing at 40 (in either swarm's velocity, by its size): the robots' term is 72.
+        let closing = disc(0.0, 0.0, 40.0, 8.0, (30.0, -10.0));
+        assert!(!surely_beyond_safe_distance(&closing, &at(145.0), &paired));
+        assert!(surely_beyond_safe_distance(&closing, &at(169.0), &paired));
+        // Nothing is skipped that is not finite, or of a negative size.
+        let odd = |radius: f32, v: f32| disc(1e4, 0.0, radius, 8.0, (v, 0.0));
+        assert!(!surely_beyond_safe_distance(&a, &odd(f32::NAN, 0.0), &fixed));
+        assert!(!surely_beyond_safe_distance(&a, &odd(-1e3, 0.0), &fixed));
+        assert!(!surely_beyond_safe_distance(&a, &odd(40.0, f32::INFINITY), &paired));
+        assert!(!surely_beyond_safe_distance(&a, &odd(40.0, 0.0), &controller(f32::NAN, None)));
+        let endless = controller(f32::INFINITY, None);
+        assert!(!surely_beyond_safe_distance(&a, &odd(40.0, 0.0), &endless));
+        assert!(surely_beyond_safe_distance(&a, &odd(40.0, 0.0), &controller(-50.0, None)));
+    }
 }
