@@ -87,5 +87,20 @@ mod tests {
         let mut wrong = vec![0.0; 2 * stride];
         portable(&PairColumns { far: (pairs.far.0, pairs.far.1 * 2.0), ..pairs }, &mut wrong);
         assert_ne!(bits(&wrong), bits(&plain), "no block of eight took the shortcut");
+        // Five robots far apart: each robot's one block is masked, and takes the shortcut.
+        let few: Vec<Vector2<f32>> = (0..5).map(|k| Vector2::new(k as f32 * 200.0, 0.0)).collect();
+        let stride = few.len() + super::super::internal::LANES;
+        let mut coords = vec![0.0; 2 * stride];
+        for (j, p) in few.iter().enumerate() {
+            coords[j] = p.x;
+        }
+        let few = PairColumns { positions: &few, coords: &coords, stride, ..pairs };
+        let (mut shortcut, mut curve_only) = (vec![0.0; 2 * stride], vec![0.0; 2 * stride]);
+        portable(&few, &mut shortcut);
+        portable(&PairColumns { far: (f32::INFINITY, 0.0), ..few }, &mut curve_only);
+        assert_eq!(bits(&shortcut), bits(&curve_only));
+        let mut wrong = vec![0.0; 2 * stride];
+        portable(&PairColumns { far: (few.far.0, few.far.1 * 2.0), ..few }, &mut wrong);
+        assert_ne!(bits(&wrong), bits(&shortcut), "no masked block took the shortcut");
     }
 }

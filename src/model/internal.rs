@@ -163,8 +163,10 @@ fn block<const D: usize, const MASKED: bool>(
         e[l] = d[l] - desired;
     }
     // Eight pairs all past the curve's last peak (most of a big swarm's pairs, on its
-    // saturated attraction) skip the curve: the same bits.
-    let f = if !MASKED && e.iter().all(|&e| e >= far.0) {
+    // saturated attraction) skip the curve: the same bits. In the masked block only the
+    // pairs that count are asked (the others' results are dropped).
+    let valid = positions.len() - j;
+    let f = if (0..LANES).all(|l| (MASKED && l >= valid) || e[l] >= far.0) {
         [far.1; LANES]
     } else {
         let mut f = curve.eval(&e);
@@ -181,7 +183,6 @@ fn block<const D: usize, const MASKED: bool>(
         scale[l] = if coincident { 0.0 } else { f[l] / d[l] };
         along_x[l] = if coincident { f[l] } else { 0.0 };
     }
-    let valid = positions.len() - j;
     for c in 0..D {
         let column: &mut [f32; LANES] =
             (&mut forces[c * stride + j..c * stride + j + LANES]).try_into().unwrap();
