@@ -5,8 +5,11 @@ use std::collections::BTreeMap;
 
 use bevy::prelude::*;
 
-use super::contacts::{InterSwarmTouches, Touch, ball_gap, ordered};
-use super::{Clearance, ContactKind, ContactLedger, ContactSettings, Robot, Swarm, SwarmClock};
+use super::contacts::{Touch, ball_gap, ordered};
+use super::{Clearance, ContactKind, ContactLedger, ContactSettings, Swarm};
+
+/// The swarms the clearance measures between.
+pub(crate) type ClearanceSwarms<'w, 's> = Query<'w, 's, &'static Swarm>;
 
 /// One robot in the clearance grid.
 #[derive(Clone, Copy)]
@@ -18,10 +21,16 @@ struct GridEntry {
     robot: Entity,
 }
 
-/// Reused buffers of the clearance grid.
+/// Reused buffers of the clearance grid, and what it found this step.
 #[derive(Default)]
 pub(crate) struct ClearanceGrid {
     entries: Vec<GridEntry>,
+    /// The inter-swarm pairs within the contact tolerance, for the contact pass.
+    touches: Vec<Touch>,
+    /// The smallest gap found this step, with its pair.
+    best: Option<(f32, Entity, Entity)>,
+    /// Every pair not found is farther apart than this.
+    bound: f32,
     /// Each swarm's smallest gap found this step, with its pair.
     found: BTreeMap<Entity, (f32, Entity, Entity)>,
     /// Swarms that have robots this step.
@@ -44,182 +53,186 @@ struct Disc {
     robot_radius: f32,
 }
 
-/// Measures the minimum inter-swarm clearance after the step with a uniform grid (cells of
-/// the clearance horizon): each robot is compared only with robots in its own and the eight
-/// neighbouring cells, so the cost grows with the number of robots, not its square.
-///
-/// Every inter-swarm pair within the contact tolerance is among the pairs it measures: it
-/// hands them to the contact pass in [`InterSwarmTouches`].
-pub(crate) fn measure_clearance(
-    mut grid: Local<ClearanceGrid>,
-    mut ledger: ResMut<ContactLedger>,
-    mut touches: ResMut<InterSwarmTouches>,
-    settings: Res<ContactSettings>,
-    clock: Res<SwarmClock>,
-    swarms: Query<(Entity, &Swarm, &super::SwarmMembers)>,
-    robots: Query<(&Transform, &Robot)>,
-) {
-    let grid = &mut *grid;
-    let touches = &mut touches.0;
-    touches.clear();
-    let relative = settings.relative_tolerance.max(0.0);
-    grid.entries.clear();
-    let mut max_radius = 0.0f32;
-    let mut safe = 0.0f32;
-    for (swarm_entity, swarm, members) in &swarms {
-        safe = safe.max(swarm.controllers.avoidance.safe_distance);
-        for &robot in members.robots() {
-            if let Ok((transform, r)) = robots.get(robot) {
-                max_radius = max_radius.max(r.radius);
-                grid.entries.push(GridEntry {
-                    cell: (0, 0),
-                    position: transform.translation.truncate(),
-                    radius: r.radius,
-                    swarm: swarm_entity,
-                    robot,
-                });
+impl ClearanceGrid {
+    /// Measures the minimum inter-swarm clearance after the step with a uniform grid (cells
+    /// of the clearance horizon): each robot is compared only with robots in its own and the
+    /// eight neighbouring cells, so the cost grows with the number of robots, not its square.
+    ///
+    /// Every inter-swarm pair within the contact tolerance is among the pairs it measures: it
+    /// keeps them for the contact pass ([`ClearanceGrid::touches`]).
+    pub(crate) fn measure<R>(
+        &mut self,
+        settings: &ContactSettings,
+        swarms: impl Iterator<Item = (Entity, f32, R)>,
+    ) where
+        R: Iterator<Item = (Entity, Vec2, f32)>,
+    {
+        let grid = self;
+        grid.touches.clear();
+        let relative = settings.relative_tolerance.max(0.0);
+        grid.entries.clear();
+        let mut max_radius = 0.0f32;
+        let mut safe = 0.0f32;
+        for (swarm, safe_distance, robots) in swarms {
+            safe = safe.max(safe_distance);
+            for (robot, position, radius) in robots {
+                max_radius = max_radius.max(radius);
+                grid.entries.push(GridEntry { cell: (0, 0), position, radius, swarm, robot });
             }
         }
-    }
-    let horizon = settings.clearance_horizon.unwrap_or(safe).max(4.0 * max_radius);
-    // An infinite horizon (or robots of no size) puts every robot in one cell: every pair is
-    // measured. (Returning here instead would hand the contact pass no inter-swarm touches.)
-    let cell = match horizon + 2.0 * max_radius {
-        cell if cell > 0.0 => cell,
-        _ => f32::INFINITY,
-    };
-    // The discs covering each swarm (robots were pushed swarm by swarm). A robot farther
-    // than the horizon from every other swarm's disc has no pair within the horizon: only
-    // the others go into the grid, so swarms far apart cost one pass over the robots.
-    grid.discs.clear();
-    for e in &grid.entries {
-        match grid.discs.last_mut() {
-            Some(d) if d.swarm == e.swarm => {
-                d.sum += e.position.as_dvec2();
-                d.count += 1;
-                d.robot_radius = d.robot_radius.max(e.radius);
+        let horizon = settings.clearance_horizon.unwrap_or(safe).max(4.0 * max_radius);
+        // An infinite horizon (or robots of no size) puts every robot in one cell: every pair is
+        // measured. (Returning here instead would hand the contact pass no inter-swarm touches.)
+        let cell = match horizon + 2.0 * max_radius {
+            cell if cell > 0.0 => cell,
+            _ => f32::INFINITY,
+        };
+        // The discs covering each swarm (robots were pushed swarm by swarm). A robot farther
+        // than the horizon from every other swarm's disc has no pair within the horizon: only
+        // the others go into the grid, so swarms far apart cost one pass over the robots.
+        grid.discs.clear();
+        for e in &grid.entries {
+            match grid.discs.last_mut() {
+                Some(d) if d.swarm == e.swarm => {
+                    d.sum += e.position.as_dvec2();
+                    d.count += 1;
+                    d.robot_radius = d.robot_radius.max(e.radius);
+                }
+                _ => grid.discs.push(Disc {
+                    swarm: e.swarm,
+                    sum: e.position.as_dvec2(),
+                    count: 1,
+                    center: Vec2::ZERO,
+                    radius: 0.0,
+                    robot_radius: e.radius,
+                }),
             }
-            _ => grid.discs.push(Disc {
-                swarm: e.swarm,
-                sum: e.position.as_dvec2(),
-                count: 1,
-                center: Vec2::ZERO,
-                radius: 0.0,
-                robot_radius: e.radius,
-            }),
         }
-    }
-    for d in &mut grid.discs {
-        d.center = (d.sum / d.count as f64).as_vec2();
-    }
-    let mut disc = 0;
-    for e in &grid.entries {
-        while grid.discs[disc].swarm != e.swarm {
-            disc += 1;
+        for d in &mut grid.discs {
+            d.center = (d.sum / d.count as f64).as_vec2();
         }
-        let d = &mut grid.discs[disc];
-        d.radius = d.radius.max(e.position.distance(d.center));
-    }
-    // Swarms whose discs come within the horizon of each other; a robot need only be checked
-    // against those (if two discs are farther apart, so is every robot of one from the other).
-    let discs = &grid.discs;
-    grid.near.clear();
-    grid.near_start.clear();
-    for a in discs {
+        let mut disc = 0;
+        for e in &grid.entries {
+            while grid.discs[disc].swarm != e.swarm {
+                disc += 1;
+            }
+            let d = &mut grid.discs[disc];
+            d.radius = d.radius.max(e.position.distance(d.center));
+        }
+        // Swarms whose discs come within the horizon of each other; a robot need only be checked
+        // against those (if two discs are farther apart, so is every robot of one from the other).
+        let discs = &grid.discs;
+        grid.near.clear();
+        grid.near_start.clear();
+        for a in discs {
+            grid.near_start.push(grid.near.len());
+            let outer = a.radius + a.robot_radius;
+            grid.near.extend((0..discs.len()).filter(|&b| {
+                let d = &discs[b];
+                d.swarm != a.swarm
+                    && a.center.distance(d.center) - outer - d.radius - d.robot_radius < horizon
+            }));
+        }
         grid.near_start.push(grid.near.len());
-        let outer = a.radius + a.robot_radius;
-        grid.near.extend((0..discs.len()).filter(|&b| {
-            let d = &discs[b];
-            d.swarm != a.swarm
-                && a.center.distance(d.center) - outer - d.radius - d.robot_radius < horizon
-        }));
-    }
-    grid.near_start.push(grid.near.len());
-    let (near, near_start) = (&grid.near, &grid.near_start);
-    // Entries are still in swarm order, like the discs.
-    let mut disc = 0;
-    grid.entries.retain(|e| {
-        while discs[disc].swarm != e.swarm {
-            disc += 1;
+        let (near, near_start) = (&grid.near, &grid.near_start);
+        // Entries are still in swarm order, like the discs.
+        let mut disc = 0;
+        grid.entries.retain(|e| {
+            while discs[disc].swarm != e.swarm {
+                disc += 1;
+            }
+            near[near_start[disc]..near_start[disc + 1]].iter().any(|&b| {
+                let d = &discs[b];
+                e.position.distance(d.center) - d.radius - d.robot_radius - e.radius < horizon
+            })
+        });
+        // Every pair not found below is more than the horizon apart: pairs beyond the
+        // neighbouring cells have centres more than `cell` apart, and robots left out of the grid
+        // are farther than the horizon from every other swarm.
+        grid.bound = horizon;
+        let cell_of = |p: Vec2| {
+            let c = (p / cell).floor();
+            (c.x.clamp(-1e9, 1e9) as i32, c.y.clamp(-1e9, 1e9) as i32)
+        };
+        for entry in &mut grid.entries {
+            entry.cell = cell_of(entry.position);
         }
-        near[near_start[disc]..near_start[disc + 1]].iter().any(|&b| {
-            let d = &discs[b];
-            e.position.distance(d.center) - d.radius - d.robot_radius - e.radius < horizon
-        })
-    });
-    // Every pair not found below is more than the horizon apart: pairs beyond the
-    // neighbouring cells have centres more than `cell` apart, and robots left out of the grid
-    // are farther than the horizon from every other swarm.
-    let bound = horizon;
-    let cell_of = |p: Vec2| {
-        let c = (p / cell).floor();
-        (c.x.clamp(-1e9, 1e9) as i32, c.y.clamp(-1e9, 1e9) as i32)
-    };
-    for entry in &mut grid.entries {
-        entry.cell = cell_of(entry.position);
-    }
-    // Stable sort: equal cells keep swarm and joining order, so ties resolve the same way.
-    grid.entries.sort_by_key(|e| e.cell);
-    grid.found.clear();
-    grid.swarms.clear();
-    let (step, time) = (clock.step_in_progress(), clock.seconds());
-    let (entries, found) = (&grid.entries, &mut grid.found);
-    let mut best: Option<(f32, Entity, Entity)> = None;
-    for (i, e) in entries.iter().enumerate() {
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                let key = (e.cell.0.saturating_add(dx), e.cell.1.saturating_add(dy));
-                let start = entries.partition_point(|x| x.cell < key);
-                for (j, o) in entries[start..].iter().enumerate().take_while(|(_, x)| x.cell == key)
-                {
-                    if start + j <= i || o.swarm == e.swarm {
-                        continue;
-                    }
-                    let gap = ball_gap(e.position, e.radius, o.position, o.radius);
-                    let pair = ordered(e.robot, o.robot);
-                    if gap <= relative * e.radius.min(o.radius) {
-                        touches.push(Touch {
-                            pair,
-                            gap,
-                            kind: ContactKind::Inter,
-                            robot: (e.robot, e.swarm),
-                            other: (o.robot, Some(o.swarm)),
-                        });
-                    }
-                    for s in [e.swarm, o.swarm] {
-                        let slot = found.entry(s).or_insert((f32::INFINITY, pair.0, pair.1));
-                        if gap < slot.0 {
-                            *slot = (gap, pair.0, pair.1);
+        // Stable sort: equal cells keep swarm and joining order, so ties resolve the same way.
+        grid.entries.sort_by_key(|e| e.cell);
+        grid.found.clear();
+        grid.swarms.clear();
+        let (entries, found, touches) = (&grid.entries, &mut grid.found, &mut grid.touches);
+        let mut best: Option<(f32, Entity, Entity)> = None;
+        for (i, e) in entries.iter().enumerate() {
+            for dx in -1..=1 {
+                for dy in -1..=1 {
+                    let key = (e.cell.0.saturating_add(dx), e.cell.1.saturating_add(dy));
+                    let start = entries.partition_point(|x| x.cell < key);
+                    for (j, o) in
+                        entries[start..].iter().enumerate().take_while(|(_, x)| x.cell == key)
+                    {
+                        if start + j <= i || o.swarm == e.swarm {
+                            continue;
                         }
-                    }
-                    if best.is_none_or(|b| gap < b.0) {
-                        best = Some((gap, pair.0, pair.1));
+                        let gap = ball_gap(e.position, e.radius, o.position, o.radius);
+                        let pair = ordered(e.robot, o.robot);
+                        if gap <= relative * e.radius.min(o.radius) {
+                            touches.push(Touch {
+                                pair,
+                                gap,
+                                kind: ContactKind::Inter,
+                                robot: (e.robot, e.swarm),
+                                other: (o.robot, Some(o.swarm)),
+                            });
+                        }
+                        for s in [e.swarm, o.swarm] {
+                            let slot = found.entry(s).or_insert((f32::INFINITY, pair.0, pair.1));
+                            if gap < slot.0 {
+                                *slot = (gap, pair.0, pair.1);
+                            }
+                        }
+                        if best.is_none_or(|b| gap < b.0) {
+                            best = Some((gap, pair.0, pair.1));
+                        }
                     }
                 }
             }
         }
+        grid.best = best;
+        grid.swarms.extend(grid.discs.iter().map(|d| d.swarm));
+        grid.swarms.sort_unstable();
+        grid.swarms.dedup();
     }
-    grid.swarms.extend(grid.discs.iter().map(|d| d.swarm));
-    grid.swarms.sort_unstable();
-    grid.swarms.dedup();
-    if grid.swarms.len() < 2 {
-        ledger.last_clearance = None;
-        return;
+
+    /// The inter-swarm pairs within the contact tolerance that [`ClearanceGrid::measure`]
+    /// found.
+    pub(crate) fn touches(&self) -> &[Touch] {
+        &self.touches
     }
-    let clearance = |found: Option<(f32, Entity, Entity)>| match found {
-        Some((gap, a, b)) if gap <= bound => {
-            Clearance { value: gap, step, time, robots: Some((a, b)), exact: true }
+
+    /// Writes what [`ClearanceGrid::measure`] found into the ledger: this step's clearance,
+    /// and the smallest so far, of all and of each swarm.
+    pub(crate) fn record(&self, ledger: &mut ContactLedger, step: u64, time: f32) {
+        if self.swarms.len() < 2 {
+            ledger.last_clearance = None;
+            return;
         }
-        _ => Clearance { value: bound, step, time, robots: None, exact: false },
-    };
-    let now = clearance(best);
-    ledger.last_clearance = Some(now);
-    Clearance::keep_smaller(&mut ledger.min_clearance, now);
-    for &swarm in &grid.swarms {
-        let c = clearance(grid.found.get(&swarm).copied());
-        let slot = ledger.swarm_min_clearance.entry(swarm).or_insert(c);
-        if c.value < slot.value {
-            *slot = c;
+        let bound = self.bound;
+        let clearance = |found: Option<(f32, Entity, Entity)>| match found {
+            Some((gap, a, b)) if gap <= bound => {
+                Clearance { value: gap, step, time, robots: Some((a, b)), exact: true }
+            }
+            _ => Clearance { value: bound, step, time, robots: None, exact: false },
+        };
+        let now = clearance(self.best);
+        ledger.last_clearance = Some(now);
+        Clearance::keep_smaller(&mut ledger.min_clearance, now);
+        for &swarm in &self.swarms {
+            let c = clearance(self.found.get(&swarm).copied());
+            let slot = ledger.swarm_min_clearance.entry(swarm).or_insert(c);
+            if c.value < slot.value {
+                *slot = c;
+            }
         }
     }
 }

@@ -9,8 +9,9 @@
 //! Rapier's prediction distance in one step, because the narrow phase runs on the positions
 //! before the step. Instead, [`detect_contacts`] runs after each step:
 //!
-//! - inter-swarm pairs come from the clearance pass, which measures every inter-swarm pair
-//!   within its horizon (at least four robot radii) on a grid of the post-step positions;
+//! - inter-swarm pairs come from the clearance measurement on the same robots
+//!   ([`ClearanceGrid`](super::clearance)), which measures every inter-swarm pair within its
+//!   horizon (at least four robot radii) on a grid of the post-step positions;
 //! - pairs inside a swarm come from a hashed grid of the swarm's robots
 //!   ([`ContactGrid`](super::contact_grid)), searched only while a lower bound of the
 //!   swarm's smallest gap may be within the tolerance: the bound is renewed by each search
@@ -42,6 +43,7 @@ use bevy_rapier2d::parry::shape::{Ball, Shape};
 use bevy_rapier2d::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::clearance::{ClearanceGrid, ClearanceSwarms};
 use super::contact_grid::ContactGrid;
 use super::obstacles::{StaticShape, collect_statics};
 use super::{Robot, SwarmClock, SwarmMembers, Wall};
@@ -310,11 +312,6 @@ pub(crate) struct Touch {
     pub(crate) other: (Entity, Option<Entity>),
 }
 
-/// The inter-swarm pairs within the tolerance, found by the clearance pass (which measures
-/// every inter-swarm pair that close) for the contact pass.
-#[derive(Resource, Default)]
-pub(crate) struct InterSwarmTouches(pub(crate) Vec<Touch>);
-
 /// One robot of this step's pass, swarm by swarm.
 struct RobotEntry {
     entity: Entity,
@@ -371,18 +368,22 @@ pub(crate) type StaticQuery<'w, 's> = Query<
     (Without<Robot>, Without<Sensor>),
 >;
 
-/// The exact contact pass after each physics step (runs after `PhysicsSet::Writeback` and
-/// the clearance): finds every pair within the contact tolerance on the post-step
-/// positions, then opens, extends and closes the ledger's episodes.
+/// The contact accounting after each physics step (runs after `PhysicsSet::Writeback`):
+/// reads every swarm's robots once, measures the clearance on them
+/// ([`ClearanceGrid::measure`], which also finds the inter-swarm pairs within the contact
+/// tolerance), finds the pairs within the tolerance inside swarms and with static colliders,
+/// records the clearance in the ledger, then opens, extends and closes the ledger's
+/// episodes.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn detect_contacts(
     mut scratch: Local<ContactScratch>,
+    mut clearance: Local<ClearanceGrid>,
     mut active: ResMut<ActiveContacts>,
     mut ledger: ResMut<ContactLedger>,
-    inter: Res<InterSwarmTouches>,
     settings: Res<ContactSettings>,
     clock: Res<SwarmClock>,
     swarms: SwarmQuery,
+    clearance_swarms: ClearanceSwarms,
     robots: RobotQuery,
     statics: StaticQuery,
     mut started: MessageWriter<ContactStarted>,
@@ -391,12 +392,22 @@ pub(crate) fn detect_contacts(
     let scratch = &mut *scratch;
     let relative = settings.relative_tolerance.max(0.0);
     collect(scratch, &swarms, &robots, &statics);
+    // The clearance is measured between the swarms that have a `Swarm` (in the same order).
+    let ContactScratch { robots: entries, swarms: spans, .. } = &*scratch;
+    let measured = spans.iter().filter_map(|span| {
+        let swarm = clearance_swarms.get(span.swarm).ok()?;
+        let robots = entries[span.range.clone()].iter().map(|e| (e.entity, e.position, e.radius));
+        Some((span.swarm, swarm.controllers.avoidance.safe_distance, robots))
+    });
+    clearance.measure(&settings, measured);
+    // The inter-swarm pairs first, then those inside swarms and with static colliders.
     scratch.touches.clear();
-    scratch.touches.extend_from_slice(&inter.0);
+    scratch.touches.extend_from_slice(clearance.touches());
     find_intra_touches(scratch, relative);
     find_static_touches(scratch, relative, &robots, &statics);
     let step = clock.step_in_progress();
     let time = clock.seconds();
+    clearance.record(&mut ledger, step, time);
     let ContactScratch { touches, gone, .. } = scratch;
     touches.sort_unstable_by_key(|t| t.pair);
     touches.dedup_by_key(|t| t.pair);

@@ -261,7 +261,6 @@ impl Plugin for FuzzySwarmPlugin {
             .init_resource::<ContactSettings>()
             .init_resource::<NonFiniteForces>()
             .init_resource::<ActiveContacts>()
-            .init_resource::<contacts::InterSwarmTouches>()
             .init_resource::<TimestepMode>()
             .add_message::<SwarmArrived>()
             .add_message::<ContactStarted>()
@@ -299,12 +298,7 @@ impl Plugin for FuzzySwarmPlugin {
                         .chain()
                         .after(SwarmSystems::Actuate)
                         .before(PhysicsSet::SyncBackend),
-                    (
-                        advance_clock,
-                        clearance::measure_clearance,
-                        contacts::detect_contacts,
-                        warn_about_hidden_substeps,
-                    )
+                    (advance_clock, contacts::detect_contacts, warn_about_hidden_substeps)
                         .chain()
                         .in_set(SwarmSystems::Contacts)
                         // Ordered after the note even where Rapier's sets are empty (Rapier in
