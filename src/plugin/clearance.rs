@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 
 use bevy::prelude::*;
 
-use super::contacts::{Touch, ball_gap, ordered};
+use super::contacts::{Touch, ball_gap, ordered, rounding};
 use super::{Clearance, ContactKind, ContactLedger, ContactSettings, Swarm};
 
 /// The swarms the clearance measures between.
@@ -43,14 +43,30 @@ pub(crate) struct ClearanceGrid {
     near_start: Vec<usize>,
 }
 
-/// A swarm's covering disc, accumulated from its robots.
+/// A swarm's covering disc and the bounding box of its robots' centres, accumulated from its
+/// robots.
 struct Disc {
     swarm: Entity,
+    /// Its robots' entries.
+    robots: std::ops::Range<usize>,
     sum: bevy::math::DVec2,
-    count: usize,
     center: Vec2,
     radius: f32,
     robot_radius: f32,
+    /// The box of the finite centres (`f32::min` and `max` pass over NaN).
+    lo: Vec2,
+    hi: Vec2,
+}
+
+/// The distance from `p` to the box `lo..hi` (0 inside it): no point of the box is nearer.
+fn box_distance(p: Vec2, lo: Vec2, hi: Vec2) -> f32 {
+    (lo - p).max(p - hi).max(Vec2::ZERO).length()
+}
+
+/// The offset between two swarms' boxes (zero where they overlap): no two of their points are
+/// nearer than its length.
+fn boxes_offset(a: &Disc, b: &Disc) -> Vec2 {
+    (b.lo - a.hi).max(a.lo - b.hi).max(Vec2::ZERO)
 }
 
 impl ClearanceGrid {
@@ -70,14 +86,45 @@ impl ClearanceGrid {
         let grid = self;
         grid.touches.clear();
         let relative = settings.relative_tolerance.max(0.0);
+        // The robots, swarm by swarm, and the disc covering each swarm and the box of its
+        // centres. A robot farther than the horizon from every other swarm's disc or box has no
+        // pair within the horizon: only the others go into the grid, so swarms far apart cost
+        // one pass over the robots.
         grid.entries.clear();
-        let mut max_radius = 0.0f32;
-        let mut safe = 0.0f32;
+        grid.discs.clear();
+        let (mut max_radius, mut safe, mut scale) = (0.0f32, 0.0f32, 0.0f32);
         for (swarm, safe_distance, robots) in swarms {
             safe = safe.max(safe_distance);
+            let start = grid.entries.len();
+            let mut disc: Option<Disc> = None;
             for (robot, position, radius) in robots {
                 max_radius = max_radius.max(radius);
+                scale = scale.max(position.abs().max_element());
                 grid.entries.push(GridEntry { cell: (0, 0), position, radius, swarm, robot });
+                match &mut disc {
+                    Some(d) => {
+                        d.sum += position.as_dvec2();
+                        d.robot_radius = d.robot_radius.max(radius);
+                        (d.lo, d.hi) = (d.lo.min(position), d.hi.max(position));
+                    }
+                    None => {
+                        disc = Some(Disc {
+                            swarm,
+                            robots: start..start,
+                            sum: position.as_dvec2(),
+                            center: Vec2::ZERO,
+                            radius: 0.0,
+                            robot_radius: radius,
+                            lo: position,
+                            hi: position,
+                        })
+                    }
+                }
+            }
+            if let Some(mut d) = disc {
+                d.robots.end = grid.entries.len();
+                d.center = (d.sum / d.robots.len() as f64).as_vec2();
+                grid.discs.push(d);
             }
         }
         let horizon = settings.clearance_horizon.unwrap_or(safe).max(4.0 * max_radius);
@@ -87,65 +134,73 @@ impl ClearanceGrid {
             cell if cell > 0.0 => cell,
             _ => f32::INFINITY,
         };
-        // The discs covering each swarm (robots were pushed swarm by swarm). A robot farther
-        // than the horizon from every other swarm's disc has no pair within the horizon: only
-        // the others go into the grid, so swarms far apart cost one pass over the robots.
-        grid.discs.clear();
-        for e in &grid.entries {
-            match grid.discs.last_mut() {
-                Some(d) if d.swarm == e.swarm => {
-                    d.sum += e.position.as_dvec2();
-                    d.count += 1;
-                    d.robot_radius = d.robot_radius.max(e.radius);
-                }
-                _ => grid.discs.push(Disc {
-                    swarm: e.swarm,
-                    sum: e.position.as_dvec2(),
-                    count: 1,
-                    center: Vec2::ZERO,
-                    radius: 0.0,
-                    robot_radius: e.radius,
-                }),
-            }
-        }
-        for d in &mut grid.discs {
-            d.center = (d.sum / d.count as f64).as_vec2();
-        }
-        let mut disc = 0;
-        for e in &grid.entries {
-            while grid.discs[disc].swarm != e.swarm {
-                disc += 1;
-            }
-            let d = &mut grid.discs[disc];
-            d.radius = d.radius.max(e.position.distance(d.center));
-        }
-        // Swarms whose discs come within the horizon of each other; a robot need only be checked
-        // against those (if two discs are farther apart, so is every robot of one from the other).
+        // The boxes' distances below are exact lower bounds but for the gaps' own rounding.
+        let slack = rounding(scale);
+        // Swarms whose boxes come within the horizon of each other (if two boxes are farther
+        // apart, so is every robot of one from the other): compared squared, the cheap test
+        // first.
         let discs = &grid.discs;
         grid.near.clear();
         grid.near_start.clear();
         for a in discs {
             grid.near_start.push(grid.near.len());
-            let outer = a.radius + a.robot_radius;
             grid.near.extend((0..discs.len()).filter(|&b| {
                 let d = &discs[b];
-                d.swarm != a.swarm
-                    && a.center.distance(d.center) - outer - d.radius - d.robot_radius < horizon
+                let reach = horizon + a.robot_radius + d.robot_radius + slack;
+                d.swarm != a.swarm && boxes_offset(a, d).length_squared() < reach * reach
             }));
         }
         grid.near_start.push(grid.near.len());
-        let (near, near_start) = (&grid.near, &grid.near_start);
-        // Entries are still in swarm order, like the discs.
-        let mut disc = 0;
-        grid.entries.retain(|e| {
-            while discs[disc].swarm != e.swarm {
-                disc += 1;
+        // The covering discs of the swarms that have a swarm near (the others' robots are left
+        // out below whatever their disc), and of those pairs the ones whose discs also come
+        // within the horizon.
+        for (k, d) in grid.discs.iter_mut().enumerate() {
+            if grid.near_start[k] < grid.near_start[k + 1] {
+                for e in &grid.entries[d.robots.clone()] {
+                    d.radius = d.radius.max(e.position.distance(d.center));
+                }
             }
-            near[near_start[disc]..near_start[disc + 1]].iter().any(|&b| {
-                let d = &discs[b];
-                e.position.distance(d.center) - d.radius - d.robot_radius - e.radius < horizon
-            })
-        });
+        }
+        let discs = &grid.discs;
+        let (mut kept, mut from) = (0, 0);
+        for a in 0..discs.len() {
+            let to = grid.near_start[a + 1];
+            grid.near_start[a] = kept;
+            let outer = discs[a].radius + discs[a].robot_radius;
+            for k in from..to {
+                let d = &discs[grid.near[k]];
+                if discs[a].center.distance(d.center) - outer - d.radius - d.robot_radius < horizon
+                {
+                    grid.near[kept] = grid.near[k];
+                    kept += 1;
+                }
+            }
+            from = to;
+        }
+        grid.near_start[discs.len()] = kept;
+        grid.near.truncate(kept);
+        // Entries are still in swarm order, like the discs: the robots near another swarm, in
+        // their order.
+        let (discs, near, near_start) = (&grid.discs, &grid.near, &grid.near_start);
+        let mut kept = 0;
+        for (k, d) in discs.iter().enumerate() {
+            let near = &near[near_start[k]..near_start[k + 1]];
+            for i in d.robots.clone().filter(|_| !near.is_empty()) {
+                let e = grid.entries[i];
+                let near_one = |&b: &usize| {
+                    let d = &discs[b];
+                    let robots = e.radius + d.robot_radius;
+                    box_distance(e.position, d.lo, d.hi) - robots - slack < horizon
+                        && e.position.distance(d.center) - d.radius - d.robot_radius - e.radius
+                            < horizon
+                };
+                if near.iter().any(near_one) {
+                    grid.entries[kept] = e;
+                    kept += 1;
+                }
+            }
+        }
+        grid.entries.truncate(kept);
         // Every pair not found below is more than the horizon apart: pairs beyond the
         // neighbouring cells have centres more than `cell` apart, and robots left out of the grid
         // are farther than the horizon from every other swarm.

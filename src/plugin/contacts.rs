@@ -472,7 +472,7 @@ pub(crate) fn detect_contacts(
 }
 
 /// Rounding allowance of a gap computed in `f32` at coordinates up to `scale`.
-fn rounding(scale: f32) -> f32 {
+pub(crate) fn rounding(scale: f32) -> f32 {
     16.0 * f32::EPSILON * (scale + 1.0)
 }
 
