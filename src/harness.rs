@@ -273,21 +273,27 @@ impl SwarmTestApp {
 /// The benchmarks' scene: `swarms` swarms of `per` robots (radius 5, 30 apart) in a ring,
 /// each heading across it (`benches/swarm.rs`, `examples/step_cost.rs`).
 pub fn ring_scene(swarms: usize, per: usize) -> SwarmScene {
+    SwarmScene::parse_with_limit(&ring_scene_text(swarms, per), "ring.ron", 100_000)
+        .expect("the ring scene is valid")
+}
+
+/// [`ring_scene`] as a scene file's text: `benches/scenes/ring_100x100.ron` and
+/// `ring_10x1000.ron` hold it, for the runner's `--timings`.
+pub fn ring_scene_text(swarms: usize, per: usize) -> String {
     let side = (per as f32).sqrt().ceil();
     let ring = (swarms as f32 * side * 30.0 * 1.6 / std::f32::consts::TAU).max(side * 30.0) + 100.0;
     let size = 2.0 * ring + side * 30.0 + 200.0;
     let mut text = format!(
-        "(name: \"ring\", world: (size: ({size}, {size})), robot: (radius: 5.0), \
-         controllers: (internal: (desired_distance: 30.0)), swarms: ["
+        "(\n    name: \"ring\",\n    world: (size: ({size}, {size})),\n    robot: (radius: 5.0),\n    \
+         controllers: (internal: (desired_distance: 30.0)),\n    swarms: [\n"
     );
     for i in 0..swarms {
         let a = Vec2::from_angle(i as f32 * std::f32::consts::TAU / swarms as f32);
         let (c, g) = (Vec2::splat(size / 2.0) + a * ring, Vec2::splat(size / 2.0) - a * ring);
         text += &format!(
-            "(name: \"s{i}\", robots: {per}, spawn: Grid(center: ({}, {}), spacing: 30.0), goal: ({}, {})),",
+            "        (name: \"s{i}\", robots: {per}, spawn: Grid(center: ({}, {}), spacing: 30.0), goal: ({}, {})),\n",
             c.x, c.y, g.x, g.y
         );
     }
-    SwarmScene::parse_with_limit(&(text + "])"), "ring.ron", 100_000)
-        .expect("the ring scene is valid")
+    text + "    ],\n)\n"
 }

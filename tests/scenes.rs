@@ -119,3 +119,19 @@ fn rvo2_circle_passes_under_the_fuzzy_controller() {
     assert!(clearance.exact && clearance.value > 0.1, "{clearance:?}");
     assert_eq!(run.report.contacts.len(), 0);
 }
+
+/// `benches/scenes/` holds the benchmarks' rings as scene files, so that the runner's
+/// `--timings` measures the scenes the benchmarks step: the same text `harness::ring_scene`
+/// parses, and a valid scene.
+#[test]
+fn the_benchmark_rings_on_disk_are_the_benchmarks_own() {
+    for (swarms, per) in [(100, 100), (10, 1000)] {
+        let path = format!("benches/scenes/ring_{swarms}x{per}.ron");
+        let on_disk = std::fs::read_to_string(&path).unwrap_or_default();
+        let text = bevy_fuzzy_swarm::harness::ring_scene_text(swarms, per);
+        assert_eq!(on_disk, text, "{path} is not harness::ring_scene_text({swarms}, {per})");
+        let scene = SwarmScene::load(&path).unwrap();
+        assert_eq!(scene.swarms.len(), swarms);
+        assert!(scene.swarms.iter().all(|s| s.positions.len() == per), "{path}");
+    }
+}
