@@ -191,10 +191,10 @@ fn beyond_safe_distance<const D: usize>(
     controller: &AvoidanceController,
 ) -> Option<f64> {
     let f = f64::from;
+    let covering = f(own.outer_radius()) + f(other.outer_radius());
     let safe = match controller.pair {
         None => f(controller.safe_distance),
         Some(pair) => {
-            let covering = f(own.outer_radius()) + f(other.outer_radius());
             let robots = f(own.robot_radius) + f(other.robot_radius);
             let closing: f64 = (own.velocity - other.velocity).iter().map(|&v| f(v).abs()).sum();
             let swarms = f(pair.swarm).abs() * covering;
@@ -203,7 +203,6 @@ fn beyond_safe_distance<const D: usize>(
         }
     };
     let safe = safe * (1.0 + ROUNDING_MARGIN);
-    let covering = f(own.radius) + f(own.robot_radius) + f(other.radius) + f(other.robot_radius);
     (covering >= 0.0 && safe <= f(f32::MAX))
         .then(|| (covering + safe.max(0.0)) * (1.0 + ROUNDING_MARGIN))
 }

@@ -33,8 +33,15 @@ impl StaticShape {
     /// the same operations as [`box_distance`](Self::box_distance): for every `p` in
     /// `lo..hi` it is at most `box_distance(p)`, rounding included (each step is monotone).
     pub(crate) fn box_gap(&self, lo: Vec2, hi: Vec2) -> f32 {
-        (self.mins - hi).max(lo - self.maxs).max(Vec2::ZERO).length()
+        box_offset(lo, hi, self.mins, self.maxs).length()
     }
+}
+
+/// The offset between the boxes `a_lo..a_hi` and `b_lo..b_hi` (zero where they overlap): no
+/// point of one is nearer than its length to a point of the other. A box of one point
+/// (`lo == hi`) gives a point's offset from a box.
+pub(crate) fn box_offset(a_lo: Vec2, a_hi: Vec2, b_lo: Vec2, b_hi: Vec2) -> Vec2 {
+    (b_lo - a_hi).max(a_lo - b_hi).max(Vec2::ZERO)
 }
 
 /// Every static collider's pose and bounding box, in the query's (fixed) order.
