@@ -119,15 +119,25 @@ pub(super) fn pair_columns<const D: usize>(pairs: &PairColumns<'_, D>, forces: &
         if j < n {
             block::<D, true>(pairs, i, j, &mut lanes, forces);
         }
-        // Each component adds its lanes in lane order.
-        for (c, lane) in lanes.iter().enumerate() {
-            let mut sum = 0.0;
-            for &v in lane {
-                sum += v;
-            }
+        for (c, sum) in lane_sums(lanes).into_iter().enumerate() {
             forces[c * pairs.stride + i] += sum;
         }
     }
+}
+
+/// Each component's lanes added in lane order. Kept out of line: inlined, the compiler sums
+/// the components side by side, and to do so keeps the lanes interleaved through the whole
+/// pair loop (two shuffles a block, a third of the loop's time at 1,000 robots); here they
+/// stay one register a component.
+#[inline(never)]
+fn lane_sums<const D: usize>(lanes: [[f32; LANES]; D]) -> [f32; D] {
+    lanes.map(|lane| {
+        let mut sum = 0.0;
+        for v in lane {
+            sum += v;
+        }
+        sum
+    })
 }
 
 /// The pairs of robot `i` with robots `j..j + LANES` (only those below `n` when `MASKED`):
