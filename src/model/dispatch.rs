@@ -39,6 +39,17 @@ mod tests {
     use super::*;
     use crate::fuzzy::Peaks;
 
+    /// The coordinate columns of `positions` (as `pairs_fast` lays them out) and their stride.
+    fn columns(positions: &[Vector2<f32>]) -> (Vec<f32>, usize) {
+        let stride = positions.len() + super::super::internal::LANES;
+        let mut coords = vec![0.0; 2 * stride];
+        for (j, p) in positions.iter().enumerate() {
+            coords[j] = p.x;
+            coords[stride + j] = p.y;
+        }
+        (coords, stride)
+    }
+
     #[test]
     fn avx2_and_portable_builds_agree_bit_for_bit() {
         let curve = Peaks::new(
@@ -57,13 +68,7 @@ mod tests {
         let mut positions: Vec<Vector2<f32>> =
             (0..37).map(|_| Vector2::new(next(), next())).collect();
         positions[5] = positions[4];
-        let n = positions.len();
-        let stride = n + super::super::internal::LANES;
-        let mut coords = vec![0.0; 2 * stride];
-        for (j, p) in positions.iter().enumerate() {
-            coords[j] = p.x;
-            coords[stride + j] = p.y;
-        }
+        let (coords, stride) = columns(&positions);
         let (flat_from, flat) = ramps.right_shoulder();
         let pairs = PairColumns {
             positions: &positions,
@@ -89,11 +94,7 @@ mod tests {
         assert_ne!(bits(&wrong), bits(&plain), "no block of eight took the shortcut");
         // Five robots far apart: each robot's one block is masked, and takes the shortcut.
         let few: Vec<Vector2<f32>> = (0..5).map(|k| Vector2::new(k as f32 * 200.0, 0.0)).collect();
-        let stride = few.len() + super::super::internal::LANES;
-        let mut coords = vec![0.0; 2 * stride];
-        for (j, p) in few.iter().enumerate() {
-            coords[j] = p.x;
-        }
+        let (coords, stride) = columns(&few);
         let few = PairColumns { positions: &few, coords: &coords, stride, ..pairs };
         let (mut shortcut, mut curve_only) = (vec![0.0; 2 * stride], vec![0.0; 2 * stride]);
         portable(&few, &mut shortcut);

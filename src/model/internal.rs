@@ -127,8 +127,8 @@ pub(super) fn pair_columns<const D: usize>(pairs: &PairColumns<'_, D>, forces: &
 
 /// Each component's lanes added in lane order. Kept out of line: inlined, the compiler sums
 /// the components side by side, and to do so keeps the lanes interleaved through the whole
-/// pair loop (two shuffles a block, a third of the loop's time at 1,000 robots); here they
-/// stay one register a component.
+/// pair loop (six shuffles and two blends a block of eight pairs, a third of the loop's time
+/// at 1,000 robots); here they stay one register a component.
 #[inline(never)]
 fn lane_sums<const D: usize>(lanes: [[f32; LANES]; D]) -> [f32; D] {
     lanes.map(|lane| {

@@ -7,10 +7,7 @@ use bevy::prelude::*;
 
 use super::contacts::{Touch, ball_gap, ordered, rounding};
 use super::obstacles::box_offset;
-use super::{Clearance, ContactKind, ContactLedger, ContactSettings, Swarm};
-
-/// The swarms the clearance measures between.
-pub(crate) type ClearanceSwarms<'w, 's> = Query<'w, 's, &'static Swarm>;
+use super::{Clearance, ContactKind, ContactLedger, ContactSettings};
 
 /// One robot in the clearance grid.
 #[derive(Clone, Copy)]
@@ -52,7 +49,9 @@ struct Disc {
     center: Vec2,
     radius: f32,
     robot_radius: f32,
-    /// The box of the finite centres (`f32::min` and `max` pass over NaN).
+    /// The box of the centres. `Vec2::min` and `max` are selects: a NaN centre after the
+    /// first makes the box NaN, which the box tests may take as near (a `max` with a NaN on
+    /// its left gives its right side), leaving the choice to the disc tests.
     lo: Vec2,
     hi: Vec2,
 }
@@ -83,33 +82,28 @@ impl ClearanceGrid {
         for (swarm, safe_distance, robots) in swarms {
             safe = safe.max(safe_distance);
             let start = self.entries.len();
-            let mut disc: Option<Disc> = None;
+            // Seeded with NaN: `f32::max` and `Vec2`'s `min` and `max` (selects that take the
+            // right side when the comparison fails) then give the first robot's own values.
+            let mut d = Disc {
+                swarm,
+                robots: start..start,
+                sum: bevy::math::DVec2::ZERO,
+                center: Vec2::ZERO,
+                radius: 0.0,
+                robot_radius: f32::NAN,
+                lo: Vec2::NAN,
+                hi: Vec2::NAN,
+            };
             for (robot, position, radius) in robots {
                 max_radius = max_radius.max(radius);
                 scale = scale.max(position.abs().max_element());
                 self.entries.push(GridEntry { cell: (0, 0), position, radius, swarm, robot });
-                match &mut disc {
-                    Some(d) => {
-                        d.sum += position.as_dvec2();
-                        d.robot_radius = d.robot_radius.max(radius);
-                        (d.lo, d.hi) = (d.lo.min(position), d.hi.max(position));
-                    }
-                    None => {
-                        disc = Some(Disc {
-                            swarm,
-                            robots: start..start,
-                            sum: position.as_dvec2(),
-                            center: Vec2::ZERO,
-                            radius: 0.0,
-                            robot_radius: radius,
-                            lo: position,
-                            hi: position,
-                        })
-                    }
-                }
+                d.sum += position.as_dvec2();
+                d.robot_radius = d.robot_radius.max(radius);
+                (d.lo, d.hi) = (d.lo.min(position), d.hi.max(position));
             }
-            if let Some(mut d) = disc {
-                d.robots.end = self.entries.len();
+            d.robots.end = self.entries.len();
+            if !d.robots.is_empty() {
                 d.center = (d.sum / d.robots.len() as f64).as_vec2();
                 self.discs.push(d);
             }

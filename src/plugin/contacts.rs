@@ -43,10 +43,10 @@ use bevy_rapier2d::parry::shape::{Ball, Shape};
 use bevy_rapier2d::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::clearance::{ClearanceGrid, ClearanceSwarms};
+use super::clearance::ClearanceGrid;
 use super::contact_grid::ContactGrid;
 use super::obstacles::{StaticShape, collect_statics};
-use super::{Robot, SwarmClock, SwarmMembers, Wall};
+use super::{Robot, Swarm, SwarmClock, SwarmMembers, Wall};
 
 /// What a robot touched.
 #[derive(
@@ -325,6 +325,9 @@ struct RobotEntry {
 struct SwarmSpan {
     swarm: Entity,
     range: std::ops::Range<usize>,
+    /// Its avoidance controller's safe distance (`None`: members but no [`Swarm`], so no
+    /// clearance is measured to it).
+    safe_distance: Option<f32>,
     /// A lower bound of the smallest gap between two of its robots (`-∞`: unknown).
     bound: f32,
 }
@@ -349,7 +352,8 @@ pub(crate) struct ContactScratch {
 
 /// The swarms and their robots, as the exact pass reads them (post-step `Transform`s:
 /// Rapier just wrote them back; `GlobalTransform` is propagated later in the frame).
-pub(crate) type SwarmQuery<'w, 's> = Query<'w, 's, (Entity, &'static SwarmMembers)>;
+pub(crate) type SwarmQuery<'w, 's> =
+    Query<'w, 's, (Entity, &'static SwarmMembers, Option<&'static Swarm>)>;
 pub(crate) type RobotQuery<'w, 's> =
     Query<'w, 's, (&'static Transform, &'static Robot, Option<&'static Collider>)>;
 
@@ -383,7 +387,6 @@ pub(crate) fn detect_contacts(
     settings: Res<ContactSettings>,
     clock: Res<SwarmClock>,
     swarms: SwarmQuery,
-    clearance_swarms: ClearanceSwarms,
     robots: RobotQuery,
     statics: StaticQuery,
     mut started: MessageWriter<ContactStarted>,
@@ -395,9 +398,8 @@ pub(crate) fn detect_contacts(
     // The clearance is measured between the swarms that have a `Swarm` (in the same order).
     let ContactScratch { robots: entries, swarms: spans, .. } = &*scratch;
     let measured = spans.iter().filter_map(|span| {
-        let swarm = clearance_swarms.get(span.swarm).ok()?;
         let robots = entries[span.range.clone()].iter().map(|e| (e.entity, e.position, e.radius));
-        Some((span.swarm, swarm.controllers.avoidance.safe_distance, robots))
+        Some((span.swarm, span.safe_distance?, robots))
     });
     clearance.measure(&settings, measured);
     // The inter-swarm pairs first, then those inside swarms and with static colliders.
@@ -504,7 +506,7 @@ fn collect(
     entries.clear();
     spans.clear();
     // The query's order is the same from step to step (and touches are sorted by pair).
-    for (swarm, members) in swarms {
+    for (swarm, members, spec) in swarms {
         let start = entries.len();
         for &robot in members.robots() {
             if let Ok((transform, r, _)) = robots.get(robot) {
@@ -516,7 +518,9 @@ fn collect(
                 });
             }
         }
-        spans.push(SwarmSpan { swarm, range: start..entries.len(), bound: f32::NEG_INFINITY });
+        let safe_distance = spec.map(|s| s.controllers.avoidance.safe_distance);
+        let range = start..entries.len();
+        spans.push(SwarmSpan { swarm, range, safe_distance, bound: f32::NEG_INFINITY });
     }
     let same = entries.len() == last_robots.len()
         && entries.iter().zip(last_robots.iter()).all(|(e, l)| e.entity == l.0)
