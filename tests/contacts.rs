@@ -188,24 +188,70 @@ fn ledger_episodes(sim: &SwarmTestApp, physics_dt: f32) -> Recount {
     out
 }
 
+/// What the brute-force recount saw after each physics step: the pairs surely within the
+/// tolerance, and every pair that was ever within [`BAND`] of it (where `f32` and `f64` may
+/// disagree, so the recount decides nothing about that pair).
+struct Recorded {
+    sure: Vec<Pairs>,
+    /// The pairs within the band, step by step.
+    unsure: Vec<Pairs>,
+    band: Pairs,
+}
+
+impl Recorded {
+    /// For each pair the recount saw touch: the first physics step (1-based) it surely did,
+    /// where the band had not been reached before it (the start is then the recount's own).
+    fn first_touches(&self) -> Vec<((Entity, Entity), usize)> {
+        let mut out: Vec<((Entity, Entity), usize)> = Vec::new();
+        let mut doubtful = Pairs::new();
+        for (k, (sure, unsure)) in self.sure.iter().zip(&self.unsure).enumerate() {
+            for &pair in sure {
+                if !doubtful.contains(&pair) && !out.iter().any(|(p, _)| *p == pair) {
+                    out.push((pair, k + 1));
+                }
+            }
+            doubtful.extend(unsure.iter().copied());
+        }
+        out
+    }
+
+    /// Whether any pair surely touched at some step.
+    fn touched(&self) -> bool {
+        self.sure.iter().any(|s| !s.is_empty())
+    }
+
+    /// The episodes the recount alone gives, leaving out the pairs it could not decide.
+    fn episodes(&self) -> Recount {
+        let mut out = episodes_of(&self.sure);
+        out.retain(|(pair, ..)| !self.band.contains(pair));
+        out
+    }
+
+    /// The ledger's episodes, leaving out the same pairs.
+    fn ledger_episodes(&self, sim: &SwarmTestApp, physics_dt: f32) -> Recount {
+        let mut out = ledger_episodes(sim, physics_dt);
+        out.retain(|(pair, ..)| !self.band.contains(pair));
+        out
+    }
+}
+
 /// Runs `steps` steps of `substeps` physics steps each, checking after every physics step
 /// the ledger's active pairs against the brute-force recount and the clearance against the
-/// ledger; returns the pairs in contact after each physics step.
-fn run_recorded(
-    sim: &mut SwarmTestApp,
-    w: &World2,
-    steps: usize,
-    substeps: usize,
-) -> Vec<BTreeSet<(Entity, Entity)>> {
-    let (mut record, mut deepest) = (Vec::new(), Gaps::new());
+/// ledger; returns what the recount saw.
+fn run_recorded(sim: &mut SwarmTestApp, w: &World2, steps: usize, substeps: usize) -> Recorded {
+    let mut recorded = Recorded { sure: Vec::new(), unsure: Vec::new(), band: Pairs::new() };
+    let mut deepest = Gaps::new();
     for _ in 0..steps * substeps {
         sim.physics_step();
-        let when = format!("after physics step {}", record.len() + 1);
-        let now = checked_active(sim, w, &mut deepest, &when);
+        let when = format!("after physics step {}", recorded.sure.len() + 1);
+        checked_active(sim, w, &mut deepest, &when);
         assert_consistent(sim);
-        record.push(now);
+        let (sure, unsure, _) = touching_now(sim, w);
+        recorded.sure.push(sure);
+        recorded.band.extend(unsure.iter().copied());
+        recorded.unsure.push(unsure);
     }
-    record
+    recorded
 }
 
 /// An exact clearance at or below the tolerance always has its contact in the ledger, and
@@ -273,11 +319,12 @@ fn fast_passes_from_head_on_to_graze_match_a_recount_from_every_physics_step() {
             for offset in [0.0, 8.0, 12.0, 15.0, 15.9, 16.5] {
                 let (mut sim, w) = parallel_pass(speed, offset, substeps);
                 let record = run_recorded(&mut sim, &w, 30, substeps);
+                let context = format!("speed {speed}, offset {offset}, substeps {substeps}");
+                // These passes never graze the tolerance's edge: the recount decides them all.
+                assert!(record.band.is_empty(), "{context}: a gap within the band");
                 let physics_dt = DT / substeps as f32;
-                let expected = episodes_of(&record);
-                let got = ledger_episodes(&sim, physics_dt);
-                assert_eq!(got, expected, "speed {speed}, offset {offset}, substeps {substeps}");
-                let ever_overlapped = record.iter().any(|s| !s.is_empty());
+                assert_eq!(ledger_episodes(&sim, physics_dt), record.episodes(), "{context}");
+                let ever_overlapped = record.touched();
                 assert_eq!(
                     sim.ledger().counts.inter > 0,
                     ever_overlapped,
@@ -317,8 +364,9 @@ fn an_overlap_inside_one_step_is_seen_with_substeps() {
     let r1 = run_recorded(&mut plain, &w1, 30, 1);
     let (mut fine, w8) = parallel_pass(1200.0, 15.5, 8);
     let r8 = run_recorded(&mut fine, &w8, 30, 8);
-    assert_eq!(ledger_episodes(&fine, DT / 8.0), episodes_of(&r8));
-    assert_eq!(ledger_episodes(&plain, DT), episodes_of(&r1));
+    assert!(r1.band.is_empty() && r8.band.is_empty(), "a gap within the band");
+    assert_eq!(ledger_episodes(&fine, DT / 8.0), r8.episodes());
+    assert_eq!(ledger_episodes(&plain, DT), r1.episodes());
     assert!(fine.ledger().counts.inter >= 1, "{:?}", fine.ledger().episodes);
     // The step numbers are the steps (of dt) the substeps ran in.
     for e in &fine.ledger().episodes {
@@ -369,7 +417,13 @@ proptest! {
         };
         let steps = (start / (speed * DT)) as usize + 12;
         let record = run_recorded(&mut sim, &w, steps, substeps);
-        prop_assert_eq!(ledger_episodes(&sim, DT / substeps as f32), episodes_of(&record));
+        // Pairs whose gap came within the band of the tolerance are left out of the
+        // comparison (the recount cannot judge them); their steps were checked above.
+        prop_assert!(record.band.len() <= 1, "{} pairs within the band", record.band.len());
+        prop_assert_eq!(
+            record.ledger_episodes(&sim, DT / substeps as f32),
+            record.episodes()
+        );
         // The robot driven head-on into the wall touches it (a glancing hit on the circle may
         // be resolved by Rapier's speculative contact before the gap is within the
         // tolerance: the recount then agrees there was none).
@@ -550,7 +604,8 @@ fn a_robot_rushing_a_collider_from_close_by_is_seen_as_every_step_shows() {
         let steps = (gap / (speed * DT)) as usize + 6;
         let record = run_recorded(&mut sim, &w, steps, 1);
         let at = format!("speed {speed}, gap {gap}");
-        assert_eq!(ledger_episodes(&sim, DT), episodes_of(&record), "{at}");
+        assert!(record.band.is_empty(), "{at}: a gap within the band");
+        assert_eq!(ledger_episodes(&sim, DT), record.episodes(), "{at}");
         let c = sim.ledger().counts;
         assert!(c.wall >= 1 && c.obstacle >= 1, "{at}: {c:?}");
     }
@@ -758,7 +813,16 @@ fn robots_of_one_swarm_rushing_together_are_seen_as_every_step_shows() {
             let steps = (from / (speed * DT)) as usize + 8;
             let record = run_recorded(&mut sim, &w, steps, 1);
             let at = format!("speed {speed}, from {from}, {n} robots, goal {goal}");
-            assert_eq!(ledger_episodes(&sim, DT), episodes_of(&record), "{at}");
+            // Robots that come to rest pressed together may rest at the tolerance's edge:
+            // those pairs are judged by when they first touched, the rest in full.
+            let ledger = ledger_episodes(&sim, DT);
+            assert_eq!(record.ledger_episodes(&sim, DT), record.episodes(), "{at}");
+            let starts = record.first_touches();
+            assert!(!starts.is_empty(), "{at}: the recount saw no touch");
+            for (pair, step) in starts {
+                let first = ledger.iter().find(|(p, ..)| *p == pair).map(|&(_, start, _)| start);
+                assert_eq!(first, Some(step), "{at}: {pair:?}");
+            }
             assert!(sim.ledger().counts.intra >= 1, "{at}: no contact");
         }
     }

@@ -142,9 +142,9 @@ fn fast_near_miss_reported_speculatively_by_rapier_is_not_a_contact() {
     assert!(min_gap > 0.5, "the discs came within {min_gap}");
     assert_eq!(sim.ledger().counts.total(), 0, "{:?}", sim.ledger().episodes);
     assert!(sim.ledger().episodes.is_empty());
-    // The clearance saw the near miss.
+    // The clearance saw the near miss: exactly the closest gap after any step.
     let clearance = sim.ledger().min_clearance.unwrap();
-    assert!(clearance.exact && clearance.value > 0.5 && clearance.value < 10.0, "{clearance:?}");
+    assert!(clearance.exact && (clearance.value - min_gap).abs() < 1e-3, "{clearance:?}");
 }
 
 #[test]

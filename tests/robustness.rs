@@ -8,6 +8,9 @@ use bevy_fuzzy_swarm::report::{RunOptions, run_scene_to};
 use bevy_fuzzy_swarm::scene::SwarmScene;
 use proptest::prelude::*;
 
+mod support;
+use support::Killed;
+
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_fuzzy-swarm"))
 }
@@ -146,13 +149,15 @@ fn ctrl_c_leaves_no_output_folder() {
     let dir = temp("interrupt");
     let scene = dir.join("long.ron");
     std::fs::write(&scene, SMALL.replace("duration: 2.0", "duration: 100000.0")).unwrap();
-    let child = bin()
-        .args(["run", "--quiet", "--max-steps", "100000000", scene.to_str().unwrap(), "--out"])
-        .arg(dir.join("out"))
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let child = Killed::new(
+        bin()
+            .args(["run", "--quiet", "--max-steps", "100000000", scene.to_str().unwrap(), "--out"])
+            .arg(dir.join("out"))
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
     // Ready when the run is under way: its half-written output (the streamed
     // trajectories.csv in the temporary folder) has rows in it. The Ctrl-C handler is
     // installed before any run starts.
@@ -166,16 +171,17 @@ fn ctrl_c_leaves_no_output_folder() {
         (std::fs::metadata(&csv).ok()?.len() > 100).then_some(entry.path())
     };
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    let mut child = child;
     let half_written = loop {
         if let Some(p) = partial() {
             break p;
         }
+        assert!(child.ended().is_none(), "the run ended before it was interrupted");
         assert!(std::time::Instant::now() < deadline, "the run never started writing");
         std::thread::sleep(std::time::Duration::from_millis(20));
     };
-    let status = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
-    assert!(status.success());
-    let o = child.wait_with_output().unwrap();
+    child.interrupt();
+    let o = child.output_within(std::time::Duration::from_secs(60));
     assert_eq!(o.status.code(), Some(130), "{}", text(&o));
     assert!(text(&o).contains("interrupted"), "{}", text(&o));
     assert!(!half_written.exists(), "the half-written {} is still there", half_written.display());

@@ -17,17 +17,22 @@ fn app(root: &str) -> App {
     app
 }
 
-/// Updates until `done` (at most 500 updates: the asset server reads on its own threads).
+/// Updates until `done`, for at most [`ASSET_WAIT`] of wall time: the asset server reads on
+/// its own threads, which a loaded machine may schedule late.
 fn update_until(app: &mut App, mut done: impl FnMut(&mut App) -> bool) {
-    for _ in 0..500 {
+    let deadline = std::time::Instant::now() + ASSET_WAIT;
+    while std::time::Instant::now() < deadline {
         app.update();
         if done(app) {
             return;
         }
         std::thread::sleep(std::time::Duration::from_millis(2));
     }
-    panic!("not done after 500 updates");
+    panic!("not done after {ASSET_WAIT:?}");
 }
+
+/// How long a test waits for the asset server.
+const ASSET_WAIT: std::time::Duration = std::time::Duration::from_secs(60);
 
 fn parts(app: &App, root: Entity) -> Vec<Entity> {
     app.world().get::<SceneParts>(root).map_or(Vec::new(), |p| p.entities().to_vec())

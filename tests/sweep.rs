@@ -8,6 +8,9 @@ use std::process::{Command, Output};
 
 use bevy_fuzzy_swarm::sweep::Sweep;
 
+mod support;
+use support::Killed;
+
 fn bin() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_fuzzy-swarm"));
     for var in [
@@ -89,6 +92,95 @@ fn outputs(dir: &Path) -> Vec<(String, Vec<u8>)> {
     files
 }
 
+/// The 95 % Wilson score interval written another way: the two roots `p` of
+/// `(p̂ − p)² = z² p (1 − p) / n`.
+fn wilson_roots(k: usize, n: usize) -> [f64; 2] {
+    let (z2, n, phat) = (1.959_963_984_540_054f64.powi(2), n as f64, k as f64 / n as f64);
+    // (1 + z²/n) p² − (2 p̂ + z²/n) p + p̂² = 0
+    let (a, b, c) = (1.0 + z2 / n, -(2.0 * phat + z2 / n), phat * phat);
+    let root = (b * b - 4.0 * a * c).max(0.0).sqrt();
+    [((-b - root) / (2.0 * a)).max(0.0), ((-b + root) / (2.0 * a)).min(1.0)]
+}
+
+/// The summary recomputed from the cells' own reports (an oracle independent of `merge`):
+/// per scene × controller × varied value, the runs, passes, pass rate and its interval, the
+/// clearance's and the last arrival's min, mean and max, the last arrival only over runs in
+/// which every swarm arrived.
+fn assert_summary_from_cells(dir: &Path, summary: &serde_json::Value) {
+    let mut ids: Vec<String> = std::fs::read_dir(dir.join("cells"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().trim_end_matches(".json").to_string())
+        .collect();
+    ids.sort();
+    // The group of a cell: its id without the index and the seed (`NNNN-scene-controller-sK-vJ`).
+    let mut groups: Vec<(String, Vec<serde_json::Value>)> = Vec::new();
+    for id in &ids {
+        let parts: Vec<&str> = id.split('-').collect();
+        let key = format!("{}-{}-{}", parts[1], parts[2], parts[4]);
+        let report: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.join(format!("cells/{id}.json"))).unwrap(),
+        )
+        .unwrap();
+        match groups.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, reports)) => reports.push(report),
+            None => groups.push((key, vec![report])),
+        }
+    }
+    let got = summary["groups"].as_array().unwrap();
+    assert_eq!(got.len(), groups.len());
+    let close = |a: f64, b: &serde_json::Value, what: &str| {
+        assert!((a - b.as_f64().unwrap()).abs() < 1e-9, "{what}: {a} against {b}");
+    };
+    let stats = |values: Vec<f64>, got: &serde_json::Value, what: &str| {
+        if values.is_empty() {
+            assert!(got.is_null(), "{what}: {got}");
+            return;
+        }
+        let min = values.iter().copied().fold(f64::INFINITY, f64::min);
+        let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        close(min, &got["min"], what);
+        close(max, &got["max"], what);
+        close(values.iter().sum::<f64>() / values.len() as f64, &got["mean"], what);
+        assert_eq!(got["n"].as_u64(), Some(values.len() as u64), "{what}");
+    };
+    for ((key, reports), g) in groups.iter().zip(got) {
+        let (scene, controller) = (key.split('-').next().unwrap(), key.split('-').nth(1).unwrap());
+        assert_eq!(
+            (g["scene"].as_str(), g["controller"].as_str()),
+            (Some(scene), Some(controller))
+        );
+        let n = reports.len();
+        let passed = reports.iter().filter(|r| r["verdict"]["passed"] == true).count();
+        assert_eq!(g["runs"].as_u64(), Some(n as u64), "{key}");
+        assert_eq!(g["passed"].as_u64(), Some(passed as u64), "{key}");
+        close(passed as f64 / n as f64, &g["pass_rate"], key);
+        let [lo, hi] = wilson_roots(passed, n);
+        close(lo, &g["pass_rate_95"][0], key);
+        close(hi, &g["pass_rate_95"][1], key);
+        let clearances: Vec<f64> = reports
+            .iter()
+            .filter_map(|r| r["min_clearance"]["value"].as_f64())
+            .map(|c| f64::from(c as f32))
+            .collect();
+        stats(clearances, &g["clearance"], key);
+        let last: Vec<f64> = reports
+            .iter()
+            .filter_map(|r| {
+                let times: Vec<Option<f64>> = r["swarms"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|s| s["arrived_at"].as_f64())
+                    .collect();
+                let all: Option<Vec<f64>> = times.into_iter().collect();
+                all.map(|t| t.into_iter().fold(f64::NEG_INFINITY, f64::max))
+            })
+            .map(|t| f64::from(t as f32))
+            .collect();
+        stats(last, &g["last_arrival"], key);
+    }
+}
+
 #[test]
 fn shards_merge_to_the_bytes_of_one_run() {
     let (dir, sweep) = sweep_dir("shards");
@@ -118,6 +210,7 @@ fn shards_merge_to_the_bytes_of_one_run() {
     // The cells really differ: the goal force alone collides, the fuzzy controller does not,
     // and the seed moves the robots.
     let summary: serde_json::Value = serde_json::from_slice(&reference[3].1).unwrap();
+    assert_summary_from_cells(&one, &summary);
     let groups = summary["groups"].as_array().unwrap();
     assert_eq!(groups.len(), 4);
     for g in groups {
@@ -310,26 +403,27 @@ fn ctrl_c_keeps_the_finished_cells_and_a_rerun_resumes() {
     .unwrap();
     let out = dir.join("out");
     let cells = out.join("cells");
-    let mut child = bin()
-        .args(["sweep", s(&sweep), "--out", s(&out), "--jobs", "1", "--quiet"])
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = Killed::new(
+        bin()
+            .args(["sweep", s(&sweep), "--out", s(&out), "--jobs", "1", "--quiet"])
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap(),
+    );
     // Ready when the first cell's report is there: one job, so the long cell runs next.
     let first = cells.join("0000-meet-fuzzy.json");
     let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
     while !first.exists() {
-        if let Some(status) = child.try_wait().unwrap() {
+        if let Some(status) = child.ended() {
             panic!("the sweep ended before its first cell was written: {status}");
         }
         assert!(std::time::Instant::now() < deadline, "the first cell never finished");
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
     let report = std::fs::read(&first).unwrap();
-    let kill = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
-    assert!(kill.success());
-    let o = child.wait_with_output().unwrap();
+    child.interrupt();
+    let o = child.output_within(std::time::Duration::from_secs(60));
     assert_eq!(o.status.code(), Some(130), "{}", text(&o));
     assert!(text(&o).contains("interrupted: the finished cells' reports stay"), "{}", text(&o));
     let mut left: Vec<String> = std::fs::read_dir(&cells)
@@ -347,4 +441,19 @@ fn ctrl_c_keeps_the_finished_cells_and_a_rerun_resumes() {
     assert_eq!(std::fs::read(&first).unwrap(), report, "the finished cell was not run again");
     assert!(cells.join("0001-long-fuzzy.json").exists());
     assert!(out.join("summary.csv").exists());
+}
+
+/// A cell whose report cannot be written fails the sweep with exit 1, naming the cell; the
+/// other cells are written and nothing is merged.
+#[test]
+fn a_cell_that_cannot_be_written_fails_the_sweep_with_exit_1() {
+    let (dir, sweep) = sweep_dir("unwritable");
+    let out = dir.join("out");
+    // A folder where the first cell's report should go.
+    std::fs::create_dir_all(out.join("cells/0000-meet-fuzzy-s0-v0.json")).unwrap();
+    let o = run(&["sweep", s(&sweep), "--out", s(&out), "--jobs", "2", "--quiet"], &[]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("error: cell 0000-meet-fuzzy-s0-v0"), "{}", text(&o));
+    assert!(!out.join("summary.csv").exists(), "merged after a failure");
+    assert!(out.join("cells/0007-meet-none-s1-v1.json").is_file());
 }

@@ -20,18 +20,22 @@ const SCENE: &str = "scenes/three_swarms.ron";
 /// Simulated seconds before the screenshot: 150 steps of 0.02 s.
 const SECONDS: f32 = 3.0;
 
+/// The viewer run under `timeout` (a window that never closes fails the test after
+/// [`VIEWER_LIMIT`] instead of hanging it), inside `xvfb-run` where no display is set.
 fn view_command(args: &[&str]) -> Command {
     let exe = env!("CARGO_BIN_EXE_fuzzy-swarm");
-    if std::env::var_os("DISPLAY").is_some() {
-        let mut cmd = Command::new(exe);
-        cmd.args(args);
-        cmd
-    } else {
-        let mut cmd = Command::new("xvfb-run");
-        cmd.args(["-a", "-s", "-screen 0 1600x1000x24", exe]).args(args);
-        cmd
+    let mut cmd = Command::new("timeout");
+    cmd.args(["--kill-after=10", VIEWER_LIMIT]);
+    if std::env::var_os("DISPLAY").is_none() {
+        cmd.args(["xvfb-run", "-a", "-s", "-screen 0 1600x1000x24"]);
     }
+    cmd.arg(exe).args(args);
+    cmd
 }
+
+/// The longest one viewer run may take, in seconds (a software renderer draws the 150
+/// steps in well under a minute).
+const VIEWER_LIMIT: &str = "300";
 
 /// The viewer's screenshot and its `.json`, taken once for every test here.
 fn screenshot() -> &'static (RgbImage, Value) {

@@ -71,6 +71,7 @@ fn scripted_user(
     camera: Query<(&Transform, &Projection), With<ViewerCamera>>,
     mut restarts: MessageReader<RestartScene>,
     mut exit: MessageWriter<AppExit>,
+    mut finished: ResMut<ScriptFinished>,
 ) {
     if script.done || clock.step < 10 {
         return;
@@ -161,6 +162,7 @@ fn scripted_user(
         17 => {
             expect(!time.is_paused(), "the defaults back: Space resumes");
             script.done = true;
+            finished.0 = true;
             println!("viewer plugin controls: ok");
         }
         _ => {}
@@ -170,6 +172,15 @@ fn scripted_user(
         exit.write(AppExit::error());
     }
 }
+
+/// Set by the scripted user once every check of the controls has passed: the screenshot
+/// waits for it (it pauses virtual time, which the script must control alone until then).
+#[derive(Resource, Default)]
+struct ScriptFinished(bool);
+
+/// The longest the whole test may run before it fails (a software renderer takes well under
+/// a minute).
+const LIMIT: std::time::Duration = std::time::Duration::from_secs(300);
 
 /// Per swarm: its robots' pixels and its goal's pixel, taken when the screenshot is asked
 /// for (virtual time is paused by then, so nothing moves).
@@ -186,8 +197,9 @@ fn screenshot_after_steps(
     swarms: Query<(&Swarm, &SwarmMembers)>,
     robots: Query<&Transform, With<Robot>>,
     mut expected: ResMut<Expected>,
+    finished: Res<ScriptFinished>,
 ) {
-    if clock.step < STEPS {
+    if !finished.0 || clock.step < STEPS {
         return;
     }
     time.pause();
@@ -211,8 +223,10 @@ fn close(a: [u8; 3], b: [u8; 3]) -> bool {
 fn check(
     captured: On<ScreenshotCaptured>,
     expected: Res<Expected>,
+    finished: Res<ScriptFinished>,
     mut exit: MessageWriter<AppExit>,
 ) {
+    assert!(finished.0, "the screenshot is taken only after the scripted user finished");
     let image = captured.image.clone().try_into_dynamic().unwrap().to_rgb8();
     // Kept for a look: target/tmp/viewer_plugin.png.
     let _ = image.save(std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("viewer_plugin.png"));
@@ -250,6 +264,12 @@ fn check(
 }
 
 fn main() {
+    // A watchdog: a window that never reaches its screenshot fails instead of hanging.
+    std::thread::spawn(|| {
+        std::thread::sleep(LIMIT);
+        eprintln!("viewer plugin test: not done after {LIMIT:?}");
+        std::process::exit(2);
+    });
     let mut app = App::new();
     app.add_plugins(DefaultPlugins.set(WindowPlugin {
         primary_window: Some(Window {
@@ -264,8 +284,12 @@ fn main() {
     .add_plugins(SwarmViewerPlugin::default())
     .insert_resource(TimestepMode::Fixed { dt: 1.0 / 64.0, substeps: 1 })
     .init_resource::<Expected>()
+    .init_resource::<ScriptFinished>()
     .add_systems(Startup, setup)
-    .add_systems(Update, (scripted_user.before(ViewerSystems::Input), screenshot_after_steps));
+    .add_systems(
+        Update,
+        (scripted_user.before(ViewerSystems::Input), screenshot_after_steps.after(scripted_user)),
+    );
     if app.run() != AppExit::Success {
         std::process::exit(1);
     }

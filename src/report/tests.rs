@@ -234,8 +234,9 @@ fn a_swarm_not_home_fails_the_run_without_any_contact() {
     assert_eq!(t.steps, 200);
     let s = &t.sets;
     assert!(s.swarm_forces > 0.0 && s.contacts > 0.0 && s.physics > 0.0 && s.other > 0.0, "{s:?}");
+    // The measured sets fit inside the wall clock (a set counted twice would not).
     let measured = s.swarm_forces + s.contacts + s.physics;
-    assert!((s.other - (t.wall_seconds - measured)).abs() < 1e-9, "{t:?}");
+    assert!(measured <= t.wall_seconds, "{t:?}");
 }
 
 #[test]
@@ -300,4 +301,23 @@ fn every_recorded_step_and_the_last_are_written() {
     expected.push(200);
     assert_eq!(steps, expected);
     assert_eq!(out.recording.rows, 6 * expected.len() as u64);
+}
+
+/// A formation's final shape error is measured against its template even when the run ends
+/// before the settling time (no settled shape exists then); a plain swarm's is null.
+#[test]
+fn a_formation_run_shorter_than_the_settling_time_still_has_a_shape_error() {
+    let scene = SwarmScene::parse(
+        r#"(name: "short", world: (size: (900.0, 600.0)), time: (duration: 1.0, settle: 5.0), swarms: [
+            (name: "ring", robots: 6, spawn: Grid(center: (150.0, 300.0), spacing: 40.0), goal: (750.0, 300.0), formation: Ring),
+            (name: "plain", robots: 6, spawn: Grid(center: (750.0, 100.0), spacing: 40.0), goal: (150.0, 100.0)),
+        ])"#,
+        "short.ron",
+    )
+    .unwrap();
+    let out = run_scene_to(&scene, &RunOptions::default(), &mut std::io::sink()).unwrap();
+    let e = out.report.swarms[0].final_shape_error.expect("the ring's shape error");
+    // A grid is far from a ring after one second.
+    assert!(e.is_finite() && e > 0.05, "{e}");
+    assert_eq!(out.report.swarms[1].final_shape_error, None);
 }

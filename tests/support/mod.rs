@@ -1,0 +1,54 @@
+//! Helpers shared by the tests that drive the `fuzzy-swarm` binary as a child process.
+
+use std::process::{Child, Output};
+use std::time::{Duration, Instant};
+
+/// A child process that is killed when the guard is dropped, so a failed assertion (a
+/// panic) never leaves a run going behind the test.
+pub struct Killed(Option<Child>);
+
+impl Killed {
+    /// Guards `child`.
+    pub fn new(child: Child) -> Self {
+        Self(Some(child))
+    }
+
+    /// The child's process id.
+    pub fn id(&self) -> u32 {
+        self.0.as_ref().expect("the child is still guarded").id()
+    }
+
+    /// Whether the child has ended (`Some(status)`), without waiting.
+    pub fn ended(&mut self) -> Option<std::process::ExitStatus> {
+        self.0.as_mut().expect("the child is still guarded").try_wait().unwrap()
+    }
+
+    /// Sends SIGINT (what Ctrl-C sends) to the child.
+    pub fn interrupt(&self) {
+        let status = std::process::Command::new("kill")
+            .args(["-INT", &self.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(status.success(), "kill -INT failed");
+    }
+
+    /// Waits for the child to end and collects its output; panics (killing it) when it has
+    /// not ended within `limit`.
+    pub fn output_within(mut self, limit: Duration) -> Output {
+        let deadline = Instant::now() + limit;
+        while self.ended().is_none() {
+            assert!(Instant::now() < deadline, "the child did not end within {limit:?}");
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        self.0.take().unwrap().wait_with_output().unwrap()
+    }
+}
+
+impl Drop for Killed {
+    fn drop(&mut self) {
+        if let Some(mut child) = self.0.take() {
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+    }
+}
