@@ -144,6 +144,20 @@ impl FreeGrid {
         out
     }
 
+    /// The cheapest path of free cells from `from` to `to` (A* with the octile distance,
+    /// which never overestimates the 10/14 step costs) and its cost.
+    fn cell_path(
+        &self,
+        from: (usize, usize),
+        to: (usize, usize),
+    ) -> Option<(Vec<(usize, usize)>, u32)> {
+        let heuristic = |&(x, y): &(usize, usize)| {
+            let (dx, dy) = (x.abs_diff(to.0) as u32, y.abs_diff(to.1) as u32);
+            10 * dx.max(dy) + 4 * dx.min(dy)
+        };
+        astar(&from, |&c| self.successors(c), heuristic, |&c| c == to)
+    }
+
     /// A path from `start` to `target` through free cells, shortened to the points where it
     /// turns out of straight sight; [`Planned::Direct`] where the segment itself is free.
     pub fn plan(&self, start: Vec2, target: Vec2) -> Planned {
@@ -153,12 +167,7 @@ impl FreeGrid {
         let (Some(from), Some(to)) = (self.nearest_free(start), self.nearest_free(target)) else {
             return Planned::Blocked;
         };
-        let heuristic = |&(x, y): &(usize, usize)| {
-            let (dx, dy) = (x.abs_diff(to.0) as u32, y.abs_diff(to.1) as u32);
-            10 * dx.max(dy) + 4 * dx.min(dy)
-        };
-        let Some((cells, _)) = astar(&from, |&c| self.successors(c), heuristic, |&c| c == to)
-        else {
+        let Some((cells, _)) = self.cell_path(from, to) else {
             return Planned::Blocked;
         };
         let mut path: Vec<Vec2> = Vec::with_capacity(cells.len() + 2);
@@ -375,5 +384,211 @@ mod tests {
             wall,
         );
         assert!(matches!(planned, Planned::Via(ref p) if !p.is_empty()), "{planned:?}");
+    }
+
+    /// A grid of unit cells over `width × height` whose blocked cells are `blocked` (radius
+    /// 0.25, so a cell is free exactly when its centre is).
+    fn bitmap(width: usize, height: usize, blocked: &[bool]) -> FreeGrid {
+        let clearance = move |p: Vec2| {
+            let (x, y) = (p.x.floor() as usize, p.y.floor() as usize);
+            if blocked[y * width + x] { 0.0 } else { f32::INFINITY }
+        };
+        let size = Vec2::new(width as f32, height as f32);
+        FreeGrid::new(Vec2::ZERO, size, 1.0, 0.25, clearance)
+    }
+
+    /// Brute force: Dijkstra over the same moves, written out again (8 neighbours, 10
+    /// straight, 14 diagonal, a diagonal only between two free side cells).
+    fn cheapest(
+        width: usize,
+        height: usize,
+        blocked: &[bool],
+        from: (usize, usize),
+        to: (usize, usize),
+    ) -> Option<u32> {
+        let free = |x: isize, y: isize| {
+            x >= 0
+                && y >= 0
+                && (x as usize) < width
+                && (y as usize) < height
+                && !blocked[y as usize * width + x as usize]
+        };
+        let mut cost = vec![u32::MAX; width * height];
+        let mut done = vec![false; width * height];
+        cost[from.1 * width + from.0] = 0;
+        loop {
+            let Some(i) = (0..cost.len())
+                .filter(|&i| !done[i] && cost[i] < u32::MAX)
+                .min_by_key(|&i| cost[i])
+            else {
+                return None;
+            };
+            let (x, y) = ((i % width) as isize, (i / width) as isize);
+            if (x as usize, y as usize) == to {
+                return Some(cost[i]);
+            }
+            done[i] = true;
+            for (dx, dy) in [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
+                let diagonal = dx != 0 && dy != 0;
+                if !free(x + dx, y + dy) || diagonal && !(free(x + dx, y) && free(x, y + dy)) {
+                    continue;
+                }
+                let j = (y + dy) as usize * width + (x + dx) as usize;
+                cost[j] = cost[j].min(cost[i] + if diagonal { 14 } else { 10 });
+            }
+        }
+    }
+
+    /// A small xorshift for the random grids (the test draws the same grids every run).
+    fn draws(seed: u64) -> impl FnMut() -> u64 {
+        let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+        move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            s
+        }
+    }
+
+    #[test]
+    fn every_cell_path_is_as_cheap_as_brute_force_finds_and_never_cuts_a_corner() {
+        let (width, height) = (12, 10);
+        let mut reachable = 0;
+        for seed in 0..60 {
+            let mut next = draws(seed);
+            let blocked: Vec<bool> = (0..width * height).map(|_| next() % 100 < 30).collect();
+            let grid = bitmap(width, height, &blocked);
+            let free: Vec<(usize, usize)> = (0..width * height)
+                .filter(|&i| !blocked[i])
+                .map(|i| (i % width, i / width))
+                .collect();
+            for _ in 0..8 {
+                let from = free[next() as usize % free.len()];
+                let to = free[next() as usize % free.len()];
+                let expected = cheapest(width, height, &blocked, from, to);
+                let found = grid.cell_path(from, to);
+                assert_eq!(
+                    found.as_ref().map(|f| f.1),
+                    expected,
+                    "seed {seed}: {from:?} -> {to:?}"
+                );
+                let Some((cells, cost)) = found else { continue };
+                reachable += 1;
+                // The path is made of the moves it is priced at, through free cells only.
+                let mut priced = 0;
+                for step in cells.windows(2) {
+                    let (a, b) = (step[0], step[1]);
+                    let (dx, dy) = (a.0.abs_diff(b.0), a.1.abs_diff(b.1));
+                    assert!(dx <= 1 && dy <= 1 && dx + dy > 0, "seed {seed}: {a:?} -> {b:?}");
+                    assert!(grid.is_free(b), "seed {seed}: through {b:?}");
+                    if dx + dy == 2 {
+                        assert!(
+                            grid.is_free((a.0, b.1)) && grid.is_free((b.0, a.1)),
+                            "seed {seed}: corner cut at {a:?} -> {b:?}"
+                        );
+                    }
+                    priced += if dx + dy == 2 { 14 } else { 10 };
+                }
+                assert_eq!(priced, cost, "seed {seed}");
+                assert_eq!((cells[0], *cells.last().unwrap()), (from, to));
+            }
+        }
+        assert!(reachable > 200, "only {reachable} pairs were connected");
+    }
+
+    #[test]
+    fn a_planned_route_sees_each_next_point_and_is_no_longer_than_its_cells() {
+        let (width, height) = (16, 16);
+        let mut routed = 0;
+        for seed in 0..40 {
+            let mut next = draws(seed + 1000);
+            let blocked: Vec<bool> = (0..width * height).map(|_| next() % 100 < 25).collect();
+            let grid = bitmap(width, height, &blocked);
+            let centre = |i: usize| Vec2::new((i % width) as f32 + 0.5, (i / width) as f32 + 0.5);
+            let free: Vec<usize> = (0..width * height).filter(|&i| !blocked[i]).collect();
+            let (a, b) = (free[next() as usize % free.len()], free[next() as usize % free.len()]);
+            let (start, target) = (centre(a), centre(b));
+            match grid.plan(start, target) {
+                Planned::Direct => assert!(grid.sees(start, target), "seed {seed}"),
+                Planned::Blocked => {
+                    let to = (b % width, b / width);
+                    assert_eq!(cheapest(width, height, &blocked, (a % width, a / width), to), None);
+                }
+                Planned::Via(points) => {
+                    routed += 1;
+                    let mut legs = vec![start];
+                    legs.extend(&points);
+                    legs.push(target);
+                    for leg in legs.windows(2) {
+                        assert!(grid.sees(leg[0], leg[1]), "seed {seed}: {leg:?} is not in sight");
+                    }
+                    // Shortened, the way is no longer than the cells' own path.
+                    let length: f32 = legs.windows(2).map(|l| l[0].distance(l[1])).sum();
+                    let to = (b % width, b / width);
+                    let (cells, _) = grid.cell_path((a % width, a / width), to).unwrap();
+                    let centres: Vec<Vec2> = cells.iter().map(|&c| grid.centre(c)).collect();
+                    let own: f32 = centres.windows(2).map(|l| l[0].distance(l[1])).sum();
+                    assert!(length <= own + 1e-3, "seed {seed}: {length} > {own}");
+                }
+            }
+        }
+        assert!(routed >= 10, "only {routed} routes");
+    }
+
+    #[test]
+    fn nearest_free_is_the_nearest_free_cell_in_steps() {
+        // A block of 5 × 5 blocked cells in a 9 × 9 grid, with one free cell on its edge.
+        let (width, height) = (9, 9);
+        let mut blocked = vec![false; width * height];
+        for y in 2..7 {
+            for x in 2..7 {
+                blocked[y * width + x] = true;
+            }
+        }
+        let grid = bitmap(width, height, &blocked);
+        // From the block's centre the nearest free cells are three steps away: the first
+        // found is one of them.
+        let found = grid.nearest_free(Vec2::new(4.5, 4.5)).unwrap();
+        assert!(!blocked[found.1 * width + found.0]);
+        assert_eq!(found.0.abs_diff(4) + found.1.abs_diff(4), 3, "{found:?}");
+        // A free cell is its own nearest; a point outside the grid starts at the edge.
+        assert_eq!(grid.nearest_free(Vec2::new(0.5, 8.5)), Some((0, 8)));
+        assert_eq!(grid.nearest_free(Vec2::new(-50.0, 4.5)), Some((0, 4)));
+        assert_eq!(grid.nearest_free(Vec2::new(4.5, 50.0)), Some((4, 8)));
+        // Nothing free: nothing found.
+        let full = bitmap(3, 3, &[true; 9]);
+        assert_eq!(full.nearest_free(Vec2::new(1.5, 1.5)), None);
+    }
+
+    #[test]
+    fn a_target_walled_in_is_blocked_and_the_start_s_side_is_searched_whole() {
+        // A ring of blocked cells round (6, 6) in a 12 × 12 grid.
+        let (width, height) = (12, 12);
+        let mut blocked = vec![false; width * height];
+        for y in 4..9 {
+            for x in 4..9 {
+                blocked[y * width + x] = x == 4 || x == 8 || y == 4 || y == 8;
+            }
+        }
+        let grid = bitmap(width, height, &blocked);
+        assert_eq!(grid.plan(Vec2::new(1.5, 1.5), Vec2::new(6.5, 6.5)), Planned::Blocked);
+        // A gap in the ring: a route, through it.
+        blocked[4 * width + 6] = false;
+        let grid = bitmap(width, height, &blocked);
+        let planned = grid.plan(Vec2::new(1.5, 1.5), Vec2::new(6.5, 6.5));
+        assert!(matches!(planned, Planned::Via(ref p) if !p.is_empty()), "{planned:?}");
+    }
+
+    #[test]
+    fn a_swarm_pressed_against_a_wall_sees_along_it_but_not_closer() {
+        // 10 from the wall's face (x = 480) with a radius of 40: the floor is 10.
+        let at = Vec2::new(470.0, 300.0);
+        assert!(seen_from(at, Vec2::new(470.0, 100.0), 40.0, 5.0, wall), "along the face");
+        assert!(seen_from(at, Vec2::new(300.0, 300.0), 40.0, 5.0, wall), "away from it");
+        assert!(!seen_from(at, Vec2::new(475.0, 100.0), 40.0, 5.0, wall), "closer than now");
+        // Without the floor (the clear-everywhere test) the way along the face is not clear.
+        assert!(!clear_between(at, Vec2::new(470.0, 100.0), 40.0, 5.0, wall));
+        // The part within the radius of the target is left out.
+        assert!(seen_from(Vec2::new(300.0, 300.0), Vec2::new(470.0, 300.0), 40.0, 5.0, wall));
     }
 }

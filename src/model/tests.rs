@@ -836,3 +836,89 @@ fn ordinary_swarms_take_the_vector_loop_and_huge_ones_the_robust_sum() {
     assert_eq!(out[0], Vector2::new(12.0, 0.0));
     assert_eq!(out[1], Vector2::new(-12.0, 0.0));
 }
+
+// ---- inputs that tell apart code the mutation runs once called equivalent ----
+
+/// A normal whose planar part is exactly the threshold (1e-6) is treated as vertical: the
+/// tangent is `±y`, not the (ill-conditioned) normalised planar turn.
+#[test]
+fn a_normal_at_the_vertical_threshold_takes_the_vertical_tangent() {
+    let n = Vector3::new(0.0, 1e-6, 1.0);
+    assert_eq!(tangent(&n, Passing::Right), Vector3::new(0.0, 1.0, 0.0));
+    assert_eq!(tangent(&n, Passing::Left), Vector3::new(0.0, -1.0, 0.0));
+    // Just above it the planar turn is kept.
+    let t = tangent(&Vector3::new(0.0, 2e-6, 1.0), Passing::Right);
+    assert_relative_eq!(t, Vector3::new(-1.0, 0.0, 0.0), epsilon = 1e-6);
+}
+
+/// A pair rule that gives a safe distance of 0 to overlapping swarms reads the curve at
+/// `−d*` (its full strength at the scene's scale), not at `−∞`.
+#[test]
+fn a_zero_pair_safe_distance_reads_the_curve_at_minus_the_scale() {
+    let mut c = avoidance(Passing::Right);
+    c.safe_distance = 70.0;
+    c.pair = Some(PairDistance { swarm: 0.0, swarm_speed: 0.0, robot: 0.0, closing_time: 0.0 });
+    let disc = |x: f32| SwarmDisc {
+        centroid: Vector2::new(x, 0.0),
+        radius: 20.0,
+        robot_radius: 5.0,
+        velocity: Vector2::zeros(),
+    };
+    let f = avoidance_force(&disc(0.0), &disc(10.0), &c, Vector2::new(1.0, 0.0));
+    let n = Vector2::new(-1.0, 0.0);
+    let expected = (n + tangent(&n, Passing::Right)) * -c.system.eval(-70.0);
+    assert_eq!(f, expected);
+    assert!(c.system.eval(-70.0) > c.system.eval(f32::NEG_INFINITY));
+}
+
+/// A swarm speed of −0.0 counts the swarms' term in full, as 0 does (it is not a positive
+/// speed to scale by); scene files refuse it.
+#[test]
+fn a_negative_zero_swarm_speed_counts_the_swarm_term_in_full() {
+    let mut c = avoidance(Passing::Right);
+    let rule =
+        |swarm_speed| PairDistance { swarm: 1.0, swarm_speed, robot: 0.0, closing_time: 0.0 };
+    let own = SwarmDisc {
+        centroid: Vector2::new(0.0, 0.0),
+        radius: 30.0,
+        robot_radius: 5.0,
+        velocity: Vector2::new(10.0, 0.0),
+    };
+    let other = SwarmDisc { centroid: Vector2::new(200.0, 0.0), velocity: Vector2::zeros(), ..own };
+    c.pair = Some(rule(0.0));
+    let plus = pair_safe_distance(&own, &other, &c);
+    c.pair = Some(rule(-0.0));
+    assert_eq!(pair_safe_distance(&own, &other, &c), plus);
+    assert_eq!(plus, 70.0, "the covering radii in full");
+}
+
+/// A robot at an infinite coordinate gives no direction (not a NaN one), so the internal
+/// force stays finite.
+#[test]
+fn an_infinite_coordinate_gives_no_direction() {
+    let origin = Vector2::new(0.0, 0.0);
+    assert_eq!(direction(&origin, &Vector2::new(f32::INFINITY, 0.0)), None);
+    assert_eq!(direction(&Vector2::new(f32::NEG_INFINITY, 1.0), &origin), None);
+    let positions = [origin, Vector2::new(f32::INFINITY, 0.0)];
+    let mut out = [Vector2::zeros(); 2];
+    internal_forces(&positions, &internal(PairSum::Sum), &mut out);
+    assert!(out.iter().all(finite), "{out:?}");
+}
+
+/// Robot `i`'s pairs start at `i + 1`: two robots beyond the curve's last peak get exactly
+/// its flat value, with no trace of a robot paired with itself (a self pair's strong
+/// repulsion, added and taken away again, would round the small value away).
+#[test]
+fn two_robots_far_apart_get_exactly_the_curve_s_far_value() {
+    let controller = InternalController {
+        desired_distance: 40.0,
+        system: peaks(&[-24.0, -12.0, 0.0, 30.0], &[-1200.0, -150.0, 0.0, 0.1]),
+        sum: PairSum::Sum,
+    };
+    let positions = [Vector2::new(0.0, 0.0), Vector2::new(100.0, 0.0)];
+    let mut out = [Vector2::zeros(); 2];
+    internal_forces(&positions, &controller, &mut out);
+    let far = controller.system.eval(60.0);
+    assert_eq!(out[0], Vector2::new(far, 0.0));
+    assert_eq!(out[1], -out[0]);
+}
