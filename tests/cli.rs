@@ -374,11 +374,32 @@ fn timings_writes_timings_json_and_prints_the_shares() {
         serde_json::from_slice(&std::fs::read(dir.join("o/small/timings.json")).unwrap()).unwrap();
     assert_eq!(t["steps"].as_u64(), Some(200), "4 s of 0.02 s steps");
     let wall = t["wall_seconds"].as_f64().unwrap();
-    let parts: f64 = ["swarm_forces", "contacts", "physics", "other"]
-        .iter()
-        .map(|k| t["sets"][k].as_f64().unwrap_or_else(|| panic!("no {k}: {t}")))
-        .sum();
-    assert!(wall > 0.0 && (parts - wall).abs() < 0.05 * wall + 1e-3, "{t}");
+    let set = |k: &str| t["sets"][k].as_f64().unwrap_or_else(|| panic!("no {k}: {t}"));
+    // Each set was measured (a marker out of place leaves one at zero), and the three
+    // measured sets fit inside the wall clock (a set counted twice would not).
+    let measured: Vec<f64> = ["swarm_forces", "contacts", "physics"].map(set).into();
+    assert!(measured.iter().all(|&x| x > 0.0), "{t}");
+    assert!(measured.iter().sum::<f64>() <= wall && set("other") >= 0.0, "{t}");
+    // The printed line says what timings.json holds.
+    let all = text(&o);
+    let printed = all.lines().find(|l| l.contains("steps/s")).unwrap_or_else(|| panic!("{all}"));
+    let share = |label: &str| -> f64 {
+        let at = printed.find(label).unwrap_or_else(|| panic!("no {label}: {printed}"));
+        let rest = printed[at + label.len()..].trim_start();
+        rest.split(' ').next().unwrap().parse().unwrap()
+    };
+    for (label, key) in [
+        ("swarm forces", "swarm_forces"),
+        ("physics", "physics"),
+        ("contacts", "contacts"),
+        ("other", "other"),
+    ] {
+        let expected = 100.0 * set(key) / wall;
+        assert!((share(label) - expected).abs() <= 0.051, "{label}: {printed} against {t}");
+    }
+    let before = &printed[..printed.find(" steps/s").unwrap()];
+    let steps_per_second: f64 = before.rsplit('(').next().unwrap().parse().unwrap();
+    assert!((steps_per_second - 200.0 / wall).abs() <= 0.5, "{printed} against {t}");
     // The report has no wall-clock number in it: it is the same without --timings.
     let o =
         bin().args(["run", scene.to_str().unwrap(), "--out"]).arg(dir.join("p")).output().unwrap();
@@ -462,5 +483,34 @@ fn controllers_export_every_system_and_they_read_back() {
                 );
             }
         }
+    }
+}
+
+/// A goal or waypoint a robot cannot rest on (the obstacle force holds it off a wall or an
+/// obstacle) is a warning from `check` and `run`, naming the swarm, the field and what is near.
+#[test]
+fn check_warns_about_a_goal_or_waypoint_held_off_by_a_wall_or_an_obstacle() {
+    let dir = temp("held-off");
+    let near = SMALL
+        .replace("goal: (1000.0, 1000.0)),", "goal: (1000.0, 1190.0)),")
+        .replace("goal: (200.0, 200.0)),", "goal: (200.0, 200.0), waypoints: [(600.0, 650.0)]),")
+        .replace(
+            "    ],\n)",
+            "    ],\n    obstacles: [Circle(center: (600.0, 600.0), radius: 40.0)],\n)",
+        );
+    let scene = write(&dir, "near.ron", near.as_bytes());
+    for args in [vec!["check"], vec!["run", "--out", dir.join("o").to_str().unwrap()]] {
+        let o = bin().args(&args).arg(&scene).output().unwrap();
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("swarm \"a\": its goal (1000, 1190) is 10.0 from the wall"),
+            "{args:?}: {err}"
+        );
+        assert!(
+            err.contains("swarm \"b\": its waypoints[0] (600, 650) is 10.0 from obstacles[0]"),
+            "{args:?}: {err}"
+        );
+        assert_eq!(err.matches("cannot rest there").count(), 2, "{err}");
     }
 }

@@ -215,7 +215,7 @@ fn merge_controllers(
         arrival = r;
     }
     let safe_distance = |system: &str, d: f32, checker: &mut Checker| {
-        if !d.is_finite() || d < 0.0 {
+        if !d.is_finite() || d.is_sign_negative() {
             let path = format!("{prefix}controllers.{system}.safe_distance");
             let message = format!("must be a finite number ≥ 0, got {d}");
             checker.problem(anchor, "safe_distance", path, message);
@@ -241,7 +241,9 @@ fn merge_controllers(
             ];
             for (key, given, value) in fields {
                 let Some(v) = *given else { continue };
-                if !v.is_finite() || v < 0.0 {
+                // −0.0 is refused with the negatives: where a sign decides (a swarm speed
+                // of 0 means "always in full"), −0.0 would read as neither.
+                if !v.is_finite() || v.is_sign_negative() {
                     let path = format!("{prefix}controllers.avoidance.pair.{key}");
                     let message = format!("must be a finite number ≥ 0, got {v}");
                     checker.problem(anchor, key, path, message);
@@ -325,6 +327,42 @@ impl SwarmScene {
                      `time.substeps: {needed}` (or more)",
                     swarm.name, r.max_speed, r.radius
                 ));
+            }
+            out.extend(self.held_off(swarm));
+        }
+        out
+    }
+
+    /// Warnings for the goal and waypoints of `swarm` that a robot cannot reach at rest:
+    /// where a robot centred on the point would be within the obstacle force's safe distance
+    /// of an obstacle or a wall, the force holds it off.
+    fn held_off(&self, swarm: &SceneSwarm) -> Vec<String> {
+        let (r, safe) = (swarm.robot.radius, swarm.controllers.obstacle.safe_distance);
+        let (w, h) = self.world.size;
+        let points = std::iter::once(("goal".to_string(), swarm.goal)).chain(
+            swarm.waypoints.iter().enumerate().map(|(k, &p)| (format!("waypoints[{k}]"), p)),
+        );
+        let mut out = Vec::new();
+        for (field, p) in points {
+            let mut near: Vec<(String, f32)> = self
+                .obstacles
+                .iter()
+                .enumerate()
+                .map(|(i, o)| (format!("obstacles[{i}]"), obstacle_gap(o, p)))
+                .collect();
+            if self.world.walls {
+                let wall = p.x.min(p.y).min(w - p.x).min(h - p.y);
+                near.push(("the wall".to_string(), wall));
+            }
+            for (what, gap) in near {
+                if gap - r < safe {
+                    out.push(format!(
+                        "warning: swarm \"{}\": its {field} ({}, {}) is {gap:.1} from {what}'s \
+                         surface, closer than a robot's radius {r} plus the obstacle force's safe \
+                         distance {safe}: a robot is held off it and cannot rest there",
+                        swarm.name, p.x, p.y
+                    ));
+                }
             }
         }
         out
@@ -875,6 +913,10 @@ pub(crate) fn obstacle_gap(obstacle: &ObstacleSpec, p: Vec2) -> f32 {
     match obstacle {
         &ObstacleSpec::Circle { center, radius } => p.distance(Vec2::from(center)) - radius,
         &ObstacleSpec::Rect { center, size, angle } => {
+            if !angle.is_finite() {
+                // Reported as the obstacle's own problem; no gap to judge others by.
+                return f32::NAN;
+            }
             let local = Vec2::from_angle(-angle.to_radians()).rotate(p - Vec2::from(center));
             let q = local.abs() - Vec2::from(size) / 2.0;
             q.max(Vec2::ZERO).length() + q.x.max(q.y).min(0.0)
