@@ -1,7 +1,8 @@
 //! The crate's tuned defaults: the robot and the four controllers that scenes fall back to.
 //!
-//! The paper gives no numbers. These are in scene units (the paper's 1200 × 1200 field,
-//! robots of radius 6–12) and seconds.
+//! The paper gives no numbers. These are in the crate's scene units (a 1200 × 1200 field,
+//! robots of radius 6–12; the paper's robots are points) and seconds. Where the crate departs
+//! from the paper's form: `docs/MODEL.md`, "Departures from the paper".
 //!
 //! - Internal: desired distance five robot radii (40 for the default robot; a scene that gives
 //!   `desired_distance` fixes it instead). Attraction is averaged over the `N − 1` others and
@@ -85,6 +86,7 @@ pub fn internal() -> InternalController {
 pub fn goal() -> GoalController {
     GoalController {
         system: peaks(&[0.0, 200.0, 400.0, 600.0], &[0.0, 13.333_333, 26.666_666, 40.0]),
+        hold_at_goal: true,
     }
 }
 
@@ -120,6 +122,19 @@ pub fn controllers() -> SwarmControllers {
         avoidance: avoidance(),
         obstacle: obstacle(),
     }
+}
+
+/// The controllers of the paper's form (a scene's `profile: Paper`): eq. 7 as a plain sum,
+/// one `d*` for every pair, no hold at the goal, and no obstacle force (a zero curve). The
+/// curves and distances are the crate's: the paper gives no numbers.
+pub fn paper_controllers() -> SwarmControllers {
+    let mut c = controllers();
+    c.internal.sum = PairSum::Sum;
+    c.avoidance.pair = None;
+    c.goal.hold_at_goal = false;
+    c.obstacle.safe_distance = 0.0;
+    c.obstacle.system = peaks(&[-1.0, 0.0], &[0.0, 0.0]);
+    c
 }
 
 /// The default robot.

@@ -37,8 +37,8 @@ pub struct SwarmTestApp {
     ready: bool,
 }
 
-/// Rapier's length unit for scenes in the paper's units (a 1200 × 1200 field, robots of
-/// radius 6–12): ten scene units to the metre. It scales Rapier's tolerances (prediction
+/// Rapier's length unit for scenes in the crate's units (a 1200 × 1200 field, robots of
+/// radius 6–12; the paper's robots are points and it gives no units): ten scene units to the metre. It scales Rapier's tolerances (prediction
 /// distance `0.002 × 10`, allowed penetration `0.001 × 10`) and its speed limit
 /// (`400 × 10` units/s).
 pub const LENGTH_UNIT: f32 = 10.0;

@@ -1,4 +1,76 @@
-#![doc = include_str!("../README.md")]
+//! Robot swarms steered by the three fuzzy forces of Nga & Dung (2026) — formation keeping
+//! inside a swarm (eq. 4–7), attraction to a goal (eq. 8–9), avoidance between swarms
+//! (eq. 13–18) — applied as forces on Rapier rigid bodies, with contacts decided by the
+//! colliders' true distances.
+//!
+//! # Getting started
+//!
+//! Add Rapier and [`FuzzySwarmPlugin`](plugin::FuzzySwarmPlugin) to an app, spawn swarms with
+//! [`SpawnSwarm::spawn_swarm`](plugin::SpawnSwarm), step, and read the
+//! [`ContactLedger`](plugin::ContactLedger):
+//!
+//! ```
+//! use bevy::prelude::*;
+//! use bevy_fuzzy_swarm::prelude::*;
+//! use bevy_rapier2d::prelude::*;
+//!
+//! let mut app = App::new();
+//! app.add_plugins((MinimalPlugins, TransformPlugin))
+//!     .add_plugins(RapierPhysicsPlugin::<NoUserData>::default())
+//!     .add_plugins(FuzzySwarmPlugin::default())
+//!     .insert_resource(TimestepMode::Fixed { dt: 0.02, substeps: 1 });
+//! let swarm = app.world_mut().spawn_swarm(
+//!     SwarmSpec::new("red", Vec2::new(500.0, 0.0))
+//!         .with_positions([Vec2::new(0.0, 0.0), Vec2::new(40.0, 0.0), Vec2::new(20.0, 35.0)]),
+//! );
+//! app.finish();
+//! app.cleanup();
+//! for _ in 0..50 {
+//!     app.update(); // one physics step of 0.02 s
+//! }
+//! assert_eq!(app.world().resource::<ContactLedger>().counts.total(), 0);
+//! assert!(app.world().get::<SwarmState>(swarm).unwrap().centroid.x > 20.0);
+//! ```
+//!
+//! A robot is one component: `(Robot { .. }, MemberOf(swarm), Transform)` brings the
+//! dynamic body, its ball collider, locked rotation, zero gravity and the actuator's
+//! impulse. Scene files ([`scene::SwarmScene`]) describe whole worlds; with the `asset`
+//! feature they load through Bevy's asset server.
+//!
+//! # Scheduling
+//!
+//! The plugin runs in Rapier's schedule (`PostUpdate` unless both plugins are moved with
+//! `in_schedule` or `in_fixed_schedule`), in the chained
+//! [`SwarmSystems`](plugin::SwarmSystems) sets: `Geometry` (swarm geometry, routes, each
+//! robot's own way where it needs one), `Forces`, `Actuate` before Rapier's
+//! `PhysicsSet::SyncBackend`, `Contacts` after `PhysicsSet::Writeback`, then `Metrics`.
+//! With `TimestepMode::Fixed` every run of that schedule is one physics step of `dt`.
+//!
+//! # Features
+//!
+//! | feature | default | what it adds |
+//! |---|---|---|
+//! | `cli` | yes | the `fuzzy-swarm` command line, with `plots` and `orca` |
+//! | `asset` | yes | scene files as Bevy assets |
+//! | `plots` | with `cli` | PNG plots of runs and controllers |
+//! | `orca` | with `cli` | the ORCA baseline's solver |
+//! | `debug` | no | `SwarmDebugPlugin`, a gizmo overlay for games |
+//! | `serialize` | no | serde on the components and resources |
+//! | `viewer` | no | a window onto the simulation |
+//!
+//! # Contents
+//!
+//! - [`fuzzy`]: fuzzy sets and SISO systems (eq. 5–6, 9, 16), `.fis` and `.fll` import.
+//! - [`model`]: the paper's forces and swarm geometry as pure functions, in any dimension.
+//! - [`plugin`]: the Bevy plugin, its components, messages and the contact ledger.
+//! - [`routing`]: the grid planner for routes round static colliders.
+//! - [`scene`]: scene files, their validation, and spawning them.
+//! - [`report`]: a run's metrics, `report.json`, trajectories and plots.
+//! - [`harness`]: a headless app for tests.
+//!
+//! The repository's `docs/` folder has the long material: the model and its departures from
+//! the paper, the scene format, the command line, contacts, testing and performance.
+#![cfg_attr(docsrs, feature(doc_cfg))]
 #![warn(missing_docs)]
 // `unsafe` only in `model::dispatch` (runtime AVX2 dispatch; its reason is written there).
 #![deny(unsafe_code)]
@@ -26,13 +98,19 @@ pub mod prelude {
     };
     pub use crate::plugin::{
         ActiveContacts, Actuation, Clearance, ContactCounts, ContactEnded, ContactEpisode,
-        ContactKind, ContactLedger, ContactSettings, ContactStarted, FuzzySwarmPlugin, MemberOf,
-        MetricsSettings, NonFiniteForces, Obstacle, OrcaActuation, OrcaSettings, PhysicsSubsteps,
-        Robot, RobotForces, Route, RoutingSettings, SpawnSwarm, StepTimings, StepTimingsPlugin,
-        Swarm, SwarmArrived, SwarmClock, SwarmColor, SwarmController, SwarmMembers, SwarmMetrics,
-        SwarmMetricsPlugin, SwarmSpec, SwarmState, SwarmSystems, Wall, WaypointReached, Waypoints,
+        ContactEvent, ContactKind, ContactLedger, ContactPhase, ContactSettings, ContactStarted,
+        FuzzySwarmPlugin, MemberOf, MetricsSettings, NonFiniteForces, Obstacle, OrcaActuation,
+        OrcaSettings, PhysicsSubsteps, Robot, RobotForces, RobotProgress, RobotRoute, Route,
+        RoutingSettings, SpawnSwarm, StepTimings, StepTimingsPlugin, Swarm, SwarmArrived,
+        SwarmClock, SwarmColor, SwarmController, SwarmMembers, SwarmMetrics, SwarmMetricsPlugin,
+        SwarmSpec, SwarmState, SwarmSystems, Wall, WaypointReached, Waypoints,
     };
     #[cfg(feature = "asset")]
     pub use crate::scene::{PartOfScene, SceneParts, SwarmScenePlugin, SwarmSceneRoot};
     pub use crate::scene::{SwarmScene, spawn_scene};
 }
+
+/// The README's examples compile (they are doc tests of this hidden item).
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

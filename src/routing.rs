@@ -417,12 +417,9 @@ mod tests {
         let mut done = vec![false; width * height];
         cost[from.1 * width + from.0] = 0;
         loop {
-            let Some(i) = (0..cost.len())
+            let i = (0..cost.len())
                 .filter(|&i| !done[i] && cost[i] < u32::MAX)
-                .min_by_key(|&i| cost[i])
-            else {
-                return None;
-            };
+                .min_by_key(|&i| cost[i])?;
             let (x, y) = ((i % width) as isize, (i / width) as isize);
             if (x as usize, y as usize) == to {
                 return Some(cost[i]);

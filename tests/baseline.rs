@@ -71,14 +71,13 @@ fn orca_steers_robots_off_their_preferred_velocity() {
         |c| run_scene(&scene, &RunOptions { controller: Some(c), ..RunOptions::default() }).report;
     let goal_only = run(SwarmController::GoalOnly);
     let orca = run(SwarmController::Orca(OrcaSettings::default()));
-    assert!(
-        orca.verdict.inter_swarm_contacts < goal_only.verdict.inter_swarm_contacts,
-        "ORCA {:?} against the goal force alone {:?}",
-        orca.verdict,
-        goal_only.verdict
-    );
+    assert!(goal_only.verdict.inter_swarm_contacts > 0, "{:?}", goal_only.verdict);
+    // ORCA steers them past each other: no contact of any kind, both arrive, and a gap
+    // kept (the goal force alone closes it to a contact).
+    assert_eq!(all_contacts(&orca.verdict), 0, "{:?}", orca.verdict);
+    assert!(orca.verdict.passed, "{:?}", orca.verdict);
     let (o, g) = (orca.min_clearance.unwrap(), goal_only.min_clearance.unwrap());
-    assert!(o.value > g.value, "ORCA's clearance {o:?} against {g:?}");
+    assert!(o.exact && o.value > 0.0 && g.value <= 0.0, "ORCA's clearance {o:?} against {g:?}");
 }
 
 /// Contacts of every kind in a report's verdict.

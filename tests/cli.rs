@@ -514,3 +514,145 @@ fn check_warns_about_a_goal_or_waypoint_held_off_by_a_wall_or_an_obstacle() {
         assert_eq!(err.matches("cannot rest there").count(), 2, "{err}");
     }
 }
+
+/// A robot that never gets home is named, with where it ended, in `run`'s output and in the
+/// report.
+#[test]
+fn run_names_the_robots_left_behind() {
+    let dir = temp("left-behind");
+    // The goal is inside a pen of four walls: no way in.
+    let pen = r#"(
+    name: "pen",
+    time: (duration: 6.0),
+    swarms: [
+        (name: "a", robots: 1, spawn: Points([(200.0, 200.0)]), goal: (800.0, 800.0)),
+    ],
+    obstacles: [
+        Rect(center: (800.0, 700.0), size: (240.0, 20.0)),
+        Rect(center: (800.0, 900.0), size: (240.0, 20.0)),
+        Rect(center: (700.0, 800.0), size: (20.0, 240.0)),
+        Rect(center: (900.0, 800.0), size: (20.0, 240.0)),
+    ],
+)"#;
+    let scene = write(&dir, "pen.ron", pen.as_bytes());
+    let o =
+        bin().args(["run", scene.to_str().unwrap(), "--out"]).arg(dir.join("o")).output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(text(&o).contains("pen:   left behind: a/0 at ("), "{}", text(&o));
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("o/pen/report.json")).unwrap()).unwrap();
+    let left = &report["swarms"][0]["left_behind"][0];
+    assert_eq!(left["robot"], "a/0", "{report}");
+    assert!(left["goal_distance"].as_f64().unwrap() > 50.0, "{left}");
+    assert!(report["swarms"][0]["max_stall"].is_number(), "{report}");
+}
+
+/// `--controller` writes beside the scene's own results, and each report says what
+/// produced it: the crate's version, the controller and the resolved scene's digest.
+#[test]
+fn an_overridden_controller_writes_to_its_own_folder_and_says_so() {
+    let dir = temp("provenance");
+    let scene = write(&dir, "small.ron", SMALL.as_bytes());
+    let out = dir.join("o");
+    for extra in [&[][..], &["--controller", "orca"][..], &["--controller", "none"][..]] {
+        let o = bin()
+            .args(["run", scene.to_str().unwrap()])
+            .args(extra)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    }
+    let read = |stem: &str| -> serde_json::Value {
+        serde_json::from_slice(&std::fs::read(out.join(stem).join("report.json")).unwrap()).unwrap()
+    };
+    let (own, orca, none) = (read("small"), read("small-orca"), read("small-none"));
+    assert_eq!(own["provenance"]["controller"], "fuzzy");
+    assert_eq!(orca["provenance"]["controller"], "orca");
+    assert_eq!(none["provenance"]["controller"], "none");
+    assert_eq!(own["provenance"]["crate_version"], env!("CARGO_PKG_VERSION"));
+    let hash = |r: &serde_json::Value| r["provenance"]["scene_hash"].as_str().unwrap().to_string();
+    assert_eq!(hash(&own).len(), 16);
+    assert_ne!(hash(&own), hash(&orca), "the controller is part of what ran");
+    // The same scene hashes the same; an edited one does not.
+    let again = write(&dir, "again.ron", SMALL.as_bytes());
+    let edited =
+        write(&dir, "edited.ron", SMALL.replace("duration: 4.0", "duration: 4.5").as_bytes());
+    for s in [&again, &edited] {
+        let o = bin().args(["run", s.to_str().unwrap(), "--out"]).arg(&out).output().unwrap();
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    }
+    assert_eq!(hash(&read("again")), hash(&own));
+    assert_ne!(hash(&read("edited")), hash(&own));
+}
+
+/// The plugin's warnings reach the runner's stderr (a log subscriber is installed; RUST_LOG
+/// chooses the level): robots of radius 300 have a contact tolerance (0.3) beyond Rapier's
+/// prediction distance (0.2), which the plugin raises with a warning.
+#[test]
+fn the_plugins_warnings_reach_the_runners_stderr() {
+    let dir = temp("log");
+    let big = r#"(
+    name: "big",
+    world: (size: (4000.0, 2000.0)),
+    time: (duration: 0.2),
+    swarms: [(name: "a", robots: 1, spawn: Points([(1000.0, 1000.0)]), goal: (3000.0, 1000.0), robot: (radius: 300.0))],
+)"#;
+    let scene = write(&dir, "big.ron", big.as_bytes());
+    let run = |env: Option<&str>| {
+        let mut c = bin();
+        c.args(["run", scene.to_str().unwrap(), "--force", "--out"]).arg(dir.join("o"));
+        match env {
+            Some(level) => c.env("RUST_LOG", level),
+            None => c.env_remove("RUST_LOG"),
+        };
+        c.output().unwrap()
+    };
+    let o = run(None);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("WARN") && err.contains("raising the prediction distance"), "{err}");
+    let o = run(Some("error"));
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("prediction distance"), "{}", text(&o));
+}
+
+/// `--set PATH=VALUE` changes a scene field for one run or check (the sweep's field paths,
+/// RON values); a path that names no field is refused naming it, and nothing is written.
+#[test]
+fn set_overrides_a_field_for_one_run_and_refuses_a_wrong_path() {
+    let dir = temp("set");
+    let scene = write(&dir, "small.ron", SMALL.as_bytes());
+    let out = dir.join("o");
+    let o = bin()
+        .args(["run", scene.to_str().unwrap(), "--set", "time.duration=1.0"])
+        .args(["--set", "swarms.*.robots=2", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("small/report.json")).unwrap()).unwrap();
+    assert_eq!(report["steps"], 50, "1 s of 0.02 s steps");
+    assert!(report["swarms"].as_array().unwrap().iter().all(|s| s["robots"] == 2), "{report}");
+    let o = bin()
+        .args(["check", scene.to_str().unwrap(), "--set", "time.duraton=1.0"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("duraton") && text(&o).contains("small.ron"), "{}", text(&o));
+    let o =
+        bin().args(["check", scene.to_str().unwrap(), "--set", "time.duration"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("expected PATH=VALUE"), "{}", text(&o));
+    let o = bin()
+        .args(["check", scene.to_str().unwrap(), "--set", "time.duration=-1.0"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        text(&o).contains("time.duration") && text(&o).contains("greater than 0"),
+        "{}",
+        text(&o)
+    );
+}

@@ -604,3 +604,42 @@ fn a_swarm_despawned_by_its_arrival_observer_leaves_the_others_steering() {
     assert!(sim.world().get_entity(gone).is_err(), "the arrived swarm was not despawned");
     assert!(sim.state(other).centroid.x > start.x + 10.0, "{:?}", sim.state(other));
 }
+
+/// What the contact observers saw: (the entity observed, the event's phase, its episode).
+#[derive(Resource, Default)]
+struct Observed(Vec<(Entity, ContactPhase, usize)>);
+
+#[test]
+fn contacts_are_entity_events_on_both_robots_and_both_swarms() {
+    // a moves at 100 units/s towards b and bounces off: one episode, started and ended.
+    let (mut sim, ra, rb) =
+        two_free_robots(Vec2::ZERO, Vec2::new(50.0, 0.0), Vec2::new(100.0, 0.0), 1.0);
+    sim.app.init_resource::<Observed>();
+    let swarm_of = |sim: &SwarmTestApp, r: Entity| sim.world().get::<MemberOf>(r).unwrap().0;
+    let (sa, sb) = (swarm_of(&sim, ra), swarm_of(&sim, rb));
+    // An unrelated robot far away, observed too: it must hear nothing.
+    let far = sim.spawn_swarm(
+        SwarmSpec::new("far", Vec2::new(0.0, 900.0)).with_positions([Vec2::new(0.0, 900.0)]),
+    );
+    let far_robot = sim.robots(far)[0];
+    for target in [ra, rb, sa, sb, far, far_robot] {
+        sim.world_mut().entity_mut(target).observe(
+            move |event: On<ContactEvent>, mut seen: ResMut<Observed>| {
+                assert_eq!(event.entity, target);
+                seen.0.push((target, event.phase, event.episode));
+            },
+        );
+    }
+    sim.run(60);
+    let ledger = sim.ledger();
+    assert_eq!(ledger.episodes.len(), 1, "{:?}", ledger.episodes);
+    assert!(ledger.episodes[0].end_time.is_some(), "the bounce ends the episode");
+    let mut seen = sim.world().resource::<Observed>().0.clone();
+    seen.sort();
+    let mut expected: Vec<_> = [ra, rb, sa, sb]
+        .into_iter()
+        .flat_map(|e| [(e, ContactPhase::Started, 0), (e, ContactPhase::Ended, 0)])
+        .collect();
+    expected.sort();
+    assert_eq!(seen, expected);
+}

@@ -85,7 +85,7 @@ fn the_report_reads_back_and_says_its_version() {
     let scene = SwarmScene::parse(SCENE, "stream.ron").unwrap();
     let report = run_scene(&scene, &RunOptions::default()).report;
     let json = serde_json::to_string_pretty(&report).unwrap();
-    assert!(json.starts_with("{\n  \"schema_version\": 3,"), "{}", &json[..60]);
+    assert!(json.starts_with("{\n  \"schema_version\": 4,"), "{}", &json[..60]);
     let back: Report = serde_json::from_str(&json).unwrap();
     assert_eq!(back, report);
     assert_eq!(back.schema_version, REPORT_SCHEMA_VERSION);

@@ -1,9 +1,12 @@
-//! Every scene in `scenes/` runs headless and meets the verdict its description states.
+//! Every scene in `scenes/` runs headless and meets the verdict its description states, and
+//! its report and trajectories are the ones checked in (`tests/golden/`): a change that
+//! alters a shipped scene's result fails here until its digests are updated on purpose
+//! (`GOLDEN_UPDATE=1 cargo test --test scenes`, and the commit says why).
 
 use std::path::Path;
 
 use bevy_fuzzy_swarm::plugin::ContactKind;
-use bevy_fuzzy_swarm::report::{Report, RunOptions, run_scene};
+use bevy_fuzzy_swarm::report::{Report, RunOptions, run_scene, run_scene_to};
 use bevy_fuzzy_swarm::scene::SwarmScene;
 
 fn expected_to_pass(scene: &SwarmScene) -> bool {
@@ -39,9 +42,56 @@ fn assert_report_consistent(scene: &SwarmScene, report: &Report) {
     }
 }
 
+/// FNV-1a over 64 bits: the same digest on every machine and Rust version.
+#[derive(Clone, Copy)]
+struct Fnv(u64);
+
+impl Fnv {
+    fn new() -> Self {
+        Self(0xcbf2_9ce4_8422_2325)
+    }
+    fn add(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+}
+
+impl std::io::Write for Fnv {
+    fn write(&mut self, bytes: &[u8]) -> std::io::Result<usize> {
+        self.add(bytes);
+        Ok(bytes.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// The report's and the trajectories' digests against `tests/golden/<file>.digest`.
+fn assert_golden(file: &str, report: &Report, trajectories: Fnv) {
+    // The results, not what produced them (the crate's version, the scene's digest).
+    let results = Report { provenance: Default::default(), ..report.clone() };
+    let mut digest = Fnv::new();
+    digest.add(&serde_json::to_vec_pretty(&results).unwrap());
+    let got = format!("report {:016x}\ntrajectories {:016x}\n", digest.0, trajectories.0);
+    let path = Path::new("tests/golden").join(format!("{file}.digest"));
+    if std::env::var_os("GOLDEN_UPDATE").is_some() {
+        std::fs::write(&path, &got).unwrap();
+        return;
+    }
+    let want = std::fs::read_to_string(&path).unwrap_or_default();
+    assert_eq!(
+        got, want,
+        "{file}: its results changed. If on purpose, rerun with GOLDEN_UPDATE=1 and say why in \
+         the commit"
+    );
+}
+
 fn check(file: &str) {
     let scene = SwarmScene::load(Path::new("scenes").join(file)).unwrap();
-    let run = run_scene(&scene, &RunOptions::default());
+    let mut trajectories = Fnv::new();
+    let run = run_scene_to(&scene, &RunOptions::default(), &mut trajectories).unwrap();
+    assert_golden(file, &run.report, trajectories);
     assert_report_consistent(&scene, &run.report);
     let v = &run.report.verdict;
     if expected_to_pass(&scene) {
@@ -50,6 +100,10 @@ fn check(file: &str) {
         let clearance = run.report.min_clearance.as_ref().map_or(f32::INFINITY, |c| c.value);
         let radius = scene.swarms.iter().map(|s| s.robot.radius).fold(0.0, f32::max);
         assert!(clearance >= radius, "{file}: min clearance {clearance} below a radius");
+        // Every robot got where its swarm went.
+        for s in &run.report.swarms {
+            assert!(s.left_behind.is_empty(), "{file}: {} left {:?} behind", s.name, s.left_behind);
+        }
         // Swarms holding a formation end within a tenth of σ* (RMS) of it.
         for (spec, s) in scene.swarms.iter().zip(&run.report.swarms) {
             if spec.formation.is_some() {
@@ -78,6 +132,13 @@ macro_rules! scene_tests {
             let mut tested = vec![$($file.to_string()),*];
             tested.sort();
             assert_eq!(files, tested);
+            // And each has its digests, and no digest is of a scene that is gone.
+            let mut digests: Vec<String> = std::fs::read_dir("tests/golden").unwrap()
+                .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .filter_map(|f| f.strip_suffix(".digest").map(str::to_string))
+                .collect();
+            digests.sort();
+            assert_eq!(digests, tested);
         }
     };
 }

@@ -432,8 +432,9 @@ fn circle_scenes_cover_the_range() {
 }
 
 /// The ORCA baseline's defaults (its radius margin was chosen on RVO2's Circle, the 16
-/// swarms of 8 and Blocks) on generated scenes: no contact of any kind. (Arrival is ORCA's
-/// own affair, not its defaults': it is printed, not asserted.)
+/// swarms of 8 and Blocks) on generated scenes: no contact of any kind, and every swarm
+/// arrives but the one measured not to (ring 1's swarm of 23 parks 64 units short: ORCA
+/// alone has no rule that lets a parked crowd make room), so a change either way shows.
 #[cfg(feature = "orca")]
 #[test]
 fn orca_touches_nothing_on_untuned_scenes() {
@@ -462,5 +463,8 @@ fn orca_touches_nothing_on_untuned_scenes() {
         let contacts =
             v.inter_swarm_contacts + v.intra_swarm_contacts + v.obstacle_contacts + v.wall_contacts;
         assert_eq!(contacts, 0, "{}: {v:?}", scene.name);
+        let short: Vec<&str> = stalled.iter().map(|s| s.0.as_str()).collect();
+        let expected: &[&str] = if scene.name == "ring-1" { &["s0"] } else { &[] };
+        assert_eq!(short, expected, "{}: swarms that did not arrive", scene.name);
     }
 }

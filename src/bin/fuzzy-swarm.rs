@@ -27,8 +27,26 @@ use indicatif::{ProgressBar, ProgressStyle};
                   Example: fuzzy-swarm run scenes/three_swarms.ron --out runs"
 )]
 struct Cli {
+    /// Show more of the plugin's log (-v info, -vv debug, -vvv trace; RUST_LOG overrides).
+    /// Warnings are shown by default.
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    verbose: u8,
     #[command(subcommand)]
     command: Command,
+}
+
+/// Installs a log subscriber writing to stderr: warnings and errors by default, more with
+/// `-v`, or what `RUST_LOG` says. (The viewer's own `LogPlugin` installs one of its own.)
+fn install_log(verbose: u8) {
+    use bevy::log::tracing_subscriber::{EnvFilter, fmt};
+    let level = ["warn", "info", "debug", "trace"][usize::from(verbose.min(3))];
+    let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new(level));
+    let _ = fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .without_time()
+        .with_target(false)
+        .try_init();
 }
 
 #[derive(Subcommand)]
@@ -43,6 +61,15 @@ enum Command {
         /// Scene files (RON).
         #[arg(required = true)]
         scenes: Vec<PathBuf>,
+        /// Set a scene field for this run (a sweep's field path and a RON value), e.g.
+        /// `--set controllers.avoidance.safe_distance=80.0`; repeatable.
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        set: Vec<String>,
+        /// Run the scene under a profile's defaults: `paper` (the paper's law) or `crate`
+        /// (the tuned model); fields the scene sets still apply (the same as
+        /// `--set profile=Paper`).
+        #[arg(long, value_parser = ["paper", "crate"])]
+        profile: Option<String>,
         /// Output folder; each scene writes to DIR/STEM/, STEM being the scene file name without `.ron`.
         #[arg(long, default_value = "runs")]
         out: PathBuf,
@@ -218,6 +245,9 @@ enum Command {
         /// Scene files (RON).
         #[arg(required = true)]
         scenes: Vec<PathBuf>,
+        /// Set a scene field before checking (as `run --set`); repeatable.
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        set: Vec<String>,
         /// Refuse scenes with more robots than this.
         #[arg(long, default_value_t = DEFAULT_MAX_ROBOTS)]
         max_robots: usize,
@@ -309,7 +339,42 @@ const DEFAULT_MAX_STEPS: u64 = 10_000_000;
 static STOP: AtomicBool = AtomicBool::new(false);
 
 fn load(path: &Path, seed: Option<u64>, max_robots: usize) -> Result<SwarmScene, String> {
-    SwarmScene::load_with(path, max_robots, seed).map_err(|e| e.to_string())
+    load_set(path, seed, max_robots, &[])
+}
+
+/// Loads a scene with `--set` edits (field path, value) applied before it is validated.
+fn load_set(
+    path: &Path,
+    seed: Option<u64>,
+    max_robots: usize,
+    sets: &[(String, serde_json::Value)],
+) -> Result<SwarmScene, String> {
+    if sets.is_empty() {
+        return SwarmScene::load_with(path, max_robots, seed).map_err(|e| e.to_string());
+    }
+    SwarmScene::load_edited(path, max_robots, |file| {
+        if let Some(seed) = seed {
+            file.seed = seed;
+        }
+        bevy_fuzzy_swarm::sweep::apply_edits(file, sets)
+    })
+    .map_err(|e| e.to_string())
+}
+
+/// `--set PATH=VALUE` arguments as field paths and values (RON, as a sweep's `vary` takes).
+fn parse_sets(sets: &[String]) -> Result<Vec<(String, serde_json::Value)>, String> {
+    sets.iter()
+        .map(|arg| {
+            let (path, value) = arg
+                .split_once('=')
+                .ok_or_else(|| format!("error: --set {arg}: expected PATH=VALUE"))?;
+            let value: ron::Value = ron::from_str(value)
+                .map_err(|e| format!("error: --set {arg}: the value is not RON: {e}"))?;
+            let value =
+                serde_json::to_value(value).map_err(|e| format!("error: --set {arg}: {e}"))?;
+            Ok((path.trim().to_string(), value))
+        })
+        .collect()
 }
 
 fn stem_of(path: &Path) -> String {
@@ -329,6 +394,9 @@ fn progress(step: u64, total: u64) {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if !matches!(cli.command, Command::View { .. }) {
+        install_log(cli.verbose);
+    }
     // Ctrl-C: stop the run; a write in progress is removed so nothing is half-written.
     let _ = ctrlc::set_handler(|| {
         if STOP.swap(true, Ordering::SeqCst) {
@@ -419,10 +487,17 @@ fn main() -> ExitCode {
             ViewArgs { speed, paused, forces, window, screenshot },
             max_robots,
         ),
-        Command::Check { scenes, max_robots } => {
+        Command::Check { scenes, set, max_robots } => {
+            let sets = match parse_sets(&set) {
+                Ok(sets) => sets,
+                Err(e) => {
+                    eprintln!("{e}");
+                    return ExitCode::from(2);
+                }
+            };
             let mut bad = false;
             for path in &scenes {
-                match SwarmScene::load_with_limit(path, max_robots) {
+                match load_set(path, None, max_robots, &sets) {
                     Ok(scene) => {
                         for w in scene.warnings() {
                             eprintln!("{}: {w}", path.display());
@@ -500,6 +575,8 @@ fn main() -> ExitCode {
         }
         Command::Run {
             scenes,
+            set,
+            profile,
             out,
             seed,
             duration,
@@ -512,16 +589,34 @@ fn main() -> ExitCode {
             max_robots,
             max_steps,
         } => {
+            // An override writes beside the scene's own results (`STEM-NAME`), never over them.
+            let suffix = [profile.as_ref(), controller.as_ref()]
+                .into_iter()
+                .flatten()
+                .map(|name| format!("-{name}"))
+                .collect::<String>();
             let controller = controller.as_deref().and_then(parse_controller);
             if let Some(d) = duration.filter(|d| !(d.is_finite() && *d > 0.0)) {
                 eprintln!("error: --duration must be a positive number of seconds, got {d}");
                 return ExitCode::from(2);
             }
+            let mut sets = match parse_sets(&set) {
+                Ok(sets) => sets,
+                Err(e) => {
+                    eprintln!("{e}");
+                    return ExitCode::from(2);
+                }
+            };
+            if let Some(profile) = &profile {
+                // The profile's variant as the scene file's serde form names it.
+                let variant = if profile == "paper" { "Paper" } else { "Crate" };
+                sets.insert(0, ("profile".into(), serde_json::Value::String(variant.into())));
+            }
             // Validate every scene before running any, so bad input writes nothing.
             let mut loaded = Vec::new();
             let mut bad = false;
             for path in &scenes {
-                match load(path, seed, max_robots) {
+                match load_set(path, seed, max_robots, &sets) {
                     Ok(scene) => {
                         for w in scene.warnings() {
                             eprintln!("{}: {w}", path.display());
@@ -551,8 +646,7 @@ fn main() -> ExitCode {
             }
             let mut failed = false;
             for (path, scene) in loaded {
-                let stem =
-                    path.file_stem().map_or("scene".into(), |s| s.to_string_lossy().into_owned());
+                let stem = stem_of(path) + &suffix;
                 let show_bar = !quiet && std::io::stderr().is_terminal();
                 if show_bar {
                     let bar = BAR.get_or_init(|| ProgressBar::new(0));
@@ -570,6 +664,7 @@ fn main() -> ExitCode {
                     timings,
                     controller,
                     threads,
+                    routing: None,
                 };
                 let written = run_and_write(&out, &stem, force, &scene, &options);
                 if let Some(bar) = BAR.get() {
@@ -624,6 +719,17 @@ fn main() -> ExitCode {
                             s.contacts.obstacle,
                             s.contacts.wall,
                         );
+                        for r in &s.left_behind {
+                            println!(
+                                "{}:   left behind: {} at ({:.1}, {:.1}), {:.1} from the goal (longest stall {:.1} s)",
+                                scene.name,
+                                r.robot,
+                                r.position[0],
+                                r.position[1],
+                                r.goal_distance,
+                                s.max_stall
+                            );
+                        }
                     }
                     println!(
                         "{}: {} -> {}",

@@ -66,6 +66,10 @@ impl PairSum {
 pub struct GoalController {
     /// `F_goal(σ_goal)`, the Mamdani system over the distance to the goal.
     pub system: Peaks,
+    /// Once the swarm has arrived, every robot takes the goal force at the swarm's centroid
+    /// (the swarm parks as one; a departure from the paper, whose robots keep their own goal
+    /// distance: `false`).
+    pub hold_at_goal: bool,
 }
 
 /// Parameters of the inter-swarm avoidance force, eq. 15–18.

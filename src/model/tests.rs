@@ -25,6 +25,7 @@ fn goal() -> GoalController {
         system: FuzzySpec::Uniform { sets: 4, input: (0.0, 600.0), output: (0.0, 40.0) }
             .build()
             .unwrap(),
+        hold_at_goal: true,
     }
 }
 

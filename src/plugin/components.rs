@@ -3,7 +3,7 @@ use bevy::ecs::world::DeferredWorld;
 use bevy::prelude::*;
 use bevy_rapier2d::prelude::*;
 
-use super::{Route, Waypoints};
+use super::{RobotProgress, RobotRoute, Route, Waypoints};
 use crate::model::SwarmControllers;
 
 /// A swarm: its goal and the fuzzy controllers that steer its robots.
@@ -158,6 +158,8 @@ impl SwarmMembers {
     GravityScale(0.0),
     Sleeping::disabled(),
     RobotForces,
+    RobotRoute,
+    RobotProgress,
     Transform
 )]
 #[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
@@ -166,7 +168,8 @@ pub struct Robot {
     pub radius: f32,
     /// Mass of the robot.
     pub mass: f32,
-    /// The commanded velocity is clamped to this speed (eq. 3).
+    /// The commanded velocity is clamped to this speed (the crate's top speed; eq. 3 has no
+    /// clamp).
     pub max_speed: f32,
     /// The actuator's force limit (`Tracking` actuation).
     pub max_force: f32,
@@ -214,7 +217,7 @@ pub struct RobotForces {
     pub swarm: Vec2,
     /// Obstacle-avoidance force `f_obs` (summed over the static colliders near the robot).
     pub obstacle: Vec2,
-    /// Commanded velocity (eq. 3, clamped to `max_speed`).
+    /// Commanded velocity: eq. 3's sum of the forces, clamped to `max_speed`.
     pub commanded: Vec2,
     /// The actuator's force, held for the control step (zero under `Actuation::Velocity`).
     pub applied: Vec2,

@@ -237,6 +237,47 @@ pub struct ContactEnded {
     pub other: Entity,
 }
 
+/// Whether a [`ContactEvent`] opens or closes its episode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Reflect)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
+pub enum ContactPhase {
+    /// The pair touched this step, and had not the step before.
+    Started,
+    /// The pair no longer touches.
+    Ended,
+}
+
+/// A contact episode starting or ending, triggered as an entity event on the robot, on the
+/// other collider, and on their swarms (once on a swarm whose two robots touched), so an
+/// observer on any of them sees the contacts that concern it. The same episodes are also
+/// written as the [`ContactStarted`] and [`ContactEnded`] messages.
+#[derive(EntityEvent, Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
+pub struct ContactEvent {
+    /// The entity the event is triggered on: the robot, the other collider or a swarm.
+    #[event_target]
+    pub entity: Entity,
+    /// Started or ended.
+    pub phase: ContactPhase,
+    /// Index of the episode in [`ContactLedger::episodes`].
+    pub episode: usize,
+    /// What was touched.
+    pub kind: ContactKind,
+    /// The robot.
+    pub robot: Entity,
+    /// The other collider.
+    pub other: Entity,
+}
+
+/// Triggers `event` on the episode's robot, the other collider and their swarms.
+fn trigger_on_each(commands: &mut Commands, episode: &ContactEpisode, event: ContactEvent) {
+    let swarms = [Some(episode.swarm), episode.other_swarm.filter(|&s| s != episode.swarm)];
+    let targets = [Some(episode.robot), Some(episode.other)].into_iter().chain(swarms).flatten();
+    for entity in targets {
+        commands.trigger(ContactEvent { entity, ..event });
+    }
+}
+
 /// The pairs in contact after the last physics step, each with its episode in
 /// [`ContactLedger::episodes`].
 #[derive(Resource, Default)]
@@ -391,6 +432,7 @@ pub(crate) fn detect_contacts(
     statics: StaticQuery,
     mut started: MessageWriter<ContactStarted>,
     mut ended: MessageWriter<ContactEnded>,
+    mut commands: Commands,
 ) {
     let scratch = &mut *scratch;
     let relative = settings.relative_tolerance.max(0.0);
@@ -446,6 +488,15 @@ pub(crate) fn detect_contacts(
             end_time: None,
             max_penetration: penetration,
         });
+        let event = ContactEvent {
+            entity: robot,
+            phase: ContactPhase::Started,
+            episode: index,
+            kind,
+            robot,
+            other,
+        };
+        trigger_on_each(&mut commands, &ledger.episodes[index], event);
         active.pairs.insert(touch.pair, index);
     }
     // Pairs in contact before this step and not now have separated (or lost a collider).
@@ -470,6 +521,15 @@ pub(crate) fn detect_contacts(
             robot: episode.robot,
             other: episode.other,
         });
+        let event = ContactEvent {
+            entity: episode.robot,
+            phase: ContactPhase::Ended,
+            episode: index,
+            kind: episode.kind,
+            robot: episode.robot,
+            other: episode.other,
+        };
+        trigger_on_each(&mut commands, episode, event);
     }
 }
 

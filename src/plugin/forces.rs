@@ -8,8 +8,8 @@ use nalgebra::Vector2;
 use super::contacts::StaticQuery;
 use super::obstacles::{StaticShape, collect_statics, obstacle_force_on};
 use super::{
-    Actuation, FormationTemplate, MemberOf, PhysicsSubsteps, Robot, RobotForces, Swarm, SwarmClock,
-    SwarmController, SwarmMembers, SwarmState, Waypoints,
+    Actuation, FormationTemplate, MemberOf, PhysicsSubsteps, Robot, RobotForces, RobotRoute, Swarm,
+    SwarmClock, SwarmController, SwarmMembers, SwarmState, Waypoints,
 };
 use crate::model::{self, SwarmDisc};
 
@@ -58,18 +58,18 @@ pub(crate) struct GatheredSwarms {
 
 impl GatheredSwarms {
     /// This step's swarms, in entity order, with their robots.
-    fn this_step(&self) -> &[(Entity, GatheredRobots)] {
+    pub(super) fn this_step(&self) -> &[(Entity, GatheredRobots)] {
         &self.swarms[..self.len]
     }
 }
 
 /// One swarm's robots (in joining order) with what the forces read of them.
 #[derive(Default)]
-struct GatheredRobots {
-    entities: Vec<Entity>,
-    positions: Vec<Vector2<f32>>,
+pub(super) struct GatheredRobots {
+    pub(super) entities: Vec<Entity>,
+    pub(super) positions: Vec<Vector2<f32>>,
     /// Each robot's radius and top speed.
-    bodies: Vec<(f32, f32)>,
+    pub(super) bodies: Vec<(f32, f32)>,
     reach: Reach,
 }
 
@@ -115,6 +115,9 @@ struct SwarmWork {
     /// The static colliders some robot of the swarm may feel (a subset of the statics, in
     /// their order).
     near: Vec<StaticShape>,
+    /// Each robot's own aim and the length of its way from there to the swarm's aim, where
+    /// it has a way of its own ([`RobotRoute`]).
+    own_aims: Vec<Option<(Vector2<f32>, f32)>>,
 }
 
 /// Where a swarm's robots are: the bounding box of their finite positions and their largest
@@ -267,9 +270,11 @@ pub(crate) fn refresh_edited_controllers(mut swarms: Query<(&mut Swarm, &Name), 
 /// spread the swarms over the compute task pool, one task a swarm; each swarm's sums run in
 /// the same order on one thread, so the result does not depend on how many threads there
 /// are.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn compute_forces(
     mut swarms: Query<(&Swarm, &mut SwarmState)>,
     mut robots: Query<&mut RobotForces>,
+    own_routes: Query<&RobotRoute>,
     formations: Query<&FormationTemplate>,
     statics: StaticQuery,
     controller: Res<SwarmController>,
@@ -320,6 +325,11 @@ pub(crate) fn compute_forces(
         if let Some(t) = formations.get(entity).ok().filter(|t| t.0.len() == n) {
             work.template.extend(t.0.iter().map(|&p| to_na(p)));
         }
+        // The robots with a way of their own (most have none).
+        work.own_aims.clear();
+        let own =
+            robots_now.entities.iter().map(|&r| own_routes.get(r).ok().and_then(RobotRoute::aim));
+        work.own_aims.extend(own.map(|a| a.map(|(aim, beyond)| (to_na(aim), beyond))));
         pairs += n * n.saturating_sub(1) / 2;
     }
 
@@ -411,7 +421,7 @@ impl SwarmJob<'_> {
     fn run(self, terms: Terms, shared: &Shared) {
         let SwarmJob { swarm, state, index, avoidance, robots, work } = self;
         let GatheredRobots { positions, bodies, reach, .. } = robots;
-        let SwarmWork { template, internal, commands, near } = work;
+        let SwarmWork { template, internal, commands, near, own_aims } = work;
         let controllers = &swarm.controllers;
         if terms.avoidance {
             *avoidance = model::avoidance_force_sum(index, shared.discs, &controllers.avoidance);
@@ -421,7 +431,7 @@ impl SwarmJob<'_> {
             self::internal(positions, template, &controllers.internal, internal);
         }
         let (aim, beyond) = (to_na(state.aim), state.beyond);
-        let held = state.arrived_at.map(|_| {
+        let held = state.arrived_at.filter(|_| controllers.goal.hold_at_goal).map(|_| {
             model::goal_force(&to_na(state.centroid), &to_na(swarm.goal), &controllers.goal)
         });
         // Only the static colliders some robot of the swarm may feel: most swarms are far
@@ -432,10 +442,17 @@ impl SwarmJob<'_> {
         // A loop of arithmetic alone (the robots' square roots and divisions overlap); the
         // system writes the results.
         commands.clear();
-        let robots = positions.iter().zip(bodies.iter()).zip(internal.iter());
-        commands.extend(robots.map(|((p, &(radius, max_speed)), f_int)| {
-            let f_goal =
-                held.unwrap_or_else(|| model::goal_force_along(p, &aim, beyond, &controllers.goal));
+        let robots = positions.iter().zip(bodies.iter()).zip(internal.iter()).zip(own_aims.iter());
+        commands.extend(robots.map(|(((p, &(radius, max_speed)), f_int), own)| {
+            // A robot on a way of its own follows it, the swarm's hold at the goal included
+            // (it is not where its swarm is).
+            let f_goal = match own {
+                Some((own_aim, own_beyond)) => {
+                    model::goal_force_along(p, own_aim, own_beyond + beyond, &controllers.goal)
+                }
+                None => held
+                    .unwrap_or_else(|| model::goal_force_along(p, &aim, beyond, &controllers.goal)),
+            };
             let f_obs = match near.is_empty() {
                 true => Vector2::zeros(),
                 false => obstacle_force_on(

@@ -29,6 +29,9 @@ pub struct SwarmMetrics {
     pub max_distortion: f32,
     /// The settled pair distances `ref_ij` (pairs `i < j` in joining order).
     pub reference: Option<Vec<f32>>,
+    /// The longest [`RobotProgress::stalled_for`](super::RobotProgress) of any of its robots
+    /// after a step.
+    pub max_stall: f32,
 }
 
 /// When the metrics sample the formation.
@@ -121,7 +124,7 @@ fn update_metrics(
     clock: Res<SwarmClock>,
     settings: Res<MetricsSettings>,
     mut swarms: Query<MetricsSwarm>,
-    robots: Query<(&Transform, &Velocity)>,
+    robots: Query<(&Transform, &Velocity, Option<&super::RobotProgress>)>,
     mut positions: Local<Vec<Vec2>>,
 ) {
     if clock.substep != 0 {
@@ -131,13 +134,15 @@ fn update_metrics(
     let settled = clock.seconds() + 1e-6 >= settings.settle;
     for (swarm, state, members, mut metrics, template) in &mut swarms {
         positions.clear();
-        let mut top = metrics.max_speed;
+        let (mut top, mut stall) = (metrics.max_speed, metrics.max_stall);
         for &robot in members.map_or(&[][..], SwarmMembers::robots) {
-            if let Ok((t, v)) = robots.get(robot) {
+            if let Ok((t, v, progress)) = robots.get(robot) {
                 positions.push(t.translation.truncate());
                 top = top.max(v.linear.length());
+                stall = stall.max(progress.map_or(0.0, |p| p.stalled_for));
             }
         }
+        metrics.max_stall = stall;
         if positions.is_empty() {
             continue;
         }

@@ -48,6 +48,7 @@ mod forces;
 mod metrics;
 mod obstacles;
 mod orca;
+mod robot_routes;
 mod routes;
 mod spawn;
 mod timings;
@@ -68,12 +69,13 @@ pub use components::{
     SwarmState, Wall,
 };
 pub use contacts::{
-    ActiveContacts, Clearance, ContactCounts, ContactEnded, ContactEpisode, ContactKind,
-    ContactLedger, ContactSettings, ContactStarted,
+    ActiveContacts, Clearance, ContactCounts, ContactEnded, ContactEpisode, ContactEvent,
+    ContactKind, ContactLedger, ContactPhase, ContactSettings, ContactStarted,
 };
 pub use forces::{NonFiniteForces, SwarmArrived};
 pub use metrics::{MetricsSettings, SwarmMetrics, SwarmMetricsPlugin, distortion, pair_distances};
 pub use orca::{OrcaActuation, OrcaSettings, SwarmController};
+pub use robot_routes::{RobotProgress, RobotRoute, SIGHT_EVERY, STALL_SECONDS, home_radius};
 pub use routes::{Route, RoutingSettings, WaypointReached, Waypoints};
 pub use spawn::{SpawnSwarm, SwarmSpec};
 pub use timings::{StepTimings, StepTimingsPlugin};
@@ -86,8 +88,9 @@ pub use timings::{StepTimings, StepTimingsPlugin};
 #[reflect(Resource, Default)]
 #[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub enum Actuation {
-    /// `F = clamp(m · (v_cmd − v) / τ, max_force)`: the body follows the paper's first-order
-    /// model (eq. 2) with time constant `τ` and a real force limit.
+    /// `F = clamp(m · (v_cmd − v) / τ, max_force)`: the body follows the commanded velocity
+    /// with time constant `τ` and a real force limit (a departure from eq. 2's `v = f`, which
+    /// is [`Actuation::Velocity`]).
     #[default]
     Tracking,
     /// `F = gain · v_cmd`, against the robot's linear damping (with
@@ -247,6 +250,8 @@ impl Plugin for FuzzySwarmPlugin {
             .register_type::<Waypoints>()
             .register_type::<FormationTemplate>()
             .register_type::<Route>()
+            .register_type::<RobotRoute>()
+            .register_type::<RobotProgress>()
             .register_type::<RoutingSettings>()
             .init_resource::<RoutingSettings>()
             .add_message::<WaypointReached>()
@@ -286,6 +291,7 @@ impl Plugin for FuzzySwarmPlugin {
                         contacts::cover_tolerance_with_prediction,
                         forces::update_geometry,
                         routes::follow_routes,
+                        robot_routes::follow_robot_routes,
                     )
                         .chain()
                         .in_set(SwarmSystems::Geometry),

@@ -70,11 +70,14 @@ pub struct RoutingSettings {
     /// The search grid's cell, in robot radii (larger areas get larger cells, at most
     /// 250,000 cells).
     pub cell_in_radii: f32,
+    /// Robots that lose sight of their swarm's aim, or stall, plan a way of their own
+    /// ([`RobotRoute`](super::RobotRoute)); off, every robot follows its swarm's aim.
+    pub per_robot: bool,
 }
 
 impl Default for RoutingSettings {
     fn default() -> Self {
-        Self { enabled: true, margin_in_radii: 1.0, cell_in_radii: 1.25 }
+        Self { enabled: true, margin_in_radii: 1.0, cell_in_radii: 1.25, per_robot: true }
     }
 }
 
@@ -204,12 +207,18 @@ fn inflation(state: &SwarmState, settings: &RoutingSettings) -> (f32, f32) {
 }
 
 /// Whether a swarm at `a` sees `b` ([`seen_from`], sampled every quarter of `radius`).
-fn in_sight(a: Vec2, b: Vec2, radius: f32, shapes: &[StaticShape], statics: &StaticQuery) -> bool {
+pub(super) fn in_sight(
+    a: Vec2,
+    b: Vec2,
+    radius: f32,
+    shapes: &[StaticShape],
+    statics: &StaticQuery,
+) -> bool {
     seen_from(a, b, radius, radius / 4.0, |p| clearance(p, shapes, statics))
 }
 
 /// The distance from `p` to the nearest static collider's surface (0 inside one).
-fn clearance(p: Vec2, shapes: &[StaticShape], statics: &StaticQuery) -> f32 {
+pub(super) fn clearance(p: Vec2, shapes: &[StaticShape], statics: &StaticQuery) -> f32 {
     let mut best = f32::INFINITY;
     for s in shapes {
         if s.box_distance(p) >= best {

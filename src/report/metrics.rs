@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 use super::recorder::{Recorder, Recording};
 use crate::plugin::{
     Clearance, ContactCounts, ContactKind, ContactLedger, FormationTemplate, FuzzySwarmPlugin,
-    MetricsSettings, SwarmMembers, SwarmMetrics, SwarmMetricsPlugin, SwarmState,
+    MetricsSettings, RobotProgress, SwarmMembers, SwarmMetrics, SwarmMetricsPlugin, SwarmState,
 };
 use crate::scene::{SwarmScene, spawn_scene};
 
@@ -26,6 +26,8 @@ pub struct RunOptions {
     /// Limits Bevy's task pools to this many threads (the first run of a process fixes
     /// them; results are the same for any count).
     pub threads: Option<usize>,
+    /// Replaces the plugin's routing settings (to compare with per-robot routes off, say).
+    pub routing: Option<crate::plugin::RoutingSettings>,
 }
 
 /// `timings.json`: wall seconds per phase (never part of the deterministic report).
@@ -107,6 +109,46 @@ pub struct SwarmReport {
     pub max_speed: f32,
     /// Contact episodes by kind.
     pub contacts: ContactCounts,
+    /// The longest time, in seconds, any of its robots went without shortening its way to
+    /// the goal by a robot radius while not home ([`RobotProgress`](crate::plugin::RobotProgress)).
+    #[serde(default)]
+    pub max_stall: f32,
+    /// Its robots that were not home at the end (within the home disc round the goal,
+    /// [`home_radius`](crate::plugin::home_radius)), by name, with where they ended.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub left_behind: Vec<LeftBehind>,
+}
+
+/// A robot that did not get where its swarm went.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct LeftBehind {
+    /// `swarm/index` (the robot's place in its swarm's joining order).
+    pub robot: String,
+    /// Where it was at the end.
+    pub position: [f32; 2],
+    /// How far from the goal.
+    pub goal_distance: f32,
+}
+
+/// The robots of a swarm that are not home at the end.
+fn left_behind(world: &World, swarm: &str, goal: Vec2, members: &[Entity]) -> Vec<LeftBehind> {
+    let mut out = Vec::new();
+    for (k, &robot) in members.iter().enumerate() {
+        let (Some(progress), Some(t)) =
+            (world.get::<RobotProgress>(robot), world.get::<Transform>(robot))
+        else {
+            continue;
+        };
+        if !progress.home {
+            let p = t.translation.truncate();
+            out.push(LeftBehind {
+                robot: format!("{swarm}/{k}"),
+                position: [p.x, p.y],
+                goal_distance: p.distance(goal),
+            });
+        }
+    }
+    out
 }
 
 /// A swarm's shape error at the end of the run, against its formation template or its
@@ -151,10 +193,12 @@ pub struct EpisodeReport {
     pub max_penetration: f32,
 }
 
-/// The version of `report.json`'s format: 3 since each swarm has `final_shape_error`; 2 since
+/// The version of `report.json`'s format: 4 since each swarm has `max_stall` and `left_behind`
+/// and the report its `provenance`;
+/// 3 since each swarm has `final_shape_error`; 2 since
 /// each swarm's `min_clearance` became an object with its time, pair and `exact` flag (1: a
 /// bare number, no `schema_version`).
-pub const REPORT_SCHEMA_VERSION: u32 = 3;
+pub const REPORT_SCHEMA_VERSION: u32 = 4;
 
 /// `report.json`: deterministic, no wall-clock numbers. Reads back with serde
 /// (`serde_json::from_str::<Report>`).
@@ -182,6 +226,44 @@ pub struct Report {
     pub contacts: Vec<EpisodeReport>,
     /// Times a robot's force came out NaN or infinite and was replaced by zero.
     pub non_finite_forces: u64,
+    /// What produced the report.
+    #[serde(default)]
+    pub provenance: Provenance,
+}
+
+/// What produced a report: the crate's version, the controller that steered and a digest
+/// of the scene as resolved (every default filled in) with the run's overrides, so two
+/// reports from different scene contents or controllers cannot be taken for one another.
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+pub struct Provenance {
+    /// This crate's version.
+    pub crate_version: String,
+    /// The controller's command-line name (`fuzzy`, `orca`, `orca-tracking`, `none`).
+    pub controller: String,
+    /// The model the scene's defaults came from: `crate` or `paper`.
+    pub profile: String,
+    /// FNV-1a (64 bits, hex) of the resolved scene's debug form with the run's duration: the
+    /// same for the same scene contents under one crate version.
+    pub scene_hash: String,
+}
+
+impl Provenance {
+    /// The provenance of a run of `scene` as `options` change it.
+    pub fn of(scene: &SwarmScene, options: &RunOptions) -> Self {
+        let controller = options.controller.unwrap_or(scene.controller);
+        let duration = options.duration.unwrap_or(scene.time.duration);
+        let text = format!("{scene:?} duration {duration:?} controller {controller:?}");
+        let mut hash = 0xcbf2_9ce4_8422_2325u64;
+        for &b in text.as_bytes() {
+            hash = (hash ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+        }
+        Self {
+            crate_version: env!("CARGO_PKG_VERSION").into(),
+            controller: super::controller_name(&controller).into(),
+            profile: scene.profile.name().into(),
+            scene_hash: format!("{hash:016x}"),
+        }
+    }
 }
 
 /// Everything a run produced.
@@ -239,6 +321,9 @@ pub fn run_scene_to(
         app.add_plugins(crate::plugin::StepTimingsPlugin::default());
     }
     let swarm_entities = spawn_scene(app.world_mut(), scene);
+    if let Some(routing) = options.routing {
+        app.world_mut().insert_resource(routing);
+    }
     if let Some(controller) = options.controller {
         app.world_mut().insert_resource(controller);
     }
@@ -279,7 +364,7 @@ pub fn run_scene_to(
             }
             if options.stop.is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed)) {
                 return Ok(RunOutput {
-                    report: empty_report(scene, steps),
+                    report: empty_report(scene, steps, options),
                     recording: recorder.finish(Vec::new())?,
                     interrupted: true,
                     timings: None,
@@ -333,7 +418,7 @@ pub fn run_scene_to(
         "unknown".into()
     };
     let mut out = RunOutput {
-        report: empty_report(scene, steps),
+        report: empty_report(scene, steps, options),
         recording: recorder.finish(states(world))?,
         interrupted: false,
         timings,
@@ -357,6 +442,8 @@ pub fn run_scene_to(
             path_length: metrics.path_length as f32,
             max_speed: metrics.max_speed,
             contacts: ledger.swarm_counts(entity),
+            max_stall: metrics.max_stall,
+            left_behind: left_behind(world, &spec.name, spec.goal, members),
         });
     }
     let c = ledger.counts;
@@ -393,7 +480,7 @@ pub fn run_scene_to(
 }
 
 /// A report with the scene's identity and nothing measured yet.
-fn empty_report(scene: &SwarmScene, steps: u64) -> Report {
+fn empty_report(scene: &SwarmScene, steps: u64, options: &RunOptions) -> Report {
     Report {
         schema_version: REPORT_SCHEMA_VERSION,
         scene: scene.name.clone(),
@@ -413,5 +500,6 @@ fn empty_report(scene: &SwarmScene, steps: u64) -> Report {
         min_clearance: None,
         contacts: Vec::new(),
         non_finite_forces: 0,
+        provenance: Provenance::of(scene, options),
     }
 }

@@ -18,8 +18,8 @@ pub use controllers::{
     ControllerCurve, controllers_csv, export_controllers, sample_inputs, scene_controllers,
 };
 pub use metrics::{
-    ClearanceReport, EpisodeReport, REPORT_SCHEMA_VERSION, Report, RunOptions, RunOutput,
-    SwarmReport, TimingSets, Timings, Verdict, run_scene, run_scene_to,
+    ClearanceReport, EpisodeReport, LeftBehind, Provenance, REPORT_SCHEMA_VERSION, Report,
+    RunOptions, RunOutput, SwarmReport, TimingSets, Timings, Verdict, run_scene, run_scene_to,
 };
 #[cfg(feature = "plots")]
 pub use plots::{plot_metrics, plot_snapshots, plot_trajectories};

@@ -40,6 +40,54 @@ pub struct SceneFile {
     /// `GoalOnly`.
     #[serde(default)]
     pub controller: SwarmController,
+    /// Which model the defaults are: `Crate` (the tuned one, default) or `Paper` (the paper's
+    /// form: `docs/MODEL.md`, "Departures from the paper"). Fields the scene sets override it.
+    #[serde(default)]
+    pub profile: Profile,
+    /// How the commanded velocity moves a robot: `Tracking`, `Direct(gain: ..)` or
+    /// `Velocity` (the profile's when left out: `Tracking`, or `Velocity` for `Paper`).
+    #[serde(default)]
+    pub actuation: Option<ActuationSpec>,
+    /// Plan routes round obstacles (the profile's when left out: on, off for `Paper`).
+    #[serde(default)]
+    pub routing: Option<bool>,
+}
+
+/// The model a scene's defaults come from.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Profile {
+    /// The crate's tuned defaults.
+    #[default]
+    Crate,
+    /// The paper's form: eq. 7 summed, one `d*` for every pair, the velocity set to the
+    /// command (eq. 2), every robot pulled by its own goal distance at all times, no walls,
+    /// obstacle force or routing.
+    Paper,
+}
+
+impl Profile {
+    /// Its name in reports and on the command line: `crate` or `paper`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Profile::Crate => "crate",
+            Profile::Paper => "paper",
+        }
+    }
+}
+
+/// A scene's `actuation` ([`Actuation`](crate::plugin::Actuation)).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum ActuationSpec {
+    /// Force tracking the commanded velocity with the robot's response time and force cap.
+    Tracking,
+    /// Force proportional to the commanded velocity.
+    Direct {
+        /// Force per unit of commanded velocity.
+        gain: f32,
+    },
+    /// The commanded velocity set on the body each step (eq. 2's `v = f`).
+    Velocity,
 }
 
 /// The field: `size` (width, height) with the origin at the lower-left corner.
@@ -48,13 +96,21 @@ pub struct SceneFile {
 pub struct WorldSpec {
     /// Width and height.
     pub size: (f32, f32),
-    /// Adds the four bounds as walls.
-    pub walls: bool,
+    /// Adds the four bounds as walls (left out: the profile's, on for `Crate`, off for
+    /// `Paper`; a resolved scene always says).
+    pub walls: Option<bool>,
 }
 
 impl Default for WorldSpec {
     fn default() -> Self {
-        Self { size: (1200.0, 1200.0), walls: true }
+        Self { size: (1200.0, 1200.0), walls: None }
+    }
+}
+
+impl WorldSpec {
+    /// Whether the world has walls (the crate's default, on, where unsaid).
+    pub fn has_walls(&self) -> bool {
+        self.walls.unwrap_or(true)
     }
 }
 
@@ -131,6 +187,9 @@ pub struct InternalSpec {
 pub struct GoalSpec {
     /// Arrival radius.
     pub arrival_radius: Option<f32>,
+    /// After arrival every robot takes the swarm's goal force at its centroid, so the swarm
+    /// parks as one (`false`: each robot keeps its own goal distance, as the paper's law).
+    pub hold_at_goal: Option<bool>,
     /// `F_goal`.
     pub sets: Option<FuzzySpec>,
 }

@@ -31,8 +31,8 @@ mod spawn;
 pub use asset::{PartOfScene, SceneParts, SwarmSceneLoader, SwarmScenePlugin, SwarmSceneRoot};
 pub use error::{Problem, SceneError};
 pub use format::{
-    AvoidanceSpec, ControllersSpec, GoalSpec, InternalSpec, ObstacleSpec, PairSpec, RobotSpec,
-    SceneFile, Spawn, SwarmFile, TimeSpec, WorldSpec,
+    ActuationSpec, AvoidanceSpec, ControllersSpec, GoalSpec, InternalSpec, ObstacleSpec, PairSpec,
+    Profile, RobotSpec, SceneFile, Spawn, SwarmFile, TimeSpec, WorldSpec,
 };
 pub use live::{LivePlayback, LiveScene, LiveScenePlugin, RestartScene, step_once};
 pub use resolve::{DEFAULT_MAX_ROBOTS, SceneSwarm, SwarmScene};

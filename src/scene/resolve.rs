@@ -7,8 +7,8 @@ use bevy::math::Vec2;
 
 use super::layout;
 use super::{
-    ControllersSpec, ObstacleSpec, PairSpec, Problem, RobotSpec, SceneError, SceneFile, SplitMix64,
-    TimeSpec, WorldSpec,
+    ActuationSpec, ControllersSpec, ObstacleSpec, PairSpec, Problem, Profile, RobotSpec,
+    SceneError, SceneFile, SplitMix64, TimeSpec, WorldSpec,
 };
 use crate::fuzzy::FuzzySpec;
 use crate::model::{Formation, PairSum, SwarmControllers};
@@ -47,6 +47,14 @@ pub struct SwarmScene {
     pub obstacles: Vec<ObstacleSpec>,
     /// What steers the robots around each other.
     pub controller: SwarmController,
+    /// The model its defaults came from.
+    pub profile: Profile,
+    /// How the commanded velocity moves the robots, where the scene (or its profile) says;
+    /// `None` leaves the app's [`Actuation`](crate::plugin::Actuation).
+    pub actuation: Option<crate::plugin::Actuation>,
+    /// Whether routes are planned round obstacles, where the scene (or its profile) says;
+    /// `None` leaves the app's [`RoutingSettings`](crate::plugin::RoutingSettings).
+    pub routing: Option<bool>,
 }
 
 /// One swarm of a validated scene.
@@ -205,6 +213,9 @@ fn merge_controllers(
         (None, Some(false)) => c.internal.sum = PairSum::Sum,
         (None, None) => {}
     }
+    if let Some(hold) = spec.goal.hold_at_goal {
+        c.goal.hold_at_goal = hold;
+    }
     if let Some(r) = spec.goal.arrival_radius {
         checker.positive(
             anchor,
@@ -350,7 +361,7 @@ impl SwarmScene {
                 .enumerate()
                 .map(|(i, o)| (format!("obstacles[{i}]"), obstacle_gap(o, p)))
                 .collect();
-            if self.world.walls {
+            if self.world.has_walls() {
                 let wall = p.x.min(p.y).min(w - p.x).min(h - p.y);
                 near.push(("the wall".to_string(), wall));
             }
@@ -597,8 +608,22 @@ impl SwarmScene {
                 "ORCA needs bevy_fuzzy_swarm's `orca` feature (the command line has it)".into(),
             );
         }
+        let paper = f.profile == Profile::Paper;
+        let actuation = match f.actuation {
+            Some(ActuationSpec::Tracking) => Some(crate::plugin::Actuation::Tracking),
+            Some(ActuationSpec::Direct { gain }) => {
+                ck.positive(None, "actuation", "actuation", gain);
+                Some(crate::plugin::Actuation::Direct { gain })
+            }
+            Some(ActuationSpec::Velocity) => Some(crate::plugin::Actuation::Velocity),
+            None => paper.then_some(crate::plugin::Actuation::Velocity),
+        };
         let base_robot = merge_robot(crate::defaults::robot(), &f.robot);
-        let base = (crate::defaults::controllers(), crate::defaults::ARRIVAL_RADIUS);
+        let profile_controllers = match paper {
+            true => crate::defaults::paper_controllers(),
+            false => crate::defaults::controllers(),
+        };
+        let base = (profile_controllers, crate::defaults::ARRIVAL_RADIUS);
         let base = merge_controllers(&base, &f.controllers, None, "", &mut ck);
         let mut rng = SplitMix64::new(f.seed);
         let mut swarms = Vec::with_capacity(f.swarms.len());
@@ -802,13 +827,16 @@ impl SwarmScene {
             Ok(SwarmScene {
                 name: f.name,
                 description: f.description,
-                world: f.world,
+                world: WorldSpec { walls: Some(f.world.walls.unwrap_or(!paper)), ..f.world },
                 time: f.time,
                 seed: f.seed,
                 controllers: base.0,
                 swarms,
                 obstacles: f.obstacles,
                 controller: f.controller,
+                profile: f.profile,
+                actuation,
+                routing: f.routing.or(paper.then_some(false)),
             })
         } else {
             ck.problems.sort_by_key(|p| (p.line.is_none(), p.line, p.column));
@@ -863,7 +891,7 @@ fn check_spawn_overlaps(
         let (s, k, p, r) = all[i];
         let name = swarms[s].name.as_str();
         if p.x - r < 0.0 || p.y - r < 0.0 || p.x + r > w || p.y + r > h {
-            let what = if world.walls {
+            let what = if world.has_walls() {
                 "overlaps a wall or lies outside the world"
             } else {
                 "lies outside the world"

@@ -2,13 +2,15 @@ use bevy::prelude::*;
 use bevy_rapier2d::prelude::*;
 
 use super::{ObstacleSpec, SwarmScene};
-use crate::plugin::{Obstacle, SpawnSwarm, SwarmColor, SwarmSpec, Wall};
+use crate::plugin::{Obstacle, RoutingSettings, SpawnSwarm, SwarmColor, SwarmSpec, Wall};
 
 /// Thickness of the wall boxes laid just outside the field.
 const WALL_THICKNESS: f32 = 50.0;
 
 /// Spawns a scene into `world`: walls, obstacles, then the swarms in file order. Returns the
-/// swarm entities in file order, and sets the scene's [`SwarmController`](crate::plugin::SwarmController). The app needs `FuzzySwarmPlugin` and Rapier to run it.
+/// swarm entities in file order, and sets the scene's [`SwarmController`](crate::plugin::SwarmController),
+/// and its [`Actuation`](crate::plugin::Actuation) and whether routes are planned where the
+/// scene (or its profile) says. The app needs `FuzzySwarmPlugin` and Rapier to run it.
 ///
 /// ```
 /// use bevy::prelude::*;
@@ -25,6 +27,14 @@ const WALL_THICKNESS: f32 = 50.0;
 /// ```
 pub fn spawn_scene(world: &mut World, scene: &SwarmScene) -> Vec<Entity> {
     world.insert_resource(scene.controller);
+    if let Some(actuation) = scene.actuation {
+        world.insert_resource(actuation);
+    }
+    if let Some(enabled) = scene.routing {
+        let mut routing = world.get_resource::<RoutingSettings>().copied().unwrap_or_default();
+        routing.enabled = enabled;
+        world.insert_resource(routing);
+    }
     for part in static_parts(scene, Vec2::ZERO) {
         let wall = part.wall;
         let mut e = world.spawn(part.body());
@@ -64,7 +74,7 @@ pub(crate) fn static_parts(scene: &SwarmScene, offset: Vec2) -> Vec<StaticPart> 
     let mut parts = Vec::new();
     let at = |p: Vec2| Transform::from_translation((p + offset).extend(0.0));
     let (w, h) = scene.world.size;
-    if scene.world.walls {
+    if scene.world.has_walls() {
         let t = WALL_THICKNESS;
         for (center, half) in [
             (Vec2::new(w / 2.0, -t / 2.0), Vec2::new(w / 2.0 + t, t / 2.0)),
