@@ -189,7 +189,15 @@ fn steer(
     shapes: &[StaticShape],
     statics: &StaticQuery,
 ) -> Planning {
-    let sees = |from: Vec2, to: Vec2| in_sight(from, to, wide, shapes, statics);
+    // A segment whose box, grown by `wide`, meets no collider's box is in sight without
+    // sampling it (every point of it is farther than `wide` from every collider): in open
+    // space, and far from the walls, the test costs a few box comparisons.
+    let sees = |from: Vec2, to: Vec2| {
+        let (lo, hi) = (from.min(to) - wide, from.max(to) + wide);
+        let near = shapes.iter().any(|s| s.mins.cmple(hi).all() && s.maxs.cmpge(lo).all());
+        let open = !near && from.is_finite() && to.is_finite();
+        open || in_sight(from, to, wide, shapes, statics)
+    };
     if route.target.is_some_and(|t| t.distance(aim) > wide) {
         // The swarm's aim moved on (a route point or waypoint passed): start again from it.
         *route = RobotRoute::default();
