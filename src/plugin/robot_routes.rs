@@ -15,7 +15,7 @@ use bevy::prelude::*;
 use super::contacts::StaticQuery;
 use super::forces::GatheredSwarms;
 use super::obstacles::{StaticShape, collect_statics};
-use super::routes::{clearance, in_sight};
+use super::routes::{clearance, in_sight, search_area};
 use super::{FormationTemplate, RoutingSettings, Swarm, SwarmClock, SwarmController, SwarmState};
 use crate::routing::{Planned, plan_route};
 
@@ -250,13 +250,9 @@ fn plan_alone(
     statics: &StaticQuery,
 ) -> Planned {
     let cell = wide / 1.6;
-    let (mut min, mut max) = (from.min(target), from.max(target));
-    for s in shapes {
-        (min, max) = (min.min(s.mins), max.max(s.maxs));
-    }
-    let pad = Vec2::splat(2.0 * wide + 4.0 * cell);
+    let area = search_area(from, target, shapes, wide, cell);
     let clearance = |q: Vec2| clearance(q, shapes, statics);
-    plan_route(from, target, (min - pad, max + pad), wide, wide, cell, clearance)
+    plan_route(from, target, area, wide, wide, cell, clearance)
 }
 
 /// Advances a robot's progress watch by one step of `dt` with `remaining` way left.

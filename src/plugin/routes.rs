@@ -190,12 +190,25 @@ fn plan_for(
     let (wide, squeeze) = inflation(state, settings);
     let cell = (settings.cell_in_radii * state.robot_radius).max(1e-3);
     let clearance = |p: Vec2| clearance(p, shapes, statics);
+    let area = search_area(from, target, shapes, wide, cell);
+    plan_route(from, target, area, wide, squeeze, cell, clearance)
+}
+
+/// The rectangle a plan from `from` to `target` searches: both ends and every collider's
+/// box, padded by twice the inflation `wide` and four cells.
+pub(super) fn search_area(
+    from: Vec2,
+    target: Vec2,
+    shapes: &[StaticShape],
+    wide: f32,
+    cell: f32,
+) -> (Vec2, Vec2) {
     let (mut min, mut max) = (from.min(target), from.max(target));
     for s in shapes {
         (min, max) = (min.min(s.mins), max.max(s.maxs));
     }
     let pad = Vec2::splat(2.0 * wide + 4.0 * cell);
-    plan_route(from, target, (min - pad, max + pad), wide, squeeze, cell, clearance)
+    (min - pad, max + pad)
 }
 
 /// How far a swarm's path keeps from colliders: its covering disc plus the margin, and one
