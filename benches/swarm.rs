@@ -9,7 +9,9 @@ use std::time::{Duration, Instant};
 
 use bevy::prelude::*;
 use bevy_fuzzy_swarm::fuzzy::{ImportedSystem, Peaks};
-use bevy_fuzzy_swarm::harness::{headless_app, headless_physics_app, ring_scene};
+use bevy_fuzzy_swarm::harness::{
+    Crowd, crowd_scene_text, headless_app, headless_physics_app, ring_scene,
+};
 use bevy_fuzzy_swarm::model::internal_forces;
 use bevy_fuzzy_swarm::plugin::{FuzzySwarmPlugin, StepTimings, StepTimingsPlugin};
 use bevy_fuzzy_swarm::report::{RunOptions, run_scene};
@@ -148,7 +150,8 @@ fn time_steps(app: &mut App, steps: usize) -> Duration {
     start.elapsed()
 }
 
-fn report_shares(label: &str, scene: &SwarmScene) {
+/// Prints one step's cost against bare Rapier's and returns the swarm systems' share of it.
+fn report_shares(label: &str, scene: &SwarmScene) -> f64 {
     let mut app = swarm_app(scene);
     let mut bare = bare_app(scene);
     time_steps(&mut app, 20);
@@ -160,19 +163,21 @@ fn report_shares(label: &str, scene: &SwarmScene) {
     let bare_time = time_steps(&mut bare, steps);
     let per = |d: Duration| d.as_secs_f64() * 1e3 / steps as f64;
     let swarm = t.swarm_forces + t.contacts;
+    let share = 100.0 * swarm.as_secs_f64() / full.as_secs_f64();
     println!(
         "{label}: whole step {:.3} ms ({:.0} steps/s), swarm systems {:.3} ms = {:.1} % (forces {:.3}, contacts {:.3}), \
          physics {:.3} ms; bare Rapier step {:.3} ms; ratio {:.2}",
         per(full),
         steps as f64 / full.as_secs_f64(),
         per(swarm),
-        100.0 * swarm.as_secs_f64() / full.as_secs_f64(),
+        share,
         per(t.swarm_forces),
         per(t.contacts),
         per(t.physics),
         per(bare_time),
         full.as_secs_f64() / bare_time.as_secs_f64(),
     );
+    share
 }
 
 fn full_step(c: &mut Criterion) {
@@ -190,6 +195,34 @@ fn full_step(c: &mut Criterion) {
         });
     }
     g.finish();
+}
+
+/// Crowds of one-robot swarms (`benches/scenes/crowd_*.ron` and RVO2's Circle): one step
+/// against bare Rapier's, and the swarm systems' share of it held to its target.
+fn crowds(c: &mut Criterion) {
+    let circle = SwarmScene::load("scenes/rvo2/circle.ron").unwrap();
+    let crowd = |c| SwarmScene::parse(&crowd_scene_text(c), "crowd.ron").unwrap();
+    let cases = [
+        ("250 (RVO2's Circle)", circle, 40.0),
+        ("1,000 on a circle", crowd(Crowd::Circle(1000)), 25.0),
+        ("4,000 crossing", crowd(Crowd::Crossing(4000)), 30.0),
+        ("10,000 crossing", crowd(Crowd::Crossing(10_000)), 35.0),
+    ];
+    let mut g = c.benchmark_group("crowds");
+    g.sample_size(10).measurement_time(Duration::from_secs(4));
+    let mut missed = Vec::new();
+    for (label, scene, target) in cases {
+        let share = report_shares(label, &scene);
+        if share > target {
+            missed.push(format!(
+                "{label}: swarm systems {share:.1} % of the step, target {target} %"
+            ));
+        }
+        let mut app = swarm_app(&scene);
+        g.bench_with_input(BenchmarkId::new("swarm", label), &(), |b, ()| b.iter(|| app.update()));
+    }
+    g.finish();
+    assert!(missed.is_empty(), "crowd targets missed:\n{}", missed.join("\n"));
 }
 
 fn runner(c: &mut Criterion) {
@@ -236,5 +269,5 @@ fn scaling(_: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, fuzzy, internal, full_step, runner, scaling);
+criterion_group!(benches, fuzzy, internal, full_step, crowds, runner, scaling);
 criterion_main!(benches);

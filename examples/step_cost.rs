@@ -5,10 +5,11 @@
 //! benchmarks read the same), Rapier's sets, and the swarm time split into geometry, forces,
 //! actuation (with its hand-off to the bodies) and, after Rapier, the contact accounting.
 //!
-//! `cargo run --release --example step_cost -- ring` (or `-- big`, `-- paper`; `-- ring 30`
+//! `cargo run --release --example step_cost -- ring` (or `-- big`, `-- paper`, the crowds of
+//! one-robot swarms `-- circle` (RVO2's, 250), `-- crowd1000`, `-- crowd4000`, `-- crowd10000`; `-- ring 30`
 //! for 30 steps, as under callgrind, where two counts' difference leaves the set-up out).
 use bevy::prelude::*;
-use bevy_fuzzy_swarm::harness::{headless_app, ring_scene};
+use bevy_fuzzy_swarm::harness::{Crowd, crowd_scene_text, headless_app, ring_scene};
 use bevy_fuzzy_swarm::plugin::{FuzzySwarmPlugin, StepTimings, StepTimingsPlugin, SwarmSystems};
 use bevy_fuzzy_swarm::scene::{SwarmScene, spawn_scene};
 use std::time::{Duration, Instant};
@@ -31,9 +32,14 @@ fn mark<const K: usize>(mut phases: ResMut<Phases>) {
 
 fn main() {
     let which = std::env::args().nth(1).unwrap_or_default();
+    let crowd = |c| SwarmScene::parse(&crowd_scene_text(c), "crowd.ron").unwrap();
     let scene = match which.as_str() {
         "paper" => SwarmScene::load("scenes/three_swarms.ron").unwrap(),
         "big" => ring_scene(10, 1000),
+        "circle" => SwarmScene::load("scenes/rvo2/circle.ron").unwrap(),
+        "crowd1000" => crowd(Crowd::Circle(1000)),
+        "crowd4000" => crowd(Crowd::Crossing(4000)),
+        "crowd10000" => crowd(Crowd::Crossing(10_000)),
         _ => ring_scene(100, 100),
     };
     let steps = std::env::args()

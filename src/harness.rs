@@ -297,3 +297,65 @@ pub fn ring_scene_text(swarms: usize, per: usize) -> String {
     }
     text + "    ],\n)\n"
 }
+
+/// A crowd of one-robot swarms, the case of RVO2's and Menge's crowds and of a game's units
+/// (`benches/scenes/crowd_*.ron`, `benches/swarm.rs`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Crowd {
+    /// `n` robots evenly on a circle, 20 apart along it, each bound for its antipode
+    /// (RVO2's Circle, as `scenes/rvo2/circle.ron` has it for 250).
+    Circle(usize),
+    /// Two square crowds of `n / 2` robots on a 25 grid crossing at right angles in the
+    /// middle of the world, each robot bound for its place shifted across it.
+    Crossing(usize),
+}
+
+/// [`Crowd`] as a scene file's text: radius-6 robots, each its own swarm, the crate's
+/// defaults otherwise.
+pub fn crowd_scene_text(crowd: Crowd) -> String {
+    let mut robots: Vec<(Vec2, Vec2)> = Vec::new();
+    let (name, size) = match crowd {
+        Crowd::Circle(n) => {
+            let ring = (n as f32 * 20.0 / std::f32::consts::TAU).max(200.0);
+            let size = (2.0 * ring + 400.0).round();
+            let centre = Vec2::splat(size / 2.0);
+            for i in 0..n {
+                let a = Vec2::from_angle(i as f32 * std::f32::consts::TAU / n as f32) * ring;
+                robots.push((centre + a, centre - a));
+            }
+            (format!("crowd-circle-{n}"), size)
+        }
+        Crowd::Crossing(n) => {
+            let side = ((n / 2) as f32).sqrt().ceil() as usize;
+            let span = side as f32 * 25.0;
+            let size = (3.0 * span + 400.0).round();
+            let centre = Vec2::splat(size / 2.0);
+            for crowd in 0..2 {
+                // West to east, then south to north; each crowd starts `span` before the centre.
+                let (along, across) = match crowd {
+                    0 => (Vec2::X, Vec2::Y),
+                    _ => (Vec2::Y, Vec2::X),
+                };
+                for k in 0..n / 2 + (n % 2) * crowd {
+                    let (row, col) = ((k / side) as f32, (k % side) as f32);
+                    let offset = across * (col - side as f32 / 2.0) * 25.0
+                        + along * (row - side as f32 / 2.0) * 25.0;
+                    let start = centre - along * (span + 100.0) + offset;
+                    robots.push((start, start + along * 2.0 * (span + 100.0)));
+                }
+            }
+            (format!("crowd-crossing-{n}"), size)
+        }
+    };
+    let mut text = format!(
+        "(\n    name: \"{name}\",\n    world: (size: ({size}, {size}), walls: false),\n    \
+         time: (duration: 60.0),\n    robot: (radius: 6.0),\n    swarms: [\n"
+    );
+    for (i, (p, g)) in robots.iter().enumerate() {
+        text += &format!(
+            "        (name: \"a{i}\", robots: 1, spawn: Points([({:.2}, {:.2})]), goal: ({:.2}, {:.2})),\n",
+            p.x, p.y, g.x, g.y
+        );
+    }
+    text + "    ],\n)\n"
+}

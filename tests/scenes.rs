@@ -181,6 +181,31 @@ fn rvo2_circle_passes_under_the_fuzzy_controller() {
     assert_eq!(run.report.contacts.len(), 0);
 }
 
+/// `benches/scenes/` holds the benchmarks' crowds of one-robot swarms as scene files (the
+/// text `harness::crowd_scene_text` gives; `BENCH_SCENES_UPDATE=1` writes them), valid
+/// scenes of one-robot swarms.
+#[test]
+fn the_benchmark_crowds_on_disk_are_the_benchmarks_own() {
+    use bevy_fuzzy_swarm::harness::{Crowd, crowd_scene_text};
+    for (crowd, file) in [
+        (Crowd::Circle(1000), "crowd_circle_1000"),
+        (Crowd::Crossing(4000), "crowd_crossing_4000"),
+        (Crowd::Crossing(10_000), "crowd_crossing_10000"),
+    ] {
+        let path = format!("benches/scenes/{file}.ron");
+        let text = crowd_scene_text(crowd);
+        if std::env::var_os("BENCH_SCENES_UPDATE").is_some() {
+            std::fs::write(&path, &text).unwrap();
+        }
+        let on_disk = std::fs::read_to_string(&path).unwrap_or_default();
+        assert!(on_disk == text, "{path} is not harness::crowd_scene_text({crowd:?})");
+        let scene = SwarmScene::load(&path).unwrap();
+        let (Crowd::Circle(n) | Crowd::Crossing(n)) = crowd;
+        assert_eq!(scene.swarms.len(), n, "{path}");
+        assert!(scene.swarms.iter().all(|s| s.positions.len() == 1), "{path}");
+    }
+}
+
 /// `benches/scenes/` holds the benchmarks' rings as scene files, so that the runner's
 /// `--timings` measures the scenes the benchmarks step: the same text `harness::ring_scene`
 /// parses, and a valid scene.

@@ -148,17 +148,105 @@ pub fn avoidance_force_sum<const D: usize>(
     discs: &[SwarmDisc<D>],
     controller: &AvoidanceController,
 ) -> SVector<f32, D> {
+    let own = &discs[i];
+    // A pair surely beyond its safe distance adds `+0`, which changes no bit of a sum that
+    // starts at `+0` (it never becomes `−0`): skipping it gives the same sum.
+    let others =
+        (0..discs.len()).filter(|&j| !surely_beyond_safe_distance(own, &discs[j], controller));
+    avoidance_force_sum_among(i, discs, others, controller)
+}
+
+/// [`avoidance_force_sum`] over the discs `others` only (indices into `discs`, increasing,
+/// `i` among them or not): the same sum, bit for bit, wherever `others` holds every `j ≠ i`
+/// whose force is not zero, as the candidates of a spatial index built with
+/// [`AvoidanceReach`] do (the pairs it leaves out are surely beyond their safe distance).
+pub fn avoidance_force_sum_among<const D: usize>(
+    i: usize,
+    discs: &[SwarmDisc<D>],
+    others: impl IntoIterator<Item = usize>,
+    controller: &AvoidanceController,
+) -> SVector<f32, D> {
     let mut sum = SVector::zeros();
     let own = &discs[i];
-    for (j, other) in discs.iter().enumerate() {
-        // A pair surely beyond its safe distance adds `+0`, which changes no bit of a sum
-        // that starts at `+0` (it never becomes `−0`): skipping it gives the same sum.
-        if i != j && !surely_beyond_safe_distance(own, other, controller) {
-            let fallback = if i < j { axis(0) } else { -axis::<D>(0) };
-            sum += avoidance_force(own, other, controller, fallback);
-        }
+    for j in others.into_iter().filter(|&j| j != i) {
+        let fallback = if i < j { axis(0) } else { -axis::<D>(0) };
+        sum += avoidance_force(own, &discs[j], controller, fallback);
     }
     sum
+}
+
+/// Per-swarm parts of a bound on the centre distance within which one swarm's avoidance sum
+/// can feel another: for every pair of finite discs of non-negative radii,
+/// `|c_own − c_other| ≥ (1 + ε)² · (own + other)` makes the pair's force exactly zero, with
+/// `own` from the swarm's own controller ([`AvoidanceReach::own`]) and `other` from the other
+/// swarm's disc and the largest pair-rule coefficients of all controllers
+/// ([`AvoidanceReach::other`]). A spatial index over the swarms finds each sum's pairs with it.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct AvoidanceReach {
+    swarm: f64,
+    robot: f64,
+    closing_time: f64,
+}
+
+impl AvoidanceReach {
+    /// The largest pair-rule coefficients among `controllers` (0 where none has a rule).
+    pub fn widest<'a>(controllers: impl IntoIterator<Item = &'a AvoidanceController>) -> Self {
+        let mut widest = Self::default();
+        for pair in controllers.into_iter().filter_map(|c| c.pair) {
+            widest.swarm = widest.swarm.max(f64::from(pair.swarm).abs());
+            widest.robot = widest.robot.max(f64::from(pair.robot).abs());
+            widest.closing_time = widest.closing_time.max(f64::from(pair.closing_time).abs());
+        }
+        widest
+    }
+
+    /// The own swarm's part: its covering radius, and its controller's safe distance (for a
+    /// pair rule, the terms that read the own swarm, at their largest).
+    pub fn own<const D: usize>(disc: &SwarmDisc<D>, controller: &AvoidanceController) -> f64 {
+        let covering = f64::from(disc.outer_radius());
+        covering
+            + match controller.pair {
+                None => f64::from(controller.safe_distance).max(0.0),
+                Some(pair) => {
+                    f64::from(pair.swarm).abs() * covering
+                        + f64::from(pair.robot).abs() * f64::from(disc.robot_radius)
+                        + f64::from(pair.closing_time).abs() * speed_sum(disc)
+                }
+            }
+    }
+
+    /// The other swarm's part, with the widest coefficients.
+    pub fn other<const D: usize>(&self, disc: &SwarmDisc<D>) -> f64 {
+        let covering = f64::from(disc.outer_radius());
+        covering * (1.0 + self.swarm)
+            + self.robot * f64::from(disc.robot_radius)
+            + self.closing_time * speed_sum(disc)
+    }
+
+    /// A reach for a symmetric index: the larger of the two parts, scaled by `(1 + ε)²` and
+    /// rounded up, so that a pair that may feel a force has its centres closer than the sum
+    /// of the two reaches. NaN for a disc with a negative or non-finite radius (the index then
+    /// pairs it with every other).
+    pub fn reach<const D: usize>(
+        &self,
+        disc: &SwarmDisc<D>,
+        controller: &AvoidanceController,
+    ) -> f32 {
+        if !(disc.radius >= 0.0 && disc.robot_radius >= 0.0) {
+            return f32::NAN;
+        }
+        let part = Self::own(disc, controller).max(self.other(disc));
+        let scaled = part * (1.0 + ROUNDING_MARGIN).powi(2) * (1.0 + 1e-6);
+        match scaled as f32 {
+            r if f64::from(r) >= scaled => r,
+            r => r.next_up(),
+        }
+    }
+}
+
+/// `|v|₁` of a disc's velocity: the closing speed with any other is at most the sum of theirs.
+fn speed_sum<const D: usize>(disc: &SwarmDisc<D>) -> f64 {
+    disc.velocity.iter().map(|&v| f64::from(v).abs()).sum()
 }
 
 /// Relative margin of [`surely_beyond_safe_distance`] over the rounding of [`avoidance_force`]'s
@@ -168,7 +256,7 @@ const ROUNDING_MARGIN: f64 = 1e-5;
 /// Whether `own` and `other` are surely farther apart than any safe distance `controller`
 /// gives the pair, so that [`avoidance_force`] is exactly zero (`u ≥ 0`) whatever its
 /// rounding: their centroids at least [`beyond_safe_distance`] apart (in `f64`, squared).
-fn surely_beyond_safe_distance<const D: usize>(
+pub(crate) fn surely_beyond_safe_distance<const D: usize>(
     own: &SwarmDisc<D>,
     other: &SwarmDisc<D>,
     controller: &AvoidanceController,

@@ -29,9 +29,10 @@ mod geometry;
 mod internal;
 mod obstacle;
 
+pub(crate) use avoidance::surely_beyond_safe_distance;
 pub use avoidance::{
-    Passing, avoidance_force, avoidance_force_sum, avoidance_forces, closing_speed,
-    pair_safe_distance, tangent,
+    AvoidanceReach, Passing, avoidance_force, avoidance_force_sum, avoidance_force_sum_among,
+    avoidance_forces, closing_speed, pair_safe_distance, tangent,
 };
 pub use controllers::{
     AvoidanceController, GoalController, InternalController, ObstacleController, PairDistance,

@@ -1,11 +1,10 @@
 //! The minimum inter-swarm clearance after each physics step, from a grid of the clearance
 //! horizon.
 
-use std::collections::BTreeMap;
-
 use bevy::prelude::*;
 
 use super::contacts::{Touch, ball_gap, ordered, rounding};
+use super::near_pairs::NearPairs;
 use super::obstacles::box_offset;
 use super::{Clearance, ContactKind, ContactLedger, ContactSettings};
 
@@ -16,6 +15,8 @@ struct GridEntry {
     position: Vec2,
     radius: f32,
     swarm: Entity,
+    /// Its swarm's index among the discs.
+    disc: u32,
     robot: Entity,
 }
 
@@ -29,14 +30,15 @@ pub(crate) struct ClearanceGrid {
     best: Option<(f32, Entity, Entity)>,
     /// Every pair not found is farther apart than this.
     bound: f32,
-    /// Each swarm's smallest gap found this step, with its pair.
-    found: BTreeMap<Entity, (f32, Entity, Entity)>,
+    /// Each disc's smallest gap found this step, with its pair (`None` where its swarm had no
+    /// pair measured).
+    found: Vec<Option<(f32, Entity, Entity)>>,
     /// The disc covering each swarm this step.
     discs: Vec<Disc>,
-    /// For each disc, the indices of the discs within the horizon of it
-    /// (`near[near_start[i]..near_start[i + 1]]`).
-    near: Vec<usize>,
-    near_start: Vec<usize>,
+    /// Each disc's box centre and reach (for `near`), and for each disc the discs whose boxes
+    /// come within the horizon of its box.
+    reaches: Vec<(Vec2, f32)>,
+    near: NearPairs,
 }
 
 /// A swarm's covering disc and the bounding box of its robots' centres, accumulated from its
@@ -97,7 +99,8 @@ impl ClearanceGrid {
             for (robot, position, radius) in robots {
                 max_radius = max_radius.max(radius);
                 scale = scale.max(position.abs().max_element());
-                self.entries.push(GridEntry { cell: (0, 0), position, radius, swarm, robot });
+                let disc = self.discs.len() as u32;
+                self.entries.push(GridEntry { cell: (0, 0), position, radius, swarm, disc, robot });
                 d.sum += position.as_dvec2();
                 d.robot_radius = d.robot_radius.max(radius);
                 (d.lo, d.hi) = (d.lo.min(position), d.hi.max(position));
@@ -118,24 +121,29 @@ impl ClearanceGrid {
         // The boxes' distances below are exact lower bounds but for the gaps' own rounding.
         let slack = rounding(scale);
         // Swarms whose boxes come within the horizon of each other (if two boxes are farther
-        // apart, so is every robot of one from the other), compared squared.
+        // apart, so is every robot of one from the other), compared squared. Two such boxes
+        // have centres closer than the sum of their reaches: half the box's diagonal, its
+        // largest robot and half the horizon and slack each (rounded up, and by more than
+        // the box centres' rounding at the coordinates' size).
         let discs = &self.discs;
-        self.near.clear();
-        self.near_start.clear();
-        for a in discs {
-            self.near_start.push(self.near.len());
-            self.near.extend((0..discs.len()).filter(|&b| {
-                let d = &discs[b];
-                let reach = horizon + a.robot_radius + d.robot_radius + slack;
-                let offset = box_offset(a.lo, a.hi, d.lo, d.hi);
-                d.swarm != a.swarm && offset.length_squared() < reach * reach
-            }));
-        }
-        self.near_start.push(self.near.len());
+        let half = (horizon + slack) / 2.0;
+        self.reaches.clear();
+        self.reaches.extend(discs.iter().map(|d| {
+            let reach = (d.hi - d.lo).length() / 2.0 + d.robot_radius + half;
+            ((d.lo + d.hi) / 2.0, reach * (1.0 + 1e-5) + scale * 1e-6)
+        }));
+        let near_box = |a: &Disc, d: &Disc| {
+            let reach = horizon + a.robot_radius + d.robot_radius + slack;
+            let offset = box_offset(a.lo, a.hi, d.lo, d.hi);
+            d.swarm != a.swarm && offset.length_squared() < reach * reach
+        };
+        self.near.find(&self.reaches, |a, b| {
+            [near_box(&discs[a], &discs[b]), near_box(&discs[b], &discs[a])]
+        });
         // The covering discs of the swarms that have a swarm near (the others' robots are left
         // out below whatever their disc).
         for (k, d) in self.discs.iter_mut().enumerate() {
-            if self.near_start[k] < self.near_start[k + 1] {
+            if !self.near.of(k).is_empty() {
                 for e in &self.entries[d.robots.clone()] {
                     d.radius = d.radius.max(e.position.distance(d.center));
                 }
@@ -143,17 +151,17 @@ impl ClearanceGrid {
         }
         // Entries are still in swarm order, like the discs: the robots within the horizon of a
         // near swarm's box and disc, in their order.
-        let (discs, near, near_start) = (&self.discs, &self.near, &self.near_start);
+        let (discs, near) = (&self.discs, &self.near);
         let mut kept = 0;
         for (k, d) in discs.iter().enumerate() {
-            let near = &near[near_start[k]..near_start[k + 1]];
+            let near = near.of(k);
             if near.is_empty() {
                 continue;
             }
             for i in d.robots.clone() {
                 let e = self.entries[i];
-                let near_one = |&b: &usize| {
-                    let d = &discs[b];
+                let near_one = |&b: &u32| {
+                    let d = &discs[b as usize];
                     let robots = e.radius + d.robot_radius;
                     box_offset(e.position, e.position, d.lo, d.hi).length() - robots - slack
                         < horizon
@@ -181,39 +189,46 @@ impl ClearanceGrid {
         // Stable sort: equal cells keep swarm and joining order, so ties resolve the same way.
         self.entries.sort_by_key(|e| e.cell);
         self.found.clear();
+        self.found.resize(self.discs.len(), None);
         let (entries, found, touches) = (&self.entries, &mut self.found, &mut self.touches);
         let mut best: Option<(f32, Entity, Entity)> = None;
+        // Each pair once, from the entry that comes first. The entries are sorted by cell, `x`
+        // first: the three cells `(x, y − 1..=y + 1)` of a column are one run of them, and as
+        // `e` moves on in that order each column's run starts no earlier, so one cursor a
+        // column finds it. The column to the left holds only entries before `e`. (Cells are
+        // clamped far inside `i32`, so the neighbours never saturate into each other.)
+        let mut cursors = [0usize; 2];
         for (i, e) in entries.iter().enumerate() {
-            for dx in -1..=1 {
-                for dy in -1..=1 {
-                    let key = (e.cell.0.saturating_add(dx), e.cell.1.saturating_add(dy));
-                    let start = entries.partition_point(|x| x.cell < key);
-                    for (j, o) in
-                        entries[start..].iter().enumerate().take_while(|(_, x)| x.cell == key)
-                    {
-                        if start + j <= i || o.swarm == e.swarm {
-                            continue;
+            for (dx, cursor) in (0..=1).zip(&mut cursors) {
+                let x = e.cell.0 + dx;
+                let (first, last) = ((x, e.cell.1 - 1), (x, e.cell.1 + 1));
+                while entries.get(*cursor).is_some_and(|o| o.cell < first) {
+                    *cursor += 1;
+                }
+                let column = entries.iter().enumerate().skip((*cursor).max(i + 1));
+                for (k, o) in column.take_while(|(_, o)| o.cell <= last) {
+                    if k <= i || o.swarm == e.swarm {
+                        continue;
+                    }
+                    let gap = ball_gap(e.position, e.radius, o.position, o.radius);
+                    let pair = ordered(e.robot, o.robot);
+                    if gap <= relative * e.radius.min(o.radius) {
+                        touches.push(Touch {
+                            pair,
+                            gap,
+                            kind: ContactKind::Inter,
+                            robot: (e.robot, e.swarm),
+                            other: (o.robot, Some(o.swarm)),
+                        });
+                    }
+                    for s in [e.disc, o.disc] {
+                        let slot = found[s as usize].get_or_insert((f32::INFINITY, pair.0, pair.1));
+                        if gap < slot.0 {
+                            *slot = (gap, pair.0, pair.1);
                         }
-                        let gap = ball_gap(e.position, e.radius, o.position, o.radius);
-                        let pair = ordered(e.robot, o.robot);
-                        if gap <= relative * e.radius.min(o.radius) {
-                            touches.push(Touch {
-                                pair,
-                                gap,
-                                kind: ContactKind::Inter,
-                                robot: (e.robot, e.swarm),
-                                other: (o.robot, Some(o.swarm)),
-                            });
-                        }
-                        for s in [e.swarm, o.swarm] {
-                            let slot = found.entry(s).or_insert((f32::INFINITY, pair.0, pair.1));
-                            if gap < slot.0 {
-                                *slot = (gap, pair.0, pair.1);
-                            }
-                        }
-                        if best.is_none_or(|b| gap < b.0) {
-                            best = Some((gap, pair.0, pair.1));
-                        }
+                    }
+                    if best.is_none_or(|b| gap < b.0) {
+                        best = Some((gap, pair.0, pair.1));
                     }
                 }
             }
@@ -245,8 +260,9 @@ impl ClearanceGrid {
         let now = clearance(self.best);
         ledger.last_clearance = Some(now);
         Clearance::keep_smaller(&mut ledger.min_clearance, now);
-        for swarm in self.discs.iter().map(|d| d.swarm) {
-            let c = clearance(self.found.get(&swarm).copied());
+        for (d, &found) in self.discs.iter().zip(&self.found) {
+            let swarm = d.swarm;
+            let c = clearance(found);
             let slot = ledger.swarm_min_clearance.entry(swarm).or_insert(c);
             if c.value < slot.value {
                 *slot = c;

@@ -6,12 +6,13 @@ use bevy_rapier2d::prelude::*;
 use nalgebra::Vector2;
 
 use super::contacts::StaticQuery;
+use super::near_pairs::NearPairs;
 use super::obstacles::{StaticShape, collect_statics, obstacle_force_on};
 use super::{
     Actuation, FormationTemplate, MemberOf, PhysicsSubsteps, Robot, RobotForces, RobotRoute, Swarm,
     SwarmClock, SwarmController, SwarmMembers, SwarmState, Waypoints,
 };
-use crate::model::{self, SwarmDisc};
+use crate::model::{self, AvoidanceReach, SwarmDisc};
 
 /// A swarm's centroid came within its arrival radius of its goal: written as a message and
 /// triggered as an entity event on the swarm (for observers, `app.add_observer` or
@@ -99,6 +100,10 @@ pub(crate) struct Scratch {
     statics: Vec<StaticShape>,
     /// Per live swarm (as `discs`).
     per_swarm: Vec<SwarmWork>,
+    /// Each disc's centre and avoidance reach, and the pairs of discs whose avoidance may
+    /// not be zero.
+    reaches: Vec<(Vec2, f32)>,
+    near: NearPairs,
 }
 
 /// What [`compute_forces`] computes for one swarm's robots, in the order they were gathered,
@@ -165,6 +170,14 @@ const PARALLEL_PAIRS: usize = 100_000;
 /// about 20 ns a swarm pair (0.2 ms for the 9,900 of 100 swarms, hand-timed) against
 /// 1.5–2 ns an internal pair (the benchmarks' 484–672 M pairs/s), so 10 to 13, rounded up.
 const AVOIDANCE_PAIR_WORK: usize = 16;
+
+/// What one robot's goal force and commanded velocity weigh, in internal-force pairs (about
+/// as much as a swarm pair).
+const ROBOT_WORK: usize = 16;
+
+/// Tasks per thread of the task pool: the swarms are handed out in this many runs of
+/// consecutive swarms per thread, so a crowd of one-robot swarms is not a task a robot.
+const TASKS_PER_THREAD: usize = 4;
 
 /// Gives continuous collision detection to robots fast enough to cross half their radius in
 /// one step, so they cannot tunnel through each other or a wall.
@@ -281,7 +294,8 @@ pub(crate) fn compute_forces(
     gathered: Res<GatheredSwarms>,
     mut scratch: Local<Scratch>,
 ) {
-    let Scratch { live, discs, avoidance, statics: shapes, per_swarm } = &mut *scratch;
+    let Scratch { live, discs, avoidance, statics: shapes, per_swarm, reaches, near } =
+        &mut *scratch;
     let forces = match *controller {
         SwarmController::Fuzzy => Terms { internal: true, avoidance: true },
         SwarmController::Orca(_) => Terms { internal: true, avoidance: false },
@@ -313,6 +327,30 @@ pub(crate) fn compute_forces(
     if forces.avoidance {
         collect_statics(&statics, shapes);
     }
+    // The pairs of swarms whose avoidance force may not be zero: every other pair adds `+0`
+    // to the sums (eq. 18), so the sums over these alone keep every bit.
+    reaches.clear();
+    match forces.avoidance {
+        true => {
+            let controllers: Vec<_> = live_swarms()
+                .map(|(entity, _)| &swarms.get(entity).expect("a live swarm").0.controllers)
+                .map(|c| &c.avoidance)
+                .collect();
+            let widest = AvoidanceReach::widest(controllers.iter().copied());
+            let reach = |(d, c): (&SwarmDisc<2>, &model::AvoidanceController)| {
+                (to_vec2(d.centroid), widest.reach(d, c))
+            };
+            reaches.extend(discs.iter().zip(controllers.iter().copied()).map(reach));
+            near.find(reaches, |a, b| {
+                let (da, db) = (&discs[a], &discs[b]);
+                [
+                    !model::surely_beyond_safe_distance(da, db, controllers[a]),
+                    !model::surely_beyond_safe_distance(db, da, controllers[b]),
+                ]
+            });
+        }
+        false => near.clear(count),
+    }
 
     per_swarm.resize_with(count, SwarmWork::default);
     let mut pairs = 0usize;
@@ -333,20 +371,36 @@ pub(crate) fn compute_forces(
         pairs += n * n.saturating_sub(1) / 2;
     }
 
-    let shared = &Shared { discs, shapes, statics: &statics };
+    let shared = &Shared { discs, near, shapes, statics: &statics };
     let jobs = live_swarms().zip(per_swarm.iter_mut()).zip(avoidance.iter_mut()).enumerate().map(
         |(index, (((entity, robots), work), avoidance))| {
             let (swarm, state) = swarms.get(entity).expect("a live swarm");
             SwarmJob { swarm, state, index, avoidance, robots, work }
         },
     );
-    let swarm_pairs = if forces.avoidance { count * count.saturating_sub(1) } else { 0 };
-    let work = pairs + AVOIDANCE_PAIR_WORK * swarm_pairs;
+    let robots_now: usize = live_swarms().map(|(_, r)| r.positions.len()).sum();
+    let work = pairs + AVOIDANCE_PAIR_WORK * near.len() + ROBOT_WORK * robots_now;
     match ComputeTaskPool::try_get().filter(|p| p.thread_num() > 1 && work >= PARALLEL_PAIRS) {
         Some(pool) => {
+            // Runs of consecutive swarms of about equal work, a few a thread.
+            let share = work.div_ceil(pool.thread_num() * TASKS_PER_THREAD);
+            let mut runs: Vec<Vec<SwarmJob>> = Vec::new();
+            let mut filled = share;
+            for job in jobs {
+                let n = job.robots.positions.len();
+                let weight = n * n.saturating_sub(1) / 2
+                    + AVOIDANCE_PAIR_WORK * near.of(job.index).len()
+                    + ROBOT_WORK * n;
+                if filled >= share {
+                    runs.push(Vec::new());
+                    filled = 0;
+                }
+                filled += weight;
+                runs.last_mut().expect("a run").push(job);
+            }
             pool.scope(|scope| {
-                for job in jobs {
-                    scope.spawn(async move { job.run(forces, shared) });
+                for run in runs {
+                    scope.spawn(async move { run.into_iter().for_each(|j| j.run(forces, shared)) });
                 }
             });
         }
@@ -380,10 +434,11 @@ struct Terms {
     avoidance: bool,
 }
 
-/// What every swarm's job reads: every swarm's disc (in `compute_forces`' order) and the
-/// static colliders.
+/// What every swarm's job reads: every swarm's disc (in `compute_forces`' order), the pairs
+/// of them whose avoidance may not be zero, and the static colliders.
 struct Shared<'a, 'w, 's> {
     discs: &'a [SwarmDisc<2>],
+    near: &'a NearPairs,
     shapes: &'a [StaticShape],
     statics: &'a StaticQuery<'w, 's>,
 }
@@ -424,7 +479,13 @@ impl SwarmJob<'_> {
         let SwarmWork { template, internal, commands, near, own_aims } = work;
         let controllers = &swarm.controllers;
         if terms.avoidance {
-            *avoidance = model::avoidance_force_sum(index, shared.discs, &controllers.avoidance);
+            let others = shared.near.of(index).iter().map(|&j| j as usize);
+            *avoidance = model::avoidance_force_sum_among(
+                index,
+                shared.discs,
+                others,
+                &controllers.avoidance,
+            );
         }
         let avoidance = *avoidance;
         if terms.internal {

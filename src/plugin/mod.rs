@@ -46,6 +46,7 @@ mod contact_grid;
 mod contacts;
 mod forces;
 mod metrics;
+mod near_pairs;
 mod obstacles;
 mod orca;
 mod robot_routes;
