@@ -177,16 +177,20 @@ pub fn avoidance_force_sum_among<const D: usize>(
 
 /// Per-swarm parts of a bound on the centre distance within which one swarm's avoidance sum
 /// can feel another: for every pair of finite discs of non-negative radii,
-/// `|c_own − c_other| ≥ (1 + ε)² · (own + other)` makes the pair's force exactly zero, with
-/// `own` from the swarm's own controller ([`AvoidanceReach::own`]) and `other` from the other
-/// swarm's disc and the largest pair-rule coefficients of all controllers
-/// ([`AvoidanceReach::other`]). A spatial index over the swarms finds each sum's pairs with it.
+/// `|c_own − c_other| ≥ (1 + ε)² · (own + other + C · |v_own − v_other|₁)` makes the pair's
+/// force exactly zero, with `own` from the swarm's own controller ([`AvoidanceReach::own`]),
+/// `other` from the other swarm's disc and the largest pair-rule coefficients of all
+/// controllers ([`AvoidanceReach::other`]), and `C` the largest closing time. A spatial index
+/// over the swarms (their centres and velocities) finds each sum's pairs with it.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct AvoidanceReach {
     swarm: f64,
     robot: f64,
     closing_time: f64,
 }
+
+/// `(1 + ε)²` of [`beyond_safe_distance`], and a little more for the `f64` sums.
+const REACH_SCALE: f64 = (1.0 + ROUNDING_MARGIN) * (1.0 + ROUNDING_MARGIN) * (1.0 + 1e-6);
 
 impl AvoidanceReach {
     /// The largest pair-rule coefficients among `controllers` (0 where none has a rule).
@@ -210,7 +214,6 @@ impl AvoidanceReach {
                 Some(pair) => {
                     f64::from(pair.swarm).abs() * covering
                         + f64::from(pair.robot).abs() * f64::from(disc.robot_radius)
-                        + f64::from(pair.closing_time).abs() * speed_sum(disc)
                 }
             }
     }
@@ -218,15 +221,13 @@ impl AvoidanceReach {
     /// The other swarm's part, with the widest coefficients.
     pub fn other<const D: usize>(&self, disc: &SwarmDisc<D>) -> f64 {
         let covering = f64::from(disc.outer_radius());
-        covering * (1.0 + self.swarm)
-            + self.robot * f64::from(disc.robot_radius)
-            + self.closing_time * speed_sum(disc)
+        covering * (1.0 + self.swarm) + self.robot * f64::from(disc.robot_radius)
     }
 
     /// A reach for a symmetric index: the larger of the two parts, scaled by `(1 + ε)²` and
-    /// rounded up, so that a pair that may feel a force has its centres closer than the sum
-    /// of the two reaches. NaN for a disc with a negative or non-finite radius (the index then
-    /// pairs it with every other).
+    /// rounded up, so that a pair that may feel a force has its centres closer than the sum of
+    /// the two reaches and [`AvoidanceReach::weight`] times `|v_a − v_b|₁`. NaN for a disc with
+    /// a negative or non-finite radius (the index then pairs it with every other).
     pub fn reach<const D: usize>(
         &self,
         disc: &SwarmDisc<D>,
@@ -235,18 +236,22 @@ impl AvoidanceReach {
         if !(disc.radius >= 0.0 && disc.robot_radius >= 0.0) {
             return f32::NAN;
         }
-        let part = Self::own(disc, controller).max(self.other(disc));
-        let scaled = part * (1.0 + ROUNDING_MARGIN).powi(2) * (1.0 + 1e-6);
-        match scaled as f32 {
-            r if f64::from(r) >= scaled => r,
-            r => r.next_up(),
-        }
+        round_up(Self::own(disc, controller).max(self.other(disc)) * REACH_SCALE)
+    }
+
+    /// The weight of the velocities' difference: the largest closing time, scaled as
+    /// [`AvoidanceReach::reach`] is.
+    pub fn weight(&self) -> f32 {
+        round_up(self.closing_time * REACH_SCALE)
     }
 }
 
-/// `|v|₁` of a disc's velocity: the closing speed with any other is at most the sum of theirs.
-fn speed_sum<const D: usize>(disc: &SwarmDisc<D>) -> f64 {
-    disc.velocity.iter().map(|&v| f64::from(v).abs()).sum()
+/// The `f32` at or above `x`.
+fn round_up(x: f64) -> f32 {
+    match x as f32 {
+        r if f64::from(r) >= x => r,
+        r => r.next_up(),
+    }
 }
 
 /// Relative margin of [`surely_beyond_safe_distance`] over the rounding of [`avoidance_force`]'s

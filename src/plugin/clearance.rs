@@ -4,7 +4,7 @@
 use bevy::prelude::*;
 
 use super::contacts::{Touch, ball_gap, ordered, rounding};
-use super::near_pairs::NearPairs;
+use super::near_pairs::{Item, NearPairs};
 use super::obstacles::box_offset;
 use super::{Clearance, ContactKind, ContactLedger, ContactSettings};
 
@@ -37,7 +37,7 @@ pub(crate) struct ClearanceGrid {
     discs: Vec<Disc>,
     /// Each disc's box centre and reach (for `near`), and for each disc the discs whose boxes
     /// come within the horizon of its box.
-    reaches: Vec<(Vec2, f32)>,
+    reaches: Vec<Item>,
     near: NearPairs,
 }
 
@@ -120,61 +120,12 @@ impl ClearanceGrid {
         };
         // The boxes' distances below are exact lower bounds but for the gaps' own rounding.
         let slack = rounding(scale);
-        // Swarms whose boxes come within the horizon of each other (if two boxes are farther
-        // apart, so is every robot of one from the other), compared squared. Two such boxes
-        // have centres closer than the sum of their reaches: half the box's diagonal, its
-        // largest robot and half the horizon and slack each (rounded up, and by more than
-        // the box centres' rounding at the coordinates' size).
-        let discs = &self.discs;
-        let half = (horizon + slack) / 2.0;
-        self.reaches.clear();
-        self.reaches.extend(discs.iter().map(|d| {
-            let reach = (d.hi - d.lo).length() / 2.0 + d.robot_radius + half;
-            ((d.lo + d.hi) / 2.0, reach * (1.0 + 1e-5) + scale * 1e-6)
-        }));
-        let near_box = |a: &Disc, d: &Disc| {
-            let reach = horizon + a.robot_radius + d.robot_radius + slack;
-            let offset = box_offset(a.lo, a.hi, d.lo, d.hi);
-            d.swarm != a.swarm && offset.length_squared() < reach * reach
-        };
-        self.near.find(&self.reaches, |a, b| {
-            [near_box(&discs[a], &discs[b]), near_box(&discs[b], &discs[a])]
-        });
-        // The covering discs of the swarms that have a swarm near (the others' robots are left
-        // out below whatever their disc).
-        for (k, d) in self.discs.iter_mut().enumerate() {
-            if !self.near.of(k).is_empty() {
-                for e in &self.entries[d.robots.clone()] {
-                    d.radius = d.radius.max(e.position.distance(d.center));
-                }
-            }
+        // Swarms of a robot or two (a crowd's) are not worth sorting out: every robot goes into
+        // the grid, which finds the same pairs within the horizon (the robots left out below
+        // have none).
+        if self.entries.len() >= 2 * self.discs.len() {
+            self.keep_robots_near_other_swarms(horizon, slack, scale);
         }
-        // Entries are still in swarm order, like the discs: the robots within the horizon of a
-        // near swarm's box and disc, in their order.
-        let (discs, near) = (&self.discs, &self.near);
-        let mut kept = 0;
-        for (k, d) in discs.iter().enumerate() {
-            let near = near.of(k);
-            if near.is_empty() {
-                continue;
-            }
-            for i in d.robots.clone() {
-                let e = self.entries[i];
-                let near_one = |&b: &u32| {
-                    let d = &discs[b as usize];
-                    let robots = e.radius + d.robot_radius;
-                    box_offset(e.position, e.position, d.lo, d.hi).length() - robots - slack
-                        < horizon
-                        && e.position.distance(d.center) - d.radius - d.robot_radius - e.radius
-                            < horizon
-                };
-                if near.iter().any(near_one) {
-                    self.entries[kept] = e;
-                    kept += 1;
-                }
-            }
-        }
-        self.entries.truncate(kept);
         // Every pair not found below is more than the horizon apart: pairs beyond the
         // neighbouring cells have centres more than `cell` apart, and robots left out of the grid
         // are farther than the horizon from every other swarm.
@@ -234,6 +185,66 @@ impl ClearanceGrid {
             }
         }
         self.best = best;
+    }
+
+    /// Leaves out of the grid the robots farther than the horizon from every other swarm's
+    /// box or covering disc.
+    fn keep_robots_near_other_swarms(&mut self, horizon: f32, slack: f32, scale: f32) {
+        // Swarms whose boxes come within the horizon of each other (if two boxes are farther
+        // apart, so is every robot of one from the other), compared squared. Two such boxes
+        // have centres closer than the sum of their reaches: half the box's diagonal, its
+        // largest robot and half the horizon and slack each (rounded up, and by more than
+        // the box centres' rounding at the coordinates' size).
+        let discs = &self.discs;
+        let half = (horizon + slack) / 2.0;
+        self.reaches.clear();
+        self.reaches.extend(discs.iter().map(|d| {
+            let reach = (d.hi - d.lo).length() / 2.0 + d.robot_radius + half;
+            Item::still((d.lo + d.hi) / 2.0, reach * (1.0 + 1e-5) + scale * 1e-6)
+        }));
+        let near_box = |a: &Disc, d: &Disc| {
+            let reach = horizon + a.robot_radius + d.robot_radius + slack;
+            let offset = box_offset(a.lo, a.hi, d.lo, d.hi);
+            d.swarm != a.swarm && offset.length_squared() < reach * reach
+        };
+        self.near.find(&self.reaches, 0.0, |a, b| {
+            [near_box(&discs[a], &discs[b]), near_box(&discs[b], &discs[a])]
+        });
+        // The covering discs of the swarms that have a swarm near (the others' robots are left
+        // out below whatever their disc).
+        for (k, d) in self.discs.iter_mut().enumerate() {
+            if !self.near.of(k).is_empty() {
+                for e in &self.entries[d.robots.clone()] {
+                    d.radius = d.radius.max(e.position.distance(d.center));
+                }
+            }
+        }
+        // Entries are still in swarm order, like the discs: the robots within the horizon of a
+        // near swarm's box and disc, in their order.
+        let (discs, near) = (&self.discs, &self.near);
+        let mut kept = 0;
+        for (k, d) in discs.iter().enumerate() {
+            let near = near.of(k);
+            if near.is_empty() {
+                continue;
+            }
+            for i in d.robots.clone() {
+                let e = self.entries[i];
+                let near_one = |&b: &u32| {
+                    let d = &discs[b as usize];
+                    let robots = e.radius + d.robot_radius;
+                    box_offset(e.position, e.position, d.lo, d.hi).length() - robots - slack
+                        < horizon
+                        && e.position.distance(d.center) - d.radius - d.robot_radius - e.radius
+                            < horizon
+                };
+                if near.iter().any(near_one) {
+                    self.entries[kept] = e;
+                    kept += 1;
+                }
+            }
+        }
+        self.entries.truncate(kept);
     }
 
     /// The inter-swarm pairs within the contact tolerance that [`ClearanceGrid::measure`]

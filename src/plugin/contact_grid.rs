@@ -18,6 +18,8 @@ type Staged = (u32, (i32, i32), (Vec2, f32));
 #[derive(Default)]
 pub(crate) struct ContactGrid {
     shift: u32,
+    /// The cells' size.
+    cell: f32,
     /// Robots of bucket `b`: sorted slots `starts[b]..starts[b + 1]`.
     starts: Vec<u32>,
     /// Per sorted slot: the robot's index as given, its cell, position and radius.
@@ -49,6 +51,7 @@ impl ContactGrid {
     /// Bins the discs `(centre, radius)` into cells of size `cell` (finite and positive).
     pub(crate) fn rebuild(&mut self, discs: impl ExactSizeIterator<Item = (Vec2, f32)>, cell: f32) {
         let n = discs.len();
+        self.cell = cell;
         let bits = n.next_power_of_two().max(16).trailing_zeros();
         self.shift = 64 - bits;
         let buckets = 1usize << bits;
@@ -90,6 +93,20 @@ impl ContactGrid {
         let b = bucket(cell, self.shift);
         (self.starts[b] as usize..self.starts[b + 1] as usize)
             .filter(move |&k| self.cells[k] == cell)
+    }
+
+    /// Calls `visit(i)` once for every robot (index as given) in the cell holding `p` or a
+    /// neighbouring one: every robot within one cell of `p`, and possibly others.
+    pub(crate) fn for_each_near(&self, p: Vec2, mut visit: impl FnMut(usize)) {
+        let (cx, cy) = cell_of(p, self.cell);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                let key = (cx.saturating_add(dx), cy.saturating_add(dy));
+                for m in self.slots_in(key) {
+                    visit(self.index[m] as usize);
+                }
+            }
+        }
     }
 
     /// Calls `visit(i, j, disc_i, disc_j)` once for every pair of robots (indices as

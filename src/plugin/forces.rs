@@ -6,7 +6,7 @@ use bevy_rapier2d::prelude::*;
 use nalgebra::Vector2;
 
 use super::contacts::StaticQuery;
-use super::near_pairs::NearPairs;
+use super::near_pairs::{Item, NearPairs};
 use super::obstacles::{StaticShape, collect_statics, obstacle_force_on};
 use super::{
     Actuation, FormationTemplate, MemberOf, PhysicsSubsteps, Robot, RobotForces, RobotRoute, Swarm,
@@ -102,7 +102,7 @@ pub(crate) struct Scratch {
     per_swarm: Vec<SwarmWork>,
     /// Each disc's centre and avoidance reach, and the pairs of discs whose avoidance may
     /// not be zero.
-    reaches: Vec<(Vec2, f32)>,
+    reaches: Vec<Item>,
     near: NearPairs,
 }
 
@@ -279,10 +279,12 @@ pub(crate) fn refresh_edited_controllers(mut swarms: Query<(&mut Swarm, &Name), 
 /// Swarms are visited in entity order and robots in joining order, so every sum runs in a
 /// fixed order. After arrival a swarm holds at its goal: every robot then gets the goal
 /// force of the centroid, so the formation stays put instead of collapsing onto the goal.
-/// The robots are those the geometry set gathered this step ([`GatheredSwarms`]). Large runs
-/// spread the swarms over the compute task pool, one task a swarm; each swarm's sums run in
-/// the same order on one thread, so the result does not depend on how many threads there
-/// are.
+/// The robots are those the geometry set gathered this step ([`GatheredSwarms`]). The
+/// avoidance sum (eq. 18) of each swarm runs over the swarms a spatial index offers
+/// ([`NearPairs`], with reaches from [`AvoidanceReach`]): the others add `+0`, so the sums keep
+/// every bit. Large runs spread the swarms over the compute task pool in a few runs of
+/// consecutive swarms a thread; each swarm's sums run in the same order on one thread, so the
+/// result does not depend on how many threads there are.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn compute_forces(
     mut swarms: Query<(&Swarm, &mut SwarmState)>,
@@ -337,11 +339,13 @@ pub(crate) fn compute_forces(
                 .map(|c| &c.avoidance)
                 .collect();
             let widest = AvoidanceReach::widest(controllers.iter().copied());
-            let reach = |(d, c): (&SwarmDisc<2>, &model::AvoidanceController)| {
-                (to_vec2(d.centroid), widest.reach(d, c))
+            let item = |(d, c): (&SwarmDisc<2>, &model::AvoidanceController)| Item {
+                centre: to_vec2(d.centroid),
+                reach: widest.reach(d, c),
+                motion: to_vec2(d.velocity),
             };
-            reaches.extend(discs.iter().zip(controllers.iter().copied()).map(reach));
-            near.find(reaches, |a, b| {
+            reaches.extend(discs.iter().zip(controllers.iter().copied()).map(item));
+            near.find(reaches, widest.weight(), |a, b| {
                 let (da, db) = (&discs[a], &discs[b]);
                 [
                     !model::surely_beyond_safe_distance(da, db, controllers[a]),
