@@ -12,6 +12,9 @@
 use bevy::math::Vec2;
 use pathfinding::prelude::astar;
 
+/// Sight and clearance along a segment are sampled this often, in cells.
+const SIGHT_STEP: f32 = 1.0 / 3.0;
+
 /// What the planner found from a start to a target.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Planned {
@@ -80,7 +83,7 @@ impl FreeGrid {
 
     /// Whether every point of the segment lies in a free cell (sampled at a third of a cell).
     pub fn sees(&self, a: Vec2, b: Vec2) -> bool {
-        let samples = ((a.distance(b) / (self.cell / 3.0)).ceil() as usize).max(1);
+        let samples = ((a.distance(b) / (self.cell * SIGHT_STEP)).ceil() as usize).max(1);
         (0..=samples).all(|k| {
             let p = a.lerp(b, k as f32 / samples as f32);
             self.cell_of(p).is_some_and(|c| self.is_free(c))
@@ -151,10 +154,7 @@ impl FreeGrid {
         from: (usize, usize),
         to: (usize, usize),
     ) -> Option<(Vec<(usize, usize)>, u32)> {
-        let heuristic = |&(x, y): &(usize, usize)| {
-            let (dx, dy) = (x.abs_diff(to.0) as u32, y.abs_diff(to.1) as u32);
-            10 * dx.max(dy) + 4 * dx.min(dy)
-        };
+        let heuristic = |&(x, y): &(usize, usize)| octile(x.abs_diff(to.0), y.abs_diff(to.1));
         astar(&from, |&c| self.successors(c), heuristic, |&c| c == to)
     }
 
@@ -189,6 +189,14 @@ impl FreeGrid {
         }
         Planned::Via(kept)
     }
+}
+
+/// The cheapest cost between two cells `dx` and `dy` apart on an open grid (10 a straight
+/// step, 14 a diagonal): the octile distance, A*'s heuristic (never above the cost of a path
+/// around obstacles, and equal to it where there are none).
+fn octile(dx: usize, dy: usize) -> u32 {
+    let (dx, dy) = (dx as u32, dy as u32);
+    10 * dx.max(dy) + 4 * dx.min(dy)
 }
 
 /// Whether the segment from `a` to `b` keeps `radius` from every obstacle (sampled every
@@ -239,7 +247,7 @@ pub fn plan_route(
     clearance: impl Fn(Vec2) -> f32,
 ) -> Planned {
     // The common case first, without a grid: the segment keeps the radius everywhere.
-    if clear_between(start, target, radius, cell / 3.0, &clearance) {
+    if clear_between(start, target, radius, cell * SIGHT_STEP, &clearance) {
         return Planned::Direct;
     }
     let wide = FreeGrid::new(min, max, cell, radius, &clearance).plan(start, target);
@@ -530,6 +538,175 @@ mod tests {
             }
         }
         assert!(routed >= 10, "only {routed} routes");
+    }
+
+    /// [`bitmap`] with its lower corner at `origin` (cells of 1).
+    fn bitmap_at(origin: Vec2, width: usize, height: usize, blocked: &[bool]) -> FreeGrid {
+        let blocked = blocked.to_vec();
+        let clearance = move |p: Vec2| {
+            let q = p - origin;
+            let (x, y) = (q.x.floor() as usize, q.y.floor() as usize);
+            if blocked[y * width + x] { 0.0 } else { f32::INFINITY }
+        };
+        let size = Vec2::new(width as f32, height as f32);
+        FreeGrid::new(origin, origin + size, 1.0, 0.25, clearance)
+    }
+
+    /// Every cell blocked but `free`.
+    fn only_free(width: usize, height: usize, free: &[(usize, usize)]) -> Vec<bool> {
+        let mut blocked = vec![true; width * height];
+        for &(x, y) in free {
+            blocked[y * width + x] = false;
+        }
+        blocked
+    }
+
+    /// Breadth first over every cell, free or not: the nearest free cell is one at the least
+    /// step distance, ties going to the first found (left, right, down, up from each cell),
+    /// and a lone free cell anywhere is found from anywhere, wherever the grid lies.
+    #[test]
+    fn nearest_free_searches_every_way_and_breaks_ties_in_its_order() {
+        for origin in [Vec2::ZERO, Vec2::new(-37.0, 12.0)] {
+            let at = |x: f32, y: f32| origin + Vec2::new(x, y);
+            let (w, h) = (5, 5);
+            // A lone free cell in each corner and on each edge, from the centre and the corners.
+            for free in [(0, 0), (4, 0), (0, 4), (4, 4), (2, 0), (0, 2), (4, 2), (2, 4)] {
+                let grid = bitmap_at(origin, w, h, &only_free(w, h, &[free]));
+                for start in [at(2.5, 2.5), at(0.5, 0.5), at(4.5, 4.5), at(4.5, 0.5), at(0.5, 4.5)]
+                {
+                    assert_eq!(grid.nearest_free(start), Some(free), "{free:?} from {start}");
+                }
+            }
+            // Ties: left before right, down before up.
+            let grid = bitmap_at(origin, w, h, &only_free(w, h, &[(1, 2), (3, 2)]));
+            assert_eq!(grid.nearest_free(at(2.5, 2.5)), Some((1, 2)));
+            let grid = bitmap_at(origin, w, h, &only_free(w, h, &[(2, 1), (2, 3)]));
+            assert_eq!(grid.nearest_free(at(2.5, 2.5)), Some((2, 1)));
+            // The least step distance against brute force, on scattered free cells.
+            let mut state = 7u32;
+            for _ in 0..50 {
+                let free: Vec<(usize, usize)> = (0..3)
+                    .map(|_| {
+                        state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                        (((state >> 8) % 5) as usize, ((state >> 20) % 5) as usize)
+                    })
+                    .collect();
+                let grid = bitmap_at(origin, w, h, &only_free(w, h, &free));
+                for (sx, sy) in [(0, 0), (2, 2), (4, 1), (3, 4)] {
+                    let found = grid.nearest_free(at(sx as f32 + 0.5, sy as f32 + 0.5)).unwrap();
+                    let steps = |c: (usize, usize)| c.0.abs_diff(sx) + c.1.abs_diff(sy);
+                    assert!(free.contains(&found));
+                    assert_eq!(steps(found), free.iter().map(|&c| steps(c)).min().unwrap());
+                }
+            }
+        }
+    }
+
+    /// Sight is sampled at least every third of a cell: a segment that crosses a blocked cell
+    /// for 0.57 of a cell (diagonally, through its corner) is blocked, whatever the grid's
+    /// origin.
+    #[test]
+    fn sight_catches_a_short_crossing_of_a_blocked_cell() {
+        for (origin, cell) in
+            [(Vec2::ZERO, 1.0), (Vec2::new(300.0, -40.0), 1.0), (Vec2::ZERO, 10.0)]
+        {
+            let blocked = only_free_but(12, 12, (5, 5));
+            let grid = scaled(bitmap_at(origin, 12, 12, &blocked), origin, cell, &blocked);
+            // y = x + 0.6 runs through cell (5, 5) for x in [5, 5.4), in cells.
+            let at = |x: f32, y: f32| origin + Vec2::new(x, y) * cell;
+            let (a, b) = (at(0.8, 1.4), at(9.8, 10.4));
+            assert!(!grid.sees(a, b));
+            assert!(!grid.sees(b, a));
+            // Beside it, clear.
+            assert!(grid.sees(at(0.8, 2.4), at(9.8, 11.4)));
+        }
+    }
+
+    /// `grid` again with cells of `cell` (the same cells blocked).
+    fn scaled(grid: FreeGrid, origin: Vec2, cell: f32, blocked: &[bool]) -> FreeGrid {
+        if cell == 1.0 {
+            return grid;
+        }
+        let (width, height) = (grid.width, grid.height);
+        let blocked = blocked.to_vec();
+        let clearance = move |p: Vec2| {
+            let q = (p - origin) / cell;
+            let (x, y) = (q.x.floor() as usize, q.y.floor() as usize);
+            if blocked[y * width + x] { 0.0 } else { f32::INFINITY }
+        };
+        let size = Vec2::new(width as f32, height as f32) * cell;
+        FreeGrid::new(origin, origin + size, cell, 0.25, clearance)
+    }
+
+    /// Every cell free but `blocked`.
+    fn only_free_but(width: usize, height: usize, blocked: (usize, usize)) -> Vec<bool> {
+        let mut cells = vec![false; width * height];
+        cells[blocked.1 * width + blocked.0] = true;
+        cells
+    }
+
+    /// A*'s heuristic is the cheapest cost on an open grid, cell pair by cell pair: never
+    /// above it (the paths stay the cheapest) and never below (A* searches no more than it
+    /// must).
+    #[test]
+    fn the_heuristic_is_the_open_grid_s_cost() {
+        let open = vec![false; 9 * 9];
+        for dx in 0..9 {
+            for dy in 0..9 {
+                assert_eq!(Some(octile(dx, dy)), cheapest(9, 9, &open, (0, 0), (dx, dy)));
+            }
+        }
+    }
+
+    /// The fast path of a plan samples clearance every third of a cell: a wall too close for
+    /// a swarm of radius 2 over 4.2 units of the way (less than half a cell of 10) is not
+    /// missed.
+    #[test]
+    fn a_thin_wall_across_the_way_is_not_taken_for_a_clear_line() {
+        // A wall 0.2 thick at x = 45 with a way round above it.
+        let wall = |p: Vec2| {
+            let (c, half) = (Vec2::new(45.0, 0.0), Vec2::new(0.1, 60.0));
+            ((p - c).abs() - half).max(Vec2::ZERO).length()
+        };
+        let area = (Vec2::new(-100.0, -100.0), Vec2::new(200.0, 200.0));
+        let (start, target) = (Vec2::new(0.0, 0.0), Vec2::new(100.0, 0.0));
+        let planned = plan_route(start, target, area, 2.0, 2.0, 10.0, wall);
+        assert!(matches!(planned, Planned::Via(ref way) if !way.is_empty()), "{planned:?}");
+    }
+
+    /// A swarm pressed against a wall, at either end of a segment leading straight away from
+    /// it, goes straight: the parts within its radius of the ends are left out of the fast
+    /// path's clearance test, and only those.
+    #[test]
+    fn a_way_straight_off_a_wall_is_direct_from_either_end() {
+        // The wall is the half-plane below y = −3; the swarm's radius is 5.
+        let below = |p: Vec2| p.y + 3.0;
+        let area = (Vec2::new(-60.0, -60.0), Vec2::new(60.0, 160.0));
+        let (pressed, away) = (Vec2::ZERO, Vec2::new(0.0, 100.0));
+        for (start, target) in [(pressed, away), (away, pressed)] {
+            assert!(clear_between(start, target, 5.0, 1.0, below));
+            let planned = plan_route(start, target, area, 5.0, 5.0, 3.0, below);
+            assert_eq!(planned, Planned::Direct, "{start} to {target}");
+        }
+        // Along the wall instead, it is not clear.
+        assert!(!clear_between(pressed, Vec2::new(100.0, 0.0), 5.0, 1.0, below));
+    }
+
+    /// The ends' parts are those closer than the radius: a point exactly the radius from an
+    /// end is tested (samples on exact binary fractions of a segment 64 long, every 2).
+    #[test]
+    fn a_point_at_the_radius_from_an_end_is_tested() {
+        let post = |centre: Vec2| move |p: Vec2| p.distance(centre) - 1.0;
+        let (a, b) = (Vec2::ZERO, Vec2::new(64.0, 0.0));
+        // Too close at x = 8 (7.44 from the post), clear from x = 10 on (8.12 and more).
+        let near_a = post(Vec2::new(6.0, -8.2));
+        assert!(!clear_between(a, b, 8.0, 2.0, near_a));
+        assert!(!clear_between(b, a, 8.0, 2.0, near_a));
+        // The same 8 from the far end, for sight from a swarm in the open.
+        let near_b = post(Vec2::new(58.0, -8.2));
+        assert!(!seen_from(a, b, 8.0, 2.0, near_b));
+        // A little farther from the end, the same post is left out.
+        assert!(seen_from(a, b, 8.0, 2.0, post(Vec2::new(60.0, -8.2))));
     }
 
     #[test]

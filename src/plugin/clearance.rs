@@ -281,3 +281,33 @@ impl ClearanceGrid {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Resting swarms tie every step: of pairs at equal gaps, the clearance (of all, and of
+    /// each swarm) names the one found first, so the report's pair does not move between
+    /// steps or runs.
+    #[test]
+    fn equal_gaps_keep_the_pair_found_first() {
+        let mut world = World::new();
+        let mut spawn = |n: usize| (0..n).map(|_| world.spawn_empty().id()).collect::<Vec<_>>();
+        let (swarms, robots) = (spawn(5), spawn(5));
+        // Three in a row 20 apart (gaps of 10), and two more 20 apart in a cell found later.
+        let at = [0.0f32, 20.0, 40.0, 1000.0, 1020.0].map(|x| Vec2::new(x, 0.0));
+        let mut grid = ClearanceGrid::default();
+        let one_robot_swarms =
+            (0..5).map(|k| (swarms[k], 100.0, std::iter::once((robots[k], at[k], 5.0))));
+        grid.measure(&ContactSettings::default(), one_robot_swarms);
+        let mut ledger = ContactLedger::default();
+        grid.record(&mut ledger, 1, 0.02);
+        let first = Some(ordered(robots[0], robots[1]));
+        let now = ledger.last_clearance.unwrap();
+        assert_eq!((now.value, now.robots, now.exact), (10.0, first, true));
+        // The middle swarm's two pairs tie: the first stays.
+        assert_eq!(ledger.swarm_min_clearance[&swarms[1]].robots, first);
+        let last = Some(ordered(robots[3], robots[4]));
+        assert_eq!(ledger.swarm_min_clearance[&swarms[4]].robots, last);
+    }
+}
