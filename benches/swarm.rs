@@ -269,5 +269,6 @@ fn scaling(_: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, fuzzy, internal, full_step, crowds, runner, scaling);
+// `crowds` last: it fails while a crowd's share is above its target, after the others ran.
+criterion_group!(benches, fuzzy, internal, full_step, runner, scaling, crowds);
 criterion_main!(benches);
