@@ -114,6 +114,9 @@ impl NearPairs {
         let width = self.split(items, weight);
         let scale = self.regular.iter().map(|&(_, k)| items[k as usize].centre.abs().max_element());
         let scale = scale.fold(0.0f32, f32::max);
+        let motions =
+            self.regular.iter().map(|&(_, k)| items[k as usize].motion.abs().max_element());
+        let motions = motions.fold(0.0f32, f32::max);
         let kept = &mut self.kept;
         for (x, run) in self.bins.windows(2).enumerate() {
             for other in self.bins.windows(2).skip(x) {
@@ -121,9 +124,10 @@ impl NearPairs {
                     (&self.regular[run[0]..run[1]], &self.regular[other[0]..other[1]]);
                 let (p, q) = (ours[0].0, theirs[0].0);
                 // The motions of two bins differ by at most their bins' distance plus one
-                // bin's width, on each axis.
+                // bin's width, on each axis, and the rounding of the bins' division (a few
+                // units of 2⁻²⁴ of the largest motion).
                 let steps = (p.0.abs_diff(q.0) + p.1.abs_diff(q.1) + 2) as f32;
-                let extra = weight * width * steps;
+                let extra = weight * (width * steps + motions * 1e-6);
                 let reaches = ours.iter().chain(theirs).map(|&(_, k)| items[k as usize].reach);
                 let widest = reaches.fold(0.0f32, f32::max);
                 // Two centres closer than their reaches and the motions' term are in the same
@@ -453,6 +457,17 @@ mod tests {
                 .map(|(k, &i)| Item { motion: Vec2::new((k % 2) as f32, 0.0), ..i })
                 .collect();
             check(&moving, 0.4).unwrap();
+            // Fast and nearly together (a game's pixels a second): the bins are narrow beside
+            // the motions, and their rounding must not lose a pair.
+            let fast: Vec<Item> = items
+                .iter()
+                .enumerate()
+                .map(|(k, &i)| Item {
+                    motion: Vec2::new(5000.0 + 0.01 * (k % 7) as f32, -3000.0),
+                    ..i
+                })
+                .collect();
+            check(&fast, 0.4).unwrap();
         }
     }
 }
