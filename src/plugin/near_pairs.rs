@@ -172,11 +172,15 @@ impl NearPairs {
             .fold((0.0f64, 0usize), |(s, n), item| (s + f64::from(item.reach), n + 1));
         let mean = (sum / count.max(1) as f64) as f32;
         let limit = mean * WIDE_FACTOR;
+        // One pass sorts the items out; the bins are filled in below.
         self.wide.clear();
-        self.wide.extend(
-            (0..items.len() as u32)
-                .filter(|&k| !(regular(&items[k as usize]) && items[k as usize].reach <= limit)),
-        );
+        self.regular.clear();
+        for (k, item) in items.iter().enumerate() {
+            match regular(item) && item.reach <= limit {
+                true => self.regular.push(((0, 0), k as u32)),
+                false => self.wide.push(k as u32),
+            }
+        }
         // Bins as wide as the motion a mean reach is worth (one bin where motion has no
         // weight), widened until there are few enough.
         let mut width = match weight > 0.0 {
@@ -184,7 +188,6 @@ impl NearPairs {
             false => f32::INFINITY,
         };
         loop {
-            self.regular.clear();
             let bin = |m: Vec2| match width.is_finite() {
                 true => {
                     let b = (m / width).floor();
@@ -192,9 +195,9 @@ impl NearPairs {
                 }
                 false => (0, 0),
             };
-            let wide = &self.wide;
-            let kept = (0..items.len() as u32).filter(|k| wide.binary_search(k).is_err());
-            self.regular.extend(kept.map(|k| (bin(items[k as usize].motion), k)));
+            for (key, k) in &mut self.regular {
+                *key = bin(items[*k as usize].motion);
+            }
             self.regular.sort_unstable();
             self.bins.clear();
             for (i, r) in self.regular.iter().enumerate() {
