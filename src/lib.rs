@@ -50,10 +50,8 @@
 //!
 //! | feature | default | what it adds |
 //! |---|---|---|
-//! | `cli` | yes | the `fuzzy-swarm` command line, with `plots` and `orca` |
 //! | `asset` | yes | scene files as Bevy assets |
-//! | `plots` | with `cli` | PNG plots of runs and controllers |
-//! | `orca` | with `cli` | the ORCA baseline's solver |
+//! | `orca` | no | the ORCA baseline's solver (dodgy_2d) |
 //! | `debug` | no | `SwarmDebugPlugin`, a gizmo overlay for games |
 //! | `serialize` | no | serde on the components and resources |
 //! | `viewer` | no | a window onto the simulation |
@@ -65,8 +63,11 @@
 //! - [`plugin`]: the Bevy plugin, its components, messages and the contact ledger.
 //! - [`routing`]: the grid planner for routes round static colliders.
 //! - [`scene`]: scene files, their validation, and spawning them.
-//! - [`report`]: a run's metrics, `report.json`, trajectories and plots.
+//! - [`report`]: a headless run, its metrics, its report and trajectories.
 //! - [`harness`]: a headless app for tests.
+//!
+//! The command line (`fuzzy-swarm run`, plots, sweeps) is a crate of its own in the same
+//! repository (`cli/`), so a game that adds this crate compiles none of its dependencies.
 //!
 //! The repository's `docs/` folder has the long material: the model and its departures from
 //! the paper, the scene format, the command line, contacts, testing and performance.
@@ -85,7 +86,6 @@ pub mod plugin;
 pub mod report;
 pub mod routing;
 pub mod scene;
-pub mod sweep;
 #[cfg(feature = "viewer")]
 pub mod viewer;
 

@@ -1,13 +1,5 @@
-//! `fuzzy-swarm controllers`: a scene's fuzzy systems as a table and a picture.
+//! A scene's fuzzy systems as a table (`controllers.csv`) and as `.fis` / `.fll` files.
 
-#[cfg(feature = "plots")]
-use std::path::Path;
-
-#[cfg(feature = "plots")]
-use plotters::prelude::*;
-
-#[cfg(feature = "plots")]
-use super::plots::{FONT, PlotResult, register_font};
 use crate::fuzzy::{ImportedSystem, Peaks};
 use crate::scene::SwarmScene;
 
@@ -117,76 +109,6 @@ pub fn export_controllers(curves: &[ControllerCurve]) -> Vec<(String, String)> {
         files.push((format!("{stem}.fll"), system.to_fll()));
     }
     files
-}
-
-/// `controllers.png` (feature `plots`): for each system, its input sets (as in the paper's Figures 1, 3 and 5)
-/// above its transfer curve `f(u)`.
-#[cfg(feature = "plots")]
-pub fn plot_controllers(path: &Path, curves: &[ControllerCurve]) -> PlotResult {
-    register_font();
-    let columns = curves.len().max(1);
-    let root = BitMapBackend::new(path, (380 * columns as u32, 600)).into_drawing_area();
-    root.fill(&WHITE)?;
-    for (area, c) in root.split_evenly((1, columns)).iter().zip(curves) {
-        let (top, bottom) = area.split_vertically(280);
-        let u = sample_inputs(&c.peaks);
-        let (a, b) = (u[0], u[u.len() - 1]);
-        let title = format!("{} · {}", c.owner, c.system);
-        let mut sets = ChartBuilder::on(&top)
-            .caption(format!("{title}: input sets"), (FONT, 15))
-            .margin(8)
-            .x_label_area_size(24)
-            .y_label_area_size(36)
-            .build_cartesian_2d(a..b, 0f32..1.05)?;
-        sets.configure_mesh().label_style((FONT, 11)).y_desc("μ").draw()?;
-        match c.peaks.source() {
-            Some(system) => {
-                for (k, term) in system.input.terms.iter().enumerate() {
-                    let colour = Palette99::pick(k).to_rgba();
-                    sets.draw_series(LineSeries::new(
-                        u.iter().map(|&x| (x, term.shape.membership(f64::from(x)) as f32)),
-                        colour.stroke_width(2),
-                    ))?;
-                }
-            }
-            None => {
-                for (k, set) in c.peaks.sets().enumerate() {
-                    let colour = Palette99::pick(k).to_rgba();
-                    sets.draw_series(LineSeries::new(
-                        u.iter().map(|&x| (x, set.degree(x))),
-                        colour.stroke_width(2),
-                    ))?;
-                }
-            }
-        }
-        let (lo, hi) = u
-            .iter()
-            .map(|&x| c.peaks.eval(x))
-            .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), y| (lo.min(y), hi.max(y)));
-        let pad = ((hi - lo) * 0.08).max(1e-3);
-        let mut curve = ChartBuilder::on(&bottom)
-            .caption(format!("{title}: f(u)"), (FONT, 15))
-            .margin(8)
-            .x_label_area_size(28)
-            .y_label_area_size(44)
-            .build_cartesian_2d(a..b, (lo - pad)..(hi + pad))?;
-        curve.configure_mesh().label_style((FONT, 11)).x_desc("u").draw()?;
-        curve.draw_series(LineSeries::new(
-            u.iter().map(|&x| (x, c.peaks.eval(x))),
-            BLACK.stroke_width(2),
-        ))?;
-        if c.peaks.source().is_none() {
-            curve.draw_series(
-                c.peaks
-                    .input()
-                    .iter()
-                    .zip(c.peaks.output())
-                    .map(|(&x, &y)| Circle::new((x, y), 3, RED.filled())),
-            )?;
-        }
-    }
-    root.present()?;
-    Ok(())
 }
 
 #[cfg(test)]

@@ -1,19 +1,16 @@
-//! Running a scene headless and what comes out of it (`docs/MODEL.md` §6): metrics computed during
-//! the run, `report.json`, `trajectories.csv` and the plots.
+//! Running a scene headless and what comes out of it (`docs/MODEL.md` §6): the metrics computed
+//! during the run, the [`Report`] (`report.json`), the trajectories (`trajectories.csv`) and the
+//! recording the plots are drawn from. Writing them to folders and drawing the plots is the
+//! command line's (`fuzzy-swarm-cli`).
 
 mod compare;
 mod controllers;
 mod metrics;
-#[cfg(feature = "plots")]
-pub(crate) mod plots;
 mod recorder;
-mod write;
 
 pub use compare::{
     CONTROLLER_NAMES, CompareRow, compare_markdown, compare_row, controller_name, parse_controller,
 };
-#[cfg(feature = "plots")]
-pub use controllers::plot_controllers;
 pub use controllers::{
     ControllerCurve, controllers_csv, export_controllers, sample_inputs, scene_controllers,
 };
@@ -21,10 +18,7 @@ pub use metrics::{
     ClearanceReport, EpisodeReport, LeftBehind, Provenance, REPORT_SCHEMA_VERSION, Report,
     RunOptions, RunOutput, SwarmReport, TimingSets, Timings, Verdict, run_scene, run_scene_to,
 };
-#[cfg(feature = "plots")]
-pub use plots::{plot_metrics, plot_snapshots, plot_trajectories};
 pub use recorder::Recording;
-pub use write::{MANIFEST, remove_partial_output, run_and_write, write_files};
 
 #[cfg(test)]
 mod tests;

@@ -6,13 +6,13 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use bevy_fuzzy_swarm::sweep::Sweep;
+use fuzzy_swarm_cli::sweep::Sweep;
 
 mod support;
 use support::Killed;
 
 fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_fuzzy-swarm"));
+    let mut c = support::fuzzy_swarm();
     for var in [
         "SLURM_ARRAY_TASK_ID",
         "SLURM_ARRAY_TASK_COUNT",
@@ -369,7 +369,7 @@ fn a_folder_of_another_sweep_is_refused() {
 
 #[test]
 fn the_shipped_sweep_expands_to_its_64_cells_in_the_documented_order() {
-    let sweep = Sweep::load("sweeps/seeds_and_safe_distance.ron").unwrap();
+    let sweep = Sweep::load(support::repo("sweeps/seeds_and_safe_distance.ron")).unwrap();
     assert_eq!(sweep.cells.len(), 2 * 2 * 2 * 8);
     let ids: Vec<&str> = sweep.cells.iter().map(|c| c.id.as_str()).collect();
     assert_eq!(ids[0], "0000-three_swarms-fuzzy-s0-v0");

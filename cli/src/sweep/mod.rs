@@ -30,7 +30,6 @@
 
 mod merge;
 mod plan;
-#[cfg(feature = "plots")]
 mod plots;
 mod run;
 

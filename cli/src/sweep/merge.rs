@@ -7,7 +7,7 @@ use serde::Serialize;
 
 use super::plan::Cell;
 use super::run::{Plan, SWEEP_SCHEMA_VERSION, finished};
-use crate::report::Report;
+use bevy_fuzzy_swarm::report::Report;
 
 /// One cell's row of `summary.csv` (and `summary.json`'s `cells`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -272,7 +272,7 @@ pub struct Merged {
     pub files: Vec<String>,
 }
 
-/// Writes `dir/summary.csv`, `dir/summary.json` and (feature `plots`) the pass rate and
+/// Writes `dir/summary.csv`, `dir/summary.json` and the pass rate and
 /// clearance against each numeric varied field (`pass_rate_FIELD.png`,
 /// `clearance_FIELD.png`).
 pub fn merge(dir: &Path) -> std::io::Result<Merged> {
@@ -280,10 +280,7 @@ pub fn merge(dir: &Path) -> std::io::Result<Merged> {
     std::fs::write(dir.join("summary.csv"), summary_csv(&summary)?)?;
     let json = serde_json::to_string_pretty(&summary).map_err(std::io::Error::other)? + "\n";
     std::fs::write(dir.join("summary.json"), json)?;
-    let files = vec!["summary.csv".to_string(), "summary.json".to_string()];
-    #[cfg(feature = "plots")]
-    let mut files = files;
-    #[cfg(feature = "plots")]
+    let mut files = vec!["summary.csv".to_string(), "summary.json".to_string()];
     files.extend(
         super::plots::plot_summary(dir, &summary)
             .map_err(|e| std::io::Error::other(format!("cannot draw the plots: {e}")))?,

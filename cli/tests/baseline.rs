@@ -1,14 +1,15 @@
 //! The ORCA baseline and `fuzzy-swarm compare`.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::PathBuf;
 
 use bevy_fuzzy_swarm::plugin::{OrcaActuation, OrcaSettings, SwarmController};
 use bevy_fuzzy_swarm::report::{RunOptions, parse_controller, run_scene};
 use bevy_fuzzy_swarm::scene::SwarmScene;
 
+mod support;
+
 fn scenes() -> Vec<PathBuf> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir("scenes")
+    let mut files: Vec<PathBuf> = std::fs::read_dir(support::repo("scenes"))
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|e| e == "ron"))
@@ -50,7 +51,7 @@ fn orca_runs_every_scene_to_the_end_deterministically() {
 
 #[test]
 fn goal_only_collides_on_the_head_on_scene_and_fuzzy_does_not() {
-    let scene = SwarmScene::load("scenes/two_swarms_head_on.ron").unwrap();
+    let scene = SwarmScene::load(support::repo("scenes/two_swarms_head_on.ron")).unwrap();
     let run = |c| {
         run_scene(&scene, &RunOptions { controller: Some(c), ..RunOptions::default() })
             .report
@@ -66,7 +67,7 @@ fn goal_only_collides_on_the_head_on_scene_and_fuzzy_does_not() {
 fn orca_steers_robots_off_their_preferred_velocity() {
     // An ORCA that passed the preferred velocity through would hit the other swarm head-on
     // like the goal force alone does.
-    let scene = SwarmScene::load("scenes/two_swarms_head_on.ron").unwrap();
+    let scene = SwarmScene::load(support::repo("scenes/two_swarms_head_on.ron")).unwrap();
     let run =
         |c| run_scene(&scene, &RunOptions { controller: Some(c), ..RunOptions::default() }).report;
     let goal_only = run(SwarmController::GoalOnly);
@@ -88,7 +89,7 @@ fn all_contacts(v: &bevy_fuzzy_swarm::report::Verdict) -> u32 {
 #[test]
 fn orca_taking_its_velocity_at_once_never_touches_and_behind_tracking_it_does() {
     // 16 swarms of 8 swapping places through the centre of a circle.
-    let scene = SwarmScene::load("scenes/circle_16x8.ron").unwrap();
+    let scene = SwarmScene::load(support::repo("scenes/circle_16x8.ron")).unwrap();
     let run = |name| {
         let controller = parse_controller(name).unwrap();
         run_scene(&scene, &RunOptions { controller: Some(controller), ..RunOptions::default() })
@@ -106,7 +107,7 @@ fn orca_taking_its_velocity_at_once_never_touches_and_behind_tracking_it_does() 
 
 /// `file` under the default ORCA (`--controller orca`): it passes with no contact of any kind.
 fn assert_orca_passes_untouched(file: &str) {
-    let scene = SwarmScene::load(file).unwrap();
+    let scene = SwarmScene::load(support::repo(file)).unwrap();
     let orca = SwarmController::Orca(OrcaSettings::default());
     let v = run_scene(&scene, &RunOptions { controller: Some(orca), ..RunOptions::default() })
         .report
@@ -132,7 +133,7 @@ fn orca_keeps_off_the_obstacles() {
 
 #[test]
 fn orca_settings_read_under_rvo2_names_and_the_old_ones() {
-    let text = std::fs::read_to_string("scenes/two_swarms_head_on.ron").unwrap();
+    let text = std::fs::read_to_string(support::repo("scenes/two_swarms_head_on.ron")).unwrap();
     let with = |controller: &str| {
         let text = text.replacen("swarms: [", &format!("controller: {controller}, swarms: ["), 1);
         SwarmScene::parse(&text, "head_on_orca.ron").map(|s| s.controller)
@@ -168,7 +169,7 @@ fn orca_settings_read_under_rvo2_names_and_the_old_ones() {
 
 #[test]
 fn the_scene_file_chooses_the_controller() {
-    let text = std::fs::read_to_string("scenes/two_swarms_head_on.ron").unwrap();
+    let text = std::fs::read_to_string(support::repo("scenes/two_swarms_head_on.ron")).unwrap();
     let text = text.replacen("swarms: [", "controller: GoalOnly, swarms: [", 1);
     let scene = SwarmScene::parse(&text, "head_on_goal_only.ron").unwrap();
     assert_eq!(scene.controller, SwarmController::GoalOnly);
@@ -189,7 +190,7 @@ fn compare_writes_one_row_per_scene_and_controller() {
     let dir = out.join("scenes");
     std::fs::create_dir_all(&dir).unwrap();
     let short = |name: &str| {
-        let text = std::fs::read_to_string(Path::new("scenes").join(name)).unwrap();
+        let text = std::fs::read_to_string(support::repo("scenes").join(name)).unwrap();
         let text = text.replace("time: (duration: 100.0)", "time: (duration: 5.0)");
         let path = dir.join(name);
         std::fs::write(&path, text.replace("time: (duration: 120.0)", "time: (duration: 5.0)"))
@@ -197,7 +198,7 @@ fn compare_writes_one_row_per_scene_and_controller() {
         path
     };
     let files = [short("two_swarms_head_on.ron"), short("swarms_2.ron")];
-    let o = Command::new(env!("CARGO_BIN_EXE_fuzzy-swarm"))
+    let o = support::fuzzy_swarm()
         .arg("compare")
         .args(&files)
         .args(["--controllers", "fuzzy,orca,none", "--out"])
@@ -254,7 +255,7 @@ fn compare_takes_seed_quiet_and_strict() {
     )
     .unwrap();
     let compare = |extra: &[&str], dir: &str| {
-        Command::new(env!("CARGO_BIN_EXE_fuzzy-swarm"))
+        support::fuzzy_swarm()
             .arg("compare")
             .arg(&scene)
             .args(extra)

@@ -5,7 +5,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use super::plan::{Cell, Shard, Sweep};
-use crate::report::{REPORT_SCHEMA_VERSION, Report, RunOptions, run_scene};
+use bevy_fuzzy_swarm::report::{REPORT_SCHEMA_VERSION, Report, RunOptions, run_scene};
 
 /// `DIR/plan.json`: the sweep's name, varied fields and every cell (what `merge` reads).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -12,7 +12,7 @@ mod support;
 use support::Killed;
 
 fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_fuzzy-swarm"))
+    support::fuzzy_swarm()
 }
 
 fn temp(name: &str) -> PathBuf {
@@ -46,7 +46,7 @@ fn assert_clean_failure(o: &Output, file: &str, words: &[&str], context: &str) {
 /// the words `expected.txt` lists for it, and `run` writes nothing.
 #[test]
 fn bad_scene_corpus_is_rejected_with_clear_messages() {
-    let dir = Path::new("tests/bad_scenes");
+    let dir = support::repo("tests/bad_scenes");
     let expected = std::fs::read_to_string(dir.join("expected.txt")).unwrap();
     let cases: Vec<(&str, Vec<&str>)> = expected
         .lines()
@@ -56,7 +56,7 @@ fn bad_scene_corpus_is_rejected_with_clear_messages() {
             (file, words.split(" | ").collect())
         })
         .collect();
-    let on_disk = std::fs::read_dir(dir)
+    let on_disk = std::fs::read_dir(&dir)
         .unwrap()
         .filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "ron"))
         .count();
@@ -64,7 +64,8 @@ fn bad_scene_corpus_is_rejected_with_clear_messages() {
     assert!(cases.len() >= 30);
     let out = temp("corpus");
     for (file, words) in &cases {
-        let path = dir.join(file);
+        // As a user types it at the repository's root.
+        let path = Path::new("tests/bad_scenes").join(file);
         let o = bin().arg("check").arg(&path).output().unwrap();
         assert_clean_failure(&o, file, words, &format!("check {file}"));
         let o = bin().arg("run").arg(&path).arg("--out").arg(&out).output().unwrap();

@@ -1,14 +1,15 @@
+//! Writing a run's files: every output folder is filled through a temporary folder, so an
+//! interrupted or failed run publishes nothing, and files `fuzzy-swarm` did not write are kept.
+
 use std::fs;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-#[cfg(feature = "plots")]
-use super::plots::PlotResult;
-use super::{RunOptions, RunOutput, run_scene_to};
-#[cfg(feature = "plots")]
-use super::{plot_metrics, plot_snapshots, plot_trajectories};
-use crate::scene::SwarmScene;
+use bevy_fuzzy_swarm::report::{RunOptions, RunOutput, run_scene_to};
+use bevy_fuzzy_swarm::scene::SwarmScene;
+
+use crate::plots::{PlotResult, plot_metrics, plot_snapshots, plot_trajectories};
 
 /// The temporary folder being written now, so an interrupt can remove it.
 static PARTIAL: Mutex<Option<PathBuf>> = Mutex::new(None);
@@ -29,7 +30,7 @@ pub fn remove_partial_output() {
 /// and the three plots to `out/<stem>/`; returns the folder and the run.
 ///
 /// Everything is written to a temporary folder first (see [`write_files`]): a run that is
-/// interrupted ([`RunOptions::stop`](super::RunOptions)) or fails publishes nothing, and its
+/// interrupted ([`RunOptions::stop`](bevy_fuzzy_swarm::report::RunOptions::stop)) or fails publishes nothing, and its
 /// half-written folder is removed.
 pub fn run_and_write(
     out: &Path,
@@ -127,19 +128,13 @@ fn publish(temp: &Path, target: &Path, force: bool) -> std::io::Result<()> {
 fn write_rest(dir: &Path, scene: &SwarmScene, run: &RunOutput) -> std::io::Result<()> {
     let json = serde_json::to_string_pretty(&run.report).map_err(std::io::Error::other)?;
     fs::write(dir.join("report.json"), json + "\n")?;
-    // The plots need the `plots` feature; without it the report and the CSV are the output.
-    #[cfg(feature = "plots")]
-    {
-        let plot = |name: &str, f: fn(&Path, &SwarmScene, &RunOutput) -> PlotResult| {
-            let path = dir.join(name);
-            f(&path, scene, run).map_err(|e| std::io::Error::other(format!("{name}: {e}")))
-        };
-        plot("trajectories.png", plot_trajectories)?;
-        plot("snapshots.png", plot_snapshots)?;
-        plot("metrics.png", plot_metrics)?;
-    }
-    #[cfg(not(feature = "plots"))]
-    let _ = scene;
+    let plot = |name: &str, f: fn(&Path, &SwarmScene, &RunOutput) -> PlotResult| {
+        let path = dir.join(name);
+        f(&path, scene, run).map_err(|e| std::io::Error::other(format!("{name}: {e}")))
+    };
+    plot("trajectories.png", plot_trajectories)?;
+    plot("snapshots.png", plot_snapshots)?;
+    plot("metrics.png", plot_metrics)?;
     if let Some(timings) = &run.timings {
         let json = serde_json::to_string_pretty(timings).map_err(std::io::Error::other)?;
         fs::write(dir.join("timings.json"), json + "\n")?;

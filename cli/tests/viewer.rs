@@ -6,7 +6,7 @@
 //! (`.ci/run` installs Debian's `xvfb` and `mesa-vulkan-drivers`).
 #![cfg(feature = "viewer")]
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::Command;
 use std::sync::OnceLock;
 
@@ -15,6 +15,8 @@ use bevy_fuzzy_swarm::report::{RunOptions, run_scene};
 use bevy_fuzzy_swarm::scene::{ObstacleSpec, SwarmScene};
 use image::{Rgb, RgbImage};
 use serde_json::Value;
+
+mod support;
 
 const SCENE: &str = "scenes/three_swarms.ron";
 /// Simulated seconds before the screenshot: 150 steps of 0.02 s.
@@ -25,6 +27,7 @@ const SECONDS: f32 = 3.0;
 fn view_command(args: &[&str]) -> Command {
     let exe = env!("CARGO_BIN_EXE_fuzzy-swarm");
     let mut cmd = Command::new("timeout");
+    cmd.current_dir(support::repo_root());
     cmd.args(["--kill-after=10", VIEWER_LIMIT]);
     if std::env::var_os("DISPLAY").is_none() {
         cmd.args(["xvfb-run", "-a", "-s", "-screen 0 1600x1000x24"]);
@@ -186,7 +189,7 @@ fn the_screenshot_shows_the_field_every_swarm_at_its_robots_and_the_goal_stars()
 #[test]
 fn the_window_ends_a_short_scene_where_the_headless_runner_does() {
     let (_, info) = screenshot();
-    let scene = SwarmScene::load(Path::new(SCENE)).unwrap();
+    let scene = SwarmScene::load(support::repo(SCENE)).unwrap();
     let run = run_scene(&scene, &RunOptions { duration: Some(SECONDS), ..Default::default() });
     assert_eq!(info["steps"].as_u64().unwrap(), run.report.steps);
     let runner: Vec<Vec2> = run.recording.last.iter().flatten().map(|s| s.0).collect();
@@ -206,7 +209,7 @@ fn the_window_ends_a_short_scene_where_the_headless_runner_does() {
 fn the_screenshot_shows_walls_and_obstacles_in_their_colours() {
     let scene_file = "scenes/four_way_intersection.ron";
     let (image, info) = take_screenshot_of(scene_file, 0.5, "four_way_intersection");
-    let scene = SwarmScene::load(Path::new(scene_file)).unwrap();
+    let scene = SwarmScene::load(support::repo(scene_file)).unwrap();
     let origin = xy(&info["origin_px"]);
     let scale = info["px_per_unit"].as_f64().unwrap() as f32;
     let to_px = |p: Vec2| origin + Vec2::new(p.x, -p.y) * scale;

@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::plugin::SwarmController;
-use crate::scene::{DEFAULT_MAX_ROBOTS, SceneError, SceneFile, SwarmScene};
+use bevy_fuzzy_swarm::plugin::SwarmController;
+use bevy_fuzzy_swarm::scene::{DEFAULT_MAX_ROBOTS, SceneError, SceneFile, SwarmScene};
 
 /// A sweep file as serde reads it (RON).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -79,7 +79,7 @@ impl SweepController {
     /// What replaces the scene's controller (`None`: the scene's own), as the command line's
     /// `--controller NAME` would.
     pub fn controller(self) -> Option<SwarmController> {
-        crate::report::parse_controller(self.name())
+        bevy_fuzzy_swarm::report::parse_controller(self.name())
     }
 }
 
@@ -434,7 +434,10 @@ mod tests {
         assert_eq!(f.controllers.avoidance.safe_distance, Some(70.0));
         assert_eq!(f.swarms[1].robots, 5);
         assert!(f.swarms.iter().all(|s| s.goal == (300.0, 300.0)));
-        assert!(matches!(f.swarms[0].spawn, crate::scene::Spawn::Grid { spacing: 25.0, .. }));
+        assert!(matches!(
+            f.swarms[0].spawn,
+            bevy_fuzzy_swarm::scene::Spawn::Grid { spacing: 25.0, .. }
+        ));
         assert_eq!(f.time.duration, 12.0);
     }
 

@@ -6,8 +6,8 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::merge::Summary;
-use crate::plugin::SwarmColor;
-use crate::report::plots::{FONT, PlotResult, register_font};
+use crate::plots::{FONT, PlotResult, register_font};
+use bevy_fuzzy_swarm::plugin::SwarmColor;
 
 /// Series a legend names one by one; past this many it says how many lines there are.
 const LEGEND_MAX: usize = 12;

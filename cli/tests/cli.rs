@@ -3,8 +3,10 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+mod support;
+
 fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_fuzzy-swarm"))
+    support::fuzzy_swarm()
 }
 
 fn temp(name: &str) -> PathBuf {
@@ -111,7 +113,7 @@ fn usage_errors_exit_2() {
 fn check_reports_every_shipped_scene_valid() {
     let mut files: Vec<PathBuf> = ["scenes", "scenes/rvo2"]
         .iter()
-        .flat_map(|d| std::fs::read_dir(d).unwrap().map(|e| e.unwrap().path()))
+        .flat_map(|d| std::fs::read_dir(support::repo(d)).unwrap().map(|e| e.unwrap().path()))
         .filter(|p| p.extension().is_some_and(|e| e == "ron"))
         .collect();
     files.sort();
@@ -435,8 +437,7 @@ fn help_lists_exit_codes_and_an_example_for_every_command() {
 fn controllers_export_every_system_and_they_read_back() {
     use bevy_fuzzy_swarm::fuzzy::ImportedSystem;
     let dir = temp("export");
-    let fixture =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/fuzzy/sugeno_wtaver.fll");
+    let fixture = support::repo("tests/fixtures/fuzzy/sugeno_wtaver.fll");
     std::fs::copy(&fixture, dir.join("avoid.fll")).unwrap();
     let scene = SMALL.replace(
         "time: (duration: 4.0),",

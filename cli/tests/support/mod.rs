@@ -1,6 +1,8 @@
 //! Helpers shared by the tests that drive the `fuzzy-swarm` binary as a child process.
+#![allow(dead_code)] // each test file uses some of them
 
-use std::process::{Child, Output};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output};
 use std::time::{Duration, Instant};
 
 /// A child process that is killed when the guard is dropped, so a failed assertion (a
@@ -51,4 +53,23 @@ impl Drop for Killed {
             let _ = child.wait();
         }
     }
+}
+
+/// The repository's root, where `scenes/`, `sweeps/` and `tests/` are: the command line's
+/// tests run from `cli/`, its users from the root.
+pub fn repo_root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("cli/ is inside the repository")
+}
+
+/// `path` (relative to the repository's root) as the tests can open it.
+pub fn repo(path: impl AsRef<Path>) -> PathBuf {
+    repo_root().join(path)
+}
+
+/// The `fuzzy-swarm` binary, run from the repository's root (so `scenes/...` arguments and the
+/// paths in its messages are those a user types there).
+pub fn fuzzy_swarm() -> Command {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_fuzzy-swarm"));
+    command.current_dir(repo_root());
+    command
 }

@@ -1,21 +1,25 @@
-//! The run's plots, drawn with plotters and the bundled DejaVu Sans font (so they render the
-//! same on any machine).
+//! The plots, drawn with plotters and the bundled DejaVu Sans font (so they render the same on
+//! any machine): a run's trajectories, snapshots and metrics, and a scene's fuzzy systems
+//! ([`plot_controllers`]).
 
 use std::path::Path;
 use std::sync::Once;
 
 use bevy::math::Vec2;
+use bevy_fuzzy_swarm::report::RunOutput;
+use bevy_fuzzy_swarm::scene::{ObstacleSpec, SwarmScene};
 use plotters::prelude::*;
 
-use super::RunOutput;
-use crate::scene::{ObstacleSpec, SwarmScene};
+mod controllers;
+
+pub use controllers::plot_controllers;
 
 pub(crate) const FONT: &str = "sans-serif";
 static REGISTER_FONT: Once = Once::new();
 
 pub(crate) fn register_font() {
     REGISTER_FONT.call_once(|| {
-        let bytes = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+        let bytes = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
         // The bundled font is valid; if registration failed, text would be missing, not wrong.
         let _ = plotters::style::register_font(FONT, FontStyle::Normal, bytes);
     });

@@ -116,7 +116,7 @@ fn many_swarms(n: usize, w: f32, h: f32) -> SwarmScene {
 /// picture has the field's shape.
 #[test]
 fn plots_draw_at_any_swarm_count_and_field_shape() {
-    use bevy_fuzzy_swarm::report::{plot_metrics, plot_snapshots, plot_trajectories};
+    use fuzzy_swarm_cli::plots::{plot_metrics, plot_snapshots, plot_trajectories};
     let dir = std::env::temp_dir().join(format!("fuzzy-swarm-plots-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     for n in [1, 10, 250] {

@@ -1,0 +1,63 @@
+//! `fuzzy-swarm merge`: a sweep's cell reports merged into its summary and plots.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use fuzzy_swarm_cli::sweep::merge;
+
+/// `merge`'s arguments.
+#[derive(clap::Args)]
+pub struct Args {
+    /// A sweep's output folder.
+    dir: PathBuf,
+    /// Print nothing but errors.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// Merges the sweep in `dir`.
+pub fn run(Args { dir, quiet }: Args) -> ExitCode {
+    merge_sweep(&dir, quiet)
+}
+
+/// Writes the summary of the sweep in `dir` and prints each group's pass rate; exit 1 when
+/// cells have no report yet (they are listed).
+pub(super) fn merge_sweep(dir: &Path, quiet: bool) -> ExitCode {
+    let merged = match merge(dir) {
+        Ok(merged) => merged,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let s = &merged.summary;
+    if !quiet {
+        for g in &s.groups {
+            let values: Vec<String> =
+                s.vary.iter().zip(&g.values).map(|(f, v)| format!(" {f}={v}")).collect();
+            println!(
+                "{} / {}{}: passed {}/{} ({:.0} %, 95 % CI {:.0}-{:.0} %)",
+                g.scene,
+                g.controller,
+                values.concat(),
+                g.passed,
+                g.runs,
+                100.0 * g.pass_rate,
+                100.0 * g.pass_rate_95[0],
+                100.0 * g.pass_rate_95[1]
+            );
+        }
+        println!("-> {}: {}", dir.display(), merged.files.join(", "));
+    }
+    if s.missing.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        eprintln!(
+            "{} of {} cells have no report yet: {}",
+            s.missing.len(),
+            s.cells,
+            s.missing.join(", ")
+        );
+        ExitCode::from(1)
+    }
+}

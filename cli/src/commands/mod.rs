@@ -1,0 +1,64 @@
+//! One module per command; each has its arguments (`Args`) and `run`, which returns the exit
+//! code. What several commands share is here: loading scenes with `--set` edits, and Ctrl-C.
+
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+use bevy_fuzzy_swarm::scene::SwarmScene;
+
+pub mod check;
+pub mod compare;
+pub mod controllers;
+pub mod merge;
+pub mod run;
+pub mod sweep;
+pub mod view;
+
+/// Set by Ctrl-C: a run stops after the current step and writes nothing; a sweep stops after
+/// its running cells.
+pub static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Loads and validates a scene, with its seed replaced when `seed` is given.
+fn load(path: &Path, seed: Option<u64>, max_robots: usize) -> Result<SwarmScene, String> {
+    load_set(path, seed, max_robots, &[])
+}
+
+/// Loads a scene with `--set` edits (field path, value) applied before it is validated.
+fn load_set(
+    path: &Path,
+    seed: Option<u64>,
+    max_robots: usize,
+    sets: &[(String, serde_json::Value)],
+) -> Result<SwarmScene, String> {
+    if sets.is_empty() {
+        return SwarmScene::load_with(path, max_robots, seed).map_err(|e| e.to_string());
+    }
+    SwarmScene::load_edited(path, max_robots, |file| {
+        if let Some(seed) = seed {
+            file.seed = seed;
+        }
+        fuzzy_swarm_cli::sweep::apply_edits(file, sets)
+    })
+    .map_err(|e| e.to_string())
+}
+
+/// `--set PATH=VALUE` arguments as field paths and values (RON, as a sweep's `vary` takes).
+fn parse_sets(sets: &[String]) -> Result<Vec<(String, serde_json::Value)>, String> {
+    sets.iter()
+        .map(|arg| {
+            let (path, value) = arg
+                .split_once('=')
+                .ok_or_else(|| format!("error: --set {arg}: expected PATH=VALUE"))?;
+            let value: ron::Value = ron::from_str(value)
+                .map_err(|e| format!("error: --set {arg}: the value is not RON: {e}"))?;
+            let value =
+                serde_json::to_value(value).map_err(|e| format!("error: --set {arg}: {e}"))?;
+            Ok((path.trim().to_string(), value))
+        })
+        .collect()
+}
+
+/// The scene file's name without `.ron`: the name of its output folder.
+fn stem_of(path: &Path) -> String {
+    path.file_stem().map_or("scene".into(), |s| s.to_string_lossy().into_owned())
+}
