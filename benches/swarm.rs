@@ -13,7 +13,7 @@ use bevy_fuzzy_swarm::harness::{
     Crowd, crowd_scene_text, headless_app, headless_physics_app, ring_scene,
 };
 use bevy_fuzzy_swarm::model::internal_forces;
-use bevy_fuzzy_swarm::plugin::{FuzzySwarmPlugin, StepTimings, StepTimingsPlugin};
+use bevy_fuzzy_swarm::plugin::{StepTimings, SwarmPlugins, SwarmTimingsPlugin};
 use bevy_fuzzy_swarm::report::{RunOptions, run_scene};
 use bevy_fuzzy_swarm::scene::{SwarmScene, spawn_scene};
 use bevy_rapier2d::prelude::*;
@@ -110,8 +110,8 @@ fn internal(c: &mut Criterion) {
 }
 
 fn swarm_app(scene: &SwarmScene) -> App {
-    let mut app = headless_app(scene.time.dt, 1, FuzzySwarmPlugin::default());
-    app.add_plugins(StepTimingsPlugin::default());
+    let mut app = headless_app(scene.time.dt, 1, SwarmPlugins::default());
+    app.add_plugins(SwarmTimingsPlugin::default());
     spawn_scene(app.world_mut(), scene);
     app.finish();
     app.cleanup();

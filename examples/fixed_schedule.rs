@@ -17,7 +17,7 @@ fn main() {
     let mut app = App::new();
     app.add_plugins((MinimalPlugins, TransformPlugin))
         .add_plugins(RapierPhysicsPlugin::<NoUserData>::pixels_per_meter(10.0).in_fixed_schedule())
-        .add_plugins(FuzzySwarmPlugin::default().in_fixed_schedule())
+        .add_plugins(SwarmPlugins::default().in_fixed_schedule())
         // Rapier steps what one pass of `FixedUpdate` is (its default `Variable` mode caps a
         // step at 1/60 s, and the plugin would warn that physics falls behind).
         .insert_resource(Time::<Fixed>::from_hz(50.0))

@@ -21,7 +21,7 @@ fn main() {
         .add_plugins(DefaultPlugins.set(AssetPlugin { file_path: "scenes".into(), ..default() }))
         .insert_resource(ClearColor(Color::srgb(0.06, 0.08, 0.07)))
         .add_plugins(RapierPhysicsPlugin::<NoUserData>::pixels_per_meter(10.0).in_fixed_schedule())
-        .add_plugins(FuzzySwarmPlugin::default().in_fixed_schedule())
+        .add_plugins(SwarmPlugins::default().in_fixed_schedule())
         .add_plugins((SwarmScenePlugin, SwarmDebugPlugin::default()))
         // Rapier steps what one pass of `FixedUpdate` is (its default `Variable` mode caps a
         // step at 1/60 s: physics would fall behind, and the plugin would say so).

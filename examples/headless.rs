@@ -10,7 +10,7 @@ fn main() {
     let mut app = App::new();
     app.add_plugins((MinimalPlugins, TransformPlugin))
         .add_plugins(RapierPhysicsPlugin::<NoUserData>::pixels_per_meter(10.0))
-        .add_plugins(FuzzySwarmPlugin::default())
+        .add_plugins(SwarmPlugins::default())
         .insert_resource(TimestepMode::Fixed { dt: 0.02, substeps: 1 })
         .add_systems(Startup, spawn_swarms);
     app.finish();

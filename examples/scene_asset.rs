@@ -14,7 +14,7 @@ fn main() {
         // The asset folder is the crate's `scenes/` (a game's would be `assets/`).
         .add_plugins(AssetPlugin { file_path: "scenes".into(), ..default() })
         .add_plugins(RapierPhysicsPlugin::<NoUserData>::pixels_per_meter(10.0))
-        .add_plugins((FuzzySwarmPlugin::default(), SwarmScenePlugin))
+        .add_plugins((SwarmPlugins::default(), SwarmScenePlugin))
         .insert_resource(TimestepMode::Fixed { dt: 0.02, substeps: 1 })
         .add_systems(Startup, setup);
     app.finish();

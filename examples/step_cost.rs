@@ -10,7 +10,7 @@
 //! for 30 steps, as under callgrind, where two counts' difference leaves the set-up out).
 use bevy::prelude::*;
 use bevy_fuzzy_swarm::harness::{Crowd, crowd_scene_text, headless_app, ring_scene};
-use bevy_fuzzy_swarm::plugin::{FuzzySwarmPlugin, StepTimings, StepTimingsPlugin, SwarmSystems};
+use bevy_fuzzy_swarm::plugin::{StepTimings, SwarmPlugins, SwarmSystems, SwarmTimingsPlugin};
 use bevy_fuzzy_swarm::scene::{SwarmScene, spawn_scene};
 use std::time::{Duration, Instant};
 
@@ -46,8 +46,8 @@ fn main() {
         .nth(2)
         .and_then(|s| s.parse().ok())
         .unwrap_or(if which == "paper" { 3000 } else { 300 });
-    let mut app = headless_app(scene.time.dt, 1, FuzzySwarmPlugin::default());
-    app.add_plugins(StepTimingsPlugin::default());
+    let mut app = headless_app(scene.time.dt, 1, SwarmPlugins::default());
+    app.add_plugins(SwarmTimingsPlugin::default());
     app.init_resource::<Phases>().add_systems(
         PostUpdate,
         (

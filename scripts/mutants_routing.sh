@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Mutation run over src/routing.rs alone, against its own unit tests (docs/mutation-testing.md):
+# Mutation run over src/model/routing.rs alone, against its own unit tests (docs/mutation-testing.md):
 # the file needs only `bevy::math::Vec2` and `pathfinding`, so it is built in a scratch crate
 # with a stand-in `bevy` that re-exports glam's `Vec2`, and each mutant takes seconds.
 # Needs cargo-mutants (`cargo install cargo-mutants --locked`). Usage: scripts/mutants_routing.sh [cargo-mutants args]
@@ -31,7 +31,7 @@ bevy = { path = "fake_bevy" }
 pathfinding = "=$pathfinding"
 TOML
 echo 'pub mod routing;' > "$scratch/src/lib.rs"
-cp "$root/src/routing.rs" "$scratch/src/routing.rs"
+cp "$root/src/model/routing.rs" "$scratch/src/model/routing.rs"
 cd "$scratch"
 cargo test --quiet
-cargo mutants --no-shuffle --timeout 30 --file src/routing.rs --output "$root/runs" "$@"
+cargo mutants --no-shuffle --timeout 30 --file src/model/routing.rs --output "$root/runs" "$@"

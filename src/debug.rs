@@ -1,5 +1,5 @@
 //! A light overlay for games (feature `debug`): [`SwarmDebugPlugin`] draws what the
-//! [`FuzzySwarmPlugin`](crate::plugin::FuzzySwarmPlugin) steers, with gizmos only.
+//! [`SwarmPlugins`](crate::plugin::SwarmPlugins) steers, with gizmos only.
 //!
 //! It takes nothing over: no camera, no clear colour, no keys, no `Time<Virtual>`. Everything
 //! it draws goes through its own gizmo config group, [`SwarmGizmos`], so a game turns it off,
@@ -33,7 +33,7 @@
 //! App::new()
 //!     .add_plugins(DefaultPlugins)
 //!     .add_plugins(RapierPhysicsPlugin::<NoUserData>::default())
-//!     .add_plugins(FuzzySwarmPlugin::default())
+//!     .add_plugins(SwarmPlugins::default())
 //!     .add_plugins(SwarmDebugPlugin {
 //!         settings: SwarmDebugSettings { forces: true, ..default() },
 //!     })

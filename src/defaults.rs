@@ -1,52 +1,19 @@
 //! The crate's tuned defaults: the robot and the four controllers that scenes fall back to.
 //!
-//! The paper gives no numbers. These are in the crate's scene units (a 1200 × 1200 field,
-//! robots of radius 6–12; the paper's robots are points) and seconds. Where the crate departs
-//! from the paper's form: `docs/MODEL.md`, "Departures from the paper".
+//! The paper gives no numbers; these are in the crate's scene units (a 1200 × 1200 field,
+//! robots of radius 6–12) and seconds. In short:
 //!
-//! - Internal: desired distance five robot radii (40 for the default robot; a scene that gives
-//!   `desired_distance` fixes it instead). Attraction is averaged over the `N − 1` others and
-//!   repulsion is not ([`PairSum::MeanAttraction`]), so one curve holds for 1 or 1,000
-//!   robots (averaging both let a 1,000-robot grid collapse to spacing 16). Attraction
-//!   saturates at 10 beyond the desired distance, while repulsion grows steeply inside it (−150 at 28, −1200 at 16 between
-//!   centres): one near neighbour outweighs the pull of all the others, which is what keeps
-//!   large swarms free of intra-swarm contacts. (The original example curve, unnormalised with
-//!   repulsion of only −60, let 12-robot grids collapse into contact while settling.)
-//! - Goal: rises with distance to 40 units/s at 600 units, so a swarm crosses the field
-//!   in about a minute and slows as it arrives.
-//! - Avoidance: a safe gap `d*_ij` for each pair of swarms ([`PairDistance`]): 0.625 times
-//!   the sum of their covering radii while they close in at 10 units/s or more (in proportion
-//!   below), or half their robots' radii plus two seconds of their closing speed, whichever is
-//!   larger (two swarms of covering radius 80 closing in at 80 units/s: `max(100, 168)`; their
-//!   robots' size when they stand). The curve (written for a gap of 100) grows to 80 units/s, above the goal
-//!   speed, at a fifth of the safe gap, and to 250 when the discs touch. Measured on RVO2's
-//!   Circle as 250 one-robot swarms (`scenes/rvo2/circle.ron`): with the paper's one
-//!   `d* = 100` for every pair, only 78 of the 250 arrived in 400 s (each neighbour parked 8
-//!   apart at the next goal pushed them off); scaled to the pair (0.625 of the covering radii,
-//!   7.5 at rest) all arrived, but with half a second of closing speed and the old curve (−80
-//!   touching) 1,711 contact episodes came as the ring closed on the centre: a slow squeeze,
-//!   pressed by the goal forces of the rings behind (one second: 1,278; two: 544). A steeper
-//!   curve held it: 0 episodes with one second and −800 (clearance 0.45), two seconds and −250
-//!   (0.60). −800 and −400 then pushed robots at a swarm's edge into obstacles on generated
-//!   obstacle fields and blocks (1–2 obstacle contacts), as did −250 with the old obstacle
-//!   curve; 1.5 s and −250 let the ring of a 300-robot circle touch (10 episodes). With
-//!   the swarms' term at all speeds, 0.625 stopped the swarms of 30 and 300 robots of
-//!   `scenes/sizes_1_to_300.ron` 81 units short of their goals, each in the other's safe gap;
-//!   0.3 let them park but left one robot of a generated obstacle field caught behind a
-//!   block; growing the term with the closing speed (in full from 10 units/s; from 20 the
-//!   paper scenes' swarms came within 7.5 of each other) passes both.
+//! - Internal: desired distance five robot radii; attraction averaged over the `N − 1` others
+//!   ([`PairSum::MeanAttraction`]) and saturating at 10; repulsion steep inside it (−150 at
+//!   28, −1200 at 16 between centres).
+//! - Goal: rises with distance to 40 units/s at 600 units.
+//! - Avoidance: a safe gap for each pair of swarms ([`PairDistance`]): 0.625 times their
+//!   covering radii while they close in, or half their robots' radii plus two seconds of
+//!   their closing speed, whichever is larger; the curve reaches −250 when the discs touch.
+//! - Obstacle: acts within 30 of a surface and rises to −1,500 touching.
 //!
-//! - Obstacle: acts within 30 of an obstacle's surface and rises steeply (−30 at 20, −150 at
-//!   10, −400 at 5, −1,500 touching), so that no sum of the other forces pushes a robot into an
-//!   obstacle (an earlier curve peaking at −90 let the swarms of the Blocks scene touch the
-//!   blocks and the world's walls; one ending at −600 let the avoidance's −250 press robots at
-//!   a swarm's edge into blocks of generated scenes).
-//!
-//! Chosen by running every scene in `scenes/` (2 to 8 swarms of 5 to 25 robots, radii 6 to
-//! 10, swarms of different sizes, and the obstacle scenes `obstacle_on_path`, `blocks`,
-//! `warehouse`) with `fuzzy-swarm run`: all pass, the smallest inter-swarm clearance staying
-//! above one robot radius (`tests/scenes.rs` asserts both). `tests/untuned_scenes.rs` checks
-//! the same on generated scenes none of them was tuned on.
+//! How each was chosen, on which scenes, and what the alternatives did: the repository's
+//! `docs/tuning.md`. Where the crate departs from the paper's form: `docs/MODEL.md`.
 
 use crate::fuzzy::Peaks;
 use crate::model::{

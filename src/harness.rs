@@ -26,10 +26,10 @@ use bevy_rapier2d::prelude::*;
 use bevy_rapier2d::rapier::dynamics::IntegrationParameters;
 
 use crate::prelude::*;
-use crate::scene::SwarmScene;
+use crate::scene::{SceneOptions, SwarmScene};
 
 /// A headless Bevy app with `MinimalPlugins`, `TransformPlugin`, Rapier (zero gravity,
-/// `TimestepMode::Fixed`) and [`FuzzySwarmPlugin`], where each [`step`](Self::step) is one
+/// `TimestepMode::Fixed`) and [`SwarmPlugins`], where each [`step`](Self::step) is one
 /// physics step.
 pub struct SwarmTestApp {
     /// The app, for anything the helpers don't cover.
@@ -72,7 +72,7 @@ pub fn step_app(app: &mut App) {
 /// [`LENGTH_UNIT`], one fixed physics step of `dt / substeps` per update, and the plugin's
 /// [`PhysicsSubsteps`] set to `substeps`, so that [`step_app`] runs one step of `dt` and the
 /// contact pass sees the state after each physics step.
-pub fn headless_app(dt: f32, substeps: usize, plugin: FuzzySwarmPlugin) -> App {
+pub fn headless_app(dt: f32, substeps: usize, plugin: SwarmPlugins) -> App {
     headless_app_with_threads(dt, substeps, plugin, None)
 }
 
@@ -82,7 +82,7 @@ pub fn headless_app(dt: f32, substeps: usize, plugin: FuzzySwarmPlugin) -> App {
 pub fn headless_app_with_threads(
     dt: f32,
     substeps: usize,
-    plugin: FuzzySwarmPlugin,
+    plugin: SwarmPlugins,
     threads: Option<usize>,
 ) -> App {
     let mut app = physics_app(dt, substeps, threads);
@@ -146,17 +146,17 @@ fn physics_app(dt: f32, substeps: usize, threads: Option<usize>) -> App {
 impl SwarmTestApp {
     /// A headless app stepping `dt` seconds per update, with the default plugin.
     pub fn new(dt: f32) -> Self {
-        Self::with_plugin(dt, FuzzySwarmPlugin::default())
+        Self::with_plugin(dt, SwarmPlugins::default())
     }
 
     /// A headless app with a configured plugin.
-    pub fn with_plugin(dt: f32, plugin: FuzzySwarmPlugin) -> Self {
+    pub fn with_plugin(dt: f32, plugin: SwarmPlugins) -> Self {
         Self::with_substeps(dt, 1, plugin)
     }
 
     /// A headless app whose steps of `dt` are each `substeps` physics steps, with the
     /// contacts checked after every one of them.
-    pub fn with_substeps(dt: f32, substeps: usize, plugin: FuzzySwarmPlugin) -> Self {
+    pub fn with_substeps(dt: f32, substeps: usize, plugin: SwarmPlugins) -> Self {
         Self { app: headless_app(dt, substeps, plugin), ready: false }
     }
 
@@ -273,7 +273,8 @@ impl SwarmTestApp {
 /// The benchmarks' scene: `swarms` swarms of `per` robots (radius 5, 30 apart) in a ring,
 /// each heading across it (`benches/swarm.rs`, `examples/step_cost.rs`).
 pub fn ring_scene(swarms: usize, per: usize) -> SwarmScene {
-    SwarmScene::parse_with_limit(&ring_scene_text(swarms, per), "ring.ron", 100_000)
+    let options = SceneOptions { max_robots: 100_000, ..SceneOptions::default() };
+    SwarmScene::parse_with(&ring_scene_text(swarms, per), "ring.ron", &options)
         .expect("the ring scene is valid")
 }
 

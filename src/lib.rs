@@ -5,7 +5,7 @@
 //!
 //! # Getting started
 //!
-//! Add Rapier and [`FuzzySwarmPlugin`](plugin::FuzzySwarmPlugin) to an app, spawn swarms with
+//! Add Rapier and [`SwarmPlugins`](plugin::SwarmPlugins) to an app, spawn swarms with
 //! [`SpawnSwarm::spawn_swarm`](plugin::SpawnSwarm), step, and read the
 //! [`ContactLedger`](plugin::ContactLedger):
 //!
@@ -17,7 +17,7 @@
 //! let mut app = App::new();
 //! app.add_plugins((MinimalPlugins, TransformPlugin))
 //!     .add_plugins(RapierPhysicsPlugin::<NoUserData>::default())
-//!     .add_plugins(FuzzySwarmPlugin::default())
+//!     .add_plugins(SwarmPlugins::default())
 //!     .insert_resource(TimestepMode::Fixed { dt: 0.02, substeps: 1 });
 //! let swarm = app.world_mut().spawn_swarm(
 //!     SwarmSpec::new("red", Vec2::new(500.0, 0.0))
@@ -39,12 +39,17 @@
 //!
 //! # Scheduling
 //!
-//! The plugin runs in Rapier's schedule (`PostUpdate` unless both plugins are moved with
+//! The plugins run in Rapier's schedule (`PostUpdate` unless both are moved with
 //! `in_schedule` or `in_fixed_schedule`), in the chained
-//! [`SwarmSystems`](plugin::SwarmSystems) sets: `Geometry` (swarm geometry, routes, each
-//! robot's own way where it needs one), `Forces`, `Actuate` before Rapier's
-//! `PhysicsSet::SyncBackend`, `Contacts` after `PhysicsSet::Writeback`, then `Metrics`.
-//! With `TimestepMode::Fixed` every run of that schedule is one physics step of `dt`.
+//! [`SwarmSystems`](plugin::SwarmSystems) sets: `Geometry` (swarm geometry, waypoints,
+//! routes, each robot's own way where it needs one), `Forces`, `Actuate` before Rapier's
+//! `PhysicsSet::SyncBackend`, `Clock` and `Contacts` after `PhysicsSet::Writeback`, then
+//! `Metrics`. With `TimestepMode::Fixed` every run of that schedule is one physics step of
+//! `dt`.
+//!
+//! [`SwarmPlugins`](plugin::SwarmPlugins) is a plugin group, one plugin a set or a concern
+//! (the table is in [`plugin`]'s docs): a game leaves out contact accounting or routing with
+//! `SwarmPlugins::default().build().disable::<SwarmContactsPlugin>()`.
 //!
 //! # Features
 //!
@@ -61,7 +66,7 @@
 //! - [`fuzzy`]: fuzzy sets and SISO systems (eq. 5–6, 9, 16), `.fis` and `.fll` import.
 //! - [`model`]: the paper's forces and swarm geometry as pure functions, in any dimension.
 //! - [`plugin`]: the Bevy plugin, its components, messages and the contact ledger.
-//! - [`routing`]: the grid planner for routes round static colliders.
+//! - [`model::routing`]: the grid planner for routes round static colliders.
 //! - [`scene`]: scene files, their validation, and spawning them.
 //! - [`report`]: a headless run, its metrics, its report and trajectories.
 //! - [`harness`]: a headless app for tests.
@@ -84,7 +89,6 @@ pub mod harness;
 pub mod model;
 pub mod plugin;
 pub mod report;
-pub mod routing;
 pub mod scene;
 #[cfg(feature = "viewer")]
 pub mod viewer;
@@ -99,11 +103,13 @@ pub mod prelude {
     pub use crate::plugin::{
         ActiveContacts, Actuation, Clearance, ContactCounts, ContactEnded, ContactEpisode,
         ContactEvent, ContactKind, ContactLedger, ContactPhase, ContactSettings, ContactStarted,
-        FuzzySwarmPlugin, MemberOf, MetricsSettings, NonFiniteForces, Obstacle, OrcaActuation,
-        OrcaSettings, PhysicsSubsteps, Robot, RobotForces, RobotProgress, RobotRoute, Route,
-        RoutingSettings, SpawnSwarm, StepTimings, StepTimingsPlugin, Swarm, SwarmArrived,
-        SwarmClock, SwarmColor, SwarmController, SwarmMembers, SwarmMetrics, SwarmMetricsPlugin,
-        SwarmSpec, SwarmState, SwarmSystems, Wall, WaypointReached, Waypoints,
+        MemberOf, MetricsSettings, NonFiniteForces, Obstacle, OrcaActuation, OrcaSettings,
+        PhysicsSubsteps, Robot, RobotForces, RobotProgress, RobotRoute, Route, RoutingSettings,
+        SpawnSwarm, Steering, StepTimings, Swarm, SwarmActuationPlugin, SwarmArrived, SwarmClock,
+        SwarmClockPlugin, SwarmColor, SwarmContactsPlugin, SwarmForcesPlugin, SwarmGeometryPlugin,
+        SwarmMembers, SwarmMetrics, SwarmMetricsPlugin, SwarmOrcaPlugin, SwarmPlugins,
+        SwarmRoutingPlugin, SwarmSpec, SwarmState, SwarmSteeringPlugin, SwarmSystems,
+        SwarmTimingsPlugin, Wall, WaypointReached, Waypoints,
     };
     #[cfg(feature = "asset")]
     pub use crate::scene::{PartOfScene, SceneParts, SwarmScenePlugin, SwarmSceneRoot};

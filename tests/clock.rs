@@ -121,7 +121,7 @@ fn rapier_in_another_schedule_is_named_in_the_log() {
     let mut app = App::new();
     app.add_plugins((MinimalPlugins, TransformPlugin))
         .add_plugins(RapierPhysicsPlugin::<NoUserData>::pixels_per_meter(10.0).in_fixed_schedule())
-        .add_plugins(FuzzySwarmPlugin::default())
+        .add_plugins(SwarmPlugins::default())
         .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f32(0.02)));
     app.world_mut().spawn_swarm(
         SwarmSpec::new("a", Vec2::new(900.0, 100.0)).with_positions([Vec2::new(100.0, 100.0)]),
@@ -135,7 +135,7 @@ fn rapier_in_another_schedule_is_named_in_the_log() {
     let mut app = App::new();
     app.add_plugins((MinimalPlugins, TransformPlugin))
         .add_plugins(RapierPhysicsPlugin::<NoUserData>::pixels_per_meter(10.0).in_fixed_schedule())
-        .add_plugins(FuzzySwarmPlugin::default().in_fixed_schedule())
+        .add_plugins(SwarmPlugins::default().in_fixed_schedule())
         .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f32(0.02)));
     app.world_mut().spawn_swarm(
         SwarmSpec::new("a", Vec2::new(900.0, 100.0)).with_positions([Vec2::new(100.0, 100.0)]),
@@ -155,7 +155,7 @@ fn a_fixed_schedule_slower_than_rapiers_max_dt_is_named_in_the_log() {
             .add_plugins(
                 RapierPhysicsPlugin::<NoUserData>::pixels_per_meter(10.0).in_fixed_schedule(),
             )
-            .add_plugins(FuzzySwarmPlugin::default().in_fixed_schedule())
+            .add_plugins(SwarmPlugins::default().in_fixed_schedule())
             .insert_resource(Time::<Fixed>::from_hz(50.0))
             .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f32(0.02)));
         if let Some(timestep) = timestep {

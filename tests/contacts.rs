@@ -294,8 +294,8 @@ fn assert_consistent(sim: &SwarmTestApp) {
 
 /// Two one-robot swarms (radius 8) on parallel lines `offset` apart, closing at `2 · speed`.
 fn parallel_pass(speed: f32, offset: f32, substeps: usize) -> (SwarmTestApp, World2) {
-    let mut sim = SwarmTestApp::with_substeps(DT, substeps, FuzzySwarmPlugin::default());
-    sim.world_mut().insert_resource(SwarmController::GoalOnly);
+    let mut sim = SwarmTestApp::with_substeps(DT, substeps, SwarmPlugins::default());
+    sim.world_mut().insert_resource(Steering::GoalOnly);
     // They meet after about ten steps.
     let start = speed * DT * 10.0 + 20.0;
     let a =
@@ -390,8 +390,8 @@ proptest! {
         substeps in 1usize..4,
         obstacle_radius in 10.0f32..60.0,
     ) {
-        let mut sim = SwarmTestApp::with_substeps(DT, substeps, FuzzySwarmPlugin::default());
-        sim.world_mut().insert_resource(SwarmController::GoalOnly);
+        let mut sim = SwarmTestApp::with_substeps(DT, substeps, SwarmPlugins::default());
+        sim.world_mut().insert_resource(Steering::GoalOnly);
         let start = speed * DT * 8.0 + 40.0;
         let a = one_robot_swarm(&mut sim, "a", Vec2::new(-start, 0.0), Vec2::new(1.0e5, 0.0), ra, speed);
         let b = one_robot_swarm(&mut sim, "b", Vec2::new(start, offset), Vec2::new(-1.0e5, offset), rb, speed);
@@ -572,7 +572,7 @@ fn a_robot_rushing_a_collider_from_close_by_is_seen_as_every_step_shows() {
         .flat_map(|v| [2.5, 6.1, 9.7, 13.3, 17.9].map(move |g| (v, g)))
     {
         let mut sim = SwarmTestApp::new(DT);
-        sim.world_mut().insert_resource(SwarmController::GoalOnly);
+        sim.world_mut().insert_resource(Steering::GoalOnly);
         let (block_at, half) = (Vec2::new(0.0, 300.0), Vec2::new(40.0, 25.0));
         let block = sim.spawn_wall(block_at, 2.0 * half);
         let (circle_at, circle_r) = (Vec2::new(0.0, -300.0), 30.0);
@@ -614,7 +614,7 @@ fn a_robot_rushing_a_collider_from_close_by_is_seen_as_every_step_shows() {
 /// A swarm of one robot at `at` that stays there (its goal is where it is, and it is not
 /// steered away from what comes near it).
 fn resting_robot(sim: &mut SwarmTestApp, name: &str, at: Vec2) -> (Entity, Entity) {
-    sim.world_mut().insert_resource(SwarmController::GoalOnly);
+    sim.world_mut().insert_resource(Steering::GoalOnly);
     let swarm = sim.spawn_swarm(SwarmSpec::new(name, at).with_positions([at]));
     (swarm, sim.robots(swarm)[0])
 }
@@ -669,7 +669,7 @@ fn the_clearance_is_exact_within_its_horizon_wherever_the_grid_falls() {
     // small the robots (a pair just inside the horizon is in neighbouring cells).
     for k in 0..12 {
         let mut sim = SwarmTestApp::new(DT);
-        sim.world_mut().insert_resource(SwarmController::GoalOnly);
+        sim.world_mut().insert_resource(Steering::GoalOnly);
         sim.world_mut()
             .insert_resource(ContactSettings { clearance_horizon: Some(50.0), ..default() });
         let at = Vec2::new(7.3 * k as f32, 3.1 * k as f32);
@@ -788,7 +788,7 @@ fn robots_of_one_swarm_rushing_together_are_seen_as_every_step_shows() {
         // At every alignment with whatever grid the pass uses.
         for (n, shift) in [2usize, 3].into_iter().flat_map(|n| (0..10).map(move |k| (n, k))) {
             let mut sim = SwarmTestApp::new(DT);
-            sim.world_mut().insert_resource(SwarmController::GoalOnly);
+            sim.world_mut().insert_resource(Steering::GoalOnly);
             let goal = Vec2::new(480.0 + 3.3 * shift as f32, 500.0 + 1.7 * shift as f32);
             let starts: Vec<Vec2> = (0..n)
                 .map(|k| {

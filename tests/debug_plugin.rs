@@ -21,7 +21,7 @@ const RADIUS: f32 = 7.0;
 /// A headless app (no input, no window) with the plugin and Bevy's gizmos (which want meshes:
 /// their skinned-mesh bounds read them), one swarm.
 fn app(settings: SwarmDebugSettings) -> App {
-    let mut app = headless_app(0.02, 1, FuzzySwarmPlugin::default());
+    let mut app = headless_app(0.02, 1, SwarmPlugins::default());
     app.add_plugins((AssetPlugin::default(), MeshPlugin, GizmoPlugin));
     app.add_plugins(SwarmDebugPlugin { settings });
     app.world_mut().spawn_swarm(
@@ -121,7 +121,7 @@ fn settings_and_the_group_switch_turn_it_off() {
 #[test]
 #[should_panic(expected = "add Bevy's GizmoPlugin")]
 fn without_bevys_gizmos_it_says_what_is_missing() {
-    let mut app = headless_app(0.02, 1, FuzzySwarmPlugin::default());
+    let mut app = headless_app(0.02, 1, SwarmPlugins::default());
     app.add_plugins(SwarmDebugPlugin::default());
     app.finish();
 }

@@ -10,13 +10,13 @@ use bevy::time::TimeUpdateStrategy;
 use bevy_fuzzy_swarm::prelude::*;
 use bevy_fuzzy_swarm::report::{RunOptions, RunOutput, run_scene};
 use bevy_fuzzy_swarm::scene::{
-    LivePlayback, LiveScene, LiveScenePlugin, RestartScene, SwarmScene, step_once,
+    LivePlayback, LiveScene, RestartScene, SwarmLiveScenePlugin, SwarmScene, step_once,
 };
 use bevy_rapier2d::prelude::Velocity;
 
 fn live_app(scene: &SwarmScene) -> App {
     let mut app = App::new();
-    app.add_plugins((MinimalPlugins, TransformPlugin, LiveScenePlugin::new(scene.clone())))
+    app.add_plugins((MinimalPlugins, TransformPlugin, SwarmLiveScenePlugin::new(scene.clone())))
         // 60 frames a second against 50 steps a second: steps and frames do not line up.
         .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(1.0 / 60.0)));
     app.finish();

@@ -92,7 +92,7 @@ fn two_free_robots(
 ) -> (SwarmTestApp, Entity, Entity) {
     let mut sim = SwarmTestApp::with_plugin(
         DT,
-        FuzzySwarmPlugin::default().with_actuation(Actuation::Direct { gain: 0.0 }),
+        SwarmPlugins::default().with_actuation(Actuation::Direct { gain: 0.0 }),
     );
     let a = sim.spawn_swarm(SwarmSpec::new("a", a_at).with_positions([a_at]));
     let b = sim.spawn_swarm(SwarmSpec::new("b", b_at).with_positions([b_at]));
@@ -208,7 +208,7 @@ fn a_compressed_swarm_spreads_to_its_desired_distance_without_intra_contact() {
 fn robot_driven_into_wall_and_obstacle_gives_one_episode_each() {
     let mut sim = SwarmTestApp::new(DT);
     // Driven straight at them (the fuzzy controller would steer round them).
-    sim.world_mut().insert_resource(SwarmController::GoalOnly);
+    sim.world_mut().insert_resource(Steering::GoalOnly);
     let wall = sim.spawn_wall(Vec2::new(300.0, 100.0), Vec2::new(20.0, 200.0));
     let obstacle = sim.spawn_circle_obstacle(Vec2::new(300.0, 500.0), 30.0);
     let to_wall = sim.spawn_swarm(
@@ -246,7 +246,7 @@ fn twenty_thousand_steps_of_contacts_keep_message_and_plugin_buffers_flat() {
     // A robot bounces elastically between two walls: a contact every few steps.
     let mut sim = SwarmTestApp::with_plugin(
         DT,
-        FuzzySwarmPlugin::default().with_actuation(Actuation::Direct { gain: 0.0 }),
+        SwarmPlugins::default().with_actuation(Actuation::Direct { gain: 0.0 }),
     );
     sim.spawn_wall(Vec2::new(-10.0, 0.0), Vec2::new(20.0, 100.0));
     sim.spawn_wall(Vec2::new(110.0, 0.0), Vec2::new(20.0, 100.0));
@@ -389,7 +389,7 @@ fn arrival_fires_for_observers_and_re_arms_when_the_goal_moves() {
 }
 
 /// One robot heading for a goal behind a round obstacle on its straight line.
-fn robot_behind_obstacle(controller: SwarmController) -> SwarmTestApp {
+fn robot_behind_obstacle(controller: Steering) -> SwarmTestApp {
     let mut sim = SwarmTestApp::new(DT);
     sim.world_mut().insert_resource(controller);
     sim.spawn_circle_obstacle(Vec2::new(400.0, 300.0), 60.0);
@@ -402,12 +402,12 @@ fn robot_behind_obstacle(controller: SwarmController) -> SwarmTestApp {
 
 #[test]
 fn the_fuzzy_controller_steers_round_an_obstacle_the_goal_force_alone_runs_into() {
-    let fuzzy = robot_behind_obstacle(SwarmController::Fuzzy);
+    let fuzzy = robot_behind_obstacle(Steering::Fuzzy);
     assert_eq!(fuzzy.ledger().counts.total(), 0, "{:?}", fuzzy.ledger().episodes);
     let state =
         fuzzy.app.world().try_query::<&SwarmState>().unwrap().single(fuzzy.world()).copied();
     assert!(state.as_ref().unwrap().arrived_at.is_some(), "{state:?}");
-    let blind = robot_behind_obstacle(SwarmController::GoalOnly);
+    let blind = robot_behind_obstacle(Steering::GoalOnly);
     assert_eq!(blind.ledger().counts.obstacle, 1, "{:?}", blind.ledger().episodes);
 }
 
@@ -642,4 +642,56 @@ fn contacts_are_entity_events_on_both_robots_and_both_swarms() {
         .collect();
     expected.sort();
     assert_eq!(seen, expected);
+}
+
+/// An app with the swarm plugins a game chose, two swarms of nine swapping sides, stepped
+/// `steps` times.
+fn game_with(plugins: bevy::app::PluginGroupBuilder, steps: usize) -> (App, Entity, Entity) {
+    let mut app = App::new();
+    app.add_plugins((MinimalPlugins, TransformPlugin))
+        .add_plugins(RapierPhysicsPlugin::<NoUserData>::default())
+        .add_plugins(plugins)
+        .insert_resource(TimestepMode::Fixed { dt: DT, substeps: 1 });
+    let west = app.world_mut().spawn_swarm(
+        SwarmSpec::new("west", Vec2::new(1000.0, 600.0)).with_positions(grid(
+            Vec2::new(200.0, 600.0),
+            9,
+            40.0,
+        )),
+    );
+    let east = app.world_mut().spawn_swarm(
+        SwarmSpec::new("east", Vec2::new(200.0, 600.0)).with_positions(grid(
+            Vec2::new(1000.0, 600.0),
+            9,
+            40.0,
+        )),
+    );
+    app.finish();
+    app.cleanup();
+    for _ in 0..steps {
+        app.update();
+    }
+    (app, west, east)
+}
+
+#[test]
+fn a_game_can_leave_out_contact_accounting_and_routing() {
+    let steps = (90.0 / DT) as usize;
+    let lean = SwarmPlugins::default()
+        .build()
+        .disable::<SwarmContactsPlugin>()
+        .disable::<SwarmRoutingPlugin>();
+    let (app, west, east) = game_with(lean, steps);
+    let world = app.world();
+    assert!(world.get_resource::<ContactLedger>().is_none(), "no contact accounting");
+    assert!(world.get_resource::<RoutingSettings>().is_none(), "no routing");
+    assert_eq!(world.resource::<SwarmClock>().step, steps as u64);
+    // The swarms still steer: the same paths as with every plugin (no obstacle to route round).
+    let (full, full_west, full_east) = game_with(SwarmPlugins::default().build(), steps);
+    for (swarm, same) in [(west, full_west), (east, full_east)] {
+        let state = world.get::<SwarmState>(swarm).unwrap();
+        assert!(state.arrived_at.is_some(), "{state:?}");
+        assert_eq!(state.centroid, full.world().get::<SwarmState>(same).unwrap().centroid);
+    }
+    assert_eq!(full.world().resource::<ContactLedger>().counts.total(), 0);
 }

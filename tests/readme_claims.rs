@@ -104,7 +104,7 @@ fn direct_actuation_with_a_gain_settles_at_the_commanded_velocity_against_dampin
     let gain = 4.0;
     let mut sim = SwarmTestApp::with_plugin(
         DT,
-        FuzzySwarmPlugin::default().with_actuation(Actuation::Direct { gain }),
+        SwarmPlugins::default().with_actuation(Actuation::Direct { gain }),
     );
     let robot = Robot { mass: 2.0, linear_damping: gain / 2.0, ..Robot::default() };
     let swarm = sim.spawn_swarm(
@@ -192,8 +192,7 @@ fn random_spawns_keep_robots_three_radii_apart_and_inside_their_disc() {
 
 /// One robot of a swarm heading along +x, in an app with `actuation`.
 fn one_robot(actuation: Actuation) -> (SwarmTestApp, Entity) {
-    let mut sim =
-        SwarmTestApp::with_plugin(DT, FuzzySwarmPlugin::default().with_actuation(actuation));
+    let mut sim = SwarmTestApp::with_plugin(DT, SwarmPlugins::default().with_actuation(actuation));
     let swarm = sim
         .spawn_swarm(SwarmSpec::new("solo", Vec2::new(5000.0, 0.0)).with_positions([Vec2::ZERO]));
     let robot = sim.robots(swarm)[0];
@@ -244,7 +243,7 @@ fn an_obstacle_collider_on_a_child_entity_is_met_where_the_world_puts_it() {
     // right of a fixed body at x = 300, so it sits at x = 400.
     let mut sim = SwarmTestApp::new(DT);
     // Driven straight at it (the fuzzy controller would steer round it).
-    sim.world_mut().insert_resource(SwarmController::GoalOnly);
+    sim.world_mut().insert_resource(Steering::GoalOnly);
     let parent =
         sim.world_mut().spawn((RigidBody::Fixed, Transform::from_xyz(300.0, 0.0, 0.0))).id();
     let child = sim

@@ -7,9 +7,7 @@
 
 use bevy::prelude::*;
 use bevy_fuzzy_swarm::harness::{headless_app, step_app};
-use bevy_fuzzy_swarm::plugin::{
-    ContactLedger, FuzzySwarmPlugin, OrcaSettings, SwarmController, SwarmMembers,
-};
+use bevy_fuzzy_swarm::plugin::{ContactLedger, OrcaSettings, Steering, SwarmMembers, SwarmPlugins};
 use bevy_fuzzy_swarm::scene::{SwarmScene, spawn_scene};
 
 /// RVO2's `setAgentDefaults(neighborDist, maxNeighbors, timeHorizon, timeHorizonObst, ..)`
@@ -67,9 +65,9 @@ struct Outcome {
 /// Steps `scene` under `orca` until every agent is within `within` of its goal at once, as
 /// RVO2's examples do, or `max_steps` pass.
 fn run(scene: &SwarmScene, orca: OrcaSettings, within: f32, max_steps: u64) -> Outcome {
-    let mut app = headless_app(scene.time.dt, scene.time.substeps, FuzzySwarmPlugin::default());
+    let mut app = headless_app(scene.time.dt, scene.time.substeps, SwarmPlugins::default());
     let swarms = spawn_scene(app.world_mut(), scene);
-    app.world_mut().insert_resource(SwarmController::Orca(orca));
+    app.world_mut().insert_resource(Steering::Orca(orca));
     app.finish();
     app.cleanup();
     let robots: Vec<(Entity, Vec2)> = swarms

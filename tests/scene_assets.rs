@@ -10,7 +10,7 @@ use bevy_fuzzy_swarm::prelude::*;
 /// A headless app with the swarm plugin, Rapier, the asset server on `root` (relative to the
 /// crate) and the scene assets.
 fn app(root: &str) -> App {
-    let mut app = headless_app(0.02, 1, FuzzySwarmPlugin::default());
+    let mut app = headless_app(0.02, 1, SwarmPlugins::default());
     app.add_plugins((AssetPlugin { file_path: root.into(), ..default() }, SwarmScenePlugin));
     app.finish();
     app.cleanup();

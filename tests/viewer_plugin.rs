@@ -280,7 +280,7 @@ fn main() {
         ..default()
     }))
     .add_plugins(RapierPhysicsPlugin::<NoUserData>::pixels_per_meter(10.0).in_fixed_schedule())
-    .add_plugins(FuzzySwarmPlugin::default().in_fixed_schedule())
+    .add_plugins(SwarmPlugins::default().in_fixed_schedule())
     .add_plugins(SwarmViewerPlugin::default())
     .insert_resource(TimestepMode::Fixed { dt: 1.0 / 64.0, substeps: 1 })
     .init_resource::<Expected>()

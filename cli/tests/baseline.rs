@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use bevy_fuzzy_swarm::plugin::{OrcaActuation, OrcaSettings, SwarmController};
+use bevy_fuzzy_swarm::plugin::{OrcaActuation, OrcaSettings, Steering};
 use bevy_fuzzy_swarm::report::{RunOptions, parse_controller, run_scene};
 use bevy_fuzzy_swarm::scene::SwarmScene;
 
@@ -18,7 +18,7 @@ fn scenes() -> Vec<PathBuf> {
     files
 }
 
-fn report(scene: &SwarmScene, controller: SwarmController) -> String {
+fn report(scene: &SwarmScene, controller: Steering) -> String {
     let run =
         run_scene(scene, &RunOptions { controller: Some(controller), ..RunOptions::default() });
     // The clock counts the steps taken: it ran to the end.
@@ -37,7 +37,7 @@ fn report(scene: &SwarmScene, controller: SwarmController) -> String {
 
 #[test]
 fn orca_runs_every_scene_to_the_end_deterministically() {
-    let orca = SwarmController::Orca(OrcaSettings::default());
+    let orca = Steering::Orca(OrcaSettings::default());
     for path in scenes() {
         let scene = SwarmScene::load(&path).unwrap();
         // Determinism does not depend on size; the 1,000-robot scenes would only add minutes.
@@ -57,8 +57,8 @@ fn goal_only_collides_on_the_head_on_scene_and_fuzzy_does_not() {
             .report
             .verdict
     };
-    assert!(run(SwarmController::GoalOnly).inter_swarm_contacts > 0);
-    let fuzzy = run(SwarmController::Fuzzy);
+    assert!(run(Steering::GoalOnly).inter_swarm_contacts > 0);
+    let fuzzy = run(Steering::Fuzzy);
     assert_eq!(fuzzy.inter_swarm_contacts, 0);
     assert!(fuzzy.passed);
 }
@@ -70,8 +70,8 @@ fn orca_steers_robots_off_their_preferred_velocity() {
     let scene = SwarmScene::load(support::repo("scenes/two_swarms_head_on.ron")).unwrap();
     let run =
         |c| run_scene(&scene, &RunOptions { controller: Some(c), ..RunOptions::default() }).report;
-    let goal_only = run(SwarmController::GoalOnly);
-    let orca = run(SwarmController::Orca(OrcaSettings::default()));
+    let goal_only = run(Steering::GoalOnly);
+    let orca = run(Steering::Orca(OrcaSettings::default()));
     assert!(goal_only.verdict.inter_swarm_contacts > 0, "{:?}", goal_only.verdict);
     // ORCA steers them past each other: no contact of any kind, both arrive, and a gap
     // kept (the goal force alone closes it to a contact).
@@ -108,7 +108,7 @@ fn orca_taking_its_velocity_at_once_never_touches_and_behind_tracking_it_does() 
 /// `file` under the default ORCA (`--controller orca`): it passes with no contact of any kind.
 fn assert_orca_passes_untouched(file: &str) {
     let scene = SwarmScene::load(support::repo(file)).unwrap();
-    let orca = SwarmController::Orca(OrcaSettings::default());
+    let orca = Steering::Orca(OrcaSettings::default());
     let v = run_scene(&scene, &RunOptions { controller: Some(orca), ..RunOptions::default() })
         .report
         .verdict;
@@ -145,7 +145,7 @@ fn orca_settings_read_under_rvo2_names_and_the_old_ones() {
     .unwrap();
     assert_eq!(
         rvo2,
-        SwarmController::Orca(OrcaSettings {
+        Steering::Orca(OrcaSettings {
             neighbor_dist: Some(15.0),
             max_neighbors: 4,
             time_horizon: 10.0,
@@ -157,7 +157,7 @@ fn orca_settings_read_under_rvo2_names_and_the_old_ones() {
     let old = with("Orca(neighbor_distance: 120.0, obstacle_time_horizon: 3.0)").unwrap();
     assert_eq!(
         old,
-        SwarmController::Orca(OrcaSettings {
+        Steering::Orca(OrcaSettings {
             neighbor_dist: Some(120.0),
             time_horizon_obst: 3.0,
             ..OrcaSettings::default()
@@ -172,14 +172,14 @@ fn the_scene_file_chooses_the_controller() {
     let text = std::fs::read_to_string(support::repo("scenes/two_swarms_head_on.ron")).unwrap();
     let text = text.replacen("swarms: [", "controller: GoalOnly, swarms: [", 1);
     let scene = SwarmScene::parse(&text, "head_on_goal_only.ron").unwrap();
-    assert_eq!(scene.controller, SwarmController::GoalOnly);
+    assert_eq!(scene.controller, Steering::GoalOnly);
     let v = run_scene(&scene, &RunOptions::default()).report.verdict;
     assert!(v.inter_swarm_contacts > 0);
     let orca = text.replace("controller: GoalOnly", "controller: Orca(time_horizon: 3.0)");
     let scene = SwarmScene::parse(&orca, "head_on_orca.ron").unwrap();
     assert_eq!(
         scene.controller,
-        SwarmController::Orca(OrcaSettings { time_horizon: 3.0, ..OrcaSettings::default() })
+        Steering::Orca(OrcaSettings { time_horizon: 3.0, ..OrcaSettings::default() })
     );
 }
 

@@ -382,7 +382,7 @@ fn the_shipped_sweep_expands_to_its_64_cells_in_the_documented_order() {
     assert_eq!(scene.seed, 0);
     assert!(scene.swarms.iter().all(|s| s.controllers.avoidance.safe_distance == 110.0));
     let orca = sweep.scene(16).unwrap();
-    assert!(matches!(orca.controller, bevy_fuzzy_swarm::plugin::SwarmController::Orca(_)));
+    assert!(matches!(orca.controller, bevy_fuzzy_swarm::plugin::Steering::Orca(_)));
     assert!(orca.swarms.iter().all(|s| s.controllers.avoidance.safe_distance == 70.0));
 }
 

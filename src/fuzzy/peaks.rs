@@ -228,7 +228,7 @@ fn ramp(u: f32, start: f32, end: f32) -> f32 {
 ///
 /// Reflected as its peaks and consequents (`input`, `output`): an edit through reflection (an
 /// inspector) takes effect once [`Peaks::refresh`] rebuilds the tables evaluation uses, which
-/// `FuzzySwarmPlugin` does for every [`Swarm`](crate::plugin::Swarm) that changed.
+/// `SwarmPlugins` does for every [`Swarm`](crate::plugin::Swarm) that changed.
 #[derive(Debug, Clone, PartialEq, bevy::reflect::Reflect)]
 #[reflect(Debug, Clone, PartialEq)]
 #[cfg_attr(

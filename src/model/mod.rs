@@ -28,6 +28,7 @@ mod formation;
 mod geometry;
 mod internal;
 mod obstacle;
+pub mod routing;
 
 pub(crate) use avoidance::surely_beyond_safe_distance;
 pub use avoidance::{

@@ -758,6 +758,36 @@ pub(crate) fn cover_tolerance_with_prediction(
     }
 }
 
+schedule_plugin!(
+    /// Contact accounting: every contact episode from the colliders' true distances into the
+    /// [`ContactLedger`], with [`ContactStarted`] / [`ContactEnded`] messages and
+    /// [`ContactEvent`]s (the `Contacts` set), and Rapier's prediction distance widened to
+    /// cover the contact tolerance. Leave it out where a game does not count contacts.
+    SwarmContactsPlugin
+);
+
+impl Plugin for SwarmContactsPlugin {
+    fn build(&self, app: &mut App) {
+        app.register_type::<ContactLedger>()
+            .register_type::<ContactSettings>()
+            .init_resource::<ContactLedger>()
+            .init_resource::<ContactSettings>()
+            .init_resource::<ActiveContacts>()
+            .add_message::<ContactStarted>()
+            .add_message::<ContactEnded>()
+            .add_systems(
+                self.schedule,
+                (
+                    cover_tolerance_with_prediction
+                        .in_set(super::SwarmSystems::Geometry)
+                        .after(super::geometry::enable_ccd_for_fast_robots)
+                        .before(super::geometry::update_geometry),
+                    detect_contacts.in_set(super::SwarmSystems::Contacts),
+                ),
+            );
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,94 +1,17 @@
-//! The swarm systems that run before the physics step: geometry, forces, actuation.
+//! The `Forces` set: the fuzzy forces and the commanded velocity of every robot (eq. 3–18).
 
 use bevy::prelude::*;
 use bevy::tasks::ComputeTaskPool;
-use bevy_rapier2d::prelude::*;
 use nalgebra::Vector2;
 
 use super::contacts::StaticQuery;
+use super::geometry::{GatheredRobots, GatheredSwarms, to_na, to_vec2};
 use super::near_pairs::{Item, NearPairs};
 use super::obstacles::{StaticShape, collect_statics, obstacle_force_on};
 use super::{
-    Actuation, FormationTemplate, MemberOf, PhysicsSubsteps, Robot, RobotForces, RobotRoute, Swarm,
-    SwarmClock, SwarmController, SwarmMembers, SwarmState, Waypoints,
+    FormationTemplate, RobotForces, RobotRoute, Steering, Swarm, SwarmState, SwarmSystems,
 };
 use crate::model::{self, AvoidanceReach, SwarmDisc};
-
-/// A swarm's centroid came within its arrival radius of its goal: written as a message and
-/// triggered as an entity event on the swarm (for observers, `app.add_observer` or
-/// `commands.entity(swarm).observe`). Once per goal: moving the goal re-arms it.
-#[derive(Message, EntityEvent, Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
-pub struct SwarmArrived {
-    /// The swarm entity.
-    #[event_target]
-    pub swarm: Entity,
-    /// The step after which it had arrived.
-    pub step: u64,
-    /// Simulated time of arrival.
-    pub time: f32,
-}
-
-/// Counts robots whose computed force was not finite (and was replaced by zero).
-#[derive(Resource, Reflect, Debug, Clone, Copy, Default, PartialEq, Eq)]
-#[reflect(Resource)]
-#[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
-pub struct NonFiniteForces {
-    /// How many times a robot's force was zeroed because it was NaN or infinite.
-    pub zeroed: u64,
-}
-
-#[inline]
-fn to_na(v: Vec2) -> Vector2<f32> {
-    Vector2::new(v.x, v.y)
-}
-
-#[inline]
-fn to_vec2(v: Vector2<f32>) -> Vec2 {
-    Vec2::new(v.x, v.y)
-}
-
-/// Every swarm's robots as [`update_geometry`] gathered them this step, by swarm entity:
-/// [`compute_forces`] reads them instead of gathering every robot again.
-#[derive(Resource, Default)]
-pub(crate) struct GatheredSwarms {
-    /// Sorted by entity; the first `len` slots are this step's (the rest are kept buffers).
-    swarms: Vec<(Entity, GatheredRobots)>,
-    len: usize,
-}
-
-impl GatheredSwarms {
-    /// This step's swarms, in entity order, with their robots.
-    pub(super) fn this_step(&self) -> &[(Entity, GatheredRobots)] {
-        &self.swarms[..self.len]
-    }
-}
-
-/// One swarm's robots (in joining order) with what the forces read of them.
-#[derive(Default)]
-pub(super) struct GatheredRobots {
-    pub(super) entities: Vec<Entity>,
-    pub(super) positions: Vec<Vector2<f32>>,
-    /// Each robot's radius and top speed.
-    pub(super) bodies: Vec<(f32, f32)>,
-    reach: Reach,
-}
-
-impl GatheredRobots {
-    fn clear(&mut self) {
-        self.entities.clear();
-        self.positions.clear();
-        self.bodies.clear();
-        self.reach = Reach::default();
-    }
-
-    fn push(&mut self, entity: Entity, p: Vec2, robot: &Robot) {
-        self.entities.push(entity);
-        self.reach.add(p, robot.radius);
-        self.positions.push(to_na(p));
-        self.bodies.push((robot.radius, robot.max_speed));
-    }
-}
 
 /// Reused buffers, so the per-step systems allocate nothing once warm.
 #[derive(Default)]
@@ -125,43 +48,6 @@ struct SwarmWork {
     own_aims: Vec<Option<(Vector2<f32>, f32)>>,
 }
 
-/// Where a swarm's robots are: the bounding box of their finite positions and their largest
-/// radius (NaN if one is NaN).
-#[derive(Clone, Copy)]
-struct Reach {
-    lo: Vec2,
-    hi: Vec2,
-    radius: f32,
-}
-
-impl Default for Reach {
-    fn default() -> Self {
-        Self { lo: Vec2::INFINITY, hi: Vec2::NEG_INFINITY, radius: 0.0 }
-    }
-}
-
-impl Reach {
-    fn add(&mut self, p: Vec2, radius: f32) {
-        if p.is_finite() {
-            (self.lo, self.hi) = (self.lo.min(p), self.hi.max(p));
-        }
-        if radius.is_nan() || radius > self.radius {
-            self.radius = radius;
-        }
-    }
-
-    /// Whether a robot of the swarm may feel `shape` within `reach`. Where this says no,
-    /// [`obstacle_force_on`] skips the shape for every robot, so leaving it out changes no
-    /// bit: its box test `box_distance(p) − r ≥ reach` holds whenever this one does, with
-    /// [`StaticShape::box_gap`] of the swarm's box (at most `box_distance(p)`) and `r` the
-    /// largest radius. (Robots with a non-finite position get no obstacle force.)
-    fn may_feel(&self, shape: &StaticShape, reach: f32) -> bool {
-        let gap = shape.box_gap(self.lo, self.hi);
-        // Felt unless surely beyond reach (a NaN keeps the shape).
-        (gap - self.radius).partial_cmp(&reach).is_none_or(|o| o.is_lt())
-    }
-}
-
 /// Below this much work in all, counted in internal-force pairs, the swarms are computed on
 /// the calling thread (the task pool's hand-off costs more than it saves).
 const PARALLEL_PAIRS: usize = 100_000;
@@ -178,100 +64,6 @@ const ROBOT_WORK: usize = 16;
 /// Tasks per thread of the task pool: the swarms are handed out in this many runs of
 /// consecutive swarms per thread, so a crowd of one-robot swarms is not a task a robot.
 const TASKS_PER_THREAD: usize = 4;
-
-/// Gives continuous collision detection to robots fast enough to cross half their radius in
-/// one step, so they cannot tunnel through each other or a wall.
-pub(crate) fn enable_ccd_for_fast_robots(
-    mut commands: Commands,
-    robots: Query<(Entity, &Robot), Added<Robot>>,
-    timestep: Res<TimestepMode>,
-) {
-    let dt = super::step_dt(&timestep);
-    for (entity, robot) in &robots {
-        if robot.max_speed * dt > 0.5 * robot.radius {
-            commands.entity(entity).insert(Ccd::enabled());
-        }
-    }
-}
-
-/// Swarm geometry (eq. 10–12) and arrival (re-armed when the goal moves).
-pub(crate) fn update_geometry(
-    mut swarms: Query<(Entity, &Swarm, Option<&SwarmMembers>, &mut SwarmState, &Waypoints)>,
-    robots: Query<(&Transform, &Robot, Option<&Velocity>), With<MemberOf>>,
-    clock: Res<SwarmClock>,
-    mut arrived: MessageWriter<SwarmArrived>,
-    mut commands: Commands,
-    mut gathered: ResMut<GatheredSwarms>,
-) {
-    let gathered = &mut *gathered;
-    gathered.len = 0;
-    for (entity, swarm, members, mut state, waypoints) in &mut swarms {
-        if gathered.len == gathered.swarms.len() {
-            gathered.swarms.push((entity, GatheredRobots::default()));
-        }
-        let (slot, robots_now) = &mut gathered.swarms[gathered.len];
-        gathered.len += 1;
-        *slot = entity;
-        robots_now.clear();
-        let mut robot_radius = 0.0f32;
-        let mut velocity = Vec2::ZERO;
-        for &robot in members.map_or(&[][..], SwarmMembers::robots) {
-            if let Ok((transform, r, v)) = robots.get(robot) {
-                robots_now.push(robot, transform.translation.truncate(), r);
-                robot_radius = robot_radius.max(r.radius);
-                velocity += v.map_or(Vec2::ZERO, |v| v.linear);
-            }
-        }
-        let positions = &robots_now.positions;
-        let disc = SwarmDisc::new(positions, robot_radius);
-        state.robots = positions.len();
-        state.velocity = velocity / positions.len().max(1) as f32;
-        state.avoidance = Vec2::ZERO;
-        state.robot_radius = robot_radius;
-        (state.centroid, state.radius) =
-            disc.map_or((swarm.goal, 0.0), |d| (to_vec2(d.centroid), d.radius));
-        if state.arrived_at.is_some() && state.arrival_goal != Some(swarm.goal) {
-            // A new goal: the swarm travels again and arrives anew.
-            state.arrived_at = None;
-        }
-        if state.arrived_at.is_none()
-            && disc.is_some()
-            && waypoints.0.is_empty()
-            && state.centroid.distance(swarm.goal) <= swarm.arrival_radius
-        {
-            state.arrived_at = Some(clock.seconds());
-            state.arrival_goal = Some(swarm.goal);
-            let event = SwarmArrived { swarm: entity, step: clock.step, time: clock.seconds() };
-            arrived.write(event);
-            commands.trigger(event);
-        }
-    }
-    gathered.swarms[..gathered.len].sort_unstable_by_key(|(e, _)| *e);
-}
-
-/// Rebuilds the evaluation tables of every fuzzy curve of a swarm whose [`Swarm`] changed
-/// (an edit through reflection, an inspector, or the app's own code writing the curves'
-/// `input` and `output` in place): see [`Peaks::refresh`](crate::fuzzy::Peaks::refresh). An
-/// invalid edit is logged as an error and the curve keeps its last valid tables.
-pub(crate) fn refresh_edited_controllers(mut swarms: Query<(&mut Swarm, &Name), Changed<Swarm>>) {
-    for (mut swarm, name) in &mut swarms {
-        // Written without marking the swarm changed again.
-        let c = &mut swarm.bypass_change_detection().controllers;
-        let curves = [
-            ("internal", &mut c.internal.system),
-            ("goal", &mut c.goal.system),
-            ("avoidance", &mut c.avoidance.system),
-            ("obstacle", &mut c.obstacle.system),
-        ];
-        for (what, curve) in curves {
-            if let Err(e) = curve.refresh() {
-                error!(
-                    "swarm {name}: its edited {what} curve is not valid ({e}): keeping the last"
-                );
-            }
-        }
-    }
-}
 
 /// The fuzzy forces and the commanded velocity of every robot (eq. 3–18, and the obstacle
 /// force against every static collider near a robot).
@@ -292,16 +84,16 @@ pub(crate) fn compute_forces(
     own_routes: Query<&RobotRoute>,
     formations: Query<&FormationTemplate>,
     statics: StaticQuery,
-    controller: Res<SwarmController>,
+    controller: Res<Steering>,
     gathered: Res<GatheredSwarms>,
     mut scratch: Local<Scratch>,
 ) {
     let Scratch { live, discs, avoidance, statics: shapes, per_swarm, reaches, near } =
         &mut *scratch;
     let forces = match *controller {
-        SwarmController::Fuzzy => Terms { internal: true, avoidance: true },
-        SwarmController::Orca(_) => Terms { internal: true, avoidance: false },
-        SwarmController::GoalOnly => Terms { internal: false, avoidance: false },
+        Steering::Fuzzy => Terms { internal: true, avoidance: true },
+        Steering::Orca(_) => Terms { internal: true, avoidance: false },
+        Steering::GoalOnly => Terms { internal: false, avoidance: false },
     };
     // The swarms with robots, as the geometry set gathered them this step (in entity order),
     // that still exist (an observer of `SwarmArrived` may have despawned one since).
@@ -535,135 +327,15 @@ impl SwarmJob<'_> {
     }
 }
 
-/// The actuator's force from the commanded velocity (`docs/MODEL.md` §4), once per control
-/// step, into [`RobotForces::applied`] ([`apply_actuation`] hands it to Rapier).
-///
-/// `Tracking`: `F = clamp(m · (v_cmd − v) / τ, max_force)`, with `τ` no shorter than the
-/// control step (a shorter one would overshoot in one explicit step). `Direct { gain }`:
-/// `F = gain · v_cmd`. `Velocity` (also under ORCA unless its settings say otherwise, see
-/// [`SwarmController::actuation`]): no force; the body's velocity is set. A non-finite force
-/// is replaced by zero and counted in [`NonFiniteForces`].
-pub(crate) fn actuate(
-    actuation: Res<Actuation>,
-    controller: Res<SwarmController>,
-    timestep: Res<TimestepMode>,
-    substeps: Res<PhysicsSubsteps>,
-    mut robots: Query<(&Robot, &mut RobotForces, &Velocity)>,
-    mut non_finite: ResMut<NonFiniteForces>,
-) {
-    // The force is held for the whole control step.
-    let dt = super::control_dt(&timestep, *substeps);
-    let actuation = controller.actuation(*actuation);
-    for (robot, mut forces, velocity) in &mut robots {
-        let force = match actuation {
-            Actuation::Tracking => {
-                let tau = robot.response_time.max(dt);
-                let f = robot.mass * (forces.commanded - velocity.linear) / tau;
-                f.clamp_length_max(robot.max_force.max(0.0))
-            }
-            Actuation::Direct { gain } => gain * forces.commanded,
-            Actuation::Velocity => Vec2::ZERO,
-        };
-        let force = if force.is_finite() {
-            force
-        } else {
-            non_finite.zeroed += 1;
-            Vec2::ZERO
-        };
-        forces.applied = force;
-    }
-}
+schedule_plugin!(
+    /// The fuzzy forces and every robot's commanded velocity (eq. 3–18): the `Forces` set.
+    SwarmForcesPlugin
+);
 
-/// Hands the actuator to Rapier before every physics step: the held force as an impulse of
-/// `F · dt` added to the robot's [`ExternalImpulse`] (the same velocity change a force gives
-/// over the step, and it leaves [`ExternalForce`] to the app: a game's own forces on a robot
-/// add up with the plugin's), or, under [`Actuation::Velocity`], the commanded velocity set on
-/// the body (dynamic or kinematic).
-pub(crate) fn apply_actuation(
-    actuation: Res<Actuation>,
-    controller: Res<SwarmController>,
-    timestep: Res<TimestepMode>,
-    mut robots: Query<(&RobotForces, &mut ExternalImpulse, &mut Velocity), With<Robot>>,
-) {
-    let dt = super::step_dt(&timestep);
-    let actuation = controller.actuation(*actuation);
-    for (forces, mut impulse, mut velocity) in &mut robots {
-        match actuation {
-            Actuation::Velocity => {
-                if velocity.linear != forces.commanded && forces.commanded.is_finite() {
-                    velocity.linear = forces.commanded;
-                }
-            }
-            _ => {
-                if forces.applied != Vec2::ZERO {
-                    impulse.impulse += forces.applied * dt;
-                }
-            }
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use bevy_rapier2d::parry::math::Pose;
-    use proptest::prelude::*;
-
-    fn shape(mins: Vec2, maxs: Vec2) -> StaticShape {
-        let pose = Pose::translation(0.0, 0.0);
-        StaticShape { entity: Entity::PLACEHOLDER, pose, mins, maxs, wall: true }
-    }
-
-    proptest! {
-        /// Where a swarm may not feel a shape, no robot of it does: each robot's own box test
-        /// (`obstacle_force_on`'s) skips it too, whatever the rounding.
-        #[test]
-        fn a_shape_a_swarm_may_not_feel_no_robot_feels(
-            robots in prop::collection::vec(
-                ((-1e4f32..1e4, -1e4f32..1e4), 0.0f32..20.0), 1..12),
-            // The wall's near corner beyond the box's far corner by about reach + radius.
-            off in (-0.5f32..0.5, -1e3f32..1e3),
-            size in (0.0f32..500.0, 0.0f32..500.0),
-            reach in 0.0f32..300.0,
-        ) {
-            let mut swarm = Reach::default();
-            for &((x, y), r) in &robots {
-                swarm.add(Vec2::new(x, y), r);
-            }
-            let mins = Vec2::new(swarm.hi.x + reach + swarm.radius + off.0, swarm.lo.y + off.1);
-            let wall = shape(mins, mins + Vec2::from(size));
-            if !swarm.may_feel(&wall, reach) {
-                for &((x, y), r) in &robots {
-                    prop_assert!(wall.box_distance(Vec2::new(x, y)) - r >= reach);
-                }
-            }
-        }
-    }
-
-    #[test]
-    fn a_swarm_feels_a_shape_within_reach_of_its_box_and_largest_robot() {
-        let mut swarm = Reach::default();
-        swarm.add(Vec2::new(0.0, 0.0), 2.0);
-        swarm.add(Vec2::new(10.0, 0.0), 5.0);
-        // A wall whose box begins 30 beyond the swarm's box: felt by a robot of radius 5
-        // within a reach above 25, not at 25 (where the robot's own test skips it).
-        let wall = shape(Vec2::new(40.0, -100.0), Vec2::new(50.0, 100.0));
-        assert!(swarm.may_feel(&wall, 25.5));
-        assert!(!swarm.may_feel(&wall, 25.0));
-        assert!(!swarm.may_feel(&wall, 10.0));
-        // Beyond the box's other side, across its width and diagonally.
-        assert!(swarm.may_feel(&shape(Vec2::new(-30.0, 0.0), Vec2::new(-29.0, 1.0)), 25.5));
-        assert!(!swarm.may_feel(&shape(Vec2::new(-30.0, 0.0), Vec2::new(-29.0, 1.0)), 24.0));
-        let corner = shape(Vec2::new(13.0, 4.0), Vec2::new(20.0, 20.0));
-        assert!(swarm.may_feel(&corner, 0.1) && !swarm.may_feel(&corner, 0.0));
-        // A NaN radius or reach keeps every shape; non-finite positions are left out.
-        let mut odd = swarm;
-        odd.add(Vec2::new(0.0, 0.0), f32::NAN);
-        assert!(odd.may_feel(&wall, 1.0));
-        assert!(swarm.may_feel(&wall, f32::NAN));
-        let mut lost = Reach::default();
-        lost.add(Vec2::new(f32::NAN, 0.0), 1.0);
-        lost.add(Vec2::new(f32::INFINITY, 0.0), 1.0);
-        assert!(!lost.may_feel(&wall, 1e9));
+impl Plugin for SwarmForcesPlugin {
+    fn build(&self, app: &mut App) {
+        app.init_resource::<Steering>()
+            .init_resource::<GatheredSwarms>()
+            .add_systems(self.schedule, compute_forces.in_set(SwarmSystems::Forces));
     }
 }

@@ -52,7 +52,7 @@ impl Default for MetricsSettings {
 }
 
 /// Keeps [`SwarmMetrics`] after every step, in the `SwarmSystems::Metrics` set (after
-/// `Contacts`). Add it with [`FuzzySwarmPlugin`](super::FuzzySwarmPlugin), in the same
+/// `Contacts`). Add it with [`SwarmPlugins`](super::SwarmPlugins), in the same
 /// schedule.
 #[derive(Debug, Clone)]
 pub struct SwarmMetricsPlugin {

@@ -13,13 +13,13 @@ use bevy_rapier2d::parry::shape::{Ball, Shape};
 use bevy_rapier2d::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::Robot;
 #[cfg(feature = "orca")]
 use super::RobotForces;
 #[cfg(feature = "orca")]
 use super::contacts::StaticQuery;
 #[cfg(feature = "orca")]
 use super::obstacles::{StaticShape, collect_statics};
+use super::{Robot, Steering, SwarmSystems};
 
 /// ORCA's parameters, under the names RVO2's `setAgentDefaults` gives them.
 #[derive(Debug, Clone, Copy, PartialEq, Reflect, Serialize, Deserialize)]
@@ -85,36 +85,6 @@ pub enum OrcaActuation {
     Plugin,
 }
 
-/// What steers the robots around each other: the paper's fuzzy avoidance (default), ORCA,
-/// or nothing (goal force only), for comparisons on the same scenes.
-#[derive(Resource, Debug, Clone, Copy, Default, PartialEq, Reflect, Serialize, Deserialize)]
-#[reflect(Resource, Default)]
-pub enum SwarmController {
-    /// Internal + goal + fuzzy avoidance forces (eq. 3).
-    #[default]
-    Fuzzy,
-    /// ORCA: the preferred velocity is the fuzzy internal plus goal velocity (the goal force
-    /// following the same waypoints and routes), and ORCA picks the nearest velocity that
-    /// avoids the `max_neighbors` nearest robots (of any swarm, its own included) for
-    /// `time_horizon` seconds and every static collider for `time_horizon_obst` seconds.
-    Orca(OrcaSettings),
-    /// The goal force only: no formation keeping, no avoidance.
-    GoalOnly,
-}
-
-impl SwarmController {
-    /// The actuation robots get under this controller: the plugin's, except under ORCA with
-    /// [`OrcaActuation::Velocity`].
-    pub fn actuation(&self, plugin: super::Actuation) -> super::Actuation {
-        match self {
-            Self::Orca(OrcaSettings { actuation: OrcaActuation::Velocity, .. }) => {
-                super::Actuation::Velocity
-            }
-            _ => plugin,
-        }
-    }
-}
-
 /// Buffers the ORCA system reuses from step to step.
 #[cfg(feature = "orca")]
 #[derive(Default)]
@@ -161,7 +131,7 @@ fn glam_29(v: Vec2) -> dodgy_2d::Vec2 {
 }
 
 /// Replaces each robot's commanded velocity by ORCA's avoiding velocity (runs after the
-/// fuzzy forces, before actuation, only under [`SwarmController::Orca`]).
+/// fuzzy forces, before actuation, only under [`Steering::Orca`]).
 ///
 /// Neighbours come from Rapier's broad phase (a ball query of the neighbour distance); as
 /// in RVO2 the `max_neighbors` nearest are kept and handed to the solver nearest first
@@ -170,8 +140,8 @@ fn glam_29(v: Vec2) -> dodgy_2d::Vec2 {
 /// same point; a neighbour exactly on top of a robot is moved a thousandth of a unit along
 /// `x` (away from the smaller entity) first, so the choice is deterministic.
 #[cfg(feature = "orca")]
-pub(crate) fn orca_velocities(
-    controller: Res<SwarmController>,
+pub(crate) fn choose_orca_velocities(
+    controller: Res<Steering>,
     timestep: Res<TimestepMode>,
     substeps: Res<super::PhysicsSubsteps>,
     context: ReadRapierContext,
@@ -180,7 +150,7 @@ pub(crate) fn orca_velocities(
     mut scratch: Local<OrcaScratch>,
 ) {
     let OrcaScratch { neighbours, agents, hits, commanded, obstacles, shapes } = &mut *scratch;
-    let SwarmController::Orca(settings) = *controller else { return };
+    let Steering::Orca(settings) = *controller else { return };
     collect_statics(&statics, shapes);
     obstacles.clear();
     for (k, s) in shapes.iter().enumerate() {
@@ -273,9 +243,27 @@ pub(crate) fn orca_velocities(
 /// refuse it), it is logged once as an error and the robots get the fuzzy internal and goal
 /// forces alone.
 #[cfg(not(feature = "orca"))]
-pub(crate) fn orca_velocities(controller: Res<SwarmController>, mut told: Local<bool>) {
-    if matches!(*controller, SwarmController::Orca(_)) && !*told {
-        error!("SwarmController::Orca needs bevy_fuzzy_swarm's `orca` feature: not avoiding");
+pub(crate) fn choose_orca_velocities(controller: Res<Steering>, mut told: Local<bool>) {
+    if matches!(*controller, Steering::Orca(_)) && !*told {
+        error!("Steering::Orca needs bevy_fuzzy_swarm's `orca` feature: not avoiding");
         *told = true;
+    }
+}
+
+schedule_plugin!(
+    /// ORCA's velocities in place of the fuzzy avoidance, under [`Steering::Orca`] (in the
+    /// `Forces` set, after the fuzzy forces it takes its preferred velocity from). Without the
+    /// `orca` feature it logs an error once if ORCA is chosen.
+    SwarmOrcaPlugin
+);
+
+impl Plugin for SwarmOrcaPlugin {
+    fn build(&self, app: &mut App) {
+        app.init_resource::<Steering>().add_systems(
+            self.schedule,
+            choose_orca_velocities
+                .in_set(SwarmSystems::Forces)
+                .after(super::forces::compute_forces),
+        );
     }
 }

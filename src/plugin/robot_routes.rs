@@ -13,11 +13,11 @@
 use bevy::prelude::*;
 
 use super::contacts::StaticQuery;
-use super::forces::GatheredSwarms;
+use super::geometry::GatheredSwarms;
 use super::obstacles::{StaticShape, collect_statics};
 use super::routes::{clearance, in_sight, search_area};
-use super::{FormationTemplate, RoutingSettings, Swarm, SwarmClock, SwarmController, SwarmState};
-use crate::routing::{Planned, plan_route};
+use super::{FormationTemplate, RoutingSettings, Steering, Swarm, SwarmClock, SwarmState};
+use crate::model::routing::{Planned, plan_route};
 
 /// A robot's own way to its swarm's aim, where it has one: the points still to pass, next
 /// first. Empty while the robot follows its swarm's aim (the common case).
@@ -113,15 +113,14 @@ pub(crate) fn follow_robot_routes(
     gathered: Res<GatheredSwarms>,
     statics: StaticQuery,
     settings: Res<RoutingSettings>,
-    controller: Res<SwarmController>,
+    controller: Res<Steering>,
     clock: Res<SwarmClock>,
     timestep: Res<bevy_rapier2d::prelude::TimestepMode>,
     substeps: Res<super::PhysicsSubsteps>,
     mut shapes: Local<Vec<StaticShape>>,
 ) {
     let dt = super::control_dt(&timestep, *substeps);
-    let routing =
-        settings.enabled && settings.per_robot && *controller != SwarmController::GoalOnly;
+    let routing = settings.enabled && settings.per_robot && *controller != Steering::GoalOnly;
     if routing {
         collect_statics(&statics, &mut shapes);
     } else {

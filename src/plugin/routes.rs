@@ -5,11 +5,12 @@ use std::collections::VecDeque;
 
 use bevy::prelude::*;
 
-use super::SwarmController;
+use super::Steering;
 use super::contacts::StaticQuery;
+use super::geometry::aim_along;
 use super::obstacles::{StaticShape, collect_statics};
-use super::{Swarm, SwarmClock, SwarmState};
-use crate::routing::{Planned, plan_route, seen_from};
+use super::{Swarm, SwarmState, SwarmSystems};
+use crate::model::routing::{Planned, plan_route, seen_from};
 
 /// Points a swarm visits in order before its goal (a scene's `waypoints`, or the app's).
 ///
@@ -57,7 +58,7 @@ pub struct WaypointReached {
 }
 
 /// How routes are planned round the static colliders (every collider that is not a robot
-/// or a `Sensor`). Under [`SwarmController::GoalOnly`] no route is planned.
+/// or a `Sensor`). Under [`Steering::GoalOnly`] no route is planned.
 #[derive(Resource, Reflect, Debug, Clone, Copy, PartialEq)]
 #[reflect(Resource, Default)]
 #[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
@@ -81,45 +82,26 @@ impl Default for RoutingSettings {
     }
 }
 
-/// Passes waypoints and route points, plans a route when the target changes, and sets each
-/// swarm's [`SwarmState::aim`] and [`SwarmState::beyond`] for the goal force.
-#[allow(clippy::too_many_arguments)]
+/// Passes route points, plans a route when the target (the next waypoint, else the goal)
+/// changes, and sets each swarm's [`SwarmState::aim`] and [`SwarmState::beyond`] along it for
+/// the goal force (after [`follow_waypoints`](super::geometry::follow_waypoints) has set them
+/// along the waypoints alone).
 pub(crate) fn follow_routes(
-    mut swarms: Query<(Entity, &Swarm, &mut SwarmState, &mut Waypoints, &mut Route)>,
+    mut swarms: Query<(&Swarm, &mut SwarmState, &Waypoints, &mut Route)>,
     statics: StaticQuery,
     settings: Res<RoutingSettings>,
-    controller: Res<SwarmController>,
-    clock: Res<SwarmClock>,
-    mut reached: MessageWriter<WaypointReached>,
-    mut commands: Commands,
+    controller: Res<Steering>,
     mut shapes: Local<Vec<StaticShape>>,
 ) {
     let mut collected = false;
-    for (entity, swarm, mut state, mut waypoints, mut route) in &mut swarms {
+    for (swarm, mut state, waypoints, mut route) in &mut swarms {
         if state.robots == 0 {
-            state.aim = swarm.goal;
-            state.beyond = 0.0;
             continue;
         }
         let centroid = state.centroid;
-        while let Some(&point) = waypoints.0.front() {
-            if centroid.distance(point) > swarm.arrival_radius {
-                break;
-            }
-            waypoints.0.pop_front();
-            let event = WaypointReached {
-                swarm: entity,
-                point,
-                remaining: waypoints.0.len(),
-                step: clock.step,
-                time: clock.seconds(),
-            };
-            reached.write(event);
-            commands.trigger(event);
-        }
         let target = waypoints.0.front().copied().unwrap_or(swarm.goal);
         // The goal-only baseline heads straight for its targets.
-        if !settings.enabled || *controller == SwarmController::GoalOnly {
+        if !settings.enabled || *controller == Steering::GoalOnly {
             route.set_if_neq(Route::default());
         } else if route.target.is_none_or(|t| t.distance(target) > swarm.arrival_radius) {
             // A new target (a goal that moved by less than the arrival radius keeps its route,
@@ -163,14 +145,7 @@ pub(crate) fn follow_routes(
             }
         }
         // The goal force pulls toward the next point with the length of the whole way left.
-        let mut ahead = route.points.iter().chain(&waypoints.0).chain(std::iter::once(&swarm.goal));
-        let aim = *ahead.next().expect("the goal is always ahead");
-        let (mut beyond, mut last) = (0.0, aim);
-        for &p in ahead {
-            beyond += last.distance(p);
-            last = p;
-        }
-        (state.aim, state.beyond) = (aim, beyond);
+        (state.aim, state.beyond) = aim_along(route.points.iter().chain(&waypoints.0), swarm.goal);
     }
 }
 
@@ -243,4 +218,30 @@ pub(super) fn clearance(p: Vec2, shapes: &[StaticShape], statics: &StaticQuery) 
         }
     }
     best
+}
+
+schedule_plugin!(
+    /// Waypoints, routes round static colliders and each robot's own way to its swarm's aim
+    /// (in the `Geometry` set, after the geometry). Without it a swarm steers straight at its
+    /// goal and its [`Waypoints`] are not followed.
+    SwarmRoutingPlugin
+);
+
+impl Plugin for SwarmRoutingPlugin {
+    fn build(&self, app: &mut App) {
+        app.register_type::<Waypoints>()
+            .register_type::<Route>()
+            .register_type::<super::RobotRoute>()
+            .register_type::<super::RobotProgress>()
+            .register_type::<RoutingSettings>()
+            .init_resource::<RoutingSettings>()
+            .init_resource::<Steering>()
+            .add_systems(
+                self.schedule,
+                (follow_routes, super::robot_routes::follow_robot_routes)
+                    .chain()
+                    .in_set(SwarmSystems::Geometry)
+                    .after(super::geometry::follow_waypoints),
+            );
+    }
 }

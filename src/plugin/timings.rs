@@ -10,7 +10,7 @@ use bevy_rapier2d::prelude::PhysicsSet;
 use super::SwarmSystems;
 
 /// Wall time spent per phase of the physics step, accumulated over the run. Insert
-/// [`StepTimingsPlugin`] to fill it.
+/// [`SwarmTimingsPlugin`] to fill it.
 #[derive(Resource, Debug, Clone, Copy, Default, PartialEq)]
 pub struct StepTimings {
     /// Steps measured.
@@ -20,25 +20,25 @@ pub struct StepTimings {
     pub swarm_forces: Duration,
     /// Rapier's sets (`PhysicsSet::SyncBackend..=Writeback`).
     pub physics: Duration,
-    /// Contact accounting and clearance (`SwarmSystems::Contacts`).
+    /// The clock, contact accounting and clearance (`SwarmSystems::Clock` and `Contacts`).
     pub contacts: Duration,
     mark: Option<Instant>,
 }
 
 /// Measures [`StepTimings`] with marker systems between the sets (the sets are chained, so
-/// the markers bracket them exactly). Add it after `FuzzySwarmPlugin`, in the same schedule.
+/// the markers bracket them exactly). Add it after `SwarmPlugins`, in the same schedule.
 #[derive(Debug, Clone)]
-pub struct StepTimingsPlugin {
+pub struct SwarmTimingsPlugin {
     schedule: Interned<dyn ScheduleLabel>,
 }
 
-impl Default for StepTimingsPlugin {
+impl Default for SwarmTimingsPlugin {
     fn default() -> Self {
         Self { schedule: PostUpdate.intern() }
     }
 }
 
-impl StepTimingsPlugin {
+impl SwarmTimingsPlugin {
     /// Measures in `schedule` (the one the physics runs in).
     pub fn in_schedule(schedule: impl ScheduleLabel) -> Self {
         Self { schedule: schedule.intern() }
@@ -72,7 +72,7 @@ fn end_contacts(mut t: ResMut<StepTimings>) {
     t.steps += 1;
 }
 
-impl Plugin for StepTimingsPlugin {
+impl Plugin for SwarmTimingsPlugin {
     fn build(&self, app: &mut App) {
         app.init_resource::<StepTimings>().add_systems(
             self.schedule,
@@ -82,9 +82,9 @@ impl Plugin for StepTimingsPlugin {
                 // before Rapier's sets), so it counts as the swarm's.
                 end_swarm
                     .after(SwarmSystems::Actuate)
-                    .after(super::note_before_rapier)
+                    .after(super::clock::note_before_rapier)
                     .before(PhysicsSet::SyncBackend),
-                end_physics.after(PhysicsSet::Writeback).before(SwarmSystems::Contacts),
+                end_physics.after(PhysicsSet::Writeback).before(SwarmSystems::Clock),
                 end_contacts.after(SwarmSystems::Contacts),
             ),
         );

@@ -3,7 +3,7 @@
 use serde::Serialize;
 
 use super::{RunOptions, run_scene};
-use crate::plugin::{OrcaActuation, OrcaSettings, SwarmController};
+use crate::plugin::{OrcaActuation, OrcaSettings, Steering};
 use crate::scene::SwarmScene;
 
 /// The controllers' command-line names, as `--controller` and `--controllers` take them.
@@ -12,26 +12,26 @@ pub const CONTROLLER_NAMES: [&str; 4] = ["fuzzy", "orca", "orca-tracking", "none
 /// A controller as the command line names it: `fuzzy`, `orca` (ORCA as RVO2 runs it: its
 /// velocity set on the body), `orca-tracking` (ORCA behind the plugin's actuation, as the
 /// fuzzy controller is) or `none` (the goal force only).
-pub fn parse_controller(name: &str) -> Option<SwarmController> {
+pub fn parse_controller(name: &str) -> Option<Steering> {
     match name {
-        "fuzzy" => Some(SwarmController::Fuzzy),
-        "orca" => Some(SwarmController::Orca(OrcaSettings::default())),
-        "orca-tracking" => Some(SwarmController::Orca(OrcaSettings {
+        "fuzzy" => Some(Steering::Fuzzy),
+        "orca" => Some(Steering::Orca(OrcaSettings::default())),
+        "orca-tracking" => Some(Steering::Orca(OrcaSettings {
             actuation: OrcaActuation::Plugin,
             ..OrcaSettings::default()
         })),
-        "none" => Some(SwarmController::GoalOnly),
+        "none" => Some(Steering::GoalOnly),
         _ => None,
     }
 }
 
 /// The command-line name of a controller.
-pub fn controller_name(controller: &SwarmController) -> &'static str {
+pub fn controller_name(controller: &Steering) -> &'static str {
     match controller {
-        SwarmController::Fuzzy => "fuzzy",
-        SwarmController::Orca(OrcaSettings { actuation: OrcaActuation::Velocity, .. }) => "orca",
-        SwarmController::Orca(_) => "orca-tracking",
-        SwarmController::GoalOnly => "none",
+        Steering::Fuzzy => "fuzzy",
+        Steering::Orca(OrcaSettings { actuation: OrcaActuation::Velocity, .. }) => "orca",
+        Steering::Orca(_) => "orca-tracking",
+        Steering::GoalOnly => "none",
     }
 }
 
@@ -68,7 +68,7 @@ pub struct CompareRow {
 }
 
 /// Runs `scene` with `controller` and summarises it.
-pub fn compare_row(stem: &str, scene: &SwarmScene, controller: SwarmController) -> CompareRow {
+pub fn compare_row(stem: &str, scene: &SwarmScene, controller: Steering) -> CompareRow {
     let start = std::time::Instant::now();
     let run =
         run_scene(scene, &RunOptions { controller: Some(controller), ..RunOptions::default() });

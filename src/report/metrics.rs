@@ -4,8 +4,8 @@ use serde::{Deserialize, Serialize};
 
 use super::recorder::{Recorder, Recording};
 use crate::plugin::{
-    Clearance, ContactCounts, ContactKind, ContactLedger, FormationTemplate, FuzzySwarmPlugin,
-    MetricsSettings, RobotProgress, SwarmMembers, SwarmMetrics, SwarmMetricsPlugin, SwarmState,
+    Clearance, ContactCounts, ContactKind, ContactLedger, FormationTemplate, MetricsSettings,
+    RobotProgress, SwarmMembers, SwarmMetrics, SwarmMetricsPlugin, SwarmPlugins, SwarmState,
 };
 use crate::scene::{SwarmScene, spawn_scene};
 
@@ -22,7 +22,7 @@ pub struct RunOptions {
     /// Measure where the time goes ([`RunOutput::timings`]).
     pub timings: bool,
     /// Replaces the scene's controller.
-    pub controller: Option<crate::plugin::SwarmController>,
+    pub controller: Option<crate::plugin::Steering>,
     /// Limits Bevy's task pools to this many threads (the first run of a process fixes
     /// them; results are the same for any count).
     pub threads: Option<usize>,
@@ -297,7 +297,7 @@ pub fn run_scene(scene: &SwarmScene, options: &RunOptions) -> RunOutput {
     }
 }
 
-/// Runs a scene headless to its end: builds the app (Rapier, [`FuzzySwarmPlugin`],
+/// Runs a scene headless to its end: builds the app (Rapier, [`SwarmPlugins`],
 /// [`SwarmMetricsPlugin`]), steps it, streams the recorded steps' rows of
 /// `trajectories.csv` to `csv` as it goes, and collects the report from the plugins'
 /// resources and components.
@@ -311,14 +311,14 @@ pub fn run_scene_to(
     let mut app = crate::harness::headless_app_with_threads(
         scene.time.dt,
         scene.time.substeps,
-        FuzzySwarmPlugin::default(),
+        SwarmPlugins::default(),
         options.threads,
     );
     let record_every = scene.time.record_every.max(1) as u64;
     app.add_plugins(SwarmMetricsPlugin::default())
         .insert_resource(MetricsSettings { settle: scene.time.settle, sample_every: record_every });
     if options.timings {
-        app.add_plugins(crate::plugin::StepTimingsPlugin::default());
+        app.add_plugins(crate::plugin::SwarmTimingsPlugin::default());
     }
     let swarm_entities = spawn_scene(app.world_mut(), scene);
     if let Some(routing) = options.routing {

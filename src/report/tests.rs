@@ -7,7 +7,7 @@ use std::sync::atomic::AtomicBool;
 use bevy::math::Vec2;
 
 use super::{Report, RunOptions, RunOutput, run_scene_to};
-use crate::plugin::{ContactKind, SwarmController};
+use crate::plugin::{ContactKind, Steering};
 use crate::scene::SwarmScene;
 
 /// Two swarms of three meet head-on; the fuzzy controller passes, the goal force alone
@@ -171,8 +171,7 @@ fn each_swarms_figures_are_those_of_its_trajectories() {
 #[test]
 fn contacts_fail_the_run_and_each_episode_is_named_as_the_trajectories_show_it() {
     let scene = SwarmScene::parse(MEET, "meet.ron").unwrap();
-    let options =
-        RunOptions { controller: Some(SwarmController::GoalOnly), ..RunOptions::default() };
+    let options = RunOptions { controller: Some(Steering::GoalOnly), ..RunOptions::default() };
     let (out, rows) = run(&scene, &options);
     let report = &out.report;
     let v = &report.verdict;
@@ -264,7 +263,7 @@ fn a_formation_is_measured_against_its_template_and_a_plain_swarm_against_its_se
     )
     .unwrap();
     let mut app =
-        crate::harness::headless_app(scene.time.dt, 1, crate::plugin::FuzzySwarmPlugin::default());
+        crate::harness::headless_app(scene.time.dt, 1, crate::plugin::SwarmPlugins::default());
     app.add_plugins(SwarmMetricsPlugin::default())
         .insert_resource(MetricsSettings { settle: 1.0, sample_every: 1 });
     let swarms = crate::scene::spawn_scene(app.world_mut(), &scene);

@@ -20,11 +20,11 @@ use bevy::asset::{AssetLoader, LoadContext};
 use bevy::prelude::*;
 
 use super::spawn::{static_parts, swarm_specs};
-use super::{DEFAULT_MAX_ROBOTS, SceneError, SwarmScene};
+use super::{SceneError, SceneOptions, SwarmScene};
 use crate::plugin::{Obstacle, SpawnSwarm, Wall};
 
 /// Adds the [`SwarmScene`] asset, its loader and [`SwarmSceneRoot`]'s spawning. Needs Bevy's
-/// `AssetPlugin` (part of `DefaultPlugins`) and, to run what it spawns, `FuzzySwarmPlugin`
+/// `AssetPlugin` (part of `DefaultPlugins`) and, to run what it spawns, `SwarmPlugins`
 /// and Rapier.
 #[derive(Debug, Default, Clone, Copy)]
 pub struct SwarmScenePlugin;
@@ -80,7 +80,12 @@ impl AssetLoader for SwarmSceneLoader {
         let read = |file: &std::path::Path| -> Result<String, String> {
             files.get(file).cloned().unwrap_or_else(|| Err(format!("{}: not read", file.display())))
         };
-        SwarmScene::from_bytes_reading(bytes, &path, DEFAULT_MAX_ROBOTS, &read)
+        let text = super::resolve::scene_text(bytes, &path)?;
+        SwarmScene::parse_with(
+            &text,
+            &path,
+            &SceneOptions { read: Some(&read), ..SceneOptions::default() },
+        )
     }
 
     fn extensions(&self) -> &[&str] {
@@ -92,11 +97,11 @@ impl AssetLoader for SwarmSceneLoader {
 /// `offset`) become its [`SceneParts`] once the asset is loaded, despawn with it, and are
 /// spawned anew whenever the asset changes or the root's handle or offset does.
 ///
-/// The scene's `controller` is not applied (it is the app's [`SwarmController`] resource,
+/// The scene's `controller` is not applied (it is the app's [`Steering`] resource,
 /// shared by every scene in the app), and neither are its `time` settings (the app's
 /// schedule and Rapier's timestep are the game's).
 ///
-/// [`SwarmController`]: crate::plugin::SwarmController
+/// [`Steering`]: crate::plugin::Steering
 #[derive(Component, Reflect, Debug, Clone, Default, PartialEq)]
 #[reflect(Component, Default)]
 pub struct SwarmSceneRoot {

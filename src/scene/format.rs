@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::fuzzy::FuzzySpec;
 use crate::model::{Formation, PairSum, Passing};
-use crate::plugin::SwarmController;
+use crate::plugin::Steering;
 
 /// A scene file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -39,7 +39,7 @@ pub struct SceneFile {
     /// What steers the robots around each other: `Fuzzy` (default), `Orca(..)` or
     /// `GoalOnly`.
     #[serde(default)]
-    pub controller: SwarmController,
+    pub controller: Steering,
     /// Which model the defaults are: `Crate` (the tuned one, default) or `Paper` (the paper's
     /// form: `docs/MODEL.md`, "Departures from the paper"). Fields the scene sets override it.
     #[serde(default)]

@@ -1,6 +1,6 @@
 //! A scene played live in an app with a real frame clock (what `fuzzy-swarm view` runs).
 //!
-//! [`LiveScenePlugin`] puts Rapier and the swarm plugin in `FixedUpdate` with the scene's
+//! [`SwarmLiveScenePlugin`] puts Rapier and the swarm plugin in `FixedUpdate` with the scene's
 //! `dt`, so physics steps are decoupled from frames: Bevy's fixed loop takes as many steps
 //! per frame as virtual time allows, and every step is the step `fuzzy-swarm run` takes.
 //! Pause and speed are `Time<Virtual>`'s own (`pause`, `set_relative_speed`);
@@ -13,7 +13,7 @@
 //! use bevy::prelude::*;
 //! use bevy::time::TimeUpdateStrategy;
 //! use bevy_fuzzy_swarm::prelude::*;
-//! use bevy_fuzzy_swarm::scene::{LivePlayback, LiveScene, LiveScenePlugin, SwarmScene};
+//! use bevy_fuzzy_swarm::scene::{LivePlayback, LiveScene, SwarmLiveScenePlugin, SwarmScene};
 //!
 //! let scene = SwarmScene::parse(
 //!     r#"(name: "pair", time: (dt: 0.02, duration: 1.0), swarms: [
@@ -23,7 +23,7 @@
 //! )
 //! .unwrap();
 //! let mut app = App::new();
-//! app.add_plugins((MinimalPlugins, TransformPlugin, LiveScenePlugin::new(scene)))
+//! app.add_plugins((MinimalPlugins, TransformPlugin, SwarmLiveScenePlugin::new(scene)))
 //!     // 60 frames a second of 0.02 s steps: 5 steps every 6 frames.
 //!     .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f64(1.0 / 60.0)));
 //! app.finish();
@@ -42,24 +42,24 @@ use bevy_rapier2d::prelude::*;
 use super::{SwarmScene, spawn_scene};
 use crate::harness;
 use crate::plugin::{
-    ActiveContacts, ContactLedger, FuzzySwarmPlugin, MetricsSettings, NonFiniteForces, Obstacle,
-    Robot, Swarm, SwarmClock, SwarmMetricsPlugin, SwarmSystems, Wall,
+    ActiveContacts, ContactLedger, MetricsSettings, NonFiniteForces, Obstacle, Robot, Swarm,
+    SwarmClock, SwarmMetricsPlugin, SwarmPlugins, SwarmSystems, Wall,
 };
 
 /// Plays a [`SwarmScene`] in `FixedUpdate`: Rapier (zero gravity,
-/// [`LENGTH_UNIT`](harness::LENGTH_UNIT)), [`FuzzySwarmPlugin`], `Time<Fixed>` of the
+/// [`LENGTH_UNIT`](harness::LENGTH_UNIT)), [`SwarmPlugins`], `Time<Fixed>` of the
 /// scene's `dt`, and the scene spawned when the app finishes building. Add it instead of
-/// `RapierPhysicsPlugin` and `FuzzySwarmPlugin` (it adds both).
+/// `RapierPhysicsPlugin` and `SwarmPlugins` (it adds both).
 ///
 /// `FixedUpdate` runs on the single-threaded executor: a step of a few hundred robots is
 /// shorter than the multi-threaded executor's hand-offs.
 #[derive(Debug, Clone)]
-pub struct LiveScenePlugin {
+pub struct SwarmLiveScenePlugin {
     scene: SwarmScene,
     steps: Option<u64>,
 }
 
-impl LiveScenePlugin {
+impl SwarmLiveScenePlugin {
     /// Plays `scene` for its duration.
     pub fn new(scene: SwarmScene) -> Self {
         Self { scene, steps: None }
@@ -121,7 +121,7 @@ impl LiveScene {
 #[derive(Message, Debug, Clone, Copy, Default)]
 pub struct RestartScene;
 
-impl Plugin for LiveScenePlugin {
+impl Plugin for SwarmLiveScenePlugin {
     fn build(&self, app: &mut App) {
         let time = &self.scene.time;
         let total_steps = self
@@ -130,7 +130,7 @@ impl Plugin for LiveScenePlugin {
         let substeps = time.substeps.max(1) as u32;
         let physics_dt = harness::physics_dt(time.dt, substeps);
         app.add_plugins(harness::rapier_plugin().in_fixed_schedule())
-            .add_plugins(FuzzySwarmPlugin::default().in_fixed_schedule().with_substeps(substeps))
+            .add_plugins(SwarmPlugins::default().in_fixed_schedule().with_substeps(substeps))
             .add_plugins(SwarmMetricsPlugin::in_schedule(FixedUpdate))
             .insert_resource(MetricsSettings {
                 settle: time.settle,
@@ -153,6 +153,7 @@ impl Plugin for LiveScenePlugin {
                     SwarmSystems::Geometry,
                     SwarmSystems::Forces,
                     SwarmSystems::Actuate,
+                    SwarmSystems::Clock,
                     SwarmSystems::Contacts,
                     SwarmSystems::Metrics,
                 )

@@ -34,11 +34,11 @@ pub use format::{
     ActuationSpec, AvoidanceSpec, ControllersSpec, GoalSpec, InternalSpec, ObstacleSpec, PairSpec,
     Profile, RobotSpec, SceneFile, Spawn, SwarmFile, TimeSpec, WorldSpec,
 };
-pub use live::{LivePlayback, LiveScene, LiveScenePlugin, RestartScene, step_once};
-pub use resolve::{DEFAULT_MAX_ROBOTS, SceneSwarm, SwarmScene};
+pub use live::{LivePlayback, LiveScene, RestartScene, SwarmLiveScenePlugin, step_once};
+pub use resolve::{DEFAULT_MAX_ROBOTS, EditScene, ReadFile, SceneOptions, SceneSwarm, SwarmScene};
 
 /// The old name of [`SwarmScene`] (it clashed with Bevy's `Scene` in glob imports).
-#[deprecated(since = "0.2.0", note = "renamed to `SwarmScene`")]
+#[deprecated(since = "0.1.0", note = "renamed to `SwarmScene`")]
 pub type Scene = SwarmScene;
 pub use spawn::spawn_scene;
 

@@ -12,7 +12,7 @@ use super::{
 };
 use crate::fuzzy::FuzzySpec;
 use crate::model::{Formation, PairSum, SwarmControllers};
-use crate::plugin::{Robot, SwarmColor, SwarmController};
+use crate::plugin::{Robot, Steering, SwarmColor};
 
 /// The largest scene file read (a scene that size would already be far beyond the robot
 /// limit).
@@ -46,7 +46,7 @@ pub struct SwarmScene {
     /// The obstacles.
     pub obstacles: Vec<ObstacleSpec>,
     /// What steers the robots around each other.
-    pub controller: SwarmController,
+    pub controller: Steering,
     /// The model its defaults came from.
     pub profile: Profile,
     /// How the commanded velocity moves the robots, where the scene (or its profile) says;
@@ -87,8 +87,48 @@ struct Checker<'a> {
     read: &'a dyn Fn(&Path) -> Result<String, String>,
 }
 
+/// How [`SwarmScene::load_with`] and [`SwarmScene::parse_with`] read a scene file (as Bevy's
+/// `load_with_settings` takes its settings): `SceneOptions { seed: Some(3),
+/// ..SceneOptions::default() }`.
+#[derive(Clone, Copy)]
+pub struct SceneOptions<'a> {
+    /// Refuse scenes with more robots than this (default [`DEFAULT_MAX_ROBOTS`]).
+    pub max_robots: usize,
+    /// Replaces the file's `seed` before the seeded spawns are laid out.
+    pub seed: Option<u64>,
+    /// Changes the parsed file before it is validated (after `seed`), as a sweep's varied
+    /// fields or `--set` do; its error is reported against the file.
+    pub edit: Option<&'a EditScene<'a>>,
+    /// Gives the `Fis` / `Fll` controller files by their paths as the scene writes them (the
+    /// asset loader reads them through the asset server); default: the files beside the scene.
+    pub read: Option<&'a ReadFile<'a>>,
+}
+
+/// [`SceneOptions::edit`]: a change to the parsed file, or why it cannot be made.
+pub type EditScene<'a> = dyn Fn(&mut SceneFile) -> Result<(), String> + 'a;
+
+/// [`SceneOptions::read`]: a controller file's text by its path as the scene writes it.
+pub type ReadFile<'a> = dyn Fn(&Path) -> Result<String, String> + 'a;
+
+impl Default for SceneOptions<'_> {
+    fn default() -> Self {
+        Self { max_robots: DEFAULT_MAX_ROBOTS, seed: None, edit: None, read: None }
+    }
+}
+
+impl std::fmt::Debug for SceneOptions<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SceneOptions")
+            .field("max_robots", &self.max_robots)
+            .field("seed", &self.seed)
+            .field("edit", &self.edit.map(|_| "…"))
+            .field("read", &self.read.map(|_| "…"))
+            .finish()
+    }
+}
+
 /// A scene file's bytes as text: at most [`MAX_FILE_BYTES`], UTF-8.
-fn scene_text(bytes: Vec<u8>, path: &Path) -> Result<String, SceneError> {
+pub(crate) fn scene_text(bytes: Vec<u8>, path: &Path) -> Result<String, SceneError> {
     if bytes.len() as u64 > MAX_FILE_BYTES {
         return Err(too_large(path, bytes.len() as u64));
     }
@@ -379,25 +419,17 @@ impl SwarmScene {
         out
     }
 
-    /// Reads and validates a scene file.
+    /// Reads and validates a scene file, with [`SceneOptions`]' defaults.
     pub fn load(path: impl AsRef<Path>) -> Result<SwarmScene, SceneError> {
-        Self::load_with_limit(path, DEFAULT_MAX_ROBOTS)
+        Self::load_with(path, &SceneOptions::default())
     }
 
-    /// Reads and validates a scene file allowing at most `max_robots` robots.
-    pub fn load_with_limit(
-        path: impl AsRef<Path>,
-        max_robots: usize,
-    ) -> Result<SwarmScene, SceneError> {
-        Self::load_with(path, max_robots, None)
-    }
-
-    /// Reads and validates a scene file, with `seed` (when given) replacing the file's seed
-    /// before the seeded spawns are laid out.
+    /// Reads and validates a scene file as `options` say: a robot limit, a seed replacing the
+    /// file's, an edit of the parsed file before it is validated, where its controller files
+    /// come from.
     pub fn load_with(
         path: impl AsRef<Path>,
-        max_robots: usize,
-        seed: Option<u64>,
+        options: &SceneOptions,
     ) -> Result<SwarmScene, SceneError> {
         let path = path.as_ref();
         if let Ok(meta) = std::fs::metadata(path)
@@ -407,97 +439,31 @@ impl SwarmScene {
         }
         let bytes = std::fs::read(path)
             .map_err(|e| SceneError::whole_file(path, format!("cannot read the file: {e}")))?;
-        Self::from_bytes(bytes, path, max_robots, seed)
-    }
-
-    /// Validates the bytes of a scene file (what [`load_with`](Self::load_with) reads, and
-    /// what the asset loader is handed); `file` names it in errors.
-    pub fn from_bytes(
-        bytes: Vec<u8>,
-        file: impl AsRef<Path>,
-        max_robots: usize,
-        seed: Option<u64>,
-    ) -> Result<SwarmScene, SceneError> {
-        let path = file.as_ref();
         let text = scene_text(bytes, path)?;
-        Self::parse_with(&text, path, max_robots, seed)
+        Self::parse_with(&text, path, options)
     }
 
-    /// Parses and validates scene text; `file` names it in errors.
+    /// Parses and validates scene text, with [`SceneOptions`]' defaults; `file` names it in
+    /// errors, and its controller files are read relative to it.
     pub fn parse(text: &str, file: impl AsRef<Path>) -> Result<SwarmScene, SceneError> {
-        Self::parse_with_limit(text, file, DEFAULT_MAX_ROBOTS)
+        Self::parse_with(text, file, &SceneOptions::default())
     }
 
-    /// [`parse`](Self::parse) with a robot limit.
-    pub fn parse_with_limit(
+    /// [`parse`](Self::parse) as `options` say (see [`load_with`](Self::load_with)).
+    pub fn parse_with(
         text: &str,
         file: impl AsRef<Path>,
-        max_robots: usize,
-    ) -> Result<SwarmScene, SceneError> {
-        Self::parse_with(text, file, max_robots, None)
-    }
-
-    /// Reads a scene file as [`load_with`](Self::load_with) does, but lets `edit` change the
-    /// parsed file before it is validated (a sweep's seed and varied fields); an error of the
-    /// edit is reported against the file.
-    pub fn load_edited(
-        path: impl AsRef<Path>,
-        max_robots: usize,
-        edit: impl FnOnce(&mut SceneFile) -> Result<(), String>,
-    ) -> Result<SwarmScene, SceneError> {
-        let path = path.as_ref();
-        if let Ok(meta) = std::fs::metadata(path)
-            && meta.len() > MAX_FILE_BYTES
-        {
-            return Err(too_large(path, meta.len()));
-        }
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| SceneError::whole_file(path, format!("cannot read the file: {e}")))?;
-        Self::parse_edited(&text, path, max_robots, edit)
-    }
-
-    fn parse_with(
-        text: &str,
-        file: impl AsRef<Path>,
-        max_robots: usize,
-        seed: Option<u64>,
-    ) -> Result<SwarmScene, SceneError> {
-        Self::parse_edited(text, file, max_robots, |parsed| {
-            if let Some(seed) = seed {
-                parsed.seed = seed;
-            }
-            Ok(())
-        })
-    }
-
-    fn parse_edited(
-        text: &str,
-        file: impl AsRef<Path>,
-        max_robots: usize,
-        edit: impl FnOnce(&mut SceneFile) -> Result<(), String>,
+        options: &SceneOptions,
     ) -> Result<SwarmScene, SceneError> {
         let file = file.as_ref();
         let dir = file.parent().unwrap_or(Path::new("")).to_path_buf();
-        let read = move |path: &Path| -> Result<String, String> {
+        let beside = move |path: &Path| -> Result<String, String> {
             let at = dir.join(path);
             std::fs::read_to_string(&at)
                 .map_err(|e| format!("{}: cannot read the file: {e}", at.display()))
         };
-        Self::parse_reading(text, file, max_robots, edit, &read)
-    }
-
-    /// Validates the bytes of a scene file whose `Fis` / `Fll` controller files `read` gives
-    /// (by their paths as the scene writes them): what the asset loader calls, having read
-    /// them through the asset server.
-    pub fn from_bytes_reading(
-        bytes: Vec<u8>,
-        file: impl AsRef<Path>,
-        max_robots: usize,
-        read: &dyn Fn(&Path) -> Result<String, String>,
-    ) -> Result<SwarmScene, SceneError> {
-        let path = file.as_ref();
-        let text = scene_text(bytes, path)?;
-        Self::parse_reading(&text, path, max_robots, |_| Ok(()), read)
+        let read = options.read.unwrap_or(&beside);
+        Self::parse_reading(text, file, options, read)
     }
 
     /// The controller files (`Fis`, `Fll`) a scene's text names, as written; none when it does
@@ -522,8 +488,7 @@ impl SwarmScene {
     fn parse_reading(
         text: &str,
         file: &Path,
-        max_robots: usize,
-        edit: impl FnOnce(&mut SceneFile) -> Result<(), String>,
+        options: &SceneOptions,
         read: &dyn Fn(&Path) -> Result<String, String>,
     ) -> Result<SwarmScene, SceneError> {
         if text.trim().is_empty() {
@@ -548,8 +513,13 @@ impl SwarmScene {
                 },
             )
         })?;
-        edit(&mut parsed).map_err(|message| SceneError::whole_file(file, message))?;
-        Self::resolve(parsed, text, file, max_robots, read)
+        if let Some(seed) = options.seed {
+            parsed.seed = seed;
+        }
+        if let Some(edit) = options.edit {
+            edit(&mut parsed).map_err(|message| SceneError::whole_file(file, message))?;
+        }
+        Self::resolve(parsed, text, file, options.max_robots, read)
     }
 
     fn resolve(
@@ -600,7 +570,7 @@ impl SwarmScene {
             );
         }
 
-        if matches!(f.controller, SwarmController::Orca(_)) && !cfg!(feature = "orca") {
+        if matches!(f.controller, Steering::Orca(_)) && !cfg!(feature = "orca") {
             ck.problem(
                 None,
                 "controller",
@@ -1001,6 +971,6 @@ mod tests {
     #[test]
     fn orca_is_read_with_the_feature() {
         let scene = SwarmScene::parse(ORCA, "o.ron").unwrap();
-        assert!(matches!(scene.controller, crate::plugin::SwarmController::Orca(_)));
+        assert!(matches!(scene.controller, crate::plugin::Steering::Orca(_)));
     }
 }

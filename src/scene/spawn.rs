@@ -8,9 +8,9 @@ use crate::plugin::{Obstacle, RoutingSettings, SpawnSwarm, SwarmColor, SwarmSpec
 const WALL_THICKNESS: f32 = 50.0;
 
 /// Spawns a scene into `world`: walls, obstacles, then the swarms in file order. Returns the
-/// swarm entities in file order, and sets the scene's [`SwarmController`](crate::plugin::SwarmController),
+/// swarm entities in file order, and sets the scene's [`Steering`](crate::plugin::Steering),
 /// and its [`Actuation`](crate::plugin::Actuation) and whether routes are planned where the
-/// scene (or its profile) says. The app needs `FuzzySwarmPlugin` and Rapier to run it.
+/// scene (or its profile) says. The app needs `SwarmPlugins` and Rapier to run it.
 ///
 /// ```
 /// use bevy::prelude::*;

@@ -12,7 +12,7 @@ use super::visuals::{FIELD, OBSTACLE, WALL};
 use super::{SwarmViewerPlugin, ViewerCamera, ViewerField};
 use crate::debug::{SwarmColors, star_radius};
 use crate::plugin::{Robot, Swarm, SwarmMembers, SwarmState};
-use crate::scene::{LivePlayback, LiveScene, LiveScenePlugin, SwarmScene};
+use crate::scene::{LivePlayback, LiveScene, SwarmLiveScenePlugin, SwarmScene};
 
 /// How `fuzzy-swarm view` starts.
 #[derive(Debug, Clone)]
@@ -46,12 +46,12 @@ impl Default for ViewOptions {
 }
 
 /// The windowed app: `DefaultPlugins` (the features `viewer` enables), the scene played by
-/// [`LiveScenePlugin`] and drawn by [`SwarmViewerPlugin`]. Call `.run()` on it.
+/// [`SwarmLiveScenePlugin`] and drawn by [`SwarmViewerPlugin`]. Call `.run()` on it.
 pub fn view_app(scene: SwarmScene, options: &ViewOptions) -> App {
     let mut app = App::new();
     let (w, h) = scene.world.size;
     let title = format!("fuzzy-swarm: {}", scene.name);
-    let mut live = LiveScenePlugin::new(scene);
+    let mut live = SwarmLiveScenePlugin::new(scene);
     if let Some(steps) = options.steps {
         live = live.with_steps(steps);
     }

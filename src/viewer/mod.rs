@@ -1,5 +1,5 @@
 //! The window (feature `viewer`): [`SwarmViewerPlugin`] draws whatever swarms the
-//! [`FuzzySwarmPlugin`](crate::plugin::FuzzySwarmPlugin) runs in an app, and [`view_app`]
+//! [`SwarmPlugins`](crate::plugin::SwarmPlugins) runs in an app, and [`view_app`]
 //! builds the app behind `fuzzy-swarm view SCENE`.
 //!
 //! What it draws: the field ([`ViewerField`]) and its walls, obstacles, robots as discs of
@@ -22,15 +22,15 @@
 //! | Space | pause / resume |
 //! | → | one physics step (also while paused) |
 //! | + / − | simulation speed × 2 / ÷ 2 (1/16× to 64×) |
-//! | R | restart the scene (with [`LiveScenePlugin`](crate::scene::LiveScenePlugin)) |
+//! | R | restart the scene (with [`SwarmLiveScenePlugin`](crate::scene::SwarmLiveScenePlugin)) |
 //! | drag (left button) | pan |
 //! | wheel | zoom about the cursor |
 //! | F | force vectors on / off |
 //! | H | this help |
 //!
 //! Pause, step and speed act on `Time<Virtual>` and `Time<Fixed>`: they govern physics that
-//! runs in `FixedUpdate` (as [`LiveScenePlugin`](crate::scene::LiveScenePlugin) runs it, or
-//! `RapierPhysicsPlugin::in_fixed_schedule()` with `FuzzySwarmPlugin::in_fixed_schedule()`).
+//! runs in `FixedUpdate` (as [`SwarmLiveScenePlugin`](crate::scene::SwarmLiveScenePlugin) runs it, or
+//! `RapierPhysicsPlugin::in_fixed_schedule()` with `SwarmPlugins::in_fixed_schedule()`).
 //!
 //! ```no_run
 //! use bevy::prelude::*;
@@ -41,7 +41,7 @@
 //! App::new()
 //!     .add_plugins(DefaultPlugins)
 //!     .add_plugins(RapierPhysicsPlugin::<NoUserData>::default().in_fixed_schedule())
-//!     .add_plugins(FuzzySwarmPlugin::default().in_fixed_schedule())
+//!     .add_plugins(SwarmPlugins::default().in_fixed_schedule())
 //!     .add_plugins(SwarmViewerPlugin::default())
 //!     .add_systems(Startup, |mut commands: Commands| {
 //!         commands.spawn_swarm(SwarmSpec::new("red", Vec2::new(400.0, 0.0)).with_positions([

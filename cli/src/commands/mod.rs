@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
-use bevy_fuzzy_swarm::scene::SwarmScene;
+use bevy_fuzzy_swarm::scene::{EditScene, SceneFile, SceneOptions, SwarmScene};
 
 pub mod check;
 pub mod compare;
@@ -30,16 +30,14 @@ fn load_set(
     max_robots: usize,
     sets: &[(String, serde_json::Value)],
 ) -> Result<SwarmScene, String> {
-    if sets.is_empty() {
-        return SwarmScene::load_with(path, max_robots, seed).map_err(|e| e.to_string());
-    }
-    SwarmScene::load_edited(path, max_robots, |file| {
-        if let Some(seed) = seed {
-            file.seed = seed;
-        }
-        fuzzy_swarm_cli::sweep::apply_edits(file, sets)
-    })
-    .map_err(|e| e.to_string())
+    let edit = |file: &mut SceneFile| fuzzy_swarm_cli::sweep::apply_edits(file, sets);
+    let options = SceneOptions {
+        max_robots,
+        seed,
+        edit: (!sets.is_empty()).then_some(&edit as &EditScene),
+        read: None,
+    };
+    SwarmScene::load_with(path, &options).map_err(|e| e.to_string())
 }
 
 /// `--set PATH=VALUE` arguments as field paths and values (RON, as a sweep's `vary` takes).

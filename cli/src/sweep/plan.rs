@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use bevy_fuzzy_swarm::plugin::SwarmController;
-use bevy_fuzzy_swarm::scene::{DEFAULT_MAX_ROBOTS, SceneError, SceneFile, SwarmScene};
+use bevy_fuzzy_swarm::plugin::Steering;
+use bevy_fuzzy_swarm::scene::{SceneError, SceneFile, SceneOptions, SwarmScene};
 
 /// A sweep file as serde reads it (RON).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -78,7 +78,7 @@ impl SweepController {
 
     /// What replaces the scene's controller (`None`: the scene's own), as the command line's
     /// `--controller NAME` would.
-    pub fn controller(self) -> Option<SwarmController> {
+    pub fn controller(self) -> Option<Steering> {
         bevy_fuzzy_swarm::report::parse_controller(self.name())
     }
 }
@@ -281,12 +281,11 @@ impl Sweep {
         seed: Option<u64>,
         edits: &[(String, serde_json::Value)],
     ) -> Result<SwarmScene, SceneError> {
-        SwarmScene::load_edited(path, DEFAULT_MAX_ROBOTS, |file| {
-            if let Some(seed) = seed {
-                file.seed = seed;
-            }
-            apply_edits(file, edits)
-        })
+        let edit = |file: &mut SceneFile| apply_edits(file, edits);
+        SwarmScene::load_with(
+            path,
+            &SceneOptions { seed, edit: Some(&edit), ..SceneOptions::default() },
+        )
     }
 }
 
