@@ -530,54 +530,7 @@ impl SwarmScene {
         read: &dyn Fn(&Path) -> Result<String, String>,
     ) -> Result<SwarmScene, SceneError> {
         let mut ck = Checker { text, problems: Vec::new(), read };
-        let (w, h) = f.world.size;
-        ck.positive(None, "world.size", "size", w);
-        ck.positive(None, "world.size", "size", h);
-        ck.positive(None, "time.dt", "dt", f.time.dt);
-        ck.positive(None, "time.duration", "duration", f.time.duration);
-        if !(f.time.settle.is_finite() && f.time.settle >= 0.0) {
-            ck.problem(
-                None,
-                "settle",
-                "time.settle".into(),
-                format!("must be a finite number ≥ 0, got {}", f.time.settle),
-            );
-        }
-        if f.time.substeps == 0 {
-            ck.problem(None, "substeps", "time.substeps".into(), "must be at least 1".into());
-        }
-        if f.time.record_every == 0 {
-            ck.problem(
-                None,
-                "record_every",
-                "time.record_every".into(),
-                "must be at least 1".into(),
-            );
-        }
-        if f.name.trim().is_empty() {
-            ck.problem(None, "name", "name".into(), "must not be empty".into());
-        }
-        if f.swarms.is_empty() {
-            ck.problem(None, "swarms", "swarms".into(), "a scene needs at least one swarm".into());
-        }
-        let total: usize = f.swarms.iter().map(|s| s.robots).sum();
-        if total > max_robots {
-            ck.problem(
-                None,
-                "swarms",
-                "swarms".into(),
-                format!("{total} robots in all, more than the limit of {max_robots}"),
-            );
-        }
-
-        if matches!(f.controller, Steering::Orca(_)) && !cfg!(feature = "orca") {
-            ck.problem(
-                None,
-                "controller",
-                "controller".into(),
-                "ORCA needs bevy_fuzzy_swarm's `orca` feature (the command line has it)".into(),
-            );
-        }
+        check_header(&f, max_robots, &mut ck);
         let paper = f.profile == Profile::Paper;
         let actuation = match f.actuation {
             Some(ActuationSpec::Tracking) => Some(crate::plugin::Actuation::Tracking),
@@ -596,202 +549,13 @@ impl SwarmScene {
         let base = (profile_controllers, crate::defaults::ARRIVAL_RADIUS);
         let base = merge_controllers(&base, &f.controllers, None, "", &mut ck);
         let mut rng = SplitMix64::new(f.seed);
-        let mut swarms = Vec::with_capacity(f.swarms.len());
-        for (i, s) in f.swarms.iter().enumerate() {
-            let anchor = Some(s.name.as_str());
-            let prefix = format!("swarms[{i}].");
-            if s.name.trim().is_empty() {
-                ck.problem(None, "name", format!("{prefix}name"), "must not be empty".into());
-            } else if f.swarms[..i].iter().any(|o| o.name == s.name) {
-                ck.problem(
-                    anchor,
-                    "name",
-                    format!("{prefix}name"),
-                    format!("the name \"{}\" is used by another swarm", s.name),
-                );
-            }
-            if s.robots == 0 {
-                ck.problem(
-                    anchor,
-                    "robots",
-                    format!("{prefix}robots"),
-                    "a swarm needs at least one robot".into(),
-                );
-            }
-            let robot = merge_robot(base_robot, &s.robot);
-            for (key, value) in [
-                ("radius", robot.radius),
-                ("mass", robot.mass),
-                ("max_speed", robot.max_speed),
-                ("max_force", robot.max_force),
-                ("response_time", robot.response_time),
-            ] {
-                let overridden = s.robot_field(key);
-                let path = if overridden {
-                    format!("{prefix}robot.{key}")
-                } else {
-                    format!("robot.{key}")
-                };
-                ck.positive(if overridden { anchor } else { None }, &path, key, value);
-            }
-            let (mut controllers, arrival_radius) =
-                merge_controllers(&base, &s.controllers, anchor, &prefix, &mut ck);
-            if f.controllers.internal.desired_distance.is_none()
-                && s.controllers.internal.desired_distance.is_none()
-            {
-                controllers.internal.desired_distance =
-                    crate::defaults::desired_distance(robot.radius);
-            }
-            let mut inside = |point: Vec2, key: &str, path: String| {
-                ck.finite(anchor, &path, key, &[point.x, point.y]);
-                if point.is_finite()
-                    && !(0.0..=w).contains(&point.x) | !(0.0..=h).contains(&point.y)
-                {
-                    ck.problem(
-                        anchor,
-                        key,
-                        path,
-                        format!("({}, {}) is outside the world (0..{w}, 0..{h})", point.x, point.y),
-                    );
-                }
-                point
-            };
-            let goal = inside(Vec2::from(s.goal), "goal", format!("{prefix}goal"));
-            let waypoints: Vec<Vec2> = s
-                .waypoints
-                .iter()
-                .enumerate()
-                .map(|(k, &p)| {
-                    inside(Vec2::from(p), "waypoints", format!("{prefix}waypoints[{k}]"))
-                })
-                .collect();
-            if let Some(formation) = &s.formation {
-                let path = format!("{prefix}formation");
-                let problem = match formation {
-                    Formation::Line { angle } if !angle.is_finite() => {
-                        Some(format!("the angle must be a finite number, got {angle}"))
-                    }
-                    Formation::Wedge { angle } if !(*angle > 0.0 && *angle <= 180.0) => {
-                        Some(format!("the opening angle must be in (0, 180] degrees, got {angle}"))
-                    }
-                    Formation::Points(points) if points.len() != s.robots => Some(format!(
-                        "{} points for {} robots: give one point a robot",
-                        points.len(),
-                        s.robots
-                    )),
-                    Formation::Points(points)
-                        if points.iter().any(|p| !p.0.is_finite() || !p.1.is_finite()) =>
-                    {
-                        Some("every point must be finite".into())
-                    }
-                    Formation::Points(points)
-                        if (0..points.len()).any(|i| points[..i].contains(&points[i])) =>
-                    {
-                        Some("two points coincide".into())
-                    }
-                    _ => None,
-                };
-                if let Some(message) = problem {
-                    ck.problem(anchor, "formation", path, message);
-                }
-            }
-            let color = match &s.color {
-                None => SwarmColor::nth(i).0,
-                Some(text) => parse_color(text).unwrap_or_else(|| {
-                    ck.problem(
-                        anchor,
-                        "color",
-                        format!("{prefix}color"),
-                        format!("\"{text}\" is not a colour of the form \"#rrggbb\""),
-                    );
-                    [0, 0, 0]
-                }),
-            };
-            let mut centred = |center: (f32, f32), key: &str, size: f32| {
-                ck.finite(
-                    anchor,
-                    &format!("{prefix}spawn.center"),
-                    "center",
-                    &[center.0, center.1],
-                );
-                ck.positive(anchor, &format!("{prefix}spawn.{key}"), key, size);
-                size.is_finite() && size > 0.0
-            };
-            let spawn_ok = match &s.spawn {
-                &super::Spawn::Grid { center, spacing } => centred(center, "spacing", spacing),
-                &super::Spawn::Disc { center, radius }
-                | &super::Spawn::Random { center, radius } => centred(center, "radius", radius),
-                super::Spawn::Points(points) => {
-                    let flat: Vec<f32> = points.iter().flat_map(|p| [p.0, p.1]).collect();
-                    ck.finite(anchor, &format!("{prefix}spawn"), "spawn", &flat);
-                    flat.iter().all(|v| v.is_finite())
-                }
-            };
-            let positions =
-                if spawn_ok && s.robots > 0 && s.robots <= max_robots && robot.radius > 0.0 {
-                    match layout::positions(&s.spawn, s.robots, robot.radius, &mut rng) {
-                        Ok(p) => p,
-                        Err(message) => {
-                            ck.problem(anchor, "spawn", format!("{prefix}spawn"), message);
-                            Vec::new()
-                        }
-                    }
-                } else {
-                    Vec::new()
-                };
-            swarms.push(SceneSwarm {
-                name: s.name.clone(),
-                color,
-                goal,
-                waypoints,
-                formation: s.formation.clone(),
-                arrival_radius,
-                robot,
-                controllers,
-                positions,
-            });
-        }
-        for (i, o) in f.obstacles.iter().enumerate() {
-            let path = format!("obstacles[{i}]");
-            match o {
-                ObstacleSpec::Circle { center, radius } => {
-                    ck.finite(None, &path, "obstacles", &[center.0, center.1]);
-                    ck.positive(None, &format!("{path}.radius"), "obstacles", *radius);
-                }
-                ObstacleSpec::Rect { center, size, angle } => {
-                    ck.finite(None, &path, "obstacles", &[center.0, center.1, *angle]);
-                    ck.positive(None, &format!("{path}.size"), "obstacles", size.0);
-                    ck.positive(None, &format!("{path}.size"), "obstacles", size.1);
-                }
-                ObstacleSpec::Polygon(points) => {
-                    let flat: Vec<f32> = points.iter().flat_map(|p| [p.0, p.1]).collect();
-                    ck.finite(None, &path, "obstacles", &flat);
-                    if points.len() < 3 || !convex(points) {
-                        ck.problem(
-                            None,
-                            "obstacles",
-                            path,
-                            "a polygon needs at least 3 points in convex order".into(),
-                        );
-                    }
-                }
-            }
-        }
-        for (i, swarm) in swarms.iter().enumerate() {
-            let points = std::iter::once(("goal", format!("swarms[{i}].goal"), swarm.goal)).chain(
-                swarm
-                    .waypoints
-                    .iter()
-                    .enumerate()
-                    .map(|(k, &p)| ("waypoints", format!("swarms[{i}].waypoints[{k}]"), p)),
-            );
-            for (key, path, p) in points {
-                if f.obstacles.iter().any(|o| obstacle_gap(o, p) < 0.0) {
-                    let message = format!("({}, {}) is inside an obstacle", p.x, p.y);
-                    ck.problem(Some(&swarm.name), key, path, message);
-                }
-            }
-        }
+        let swarms: Vec<SceneSwarm> = (f.swarms.iter().enumerate())
+            .map(|(i, s)| {
+                resolve_swarm(i, s, &f, (&base, base_robot), max_robots, &mut rng, &mut ck)
+            })
+            .collect();
+        check_obstacles(&f.obstacles, &mut ck);
+        check_goals_clear_of_obstacles(&swarms, &f.obstacles, &mut ck);
         check_spawn_overlaps(&swarms, &f.world, &f.obstacles, &mut ck);
         if ck.problems.is_empty() {
             Ok(SwarmScene {
@@ -822,6 +586,258 @@ impl SwarmScene {
     /// Physics steps in `time.duration`.
     pub fn steps(&self) -> u64 {
         (f64::from(self.time.duration) / f64::from(self.time.dt)).round() as u64
+    }
+}
+
+/// The scene's own fields: the world, the time, the name, the robot limit, the controller.
+fn check_header(f: &SceneFile, max_robots: usize, ck: &mut Checker) {
+    let (w, h) = f.world.size;
+    ck.positive(None, "world.size", "size", w);
+    ck.positive(None, "world.size", "size", h);
+    ck.positive(None, "time.dt", "dt", f.time.dt);
+    ck.positive(None, "time.duration", "duration", f.time.duration);
+    if !(f.time.settle.is_finite() && f.time.settle >= 0.0) {
+        ck.problem(
+            None,
+            "settle",
+            "time.settle".into(),
+            format!("must be a finite number ≥ 0, got {}", f.time.settle),
+        );
+    }
+    if f.time.substeps == 0 {
+        ck.problem(None, "substeps", "time.substeps".into(), "must be at least 1".into());
+    }
+    if f.time.record_every == 0 {
+        ck.problem(None, "record_every", "time.record_every".into(), "must be at least 1".into());
+    }
+    if f.name.trim().is_empty() {
+        ck.problem(None, "name", "name".into(), "must not be empty".into());
+    }
+    if f.swarms.is_empty() {
+        ck.problem(None, "swarms", "swarms".into(), "a scene needs at least one swarm".into());
+    }
+    let total: usize = f.swarms.iter().map(|s| s.robots).sum();
+    if total > max_robots {
+        ck.problem(
+            None,
+            "swarms",
+            "swarms".into(),
+            format!("{total} robots in all, more than the limit of {max_robots}"),
+        );
+    }
+
+    if matches!(f.controller, Steering::Orca(_)) && !cfg!(feature = "orca") {
+        ck.problem(
+            None,
+            "controller",
+            "controller".into(),
+            "ORCA needs bevy_fuzzy_swarm's `orca` feature (the command line has it)".into(),
+        );
+    }
+}
+
+/// One swarm of the file (the `i`th, `s`) with the scene's defaults (`base`: its controllers
+/// and arrival radius, and its robot) applied, its fields checked and its robots laid out.
+fn resolve_swarm(
+    i: usize,
+    s: &super::SwarmFile,
+    f: &SceneFile,
+    (base, base_robot): (&(SwarmControllers, f32), Robot),
+    max_robots: usize,
+    rng: &mut SplitMix64,
+    ck: &mut Checker,
+) -> SceneSwarm {
+    let (w, h) = f.world.size;
+    let anchor = Some(s.name.as_str());
+    let prefix = format!("swarms[{i}].");
+    if s.name.trim().is_empty() {
+        ck.problem(None, "name", format!("{prefix}name"), "must not be empty".into());
+    } else if f.swarms[..i].iter().any(|o| o.name == s.name) {
+        ck.problem(
+            anchor,
+            "name",
+            format!("{prefix}name"),
+            format!("the name \"{}\" is used by another swarm", s.name),
+        );
+    }
+    if s.robots == 0 {
+        ck.problem(
+            anchor,
+            "robots",
+            format!("{prefix}robots"),
+            "a swarm needs at least one robot".into(),
+        );
+    }
+    let robot = merge_robot(base_robot, &s.robot);
+    for (key, value) in [
+        ("radius", robot.radius),
+        ("mass", robot.mass),
+        ("max_speed", robot.max_speed),
+        ("max_force", robot.max_force),
+        ("response_time", robot.response_time),
+    ] {
+        let overridden = s.robot_field(key);
+        let path = if overridden { format!("{prefix}robot.{key}") } else { format!("robot.{key}") };
+        ck.positive(if overridden { anchor } else { None }, &path, key, value);
+    }
+    let (mut controllers, arrival_radius) =
+        merge_controllers(base, &s.controllers, anchor, &prefix, ck);
+    if f.controllers.internal.desired_distance.is_none()
+        && s.controllers.internal.desired_distance.is_none()
+    {
+        controllers.internal.desired_distance = crate::defaults::desired_distance(robot.radius);
+    }
+    let mut inside = |point: Vec2, key: &str, path: String| {
+        ck.finite(anchor, &path, key, &[point.x, point.y]);
+        if point.is_finite() && !(0.0..=w).contains(&point.x) | !(0.0..=h).contains(&point.y) {
+            ck.problem(
+                anchor,
+                key,
+                path,
+                format!("({}, {}) is outside the world (0..{w}, 0..{h})", point.x, point.y),
+            );
+        }
+        point
+    };
+    let goal = inside(Vec2::from(s.goal), "goal", format!("{prefix}goal"));
+    let waypoints: Vec<Vec2> = s
+        .waypoints
+        .iter()
+        .enumerate()
+        .map(|(k, &p)| inside(Vec2::from(p), "waypoints", format!("{prefix}waypoints[{k}]")))
+        .collect();
+    if let Some(formation) = &s.formation {
+        let path = format!("{prefix}formation");
+        let problem = match formation {
+            Formation::Line { angle } if !angle.is_finite() => {
+                Some(format!("the angle must be a finite number, got {angle}"))
+            }
+            Formation::Wedge { angle } if !(*angle > 0.0 && *angle <= 180.0) => {
+                Some(format!("the opening angle must be in (0, 180] degrees, got {angle}"))
+            }
+            Formation::Points(points) if points.len() != s.robots => Some(format!(
+                "{} points for {} robots: give one point a robot",
+                points.len(),
+                s.robots
+            )),
+            Formation::Points(points)
+                if points.iter().any(|p| !p.0.is_finite() || !p.1.is_finite()) =>
+            {
+                Some("every point must be finite".into())
+            }
+            Formation::Points(points)
+                if (0..points.len()).any(|i| points[..i].contains(&points[i])) =>
+            {
+                Some("two points coincide".into())
+            }
+            _ => None,
+        };
+        if let Some(message) = problem {
+            ck.problem(anchor, "formation", path, message);
+        }
+    }
+    let color = match &s.color {
+        None => SwarmColor::nth(i).0,
+        Some(text) => parse_color(text).unwrap_or_else(|| {
+            ck.problem(
+                anchor,
+                "color",
+                format!("{prefix}color"),
+                format!("\"{text}\" is not a colour of the form \"#rrggbb\""),
+            );
+            [0, 0, 0]
+        }),
+    };
+    let mut centred = |center: (f32, f32), key: &str, size: f32| {
+        ck.finite(anchor, &format!("{prefix}spawn.center"), "center", &[center.0, center.1]);
+        ck.positive(anchor, &format!("{prefix}spawn.{key}"), key, size);
+        size.is_finite() && size > 0.0
+    };
+    let spawn_ok = match &s.spawn {
+        &super::Spawn::Grid { center, spacing } => centred(center, "spacing", spacing),
+        &super::Spawn::Disc { center, radius } | &super::Spawn::Random { center, radius } => {
+            centred(center, "radius", radius)
+        }
+        super::Spawn::Points(points) => {
+            let flat: Vec<f32> = points.iter().flat_map(|p| [p.0, p.1]).collect();
+            ck.finite(anchor, &format!("{prefix}spawn"), "spawn", &flat);
+            flat.iter().all(|v| v.is_finite())
+        }
+    };
+    let positions = if spawn_ok && s.robots > 0 && s.robots <= max_robots && robot.radius > 0.0 {
+        match layout::positions(&s.spawn, s.robots, robot.radius, rng) {
+            Ok(p) => p,
+            Err(message) => {
+                ck.problem(anchor, "spawn", format!("{prefix}spawn"), message);
+                Vec::new()
+            }
+        }
+    } else {
+        Vec::new()
+    };
+    SceneSwarm {
+        name: s.name.clone(),
+        color,
+        goal,
+        waypoints,
+        formation: s.formation.clone(),
+        arrival_radius,
+        robot,
+        controllers,
+        positions,
+    }
+}
+
+/// Every obstacle finite, of a positive size, a polygon convex.
+fn check_obstacles(obstacles: &[ObstacleSpec], ck: &mut Checker) {
+    for (i, o) in obstacles.iter().enumerate() {
+        let path = format!("obstacles[{i}]");
+        match o {
+            ObstacleSpec::Circle { center, radius } => {
+                ck.finite(None, &path, "obstacles", &[center.0, center.1]);
+                ck.positive(None, &format!("{path}.radius"), "obstacles", *radius);
+            }
+            ObstacleSpec::Rect { center, size, angle } => {
+                ck.finite(None, &path, "obstacles", &[center.0, center.1, *angle]);
+                ck.positive(None, &format!("{path}.size"), "obstacles", size.0);
+                ck.positive(None, &format!("{path}.size"), "obstacles", size.1);
+            }
+            ObstacleSpec::Polygon(points) => {
+                let flat: Vec<f32> = points.iter().flat_map(|p| [p.0, p.1]).collect();
+                ck.finite(None, &path, "obstacles", &flat);
+                if points.len() < 3 || !convex(points) {
+                    ck.problem(
+                        None,
+                        "obstacles",
+                        path,
+                        "a polygon needs at least 3 points in convex order".into(),
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// No goal or waypoint inside an obstacle.
+fn check_goals_clear_of_obstacles(
+    swarms: &[SceneSwarm],
+    obstacles: &[ObstacleSpec],
+    ck: &mut Checker,
+) {
+    for (i, swarm) in swarms.iter().enumerate() {
+        let points = std::iter::once(("goal", format!("swarms[{i}].goal"), swarm.goal)).chain(
+            swarm
+                .waypoints
+                .iter()
+                .enumerate()
+                .map(|(k, &p)| ("waypoints", format!("swarms[{i}].waypoints[{k}]"), p)),
+        );
+        for (key, path, p) in points {
+            if obstacles.iter().any(|o| obstacle_gap(o, p) < 0.0) {
+                let message = format!("({}, {}) is inside an obstacle", p.x, p.y);
+                ck.problem(Some(&swarm.name), key, path, message);
+            }
+        }
     }
 }
 
