@@ -44,7 +44,7 @@
 //! |---|---|---|
 //! | [`SwarmClockPlugin`] | the sets' order, [`SwarmClock`], [`PhysicsSubsteps`] (`Clock`) | no |
 //! | [`SwarmGeometryPlugin`] | centroids, radii, arrival, CCD for fast robots (`Geometry`) | no |
-//! | [`SwarmSteeringPlugin`] | the [`Steering`] choice | no |
+//! | [`SwarmSteeringPlugin`] | the [`Steering`] choice | yes: the plugins that read it insert the default |
 //! | [`SwarmForcesPlugin`] | the fuzzy forces and commanded velocities (`Forces`) | no |
 //! | [`SwarmOrcaPlugin`] | ORCA's velocities under [`Steering::Orca`] (`Forces`) | yes |
 //! | [`SwarmActuationPlugin`] | the actuator, Rapier's impulses (`Actuate`) | no |

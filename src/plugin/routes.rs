@@ -144,8 +144,12 @@ pub(crate) fn follow_routes(
                 route.points.remove(0);
             }
         }
-        // The goal force pulls toward the next point with the length of the whole way left.
-        (state.aim, state.beyond) = aim_along(route.points.iter().chain(&waypoints.0), swarm.goal);
+        // The goal force pulls toward the next point with the length of the whole way left;
+        // without route points that is the waypoints' aim `follow_waypoints` set this step.
+        if !route.points.is_empty() {
+            (state.aim, state.beyond) =
+                aim_along(route.points.iter().chain(&waypoints.0), swarm.goal);
+        }
     }
 }
 

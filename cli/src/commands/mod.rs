@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
-use bevy_fuzzy_swarm::scene::{EditScene, SceneFile, SceneOptions, SwarmScene};
+use bevy_fuzzy_swarm::scene::{SceneFile, SceneOptions, SwarmScene};
 
 pub mod check;
 pub mod compare;
@@ -31,12 +31,7 @@ fn load_set(
     sets: &[(String, serde_json::Value)],
 ) -> Result<SwarmScene, String> {
     let edit = |file: &mut SceneFile| fuzzy_swarm_cli::sweep::apply_edits(file, sets);
-    let options = SceneOptions {
-        max_robots,
-        seed,
-        edit: (!sets.is_empty()).then_some(&edit as &EditScene),
-        read: None,
-    };
+    let options = SceneOptions { max_robots, seed, edit: Some(&edit), read: None };
     SwarmScene::load_with(path, &options).map_err(|e| e.to_string())
 }
 

@@ -54,25 +54,22 @@ fn parse_window(text: &str) -> Result<(u32, u32), String> {
 }
 
 /// Loads the scene with the overrides and opens the window.
-pub fn run(mut args: Args) -> ExitCode {
-    let (path, seed, duration, max_robots) =
-        (args.scene.clone(), args.seed, args.duration, args.max_robots);
-    let controller = args.controller.take();
-    let mut scene = match load(&path, seed, max_robots) {
+pub fn run(args: Args) -> ExitCode {
+    let mut scene = match load(&args.scene, args.seed, args.max_robots) {
         Ok(scene) => scene,
         Err(e) => {
             eprintln!("{e}");
             return ExitCode::from(2);
         }
     };
-    if let Some(d) = duration {
+    if let Some(d) = args.duration {
         if !(d.is_finite() && d > 0.0) {
             eprintln!("error: --duration must be a positive number of seconds, got {d}");
             return ExitCode::from(2);
         }
         scene.time.duration = d;
     }
-    if let Some(controller) = controller.as_deref().and_then(parse_controller) {
+    if let Some(controller) = args.controller.as_deref().and_then(parse_controller) {
         scene.controller = controller;
     }
     if !(args.speed.is_finite() && args.speed > 0.0) {
