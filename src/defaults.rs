@@ -72,12 +72,16 @@ pub fn avoidance() -> AvoidanceController {
     }
 }
 
+/// The obstacle force's default look-ahead at moving colliders, in seconds.
+pub const MOVER_LOOKAHEAD: f32 = 1.0;
+
 /// The default obstacle controller.
 pub fn obstacle() -> ObstacleController {
     ObstacleController {
         safe_distance: 30.0,
         system: peaks(&[-30.0, -25.0, -20.0, -10.0, 0.0], &[-1500.0, -400.0, -150.0, -30.0, 0.0]),
         passing: Passing::Right,
+        lookahead: MOVER_LOOKAHEAD,
     }
 }
 

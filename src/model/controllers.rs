@@ -133,6 +133,9 @@ pub struct ObstacleController {
     pub system: Peaks,
     /// Which side a robot heading into an obstacle steps to.
     pub passing: Passing,
+    /// How many seconds ahead a moving collider is seen: its gap is taken as shrunk by how
+    /// far its velocity closes it in that time (fixed colliders are seen as they are).
+    pub lookahead: f32,
 }
 
 /// The controllers that steer one swarm.

@@ -243,6 +243,7 @@ fn obstacle() -> ObstacleController {
         safe_distance: 30.0,
         system: peaks(&[-30.0, -15.0, 0.0], &[-90.0, -30.0, 0.0]),
         passing: Passing::Right,
+        lookahead: 1.0,
     }
 }
 

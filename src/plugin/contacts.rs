@@ -409,6 +409,9 @@ pub(crate) type StaticQuery<'w, 's> = Query<
         Option<&'static Transform>,
         Has<ChildOf>,
         Has<Wall>,
+        Option<&'static RigidBody>,
+        Option<&'static Velocity>,
+        Option<&'static super::Patrol>,
     ),
     (Without<Robot>, Without<Sensor>),
 >;

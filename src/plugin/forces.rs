@@ -293,9 +293,12 @@ impl SwarmJob<'_> {
         });
         // Only the static colliders some robot of the swarm may feel: most swarms are far
         // from every wall, and their robots then skip the obstacle force and its heading.
-        let safe = controllers.obstacle.safe_distance;
+        let (safe, lookahead) =
+            (controllers.obstacle.safe_distance, controllers.obstacle.lookahead);
         near.clear();
-        near.extend(shared.shapes.iter().filter(|s| reach.may_feel(s, safe)).cloned());
+        near.extend(
+            shared.shapes.iter().filter(|s| reach.may_feel(s, safe + s.ahead(lookahead))).cloned(),
+        );
         // A loop of arithmetic alone (the robots' square roots and divisions overlap); the
         // system writes the results.
         commands.clear();

@@ -312,7 +312,15 @@ mod tests {
 
     fn shape(mins: Vec2, maxs: Vec2) -> StaticShape {
         let pose = Pose::translation(0.0, 0.0);
-        StaticShape { entity: Entity::PLACEHOLDER, pose, mins, maxs, wall: true }
+        StaticShape {
+            entity: Entity::PLACEHOLDER,
+            pose,
+            mins,
+            maxs,
+            wall: true,
+            moving: false,
+            velocity: Vec2::ZERO,
+        }
     }
 
     proptest! {

@@ -49,6 +49,7 @@
 //! | [`SwarmOrcaPlugin`] | ORCA's velocities under [`Steering::Orca`] (`Forces`) | yes |
 //! | [`SwarmActuationPlugin`] | the actuator, Rapier's impulses (`Actuate`) | no |
 //! | [`SwarmRoutingPlugin`] | waypoints, routes round obstacles, each robot's own way (`Geometry`) | yes: swarms steer straight at their goals |
+//! | [`SwarmPatrolPlugin`] | obstacles moved by a [`Patrol`] (every physics step, before Rapier's) | yes: a `Patrol` body stays put |
 //! | [`SwarmContactsPlugin`] | the [`ContactLedger`], contact messages and events (`Contacts`) | yes: no contact accounting |
 //!
 //! ```
@@ -110,6 +111,7 @@ mod metrics;
 mod near_pairs;
 mod obstacles;
 mod orca;
+mod patrol;
 mod robot_routes;
 mod routes;
 mod spawn;
@@ -131,6 +133,7 @@ pub use forces::SwarmForcesPlugin;
 pub use geometry::{SwarmArrived, SwarmGeometryPlugin};
 pub use metrics::{MetricsSettings, SwarmMetrics, SwarmMetricsPlugin, distortion, pair_distances};
 pub use orca::{OrcaActuation, OrcaSettings, SwarmOrcaPlugin};
+pub use patrol::{Patrol, SwarmPatrolPlugin};
 pub use robot_routes::{RobotProgress, RobotRoute, SIGHT_EVERY, STALL_SECONDS, home_radius};
 pub use routes::{Route, RoutingSettings, SwarmRoutingPlugin, WaypointReached, Waypoints};
 pub use spawn::{SpawnSwarm, SwarmSpec};
@@ -211,6 +214,7 @@ impl PluginGroup for SwarmPlugins {
             .add(SwarmOrcaPlugin { schedule })
             .add(SwarmActuationPlugin { schedule, actuation: self.actuation })
             .add(SwarmRoutingPlugin { schedule })
+            .add(SwarmPatrolPlugin { schedule })
             .add(SwarmContactsPlugin { schedule })
     }
 }

@@ -6,13 +6,15 @@ use bevy::prelude::*;
 use bevy_rapier2d::parry::math::Pose;
 use bevy_rapier2d::parry::query;
 use bevy_rapier2d::parry::shape::Ball;
+use bevy_rapier2d::prelude::RigidBody;
 use nalgebra::Vector2;
 
 use super::contacts::{StaticQuery, static_pose};
 use crate::model::{self, ObstacleController};
 
-/// A static collider as a system saw it: its pose, bounding box and whether it is a wall
-/// (the forces, the router, ORCA and the contact pass all read them this way).
+/// A collider that is not a robot as a system saw it: its pose, bounding box, whether it is
+/// a wall, and whether and how it moves (the forces, the router, ORCA and the contact pass all
+/// read them this way).
 #[derive(Clone, PartialEq)]
 pub(crate) struct StaticShape {
     pub(crate) entity: Entity,
@@ -20,6 +22,12 @@ pub(crate) struct StaticShape {
     pub(crate) mins: Vec2,
     pub(crate) maxs: Vec2,
     pub(crate) wall: bool,
+    /// Its body is kinematic or dynamic (a fixed body, or none, does not move): routes are
+    /// not planned round it.
+    pub(crate) moving: bool,
+    /// Its body's linear velocity: a [`Patrol`](super::Patrol)'s, else its `Velocity`'s (zero
+    /// where it does not move or has neither).
+    pub(crate) velocity: Vec2,
 }
 
 impl StaticShape {
@@ -35,6 +43,12 @@ impl StaticShape {
     pub(crate) fn box_gap(&self, lo: Vec2, hi: Vec2) -> f32 {
         box_offset(lo, hi, self.mins, self.maxs).length()
     }
+
+    /// How much farther than the safe distance the obstacle force feels it: as far as it
+    /// moves in `lookahead` seconds (0 for a collider that does not move).
+    pub(crate) fn ahead(&self, lookahead: f32) -> f32 {
+        if self.moving { lookahead.max(0.0) * self.velocity.length() } else { 0.0 }
+    }
 }
 
 /// The offset between the boxes `a_lo..a_hi` and `b_lo..b_hi` (zero where they overlap): no
@@ -47,17 +61,29 @@ pub(crate) fn box_offset(a_lo: Vec2, a_hi: Vec2, b_lo: Vec2, b_hi: Vec2) -> Vec2
 /// Every static collider's pose and bounding box, in the query's (fixed) order.
 pub(crate) fn collect_statics(statics: &StaticQuery, out: &mut Vec<StaticShape>) {
     out.clear();
-    for (entity, collider, global, transform, child, wall) in statics {
+    for (entity, collider, global, transform, child, wall, body, velocity, patrol) in statics {
         let pose = static_pose(global, transform, child);
         let aabb = collider.raw.compute_aabb(&pose);
-        out.push(StaticShape { entity, pose, mins: aabb.mins, maxs: aabb.maxs, wall });
+        let moving = body.is_some_and(|b| *b != RigidBody::Fixed);
+        // A patrol knows its velocity; Rapier writes a game body's into its `Velocity`.
+        let velocity = match (patrol, velocity) {
+            _ if !moving => Vec2::ZERO,
+            (Some(p), _) => p.velocity(),
+            (None, v) => v.map_or(Vec2::ZERO, |v| v.linear),
+        };
+        let velocity = if velocity.is_finite() { velocity } else { Vec2::ZERO };
+        let (mins, maxs) = (aabb.mins, aabb.maxs);
+        out.push(StaticShape { entity, pose, mins, maxs, wall, moving, velocity });
     }
 }
 
 /// The obstacle force on a robot (a ball of `radius` at `position`, wanting to go along
-/// `heading`): [`model::obstacle_force`] summed over the static colliders whose surface is
-/// within the safe distance, in `shapes` order (with a safe distance of 0, those the robot
+/// `heading`): [`model::obstacle_force`] summed over the colliders whose surface is within
+/// the safe distance, in `shapes` order (with a safe distance of 0, those the robot
 /// overlaps). Colliders whose bounding box is farther are skipped without a query.
+///
+/// A moving collider is also seen where it will be ([`near_or_dodge`]), and felt as much
+/// farther out as it moves in [`lookahead`](ObstacleController::lookahead) seconds.
 pub(crate) fn obstacle_force_on(
     position: Vec2,
     radius: f32,
@@ -74,17 +100,52 @@ pub(crate) fn obstacle_force_on(
     let ball = Ball::new(radius.max(0.0));
     let robot = Pose::translation(position.x, position.y);
     for s in shapes {
-        if s.box_distance(position) - radius >= reach {
+        let ahead = s.ahead(controller.lookahead);
+        let felt = reach + ahead;
+        if s.box_distance(position) - radius >= felt {
             continue;
         }
         let Ok((_, collider, ..)) = statics.get(s.entity) else { continue };
         if let Ok(Some(contact)) =
-            query::contact(&robot, &ball, &s.pose, collider.raw.as_ref(), reach.max(0.0))
+            query::contact(&robot, &ball, &s.pose, collider.raw.as_ref(), felt.max(0.0))
         {
             // `normal1` is the robot's outward normal toward the obstacle.
             let away = Vector2::new(-contact.normal1.x, -contact.normal1.y);
-            force += model::obstacle_force(&away, contact.dist, &heading, controller);
+            let near = model::obstacle_force(&away, contact.dist, &heading, controller);
+            force += match ahead > 0.0 {
+                true => near_or_dodge(near, away, contact.dist, heading, s.velocity, controller),
+                false => near,
+            };
         }
     }
     force
+}
+
+/// The force from a moving collider: the one from where it is (`near`, as from a fixed
+/// collider), or, where stronger, the one from where it will be. A collider closing on the
+/// robot (its velocity `v` along the normal `away` towards the robot, when positive) is taken
+/// as `lookahead · closing` nearer, and the robot is pushed out of its way at right angles to
+/// its motion, to the side of its path the robot is on (a robot dead ahead steps to the side
+/// its heading points to, else to the right of the collider's motion); no side step along
+/// the motion (that could be towards the collider).
+fn near_or_dodge(
+    near: Vector2<f32>,
+    away: Vector2<f32>,
+    gap: f32,
+    heading: Vector2<f32>,
+    v: Vec2,
+    controller: &ObstacleController,
+) -> Vector2<f32> {
+    let closing = v.x * away.x + v.y * away.y;
+    let speed = v.length();
+    if !(closing > 0.0 && speed > 0.0) {
+        return near;
+    }
+    // Right of the collider's motion.
+    let right = Vector2::new(v.y, -v.x) / speed;
+    let side = [away.dot(&right), heading.dot(&right), 1.0].into_iter().find(|s| s.abs() > 1e-3);
+    let dodge = right * side.unwrap_or(1.0).signum();
+    let ahead = gap - controller.lookahead * closing;
+    let early = model::obstacle_force(&dodge, ahead, &Vector2::zeros(), controller);
+    if early.norm_squared() > near.norm_squared() { early } else { near }
 }

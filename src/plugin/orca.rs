@@ -95,9 +95,28 @@ pub(crate) struct OrcaScratch {
     agents: Vec<Cow<'static, dodgy_2d::Agent>>,
     hits: Vec<Entity>,
     commanded: Vec<(Entity, Vec2)>,
-    /// The static colliders as ORCA polygons, each with its index in `shapes`.
+    /// The fixed colliders as ORCA polygons, each with its index in `shapes`.
     obstacles: Vec<(usize, dodgy_2d::Obstacle)>,
+    /// The moving colliders as agents that do not give way, each with its index in `shapes`.
+    movers: Vec<(usize, dodgy_2d::Agent)>,
     shapes: Vec<StaticShape>,
+}
+
+/// A moving collider as an ORCA agent that leaves all the avoiding to the robots
+/// (`avoidance_responsibility` 0): a ball as itself, any other shape as the disc round its
+/// bounding box.
+#[cfg(feature = "orca")]
+fn orca_mover(shape: &dyn Shape, s: &StaticShape) -> dodgy_2d::Agent {
+    let (position, radius) = match shape.as_ball() {
+        Some(ball) => (s.pose.translation, ball.radius),
+        None => ((s.mins + s.maxs) / 2.0, (s.maxs - s.mins).length() / 2.0),
+    };
+    dodgy_2d::Agent {
+        position: glam_29(position),
+        velocity: glam_29(s.velocity),
+        radius,
+        avoidance_responsibility: 0.0,
+    }
 }
 
 /// A static collider as a closed ORCA obstacle (vertices counter-clockwise, world frame):
@@ -135,7 +154,9 @@ fn glam_29(v: Vec2) -> dodgy_2d::Vec2 {
 ///
 /// Neighbours come from Rapier's broad phase (a ball query of the neighbour distance); as
 /// in RVO2 the `max_neighbors` nearest are kept and handed to the solver nearest first
-/// (ties by entity, so the result does not depend on the query's order). Every radius is
+/// (ties by entity, so the result does not depend on the query's order). Fixed colliders are
+/// ORCA's polygon obstacles; moving ones (a kinematic or dynamic body) are neighbours that do
+/// not give way, within the neighbour distance, besides the robots. Every radius is
 /// enlarged by `radius_margin`. `dodgy_2d` picks a random direction for two agents at the
 /// same point; a neighbour exactly on top of a robot is moved a thousandth of a unit along
 /// `x` (away from the smaller entity) first, so the choice is deterministic.
@@ -149,14 +170,20 @@ pub(crate) fn choose_orca_velocities(
     statics: StaticQuery,
     mut scratch: Local<OrcaScratch>,
 ) {
-    let OrcaScratch { neighbours, agents, hits, commanded, obstacles, shapes } = &mut *scratch;
+    let OrcaScratch { neighbours, agents, hits, commanded, obstacles, movers, shapes } =
+        &mut *scratch;
     let Steering::Orca(settings) = *controller else { return };
     collect_statics(&statics, shapes);
     obstacles.clear();
+    movers.clear();
     for (k, s) in shapes.iter().enumerate() {
         if let Ok((_, collider, ..)) = statics.get(s.entity) {
-            let obstacle = orca_obstacle(collider.raw.as_ref(), &s.pose, (s.mins, s.maxs));
-            obstacles.push((k, obstacle));
+            let shape = collider.raw.as_ref();
+            if s.moving {
+                movers.push((k, orca_mover(shape, s)));
+            } else {
+                obstacles.push((k, orca_obstacle(shape, &s.pose, (s.mins, s.maxs))));
+            }
         }
     }
     let Ok(context) = context.single() else { return };
@@ -211,6 +238,14 @@ pub(crate) fn choose_orca_velocities(
         neighbours.truncate(settings.max_neighbors);
         agents.clear();
         agents.extend(neighbours.drain(..).map(|(.., a)| Cow::Owned(a)));
+        // Moving colliders within the neighbour distance of their surface, besides the
+        // `max_neighbors` robots.
+        agents.extend(
+            movers
+                .iter()
+                .filter(|(k, _)| shapes[*k].box_distance(position) < reach)
+                .map(|(_, a)| Cow::Owned(a.clone())),
+        );
         // The obstacles it could reach within their horizon (RVO2's range).
         let reach = settings.time_horizon_obst.max(0.0) * robot.max_speed + me.radius;
         near.clear();

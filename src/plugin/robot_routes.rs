@@ -3,7 +3,8 @@
 //! on the free space inflated by the robot's own radius and the routing margin), or that
 //! has made no progress for [`STALL_SECONDS`], plans a way of its own to that aim and
 //! follows it until it sees the aim again. Robots that need no way of their own cost one
-//! sight test every [`SIGHT_EVERY`] steps.
+//! sight test every [`SIGHT_EVERY`] steps. Sight is judged against the fixed colliders; a
+//! way is planned round every collider, moving ones where they are at the time.
 //!
 //! Progress is watched for every robot ([`RobotProgress`]): the way it has left to the goal
 //! (to its next point, then on through the swarm's route and waypoints) and how long since
@@ -15,7 +16,7 @@ use bevy::prelude::*;
 use super::contacts::StaticQuery;
 use super::geometry::GatheredSwarms;
 use super::obstacles::{StaticShape, collect_statics};
-use super::routes::{clearance, in_sight, search_area};
+use super::routes::{RoutedWorld, clearance, in_sight, search_area};
 use super::{FormationTemplate, RoutingSettings, Steering, Swarm, SwarmClock, SwarmState};
 use crate::model::routing::{Planned, plan_route};
 
@@ -117,15 +118,25 @@ pub(crate) fn follow_robot_routes(
     clock: Res<SwarmClock>,
     timestep: Res<bevy_rapier2d::prelude::TimestepMode>,
     substeps: Res<super::PhysicsSubsteps>,
-    mut shapes: Local<Vec<StaticShape>>,
+    world: Res<RoutedWorld>,
+    mut shapes: Local<(Vec<StaticShape>, Vec<StaticShape>)>,
 ) {
     let dt = super::control_dt(&timestep, *substeps);
     let routing = settings.enabled && settings.per_robot && *controller != Steering::GoalOnly;
+    let (every, fixed) = &mut *shapes;
     if routing {
-        collect_statics(&statics, &mut shapes);
+        collect_statics(&statics, every);
     } else {
-        shapes.clear();
+        every.clear();
     }
+    // Sight is judged against the fixed colliders; a way is planned round all of them.
+    let moving = every.iter().any(|s| s.moving);
+    fixed.clear();
+    if moving {
+        fixed.extend(every.iter().filter(|s| !s.moving).cloned());
+    }
+    let seen = if moving { &fixed[..] } else { &every[..] };
+    let shapes = Shapes { seen, every, statics: &statics };
     for (entity, gathered) in gathered.this_step() {
         let Ok((swarm, state, template)) = swarms.get(*entity) else { continue };
         let n = gathered.entities.len();
@@ -136,10 +147,13 @@ pub(crate) fn follow_robot_routes(
             let p = Vec2::new(p.x, p.y);
             let radius = gathered.bodies[k].0.max(1e-3);
             let wide = radius * (1.0 + margin);
-            if !shapes.is_empty() {
+            if world.changed && route.target.is_some() {
+                // A fixed collider was added, moved or removed: plan again where needed.
+                *route = RobotRoute::default();
+            }
+            if !every.is_empty() {
                 let sight_due = (clock.step + k as u64).is_multiple_of(SIGHT_EVERY);
-                match steer(&mut route, p, state.aim, wide, sight_due, &progress, &shapes, &statics)
-                {
+                match steer(&mut route, p, state.aim, wide, sight_due, &progress, &shapes) {
                     Planning::NotNeeded => {}
                     // A new way: progress is measured along it from here.
                     Planning::Planned(true) => {
@@ -165,6 +179,14 @@ pub(crate) fn follow_robot_routes(
     }
 }
 
+/// The colliders a robot's way is judged by: its sight of the swarm's aim by the fixed ones
+/// (`seen`), its plans round `every` one (moving ones where they are now).
+struct Shapes<'a, 'w, 's> {
+    seen: &'a [StaticShape],
+    every: &'a [StaticShape],
+    statics: &'a StaticQuery<'w, 's>,
+}
+
 /// What [`steer`] did.
 enum Planning {
     /// Nothing to plan.
@@ -177,7 +199,6 @@ enum Planning {
 /// sight, planned where the aim is out of sight (tested when `sight_due`) or the robot has
 /// stalled (at most once every [`STALL_SECONDS`]), and planned again when the swarm's aim
 /// has moved.
-#[allow(clippy::too_many_arguments)]
 fn steer(
     route: &mut RobotRoute,
     p: Vec2,
@@ -185,17 +206,17 @@ fn steer(
     wide: f32,
     sight_due: bool,
     progress: &RobotProgress,
-    shapes: &[StaticShape],
-    statics: &StaticQuery,
+    shapes: &Shapes,
 ) -> Planning {
+    let Shapes { seen, every, statics } = *shapes;
     // A segment whose box, grown by `wide`, meets no collider's box is in sight without
     // sampling it (every point of it is farther than `wide` from every collider): in open
     // space, and far from the walls, the test costs a few box comparisons.
     let sees = |from: Vec2, to: Vec2| {
         let (lo, hi) = (from.min(to) - wide, from.max(to) + wide);
-        let near = shapes.iter().any(|s| s.mins.cmple(hi).all() && s.maxs.cmpge(lo).all());
+        let near = seen.iter().any(|s| s.mins.cmple(hi).all() && s.maxs.cmpge(lo).all());
         let open = !near && from.is_finite() && to.is_finite();
-        open || in_sight(from, to, wide, shapes, statics)
+        open || in_sight(from, to, wide, seen, statics)
     };
     if route.target.is_some_and(|t| t.distance(aim) > wide) {
         // The swarm's aim moved on (a route point or waypoint passed): start again from it.
@@ -226,7 +247,7 @@ fn steer(
             return Planning::NotNeeded;
         }
     }
-    let planned = plan_alone(p, aim, wide, shapes, statics);
+    let planned = plan_alone(p, aim, wide, every, statics);
     *route = match planned {
         Planned::Via(points) if !points.is_empty() => RobotRoute { target: Some(aim), points },
         _ => RobotRoute::default(),

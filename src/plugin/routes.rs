@@ -9,7 +9,7 @@ use super::Steering;
 use super::contacts::StaticQuery;
 use super::geometry::aim_along;
 use super::obstacles::{StaticShape, collect_statics};
-use super::{Swarm, SwarmState, SwarmSystems};
+use super::{Swarm, SwarmClock, SwarmState, SwarmSystems};
 use crate::model::routing::{Planned, plan_route, seen_from};
 
 /// Points a swarm visits in order before its goal (a scene's `waypoints`, or the app's).
@@ -82,34 +82,65 @@ impl Default for RoutingSettings {
     }
 }
 
+/// The fixed colliders routes were last planned round, and whether they changed this step
+/// (then every swarm's route and every robot's own way is planned again).
+#[derive(Resource, Default)]
+pub(crate) struct RoutedWorld {
+    /// The fixed colliders as the last replanning saw them.
+    planned_round: Vec<StaticShape>,
+    /// When (clock seconds) routes were last planned again for a change.
+    replanned_at: Option<f64>,
+    /// The fixed colliders changed this step: routes are being planned again.
+    pub(crate) changed: bool,
+}
+
+/// Routes are planned again for a change of the fixed colliders at most once in this many
+/// seconds (a game that moves a fixed collider every frame does not replan every step).
+pub const REPLAN_SECONDS: f64 = 1.0;
+
 /// Passes route points, plans a route when the target (the next waypoint, else the goal)
-/// changes, and sets each swarm's [`SwarmState::aim`] and [`SwarmState::beyond`] along it for
-/// the goal force (after [`follow_waypoints`](super::geometry::follow_waypoints) has set them
-/// along the waypoints alone).
+/// changes or a fixed collider is added, moved or removed, and sets each swarm's
+/// [`SwarmState::aim`] and [`SwarmState::beyond`] along it for the goal force (after
+/// [`follow_waypoints`](super::geometry::follow_waypoints) has set them along the waypoints
+/// alone). Routes go round the fixed colliders only: a moving one (a kinematic or dynamic
+/// body) is left to the obstacle force, and to the ways robots that stall behind it plan.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn follow_routes(
     mut swarms: Query<(&Swarm, &mut SwarmState, &Waypoints, &mut Route)>,
     statics: StaticQuery,
     settings: Res<RoutingSettings>,
     controller: Res<Steering>,
+    clock: Res<SwarmClock>,
+    mut world: ResMut<RoutedWorld>,
     mut shapes: Local<Vec<StaticShape>>,
 ) {
-    let mut collected = false;
+    world.changed = false;
+    if !settings.enabled || *controller == Steering::GoalOnly || swarms.is_empty() {
+        for (.., mut route) in &mut swarms {
+            route.set_if_neq(Route::default());
+        }
+        return;
+    }
+    collect_statics(&statics, &mut shapes);
+    shapes.retain(|s| !s.moving);
+    // Compared in entity order: the query's order moves when Rapier adds its components
+    // (every use below is a minimum or a box, whatever the order).
+    shapes.sort_by_key(|s| s.entity);
+    let due = world.replanned_at.is_none_or(|t| clock.time - t >= REPLAN_SECONDS);
+    if *shapes != world.planned_round && due {
+        world.planned_round.clone_from(&shapes);
+        world.replanned_at = Some(clock.time);
+        world.changed = true;
+    }
     for (swarm, mut state, waypoints, mut route) in &mut swarms {
         if state.robots == 0 {
             continue;
         }
         let centroid = state.centroid;
         let target = waypoints.0.front().copied().unwrap_or(swarm.goal);
-        // The goal-only baseline heads straight for its targets.
-        if !settings.enabled || *controller == Steering::GoalOnly {
-            route.set_if_neq(Route::default());
-        } else if route.target.is_none_or(|t| t.distance(target) > swarm.arrival_radius) {
-            // A new target (a goal that moved by less than the arrival radius keeps its route,
-            // so a slowly moving goal is not planned for every step).
-            if !collected {
-                collect_statics(&statics, &mut shapes);
-                collected = true;
-            }
+        // A new target (a goal that moved by less than the arrival radius keeps its route, so
+        // a slowly moving goal is not planned for every step), or a changed world.
+        if world.changed || route.target.is_none_or(|t| t.distance(target) > swarm.arrival_radius) {
             let planned = plan_for(&state, centroid, target, &settings, &shapes, &statics);
             *route = Route {
                 target: Some(target),
@@ -127,10 +158,6 @@ pub(crate) fn follow_routes(
         // Pure pursuit: a point is passed as soon as the one after it is in clear sight of
         // the swarm's covering disc, so a swarm pushed off its route does not go back for it.
         if !route.points.is_empty() {
-            if !collected {
-                collect_statics(&statics, &mut shapes);
-                collected = true;
-            }
             let wide = inflation(&state, &settings).0;
             loop {
                 let next = match route.points.len() {
@@ -239,6 +266,7 @@ impl Plugin for SwarmRoutingPlugin {
             .register_type::<super::RobotProgress>()
             .register_type::<RoutingSettings>()
             .init_resource::<RoutingSettings>()
+            .init_resource::<RoutedWorld>()
             .init_resource::<Steering>()
             .add_systems(
                 self.schedule,

@@ -178,7 +178,11 @@ fn spawn_scene_roots(
         }
         for part in static_parts(scene, spec.offset) {
             let wall = part.wall;
-            let mut e = commands.spawn((part.body(), PartOfScene(root)));
+            let (body, patrol) = part.body();
+            let mut e = commands.spawn((body, PartOfScene(root)));
+            if let Some(patrol) = patrol {
+                e.insert(patrol);
+            }
             if wall {
                 e.insert(Wall)
             } else {

@@ -207,6 +207,9 @@ pub struct AvoidanceSpec {
     pub pair: Option<PairSpec>,
     /// Passing side.
     pub passing: Option<Passing>,
+    /// Obstacles only: how many seconds ahead a moving obstacle is seen (its gap is taken as
+    /// shrunk by how far it closes in that time).
+    pub lookahead: Option<f32>,
     /// `F_av` or `F_obs`.
     pub sets: Option<FuzzySpec>,
 }
@@ -294,7 +297,7 @@ pub enum Spawn {
     Points(Vec<(f32, f32)>),
 }
 
-/// Fixed obstacles.
+/// An obstacle: fixed, or moving along a [`Motion`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub enum ObstacleSpec {
@@ -304,6 +307,9 @@ pub enum ObstacleSpec {
         center: (f32, f32),
         /// Radius.
         radius: f32,
+        /// How it moves (fixed when left out).
+        #[serde(default, skip_serializing_if = "Motion::is_fixed")]
+        motion: Motion,
     },
     /// A rectangle.
     Rect {
@@ -314,7 +320,61 @@ pub enum ObstacleSpec {
         /// Rotation in degrees, counter-clockwise.
         #[serde(default)]
         angle: f32,
+        /// How it moves (fixed when left out).
+        #[serde(default, skip_serializing_if = "Motion::is_fixed")]
+        motion: Motion,
     },
-    /// A convex polygon.
-    Polygon(Vec<(f32, f32)>),
+    /// A convex polygon, and how it moves (fixed when left out): `Polygon([..])` or
+    /// `Polygon([..], Patrol(..))`.
+    Polygon(Vec<(f32, f32)>, #[serde(default)] Motion),
+}
+
+impl ObstacleSpec {
+    /// How it moves.
+    pub fn motion(&self) -> &Motion {
+        match self {
+            Self::Circle { motion, .. } | Self::Rect { motion, .. } | Self::Polygon(_, motion) => {
+                motion
+            }
+        }
+    }
+
+    /// The point its [`Motion::Patrol`] moves: a circle's or rectangle's centre, a polygon's
+    /// mean vertex.
+    pub fn reference(&self) -> (f32, f32) {
+        match self {
+            Self::Circle { center, .. } | Self::Rect { center, .. } => *center,
+            Self::Polygon(points, _) => {
+                let n = points.len().max(1) as f32;
+                let (x, y) = points.iter().fold((0.0, 0.0), |(x, y), p| (x + p.0, y + p.1));
+                (x / n, y / n)
+            }
+        }
+    }
+}
+
+/// How an obstacle moves.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum Motion {
+    /// It stays where it is (a fixed body).
+    #[default]
+    Fixed,
+    /// A kinematic body whose reference point (a circle's or rectangle's centre, a polygon's
+    /// mean vertex) goes from where the scene puts it through `points` in order and back to
+    /// its start, round and round, at `speed` units a second
+    /// ([`Patrol`](crate::plugin::Patrol)).
+    Patrol {
+        /// The corners of its loop after its start.
+        points: Vec<(f32, f32)>,
+        /// Units a second along the loop.
+        speed: f32,
+    },
+}
+
+impl Motion {
+    /// Whether it is [`Motion::Fixed`].
+    pub fn is_fixed(&self) -> bool {
+        *self == Motion::Fixed
+    }
 }

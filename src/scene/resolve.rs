@@ -7,7 +7,7 @@ use bevy::math::Vec2;
 
 use super::layout;
 use super::{
-    ActuationSpec, ControllersSpec, ObstacleSpec, PairSpec, Problem, Profile, RobotSpec,
+    ActuationSpec, ControllersSpec, Motion, ObstacleSpec, PairSpec, Problem, Profile, RobotSpec,
     SceneError, SceneFile, SplitMix64, TimeSpec, WorldSpec,
 };
 use crate::fuzzy::FuzzySpec;
@@ -153,11 +153,14 @@ impl Checker<'_> {
     /// Records a problem, locating `key` in the file (after `anchor`, the swarm's name, when
     /// given) to report a line.
     fn problem(&mut self, anchor: Option<&str>, key: &str, field: String, message: String) {
-        let start = anchor.and_then(|a| self.text.find(&format!("\"{a}\""))).unwrap_or(0);
-        let at = self.text[start..]
-            .find(&format!("{key}:"))
-            .map(|i| start + i)
-            .or(anchor.map(|_| start));
+        let start = anchor.and_then(|a| self.text.find(&format!("\"{a}\"")));
+        self.problem_after(start, key, field, message);
+    }
+
+    /// Records a problem, locating `key` in the file after byte `start` (where given).
+    fn problem_after(&mut self, start: Option<usize>, key: &str, field: String, message: String) {
+        let from = start.unwrap_or(0);
+        let at = self.text[from..].find(&format!("{key}:")).map(|i| from + i).or(start);
         let (line, column) = match at {
             Some(at) => {
                 let before = &self.text[..at];
@@ -313,6 +316,24 @@ fn merge_controllers(
     }
     if let Some(d) = spec.obstacle.safe_distance {
         c.obstacle.safe_distance = safe_distance("obstacle", d, checker);
+    }
+    if spec.avoidance.lookahead.is_some() {
+        let path = format!("{prefix}controllers.avoidance.lookahead");
+        let message = "a look-ahead is for moving obstacles; between swarms the pair rule \
+                       counts the closing speed"
+            .to_string();
+        checker.problem(anchor, "lookahead", path, message);
+    }
+    if let Some(t) = spec.obstacle.lookahead {
+        if !t.is_finite() || t.is_sign_negative() {
+            let path = format!("{prefix}controllers.obstacle.lookahead");
+            let message = format!("must be a finite number ≥ 0, got {t}");
+            // The obstacle's `lookahead:`, not the avoidance's before it.
+            let from = anchor.and_then(|a| checker.text.find(&format!("\"{a}\""))).unwrap_or(0);
+            let start = checker.text[from..].find("obstacle:").map(|i| from + i);
+            checker.problem_after(start, "lookahead", path, message);
+        }
+        c.obstacle.lookahead = t;
     }
     if let Some(p) = spec.avoidance.passing {
         c.avoidance.passing = p;
@@ -788,33 +809,57 @@ fn resolve_swarm(
     }
 }
 
-/// Every obstacle finite, of a positive size, a polygon convex.
+/// Every obstacle finite, of a positive size, a polygon convex, a patrol well formed.
 fn check_obstacles(obstacles: &[ObstacleSpec], ck: &mut Checker) {
+    let mut patrols = 0;
     for (i, o) in obstacles.iter().enumerate() {
         let path = format!("obstacles[{i}]");
         match o {
-            ObstacleSpec::Circle { center, radius } => {
+            ObstacleSpec::Circle { center, radius, .. } => {
                 ck.finite(None, &path, "obstacles", &[center.0, center.1]);
                 ck.positive(None, &format!("{path}.radius"), "obstacles", *radius);
             }
-            ObstacleSpec::Rect { center, size, angle } => {
+            ObstacleSpec::Rect { center, size, angle, .. } => {
                 ck.finite(None, &path, "obstacles", &[center.0, center.1, *angle]);
                 ck.positive(None, &format!("{path}.size"), "obstacles", size.0);
                 ck.positive(None, &format!("{path}.size"), "obstacles", size.1);
             }
-            ObstacleSpec::Polygon(points) => {
+            ObstacleSpec::Polygon(points, _) => {
                 let flat: Vec<f32> = points.iter().flat_map(|p| [p.0, p.1]).collect();
                 ck.finite(None, &path, "obstacles", &flat);
                 if points.len() < 3 || !convex(points) {
                     ck.problem(
                         None,
                         "obstacles",
-                        path,
+                        path.clone(),
                         "a polygon needs at least 3 points in convex order".into(),
                     );
                 }
             }
         }
+        if let Motion::Patrol { points, speed } = o.motion() {
+            check_patrol(points, *speed, &format!("{path}.motion"), patrols, ck);
+            patrols += 1;
+        }
+    }
+}
+
+/// A patrol's points finite and at least one, its speed positive; `nth` is its place among
+/// the file's patrols, to find its line.
+fn check_patrol(points: &[(f32, f32)], speed: f32, path: &str, nth: usize, ck: &mut Checker) {
+    let start = ck.text.match_indices("Patrol(").nth(nth).map(|(i, _)| i);
+    let flat: Vec<f32> = points.iter().flat_map(|p| [p.0, p.1]).collect();
+    if let Some(v) = flat.iter().find(|v| !v.is_finite()) {
+        let message = format!("must be finite numbers, got {v}");
+        ck.problem_after(start, "points", format!("{path}.points"), message);
+    }
+    if points.is_empty() {
+        let message = "a patrol needs at least one point to go to".into();
+        ck.problem_after(start, "points", format!("{path}.points"), message);
+    }
+    if !(speed.is_finite() && speed > 0.0) {
+        let message = format!("must be a finite number greater than 0, got {speed}");
+        ck.problem_after(start, "speed", format!("{path}.speed"), message);
     }
 }
 
@@ -925,8 +970,8 @@ fn check_spawn_overlaps(
 /// Distance from `p` to an obstacle's boundary (negative inside).
 pub(crate) fn obstacle_gap(obstacle: &ObstacleSpec, p: Vec2) -> f32 {
     match obstacle {
-        &ObstacleSpec::Circle { center, radius } => p.distance(Vec2::from(center)) - radius,
-        &ObstacleSpec::Rect { center, size, angle } => {
+        &ObstacleSpec::Circle { center, radius, .. } => p.distance(Vec2::from(center)) - radius,
+        &ObstacleSpec::Rect { center, size, angle, .. } => {
             if !angle.is_finite() {
                 // Reported as the obstacle's own problem; no gap to judge others by.
                 return f32::NAN;
@@ -935,7 +980,7 @@ pub(crate) fn obstacle_gap(obstacle: &ObstacleSpec, p: Vec2) -> f32 {
             let q = local.abs() - Vec2::from(size) / 2.0;
             q.max(Vec2::ZERO).length() + q.x.max(q.y).min(0.0)
         }
-        ObstacleSpec::Polygon(points) => {
+        ObstacleSpec::Polygon(points, _) => {
             // Signed distance to a convex polygon: the largest signed edge distance, or the
             // distance to the boundary outside.
             let n = points.len();

@@ -1,8 +1,8 @@
 use bevy::prelude::*;
 use bevy_rapier2d::prelude::*;
 
-use super::{ObstacleSpec, SwarmScene};
-use crate::plugin::{Obstacle, RoutingSettings, SpawnSwarm, SwarmColor, SwarmSpec, Wall};
+use super::{Motion, ObstacleSpec, SwarmScene};
+use crate::plugin::{Obstacle, Patrol, RoutingSettings, SpawnSwarm, SwarmColor, SwarmSpec, Wall};
 
 /// Thickness of the wall boxes laid just outside the field.
 const WALL_THICKNESS: f32 = 50.0;
@@ -37,7 +37,11 @@ pub fn spawn_scene(world: &mut World, scene: &SwarmScene) -> Vec<Entity> {
     }
     for part in static_parts(scene, Vec2::ZERO) {
         let wall = part.wall;
-        let mut e = world.spawn(part.body());
+        let (body, patrol) = part.body();
+        let mut e = world.spawn(body);
+        if let Some(patrol) = patrol {
+            e.insert(patrol);
+        }
         if wall {
             e.insert(Wall)
         } else {
@@ -59,13 +63,20 @@ pub(crate) struct StaticPart {
     pub(crate) wall: bool,
     collider: Collider,
     transform: Transform,
+    /// How a moving obstacle moves (a kinematic body); `None`: a fixed body.
+    patrol: Option<Patrol>,
 }
 
 impl StaticPart {
-    /// Its name, fixed body, collider and pose (the marker is the caller's to add).
-    pub(crate) fn body(self) -> impl Bundle {
+    /// Its name, body (fixed, or kinematic with its [`Patrol`]), collider and pose (the
+    /// marker is the caller's to add).
+    pub(crate) fn body(self) -> (impl Bundle, Option<Patrol>) {
         let name = Name::new(if self.wall { "wall" } else { "obstacle" });
-        (name, RigidBody::Fixed, self.collider, self.transform)
+        let body = match self.patrol {
+            Some(_) => RigidBody::KinematicPositionBased,
+            None => RigidBody::Fixed,
+        };
+        ((name, body, self.collider, self.transform), self.patrol)
     }
 }
 
@@ -83,23 +94,39 @@ pub(crate) fn static_parts(scene: &SwarmScene, offset: Vec2) -> Vec<StaticPart> 
             (Vec2::new(w + t / 2.0, h / 2.0), Vec2::new(t / 2.0, h / 2.0 + t)),
         ] {
             let collider = Collider::cuboid(half.x, half.y);
-            parts.push(StaticPart { wall: true, collider, transform: at(center) });
+            parts.push(StaticPart { wall: true, collider, transform: at(center), patrol: None });
         }
     }
     for obstacle in &scene.obstacles {
+        let patrol = match obstacle.motion() {
+            Motion::Fixed => None,
+            Motion::Patrol { points, speed } => {
+                let start = Vec2::from(obstacle.reference()) + offset;
+                let corners = points.iter().map(|&p| Vec2::from(p) + offset);
+                Some(Patrol::new(std::iter::once(start).chain(corners), *speed))
+            }
+        };
         let (collider, transform) = match obstacle {
-            &ObstacleSpec::Circle { center, radius } => (Collider::ball(radius), at(center.into())),
-            &ObstacleSpec::Rect { center, size, angle } => (
+            &ObstacleSpec::Circle { center, radius, .. } => {
+                (Collider::ball(radius), at(center.into()))
+            }
+            &ObstacleSpec::Rect { center, size, angle, .. } => (
                 Collider::cuboid(size.0 / 2.0, size.1 / 2.0),
                 at(center.into()).with_rotation(Quat::from_rotation_z(angle.to_radians())),
             ),
-            ObstacleSpec::Polygon(points) => {
-                let points: Vec<Vec2> = points.iter().map(|&p| Vec2::from(p)).collect();
+            ObstacleSpec::Polygon(points, motion) => {
+                // A fixed polygon is laid out in the world's frame; a moving one round its
+                // reference point, which its pose then moves.
+                let origin = match motion {
+                    Motion::Fixed => Vec2::ZERO,
+                    Motion::Patrol { .. } => Vec2::from(obstacle.reference()),
+                };
+                let points: Vec<Vec2> = points.iter().map(|&p| Vec2::from(p) - origin).collect();
                 let Some(collider) = Collider::convex_hull(&points) else { continue };
-                (collider, at(Vec2::ZERO))
+                (collider, at(origin))
             }
         };
-        parts.push(StaticPart { wall: false, collider, transform });
+        parts.push(StaticPart { wall: false, collider, transform, patrol });
     }
     parts
 }

@@ -103,7 +103,14 @@ pub(crate) struct GoalStar(pub(crate) Entity);
 pub(super) fn plugin(app: &mut App) {
     app.init_resource::<Shapes>().add_systems(
         Update,
-        (draw_field, despawn_orphan_shapes, draw_fixed_bodies, draw_robots, place_goal_stars)
+        (
+            draw_field,
+            despawn_orphan_shapes,
+            draw_fixed_bodies,
+            move_body_shapes,
+            draw_robots,
+            place_goal_stars,
+        )
             .chain()
             .in_set(ViewerSystems::Draw),
     );
@@ -172,6 +179,22 @@ fn draw_fixed_bodies(mut commands: Commands, bodies: UndrawnBodies, mut paint: P
 struct BodyShape(Entity);
 
 /// Shapes whose body is gone (a restart) go too.
+/// Shapes follow their bodies where those move (a patrolling obstacle, a game's body).
+fn move_body_shapes(
+    mut shapes: Query<(&BodyShape, &mut Transform)>,
+    bodies: Query<&Transform, (Changed<Transform>, Without<BodyShape>)>,
+) {
+    for (shape, mut at) in &mut shapes {
+        if let Ok(body) = bodies.get(shape.0) {
+            let z = at.translation.z;
+            at.set_if_neq(Transform {
+                translation: body.translation.truncate().extend(z),
+                ..*body
+            });
+        }
+    }
+}
+
 fn despawn_orphan_shapes(
     mut commands: Commands,
     shapes: Query<(Entity, &BodyShape)>,

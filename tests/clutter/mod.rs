@@ -1,5 +1,6 @@
 //! Generated cluttered scenes nobody tuned for: doorways one way and both ways, formations
-//! through a gap in a wall, obstacle fields, corridors with a bend. Only `name`, `time`,
+//! through a gap in a wall, obstacle fields, corridors with a bend, obstacles that patrol
+//! across the swarms' way. Only `name`, `time`,
 //! `swarms` and `obstacles` are given, as most users write; each text is a function of its
 //! family and seed.
 
@@ -35,16 +36,19 @@ pub enum Family {
     ObstacleField,
     /// Swarms along a corridor with a bend.
     Corridor,
+    /// Swarms across the lanes of obstacles patrolling up and down.
+    MovingObstacles,
 }
 
 impl Family {
     /// Every family.
-    pub const ALL: [Family; 5] = [
+    pub const ALL: [Family; 6] = [
         Family::DoorOneWay,
         Family::DoorBothWays,
         Family::FormationGap,
         Family::ObstacleField,
         Family::Corridor,
+        Family::MovingObstacles,
     ];
 
     /// The family's scene for `seed`.
@@ -55,6 +59,38 @@ impl Family {
             Family::FormationGap => formation_gap_scene(seed),
             Family::ObstacleField => obstacle_field_scene(seed),
             Family::Corridor => corridor_scene(seed),
+            Family::MovingObstacles => moving_obstacles_scene(seed),
+        }
+    }
+
+    /// The shipped example's file name (`scenes/clutter/<stem>.ron`).
+    pub fn file_stem(self) -> &'static str {
+        match self {
+            Family::DoorOneWay => "door_one_way",
+            Family::DoorBothWays => "door_both_ways",
+            Family::FormationGap => "formation_gap",
+            Family::ObstacleField => "obstacle_field",
+            Family::Corridor => "corridor",
+            Family::MovingObstacles => "moving_obstacles",
+        }
+    }
+
+    /// What the family's scenes show, for a shipped example's description.
+    pub fn description(self) -> &'static str {
+        match self {
+            Family::DoorOneWay => "One-robot swarms cross a wall through one door, all one way.",
+            Family::DoorBothWays => {
+                "One-robot swarms cross a wall through one door, half from each side."
+            }
+            Family::FormationGap => {
+                "A swarm holding a formation passes a gap in a wall off its straight line and \
+                 re-forms."
+            }
+            Family::ObstacleField => "Swarms cross a field of circles and rotated boxes.",
+            Family::Corridor => "Swarms follow a corridor round its bend.",
+            Family::MovingObstacles => {
+                "Swarms cross the lanes of obstacles that patrol up and down across their way."
+            }
         }
     }
 }
@@ -199,5 +235,49 @@ pub fn corridor_scene(seed: u64) -> String {
     }
     format!(
         "(name: \"corridor-{seed}\", world: (size: ({w}, {h:.1})), time: (duration: 300.0),\n swarms: [\n{text}],\n obstacles: [{mid}])"
+    )
+}
+
+/// 1 to 3 swarms of 4 to 12 robots cross from left to right the lanes of 3 to 5 obstacles
+/// (discs of radius 20 to 45, or boxes) that patrol up and down the whole field at 20 to 90
+/// units a second (the robots' top speed is 60), each from its own place along its lane.
+pub fn moving_obstacles_scene(seed: u64) -> String {
+    let mut rng = Lcg::new(seed);
+    let (w, h) = (1400.0, 1000.0);
+    let movers = rng.range(3, 5);
+    let lanes = 600.0 / (movers as f64);
+    let mut obstacles = Vec::new();
+    for k in 0..movers {
+        let x = 400.0 + lanes * (k as f64 + 0.5) + rng.uniform(-10.0, 10.0);
+        let size = rng.uniform(20.0, 45.0);
+        let speed = rng.uniform(20.0, 90.0);
+        let (top, bottom) = (h - 60.0 - size, 60.0 + size);
+        let y = rng.uniform(bottom, top);
+        let motion = format!(
+            "motion: Patrol(points: [({x:.1}, {top:.1}), ({x:.1}, {bottom:.1})], speed: {speed:.1})"
+        );
+        obstacles.push(if rng.range(0, 1) == 0 {
+            format!("Circle(center: ({x:.1}, {y:.1}), radius: {size:.1}, {motion})")
+        } else {
+            format!(
+                "Rect(center: ({x:.1}, {y:.1}), size: ({size:.1}, {:.1}), {motion})",
+                2.0 * size
+            )
+        });
+    }
+    let swarms = rng.range(1, 3);
+    let mut text = String::new();
+    for i in 0..swarms {
+        let n = rng.range(4, 12);
+        let y = h * (i as f64 + 0.5) / swarms as f64 + rng.uniform(-40.0, 40.0);
+        let gy = h * (i as f64 + 0.5) / swarms as f64 + rng.uniform(-40.0, 40.0);
+        text += &format!(
+            "(name: \"s{i}\", robots: {n}, spawn: Disc(center: (200.0, {y:.1}), radius: {:.1}), goal: (1200.0, {gy:.1})),\n",
+            15.0 * (n as f64).sqrt()
+        );
+    }
+    format!(
+        "(name: \"moving-{seed}\", world: (size: ({w}, {h})), time: (duration: 300.0),\n swarms: [\n{text}],\n obstacles: [{}])",
+        obstacles.join(", ")
     )
 }

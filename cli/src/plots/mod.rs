@@ -7,7 +7,7 @@ use std::sync::Once;
 
 use bevy::math::Vec2;
 use bevy_fuzzy_swarm::report::RunOutput;
-use bevy_fuzzy_swarm::scene::{ObstacleSpec, SwarmScene};
+use bevy_fuzzy_swarm::scene::{Motion, ObstacleSpec, SwarmScene};
 use plotters::prelude::*;
 
 mod controllers;
@@ -102,13 +102,13 @@ fn draw_obstacles<DB: DrawingBackend>(
     let grey = RGBColor(150, 150, 150).filled();
     for o in &scene.obstacles {
         let polygon: Vec<(f32, f32)> = match o {
-            &ObstacleSpec::Circle { center, radius } => (0..48)
+            &ObstacleSpec::Circle { center, radius, .. } => (0..48)
                 .map(|k| {
                     let a = k as f32 * std::f32::consts::TAU / 48.0;
                     (center.0 + radius * a.cos(), center.1 + radius * a.sin())
                 })
                 .collect(),
-            &ObstacleSpec::Rect { center, size, angle } => {
+            &ObstacleSpec::Rect { center, size, angle, .. } => {
                 let rot = Vec2::from_angle(angle.to_radians());
                 [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
                     .iter()
@@ -119,15 +119,27 @@ fn draw_obstacles<DB: DrawingBackend>(
                     })
                     .collect()
             }
-            ObstacleSpec::Polygon(points) => points.clone(),
+            ObstacleSpec::Polygon(points, _) => points.clone(),
         };
-        chart.draw_series(std::iter::once(Polygon::new(polygon, grey)))?;
+        // A moving obstacle where it starts, lighter, and its patrol's loop.
+        let style = match o.motion() {
+            Motion::Fixed => grey,
+            Motion::Patrol { .. } => RGBColor(200, 200, 200).filled(),
+        };
+        chart.draw_series(std::iter::once(Polygon::new(polygon, style)))?;
+        if let Motion::Patrol { points, .. } = o.motion() {
+            let start = o.reference();
+            let ring = std::iter::once(start).chain(points.iter().copied()).chain([start]);
+            let line = RGBColor(120, 120, 120).stroke_width(1);
+            chart.draw_series(std::iter::once(PathElement::new(ring.collect::<Vec<_>>(), line)))?;
+        }
     }
     Ok(())
 }
 
 /// `trajectories.png`: the field, each swarm's paths in its colour, ■ at starts, ● at the
-/// final positions, ★ at the goals, obstacles in grey (the paper's Figures 7 and 8).
+/// final positions, ★ at the goals, obstacles in grey (a moving one lighter, where it starts,
+/// with its patrol's loop) (the paper's Figures 7 and 8).
 pub fn plot_trajectories(path: &Path, scene: &SwarmScene, run: &RunOutput) -> PlotResult {
     register_font();
     let (w, h) = scene.world.size;
