@@ -310,4 +310,40 @@ mod tests {
         let last = Some(ordered(robots[3], robots[4]));
         assert_eq!(ledger.swarm_min_clearance[&swarms[4]].robots, last);
     }
+
+    /// Two swarms of two robots in a row at `x` + (−50, 0, `l`, `l` + 50), radius 5, with a
+    /// clearance horizon of 100: the clearance as measured.
+    fn clearance_of_a_row(x: f32, l: f32) -> Clearance {
+        let mut world = World::new();
+        let mut spawn = |n: usize| (0..n).map(|_| world.spawn_empty().id()).collect::<Vec<_>>();
+        let (swarms, robots) = (spawn(2), spawn(4));
+        let at = [-50.0, 0.0, l, l + 50.0].map(|dx| Vec2::new(x + dx, 0.0));
+        let settings = ContactSettings { clearance_horizon: Some(100.0), ..default() };
+        let swarm = |k: usize| {
+            let members = (2 * k..2 * k + 2).map(|i| (robots[i], at[i], 5.0));
+            (swarms[k], 100.0, members.collect::<Vec<_>>().into_iter())
+        };
+        let mut grid = ClearanceGrid::default();
+        grid.measure(&settings, (0..2).map(swarm));
+        let mut ledger = ContactLedger::default();
+        grid.record(&mut ledger, 1, 0.02);
+        ledger.last_clearance.unwrap()
+    }
+
+    /// Two swarms whose nearest robots are a tenth of a unit inside the horizon, at
+    /// coordinates near 1e5 where `f32` keeps 1/128 of a unit: their gap is measured exactly.
+    /// The rounding allowance (0.19 there) is what keeps them: without it, or with it taken
+    /// the other way, the swarms' boxes or the robot's box distance fall just outside the
+    /// horizon and the clearance is only its bound.
+    #[test]
+    fn a_pair_just_inside_the_horizon_far_from_the_origin_is_measured() {
+        for x in [0.0, 1e5] {
+            let c = clearance_of_a_row(x, 109.9);
+            let gap = (x + 109.9) - x - 10.0;
+            assert!(c.exact && c.value == gap && c.value < 100.0, "at {x}: {c:?}");
+            // And one just outside is not.
+            let c = clearance_of_a_row(x, 110.5);
+            assert!(!c.exact && c.value == 100.0, "at {x}: {c:?}");
+        }
+    }
 }
