@@ -135,7 +135,9 @@ pub use metrics::{MetricsSettings, SwarmMetrics, SwarmMetricsPlugin, distortion,
 pub use orca::{OrcaActuation, OrcaSettings, SwarmOrcaPlugin};
 pub use patrol::{Patrol, SwarmPatrolPlugin};
 pub use robot_routes::{RobotProgress, RobotRoute, SIGHT_EVERY, STALL_SECONDS, home_radius};
-pub use routes::{Route, RoutingSettings, SwarmRoutingPlugin, WaypointReached, Waypoints};
+pub use routes::{
+    REPLAN_SECONDS, Route, RoutingSettings, SwarmRoutingPlugin, WaypointReached, Waypoints,
+};
 pub use spawn::{SpawnSwarm, SwarmSpec};
 pub use steering::{Steering, SwarmSteeringPlugin};
 pub use timings::{StepTimings, SwarmTimingsPlugin};
