@@ -143,7 +143,7 @@ fn near_or_dodge(
     }
     // Right of the collider's motion.
     let right = Vector2::new(v.y, -v.x) / speed;
-    let side = [away.dot(&right), heading.dot(&right), 1.0].into_iter().find(|s| s.abs() > 1e-3);
+    let side = [away.dot(&right), heading.dot(&right)].into_iter().find(|s| s.abs() > 1e-3);
     let dodge = right * side.unwrap_or(1.0).signum();
     let ahead = gap - controller.lookahead * closing;
     let early = model::obstacle_force(&dodge, ahead, &Vector2::zeros(), controller);

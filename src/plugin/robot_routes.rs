@@ -15,7 +15,7 @@ use bevy::prelude::*;
 
 use super::contacts::StaticQuery;
 use super::geometry::GatheredSwarms;
-use super::obstacles::{StaticShape, collect_statics};
+use super::obstacles::StaticShape;
 use super::routes::{RoutedWorld, clearance, in_sight, search_area};
 use super::{FormationTemplate, RoutingSettings, Steering, Swarm, SwarmClock, SwarmState};
 use crate::model::routing::{Planned, plan_route};
@@ -119,23 +119,15 @@ pub(crate) fn follow_robot_routes(
     timestep: Res<bevy_rapier2d::prelude::TimestepMode>,
     substeps: Res<super::PhysicsSubsteps>,
     world: Res<RoutedWorld>,
-    mut shapes: Local<(Vec<StaticShape>, Vec<StaticShape>)>,
 ) {
     let dt = super::control_dt(&timestep, *substeps);
     let routing = settings.enabled && settings.per_robot && *controller != Steering::GoalOnly;
-    let (every, fixed) = &mut *shapes;
-    if routing {
-        collect_statics(&statics, every);
-    } else {
-        every.clear();
-    }
-    // Sight is judged against the fixed colliders; a way is planned round all of them.
-    let moving = every.iter().any(|s| s.moving);
-    fixed.clear();
-    if moving {
-        fixed.extend(every.iter().filter(|s| !s.moving).cloned());
-    }
-    let seen = if moving { &fixed[..] } else { &every[..] };
+    // The colliders the router collected this step: sight is judged against the fixed ones; a
+    // way is planned round all of them.
+    let (every, seen) = match routing {
+        true => (&world.every[..], &world.fixed[..]),
+        false => (&[][..], &[][..]),
+    };
     let shapes = Shapes { seen, every, statics: &statics };
     for (entity, gathered) in gathered.this_step() {
         let Ok((swarm, state, template)) = swarms.get(*entity) else { continue };

@@ -82,10 +82,15 @@ impl Default for RoutingSettings {
     }
 }
 
-/// The fixed colliders routes were last planned round, and whether they changed this step
+/// This step's colliders as the router saw them (in entity order, for the robots' own ways
+/// too), the fixed ones routes were last planned round, and whether those changed this step
 /// (then every swarm's route and every robot's own way is planned again).
 #[derive(Resource, Default)]
 pub(crate) struct RoutedWorld {
+    /// Every collider that is not a robot or a `Sensor` (empty while no route is planned).
+    pub(crate) every: Vec<StaticShape>,
+    /// The ones of `every` that do not move.
+    pub(crate) fixed: Vec<StaticShape>,
     /// The fixed colliders as the last replanning saw them.
     planned_round: Vec<StaticShape>,
     /// When (clock seconds) routes were last planned again for a change.
@@ -112,26 +117,29 @@ pub(crate) fn follow_routes(
     controller: Res<Steering>,
     clock: Res<SwarmClock>,
     mut world: ResMut<RoutedWorld>,
-    mut shapes: Local<Vec<StaticShape>>,
 ) {
+    let world = &mut *world;
     world.changed = false;
+    world.every.clear();
+    world.fixed.clear();
     if !settings.enabled || *controller == Steering::GoalOnly || swarms.is_empty() {
         for (.., mut route) in &mut swarms {
             route.set_if_neq(Route::default());
         }
         return;
     }
-    collect_statics(&statics, &mut shapes);
-    shapes.retain(|s| !s.moving);
+    collect_statics(&statics, &mut world.every);
     // Compared in entity order: the query's order moves when Rapier adds its components
     // (every use below is a minimum or a box, whatever the order).
-    shapes.sort_by_key(|s| s.entity);
+    world.every.sort_by_key(|s| s.entity);
+    world.fixed.extend(world.every.iter().filter(|s| !s.moving).cloned());
     let due = world.replanned_at.is_none_or(|t| clock.time - t >= REPLAN_SECONDS);
-    if *shapes != world.planned_round && due {
-        world.planned_round.clone_from(&shapes);
+    if world.fixed != world.planned_round && due {
+        world.planned_round.clone_from(&world.fixed);
         world.replanned_at = Some(clock.time);
         world.changed = true;
     }
+    let shapes = &world.fixed;
     for (swarm, mut state, waypoints, mut route) in &mut swarms {
         if state.robots == 0 {
             continue;
@@ -141,7 +149,7 @@ pub(crate) fn follow_routes(
         // A new target (a goal that moved by less than the arrival radius keeps its route, so
         // a slowly moving goal is not planned for every step), or a changed world.
         if world.changed || route.target.is_none_or(|t| t.distance(target) > swarm.arrival_radius) {
-            let planned = plan_for(&state, centroid, target, &settings, &shapes, &statics);
+            let planned = plan_for(&state, centroid, target, &settings, shapes, &statics);
             *route = Route {
                 target: Some(target),
                 blocked: planned == Planned::Blocked,
@@ -165,7 +173,7 @@ pub(crate) fn follow_routes(
                     1 => target,
                     _ => route.points[1],
                 };
-                if !in_sight(centroid, next, wide, &shapes, &statics) {
+                if !in_sight(centroid, next, wide, shapes, &statics) {
                     break;
                 }
                 route.points.remove(0);
