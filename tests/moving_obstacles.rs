@@ -5,7 +5,7 @@
 use bevy::prelude::*;
 use bevy_fuzzy_swarm::harness::SwarmTestApp;
 use bevy_fuzzy_swarm::plugin::{ContactKind, Obstacle, Patrol, Route, SwarmState};
-use bevy_fuzzy_swarm::report::{RunOptions, parse_controller, run_scene};
+use bevy_fuzzy_swarm::report::{RunOptions, run_scene};
 use bevy_fuzzy_swarm::scene::{SwarmScene, spawn_scene};
 use bevy_rapier2d::prelude::{Collider, RigidBody};
 
@@ -52,8 +52,10 @@ fn a_fast_patrol_is_dodged_only_with_the_look_ahead() {
 #[cfg(feature = "orca")]
 #[test]
 fn orca_gets_out_of_a_patrolling_obstacles_way() {
-    let options =
-        RunOptions { controller: Some(parse_controller("orca").unwrap()), ..RunOptions::default() };
+    let options = RunOptions {
+        controller: Some(bevy_fuzzy_swarm::report::parse_controller("orca").unwrap()),
+        ..RunOptions::default()
+    };
     let report = run_scene(&robot_in_a_lane("lookahead: 1.0"), &options).report;
     assert_eq!(report.verdict.obstacle_contacts + report.verdict.wall_contacts, 0, "{report:?}");
 }

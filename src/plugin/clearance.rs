@@ -220,7 +220,9 @@ impl ClearanceGrid {
             }
         }
         // Entries are still in swarm order, like the discs: the robots within the horizon of a
-        // near swarm's box and disc, in their order.
+        // near swarm's box and disc, in their order. Both distances are lower bounds of the
+        // robot's gaps to that swarm but for their own rounding (hence the allowance, which
+        // also keeps a gap of exactly the horizon, as the grid below measures it).
         let (discs, near) = (&self.discs, &self.near);
         let mut kept = 0;
         for (k, d) in discs.iter().enumerate() {
@@ -235,8 +237,7 @@ impl ClearanceGrid {
                     let robots = e.radius + d.robot_radius;
                     box_offset(e.position, e.position, d.lo, d.hi).length() - robots - slack
                         < horizon
-                        && e.position.distance(d.center) - d.radius - d.robot_radius - e.radius
-                            < horizon
+                        && e.position.distance(d.center) - d.radius - robots - slack < horizon
                 };
                 if near.iter().any(near_one) {
                     self.entries[kept] = e;
@@ -314,13 +315,19 @@ mod tests {
     /// Two swarms of two robots in a row at `x` + (−50, 0, `l`, `l` + 50), radius 5, with a
     /// clearance horizon of 100: the clearance as measured.
     fn clearance_of_a_row(x: f32, l: f32) -> Clearance {
+        clearance_of_robots_at(x, [-50.0, 0.0, l, l + 50.0], 5.0, 100.0)
+    }
+
+    /// Two swarms of two robots on the `x` axis at `x + offsets` (the first two one swarm's),
+    /// of `radius`, with a clearance `horizon`: the clearance as measured.
+    fn clearance_of_robots_at(x: f32, offsets: [f32; 4], radius: f32, horizon: f32) -> Clearance {
         let mut world = World::new();
         let mut spawn = |n: usize| (0..n).map(|_| world.spawn_empty().id()).collect::<Vec<_>>();
         let (swarms, robots) = (spawn(2), spawn(4));
-        let at = [-50.0, 0.0, l, l + 50.0].map(|dx| Vec2::new(x + dx, 0.0));
-        let settings = ContactSettings { clearance_horizon: Some(100.0), ..default() };
+        let at = offsets.map(|dx| Vec2::new(x + dx, 0.0));
+        let settings = ContactSettings { clearance_horizon: Some(horizon), ..default() };
         let swarm = |k: usize| {
-            let members = (2 * k..2 * k + 2).map(|i| (robots[i], at[i], 5.0));
+            let members = (2 * k..2 * k + 2).map(|i| (robots[i], at[i], radius));
             (swarms[k], 100.0, members.collect::<Vec<_>>().into_iter())
         };
         let mut grid = ClearanceGrid::default();
@@ -345,5 +352,27 @@ mod tests {
             let c = clearance_of_a_row(x, 110.5);
             assert!(!c.exact && c.value == 100.0, "at {x}: {c:?}");
         }
+    }
+
+    /// A gap of exactly the horizon is within it (`gap <= bound` is measured): the boxes'
+    /// distance then equals the reach before the rounding allowance, so without the allowance
+    /// the swarms' box test (a strict `<`) would leave the pair out.
+    #[test]
+    fn a_pair_exactly_at_the_horizon_is_measured() {
+        for x in [0.0, 1e5] {
+            let c = clearance_of_a_row(x, 110.0);
+            assert!(c.exact && c.value == 100.0 && c.robots.is_some(), "at {x}: {c:?}");
+        }
+    }
+
+    /// Robots a hundredth of a unit across, near the origin, 3e-7 inside a horizon of 0.1:
+    /// the allowance (16 ε of the coordinates' size, about 4e-6 here) is then larger than the
+    /// near-pair search's own margins, and it is what keeps the two swarms a candidate pair.
+    #[test]
+    fn tiny_robots_just_inside_the_horizon_are_measured() {
+        let l = 0.12 - 3e-7;
+        let c = clearance_of_robots_at(1.0, [0.0, 0.0, l, l], 0.01, 0.1);
+        let gap = (1.0 + l) - 1.0 - 0.02;
+        assert!(c.exact && c.value == gap && c.value < 0.1, "{c:?}");
     }
 }
