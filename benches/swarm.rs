@@ -13,7 +13,7 @@ use bevy_fuzzy_swarm::harness::{
     Crowd, crowd_scene_text, headless_app, headless_physics_app, ring_scene,
 };
 use bevy_fuzzy_swarm::model::internal_forces;
-use bevy_fuzzy_swarm::plugin::{StepTimings, SwarmPlugins, SwarmTimingsPlugin};
+use bevy_fuzzy_swarm::plugin::{RoutingSettings, StepTimings, SwarmPlugins, SwarmTimingsPlugin};
 use bevy_fuzzy_swarm::report::{RunOptions, run_scene};
 use bevy_fuzzy_swarm::scene::{SwarmScene, spawn_scene};
 use bevy_rapier2d::prelude::*;
@@ -269,6 +269,40 @@ fn scaling(_: &mut Criterion) {
     }
 }
 
+/// What the robots' own ways cost: the first 60 simulated seconds of cluttered scenes with
+/// per-robot routes on and off (swarm routes only), one run each, and the swarm systems'
+/// time per step in both (the routes are planned in the geometry set, inside it).
+fn robot_routes(_: &mut Criterion) {
+    println!(
+        "\nrobot_routes: scene -> swarm systems ms per step with / without robots' own ways, \
+         and the whole run's wall seconds"
+    );
+    for path in [
+        "scenes/warehouse.ron",
+        "scenes/blocks.ron",
+        "scenes/clutter/door_both_ways.ron",
+        "scenes/clutter/obstacle_field.ron",
+    ] {
+        let scene = SwarmScene::load(path).unwrap();
+        let timed = |per_robot: bool| {
+            let routing = RoutingSettings { per_robot, ..default() };
+            let options = RunOptions {
+                duration: Some(60.0),
+                timings: true,
+                routing: Some(routing),
+                ..default()
+            };
+            let t = run_scene(&scene, &options).timings.expect("timings asked for");
+            (t.sets.swarm_forces * 1e3 / t.steps as f64, t.wall_seconds)
+        };
+        let ((with, with_wall), (without, without_wall)) = (timed(true), timed(false));
+        println!(
+            "| {path} | {with:.3} | {without:.3} | {:+.3} | {with_wall:.2} | {without_wall:.2} |",
+            with - without
+        );
+    }
+}
+
 // `crowds` last: it fails while a crowd's share is above its target, after the others ran.
-criterion_group!(benches, fuzzy, internal, full_step, runner, scaling, crowds);
+criterion_group!(benches, fuzzy, internal, full_step, runner, scaling, robot_routes, crowds);
 criterion_main!(benches);

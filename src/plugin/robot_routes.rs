@@ -2,7 +2,11 @@
 //! its centroid; a robot that has lost sight of its swarm's aim (an obstacle between them,
 //! on the free space inflated by the robot's own radius and the routing margin), or that
 //! has made no progress for [`STALL_SECONDS`], plans a way of its own to that aim and
-//! follows it until it sees the aim again. Robots that need no way of their own cost one
+//! follows it until it sees the aim again. A robot of a swarm holding a formation also
+//! watches its slot: the template laid over the swarm as it stands (the rigid fit of least
+//! squares, mirrored where that fits better: the internal force holds the template's pair
+//! distances, which a mirror image keeps). A robot that sees the aim but not its slot plans
+//! a way to the slot, and on to the aim, and follows it until it sees the slot. Robots that need no way of their own cost one
 //! sight test every [`SIGHT_EVERY`] steps. Sight is judged against the fixed colliders; a
 //! way is planned round every collider, moving ones where they are at the time.
 //!
@@ -19,6 +23,7 @@ use super::obstacles::StaticShape;
 use super::routes::{RoutedWorld, clearance, in_sight, search_area};
 use super::{FormationTemplate, RoutingSettings, Steering, Swarm, SwarmClock, SwarmState};
 use crate::model::routing::{Planned, plan_route};
+use nalgebra::Vector2;
 
 /// A robot's own way to its swarm's aim, where it has one: the points still to pass, next
 /// first. Empty while the robot follows its swarm's aim (the common case).
@@ -119,6 +124,7 @@ pub(crate) fn follow_robot_routes(
     timestep: Res<bevy_rapier2d::prelude::TimestepMode>,
     substeps: Res<super::PhysicsSubsteps>,
     world: Res<RoutedWorld>,
+    mut slots: Local<Vec<Vec2>>,
 ) {
     let dt = super::control_dt(&timestep, *substeps);
     let routing = settings.enabled && settings.per_robot && *controller != Steering::GoalOnly;
@@ -134,6 +140,10 @@ pub(crate) fn follow_robot_routes(
         let n = gathered.entities.len();
         let home = home_radius(swarm, n, template);
         let margin = settings.margin_in_radii.max(0.0);
+        slots.clear();
+        if let Some(t) = template.filter(|t| t.0.len() == n && !every.is_empty()) {
+            fitted_slots(&t.0, &gathered.positions, &mut slots);
+        }
         for (k, (&robot, p)) in gathered.entities.iter().zip(&gathered.positions).enumerate() {
             let Ok((mut route, mut progress)) = robots.get_mut(robot) else { continue };
             let p = Vec2::new(p.x, p.y);
@@ -145,7 +155,9 @@ pub(crate) fn follow_robot_routes(
             }
             if !every.is_empty() {
                 let sight_due = (clock.step + k as u64).is_multiple_of(SIGHT_EVERY);
-                match steer(&mut route, p, state.aim, wide, sight_due, &progress, &shapes) {
+                let slot = slots.get(k).copied();
+                let aims = Aims { aim: state.aim, slot };
+                match steer(&mut route, p, aims, wide, sight_due, &progress, &shapes) {
                     Planning::NotNeeded => {}
                     // A new way: progress is measured along it from here.
                     Planning::Planned(true) => {
@@ -179,6 +191,14 @@ struct Shapes<'a, 'w, 's> {
     statics: &'a StaticQuery<'w, 's>,
 }
 
+/// Where a robot is headed: its swarm's aim, and its formation slot where the swarm holds
+/// one.
+#[derive(Clone, Copy)]
+struct Aims {
+    aim: Vec2,
+    slot: Option<Vec2>,
+}
+
 /// What [`steer`] did.
 enum Planning {
     /// Nothing to plan.
@@ -188,28 +208,20 @@ enum Planning {
 }
 
 /// One robot's own way: passed points dropped, dropped whole once the swarm's aim is in
-/// sight, planned where the aim is out of sight (tested when `sight_due`) or the robot has
-/// stalled (at most once every [`STALL_SECONDS`]), and planned again when the swarm's aim
-/// has moved.
+/// sight, planned where the aim or the robot's formation slot is out of sight (tested when
+/// `sight_due`) or the robot has stalled (at most once every [`STALL_SECONDS`]), and planned
+/// again when the swarm's aim has moved. A way to a hidden slot ends at the slot (the
+/// route's target stays the swarm's aim), so it is followed until the slot is in sight.
 fn steer(
     route: &mut RobotRoute,
     p: Vec2,
-    aim: Vec2,
+    Aims { aim, slot }: Aims,
     wide: f32,
     sight_due: bool,
     progress: &RobotProgress,
-    shapes: &Shapes,
+    around: &impl Surroundings,
 ) -> Planning {
-    let Shapes { seen, every, statics } = *shapes;
-    // A segment whose box, grown by `wide`, meets no collider's box is in sight without
-    // sampling it (every point of it is farther than `wide` from every collider): in open
-    // space, and far from the walls, the test costs a few box comparisons.
-    let sees = |from: Vec2, to: Vec2| {
-        let (lo, hi) = (from.min(to) - wide, from.max(to) + wide);
-        let near = seen.iter().any(|s| s.mins.cmple(hi).all() && s.maxs.cmpge(lo).all());
-        let open = !near && from.is_finite() && to.is_finite();
-        open || in_sight(from, to, wide, seen, statics)
-    };
+    let sees = |from: Vec2, to: Vec2| around.sees(from, to, wide);
     if route.target.is_some_and(|t| t.distance(aim) > wide) {
         // The swarm's aim moved on (a route point or waypoint passed): start again from it.
         *route = RobotRoute::default();
@@ -234,17 +246,69 @@ fn steer(
             return Planning::NotNeeded;
         }
     } else {
-        let lost = sight_due && progress.since_plan >= RETRY_SECONDS && !sees(p, aim);
-        if !(stalled(progress) || lost) {
+        let due = sight_due && progress.since_plan >= RETRY_SECONDS;
+        let aim_lost = due && !sees(p, aim);
+        // A slot inside an obstacle (the template laid over a swarm split by it) is not a
+        // place to go.
+        let hidden_slot = slot.filter(|&s| due && !aim_lost && !sees(p, s) && around.free(s, wide));
+        if let Some(slot) = hidden_slot.filter(|_| !stalled(progress)) {
+            let points = match around.plan(p, slot, wide) {
+                Planned::Via(mut points) => {
+                    points.push(slot);
+                    points
+                }
+                _ => Vec::new(),
+            };
+            *route = match points.is_empty() {
+                true => RobotRoute::default(),
+                false => RobotRoute { target: Some(aim), points },
+            };
+            return Planning::Planned(!route.points.is_empty());
+        }
+        if !(stalled(progress) || aim_lost) {
             return Planning::NotNeeded;
         }
     }
-    let planned = plan_alone(p, aim, wide, every, statics);
-    *route = match planned {
+    *route = match around.plan(p, aim, wide) {
         Planned::Via(points) if !points.is_empty() => RobotRoute { target: Some(aim), points },
         _ => RobotRoute::default(),
     };
     Planning::Planned(!route.points.is_empty())
+}
+
+/// Each robot's formation slot: `template` (one point a robot) laid over `positions` by the
+/// rigid motion of least squares (Kabsch's, in the plane a rotation angle from two sums),
+/// or by its mirror image where that fits better.
+fn fitted_slots(template: &[Vec2], positions: &[Vector2<f32>], out: &mut Vec<Vec2>) {
+    let n = template.len().min(positions.len());
+    if n == 0 {
+        return;
+    }
+    let robots = || positions[..n].iter().map(|p| Vec2::new(p.x, p.y));
+    let centre = robots().sum::<Vec2>() / n as f32;
+    let middle = template[..n].iter().sum::<Vec2>() / n as f32;
+    // Σ a·b and Σ a×b of the template's offsets `a` and the robots' `b`, and the same for
+    // the template mirrored in its x axis: the best angle is the sums' `atan2`, and the fit
+    // the better the longer the sums' vector.
+    let (mut turn, mut mirrored) = (Vec2::ZERO, Vec2::ZERO);
+    for (q, p) in template.iter().zip(robots()) {
+        let (a, b) = (*q - middle, p - centre);
+        turn += Vec2::new(a.dot(b), a.perp_dot(b));
+        let m = Vec2::new(a.x, -a.y);
+        mirrored += Vec2::new(m.dot(b), m.perp_dot(b));
+    }
+    let mirror = mirrored.length() > turn.length();
+    let rotation = match mirror {
+        true => mirrored,
+        false => turn,
+    }
+    .try_normalize()
+    .unwrap_or(Vec2::X);
+    out.extend(template[..n].iter().map(|q| {
+        let a = *q - middle;
+        let a = if mirror { Vec2::new(a.x, -a.y) } else { a };
+        centre + rotation.rotate(a)
+    }));
 }
 
 /// Whether a robot has made no progress for [`STALL_SECONDS`] away from home, and has not
@@ -253,18 +317,37 @@ fn stalled(progress: &RobotProgress) -> bool {
     !progress.home && progress.stalled_for >= STALL_SECONDS && progress.since_plan >= STALL_SECONDS
 }
 
-/// A way for one robot (inflated by `wide`) from `from` to `target`.
-fn plan_alone(
-    from: Vec2,
-    target: Vec2,
-    wide: f32,
-    shapes: &[StaticShape],
-    statics: &StaticQuery,
-) -> Planned {
-    let cell = wide / 1.6;
-    let area = search_area(from, target, shapes, wide, cell);
-    let clearance = |q: Vec2| clearance(q, shapes, statics);
-    plan_route(from, target, area, wide, wide, cell, clearance)
+/// What a robot's way is judged by: its sight, and its planner.
+trait Surroundings {
+    /// Whether a robot inflated by `wide` at `from` sees `to`.
+    fn sees(&self, from: Vec2, to: Vec2, wide: f32) -> bool;
+    /// A way for one robot (inflated by `wide`) from `from` to `to`.
+    fn plan(&self, from: Vec2, to: Vec2, wide: f32) -> Planned;
+    /// Whether a robot inflated by `wide` fits at `at`.
+    fn free(&self, at: Vec2, wide: f32) -> bool;
+}
+
+impl Surroundings for Shapes<'_, '_, '_> {
+    fn sees(&self, from: Vec2, to: Vec2, wide: f32) -> bool {
+        // A segment whose box, grown by `wide`, meets no collider's box is in sight without
+        // sampling it (every point of it is farther than `wide` from every collider): in
+        // open space, and far from the walls, the test costs a few box comparisons.
+        let (lo, hi) = (from.min(to) - wide, from.max(to) + wide);
+        let near = self.seen.iter().any(|s| s.mins.cmple(hi).all() && s.maxs.cmpge(lo).all());
+        let open = !near && from.is_finite() && to.is_finite();
+        open || in_sight(from, to, wide, self.seen, self.statics)
+    }
+
+    fn plan(&self, from: Vec2, to: Vec2, wide: f32) -> Planned {
+        let cell = wide / 1.6;
+        let area = search_area(from, to, self.every, wide, cell);
+        let clearance = |q: Vec2| clearance(q, self.every, self.statics);
+        plan_route(from, to, area, wide, wide, cell, clearance)
+    }
+
+    fn free(&self, at: Vec2, wide: f32) -> bool {
+        clearance(at, self.every, self.statics) >= wide
+    }
 }
 
 /// Advances a robot's progress watch by one step of `dt` with `remaining` way left.
@@ -277,5 +360,99 @@ fn watch(progress: &mut RobotProgress, remaining: f32, home: bool, radius: f32, 
         progress.stalled_for = 0.0;
     } else {
         progress.stalled_for += dt;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A bar from (−5, −100) to (5, 100), and a planner that goes round its top.
+    struct Bar;
+
+    impl Bar {
+        fn distance(p: Vec2) -> f32 {
+            ((p.abs() - Vec2::new(5.0, 100.0)).max(Vec2::ZERO)).length()
+        }
+    }
+
+    impl Surroundings for Bar {
+        fn sees(&self, from: Vec2, to: Vec2, wide: f32) -> bool {
+            (0..=200).all(|k| Bar::distance(from.lerp(to, k as f32 / 200.0)) >= wide)
+        }
+
+        fn plan(&self, from: Vec2, to: Vec2, wide: f32) -> Planned {
+            match self.sees(from, to, wide) {
+                true => Planned::Direct,
+                false => Planned::Via(vec![Vec2::new(0.0, 100.0 + 2.0 * wide)]),
+            }
+        }
+
+        fn free(&self, at: Vec2, wide: f32) -> bool {
+            Bar::distance(at) >= wide
+        }
+    }
+
+    fn steer_at(route: &mut RobotRoute, p: Vec2, slot: Option<Vec2>) -> Planning {
+        let aims = Aims { aim: AIM, slot };
+        steer(route, p, aims, 10.0, true, &RobotProgress::default(), &Bar)
+    }
+
+    /// The swarm's aim, far below: in sight from both sides of the bar.
+    const AIM: Vec2 = Vec2::new(-30.0, -2000.0);
+
+    #[test]
+    fn a_robot_that_sees_its_aim_but_not_its_slot_goes_round_to_the_slot() {
+        let (left, slot) = (Vec2::new(-30.0, 0.0), Vec2::new(30.0, 0.0));
+        let mut route = RobotRoute::default();
+        assert!(matches!(steer_at(&mut route, left, Some(slot)), Planning::Planned(true)));
+        // Round the bar's top to the slot; the way still leads on to the swarm's aim.
+        assert_eq!(route.points, vec![Vec2::new(0.0, 120.0), slot]);
+        assert_eq!(route.target, Some(AIM));
+        let (first, beyond) = route.aim().unwrap();
+        assert_eq!(first, Vec2::new(0.0, 120.0));
+        assert!((beyond - (120.0f32.hypot(30.0) + slot.distance(AIM))).abs() < 1e-2);
+        // Followed until the slot is in sight (here from the bar's far side), then dropped.
+        assert!(matches!(steer_at(&mut route, left, Some(slot)), Planning::NotNeeded));
+        assert_eq!(route.points.len(), 2);
+        steer_at(&mut route, Vec2::new(20.0, 50.0), Some(slot));
+        assert_eq!(route, RobotRoute::default());
+    }
+
+    #[test]
+    fn a_slot_in_sight_inside_an_obstacle_or_none_needs_no_way() {
+        let left = Vec2::new(-30.0, 0.0);
+        for slot in [None, Some(Vec2::new(-30.0, 50.0)), Some(Vec2::new(0.0, 0.0))] {
+            let mut route = RobotRoute::default();
+            assert!(matches!(steer_at(&mut route, left, slot), Planning::NotNeeded), "{slot:?}");
+            assert_eq!(route, RobotRoute::default());
+        }
+    }
+
+    #[test]
+    fn slots_are_the_template_laid_over_the_swarm_turned_or_mirrored() {
+        let template = [(-40.0, 0.0), (0.0, 0.0), (40.0, 0.0), (0.0, 30.0)].map(Vec2::from);
+        let turn = Vec2::from_angle(0.7);
+        for mirror in [false, true] {
+            let robots: Vec<_> = template
+                .iter()
+                .map(|&q| if mirror { Vec2::new(q.x, -q.y) } else { q })
+                .map(|q| turn.rotate(q) + Vec2::new(300.0, -120.0))
+                .collect();
+            // The robots a little off their places: the slots are still the template's.
+            let moved: Vec<_> = robots.iter().map(|p| Vector2::new(p.x, p.y)).collect();
+            let mut slots = Vec::new();
+            fitted_slots(&template, &moved, &mut slots);
+            for (s, p) in slots.iter().zip(&robots) {
+                assert!(s.distance(*p) < 1e-3, "mirror {mirror}: {s} against {p}");
+            }
+            let mut shaken = moved.clone();
+            shaken[0].x += 6.0;
+            shaken[2].x -= 6.0;
+            slots.clear();
+            fitted_slots(&template, &shaken, &mut slots);
+            let spread = |k: usize, j: usize| slots[k].distance(slots[j]);
+            assert!((spread(0, 2) - 80.0).abs() < 1e-3 && (spread(1, 3) - 30.0).abs() < 1e-3);
+        }
     }
 }
