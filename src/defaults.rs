@@ -18,7 +18,7 @@
 use crate::fuzzy::Peaks;
 use crate::model::{
     AvoidanceController, GoalController, InternalController, ObstacleController, PairDistance,
-    PairSum, Passing, SwarmControllers,
+    PairSum, Passing, SwarmControllers, SwarmGap,
 };
 use crate::plugin::Robot;
 
@@ -69,6 +69,7 @@ pub fn avoidance() -> AvoidanceController {
         pair: Some(pair_distance()),
         system: peaks(&[-100.0, -80.0, -50.0, -20.0, 0.0], &[-250.0, -80.0, -40.0, -12.0, 0.0]),
         passing: Passing::Right,
+        distance: SwarmGap::CoveringDiscs,
     }
 }
 
@@ -96,12 +97,13 @@ pub fn controllers() -> SwarmControllers {
 }
 
 /// The controllers of the paper's form (a scene's `profile: Paper`): eq. 7 as a plain sum,
-/// one `d*` for every pair, no hold at the goal, and no obstacle force (a zero curve). The
+/// one `d*` for every pair, eq. 14 as printed, no hold at the goal, and no obstacle force (a zero curve). The
 /// curves and distances are the crate's: the paper gives no numbers.
 pub fn paper_controllers() -> SwarmControllers {
     let mut c = controllers();
     c.internal.sum = PairSum::Sum;
     c.avoidance.pair = None;
+    c.avoidance.distance = SwarmGap::Printed;
     c.goal.hold_at_goal = false;
     c.obstacle.safe_distance = 0.0;
     c.obstacle.system = peaks(&[-1.0, 0.0], &[0.0, 0.0]);

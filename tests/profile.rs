@@ -1,10 +1,11 @@
 //! `profile: Paper` turns the crate's departures from the paper back at once (eq. 7 summed,
-//! one `d*`, `v = f`, every robot pulled by its own goal distance, no walls, obstacle force or
+//! one `d*`, eq. 14 as printed, `v = f`, every robot pulled by its own goal distance, no walls, obstacle force or
 //! routing); each is also a field of its own, and a field the scene sets overrides the
 //! profile. The crate profile is what every other test runs.
 
 use bevy::prelude::*;
 use bevy_fuzzy_swarm::harness::SwarmTestApp;
+use bevy_fuzzy_swarm::model::SwarmGap::{CoveringDiscs, Printed};
 use bevy_fuzzy_swarm::prelude::*;
 use bevy_fuzzy_swarm::report::{RunOptions, run_scene};
 use bevy_fuzzy_swarm::scene::Profile;
@@ -28,6 +29,7 @@ fn the_paper_profile_turns_every_departure_back() {
         let (c, p) = (&c.controllers, &p.controllers);
         assert_eq!((c.internal.sum, p.internal.sum), (PairSum::MeanAttraction, PairSum::Sum));
         assert!(c.avoidance.pair.is_some() && p.avoidance.pair.is_none());
+        assert_eq!((c.avoidance.distance, p.avoidance.distance), (CoveringDiscs, Printed));
         assert!(c.goal.hold_at_goal && !p.goal.hold_at_goal);
         // No obstacle force: its curve is zero everywhere.
         assert!([-100.0, -10.0, -1.0, 0.0].iter().all(|&u| p.obstacle.system.eval(u) == 0.0));
@@ -52,10 +54,28 @@ fn fields_a_scene_sets_override_its_profile() {
         assert!(s.controllers.goal.hold_at_goal && s.controllers.avoidance.pair.is_none());
     }
     // Each knob alone, under the crate profile.
-    let scene =
-        three_swarms("actuation: Direct(gain: 3.0), controllers: (goal: (hold_at_goal: false)), ");
+    let scene = three_swarms(
+        "actuation: Direct(gain: 3.0), \
+         controllers: (goal: (hold_at_goal: false), avoidance: (distance: Printed)), ",
+    );
     assert_eq!(scene.actuation, Some(Actuation::Direct { gain: 3.0 }));
     assert!(scene.swarms.iter().all(|s| !s.controllers.goal.hold_at_goal));
+    assert!(scene.swarms.iter().all(|s| s.controllers.avoidance.distance == Printed));
+    // And back to the covering discs under the paper's profile.
+    let scene =
+        three_swarms("profile: Paper, controllers: (avoidance: (distance: CoveringDiscs)), ");
+    assert!(scene.swarms.iter().all(|s| s.controllers.avoidance.distance == CoveringDiscs));
+    // A swarm distance is for swarms: refused for obstacles, at its own line.
+    let bad = std::fs::read_to_string("scenes/three_swarms.ron").unwrap().replacen(
+        '(',
+        "(controllers: (obstacle: (safe_distance: 30.0,\n distance: Printed)), ",
+        1,
+    );
+    let message = SwarmScene::parse(&bad, "bad.ron").unwrap_err().to_string();
+    assert!(
+        message.contains("controllers.obstacle.distance") && message.contains("line 2, column 2"),
+        "{message}"
+    );
     let bad = std::fs::read_to_string("scenes/three_swarms.ron").unwrap().replacen(
         '(',
         "(actuation: Direct(gain: 0.0), ",

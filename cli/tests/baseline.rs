@@ -289,3 +289,63 @@ fn compare_takes_seed_quiet_and_strict() {
     assert!(String::from_utf8_lossy(&o.stdout).contains("not passed"));
     assert!(out.join("s3/compare.json").exists(), "the comparison is written all the same");
 }
+
+/// docs/ablation.md is what `compare --profiles` makes: the rows of two of the paper's
+/// scenarios (three swarms; four swarms) are made again and must be in it line for line, so
+/// the table's verdicts (paper, crate, each departure alone) cannot go stale.
+#[test]
+fn the_docs_ablation_table_is_what_compare_profiles_makes() {
+    let out = std::env::temp_dir().join(format!("fuzzy-swarm-ablation-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let o = support::fuzzy_swarm()
+        .args(["compare", "--profiles", "--quiet", "--out"])
+        .arg(out.join("abl"))
+        .args([support::repo("scenes/three_swarms.ron"), support::repo("scenes/swarms_4.ron")])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let made = std::fs::read_to_string(out.join("abl/compare.md")).unwrap();
+    let docs = std::fs::read_to_string(support::repo("docs/ablation.md")).unwrap();
+    let rows: Vec<&str> = made.lines().skip(2).collect();
+    assert_eq!(rows.len(), 2 * fuzzy_swarm_cli::ablation::models().len());
+    for row in &rows {
+        assert!(
+            docs.lines().any(|line| line == *row),
+            "docs/ablation.md is stale (regenerate it with the command it gives): {row}"
+        );
+    }
+    // The paper's law and the crate's do differ on the paper's scenarios.
+    let verdict = |model: &str| {
+        let prefix = format!("| three_swarms | {model} |");
+        rows.iter().find(|r| r.starts_with(&prefix)).map(|r| r.split('|').nth(3).unwrap().trim())
+    };
+    assert_eq!(verdict("crate"), Some("yes"));
+    assert!(verdict("paper").is_some());
+}
+
+/// `compare --set` changes a field of every scene for that comparison (here the duration, too
+/// short to arrive in); a path that names no field is refused before anything runs.
+#[test]
+fn compare_takes_set_for_every_scene() {
+    let out = std::env::temp_dir().join(format!("fuzzy-swarm-compare-set-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let compare = |set: &str| {
+        support::fuzzy_swarm()
+            .args(["compare", "--controllers", "fuzzy", "--quiet", "--set", set, "--out"])
+            .arg(out.join("cmp"))
+            .arg(support::repo("scenes/two_swarms_head_on.ron"))
+            .output()
+            .unwrap()
+    };
+    let o = compare("time.duration=2.0");
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("cmp/compare.json")).unwrap())
+            .unwrap();
+    let row = &json[0];
+    assert_eq!(row["passed"], false, "2 s is too short to arrive: {row}");
+    assert!(row["arrived_at"].as_array().unwrap().iter().all(|a| a.is_null()), "{row}");
+    let o = compare("time.nope=2.0");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("nope"), "{o:?}");
+}

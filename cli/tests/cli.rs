@@ -657,3 +657,34 @@ fn set_overrides_a_field_for_one_run_and_refuses_a_wrong_path() {
         text(&o)
     );
 }
+
+/// The pictures the docs show are what `run` draws now (the README's three swarms,
+/// plugin.md's blocks), so a change of model or plot cannot leave them stale.
+/// `DOCS_FIGURES_UPDATE=1 cargo test -p fuzzy-swarm-cli --test cli docs_figures` redraws them.
+#[test]
+fn the_docs_figures_are_what_run_draws_now() {
+    let out = temp("figures");
+    let figures = [
+        ("three_swarms", "docs/three_swarms_trajectories.png"),
+        ("blocks", "docs/blocks_trajectories.png"),
+    ];
+    for (scene, figure) in figures {
+        let o = bin()
+            .args(["run", "--quiet", "--out"])
+            .arg(&out)
+            .arg(support::repo(format!("scenes/{scene}.ron")))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", text(&o));
+        let drawn = std::fs::read(out.join(scene).join("trajectories.png")).unwrap();
+        let path = support::repo(figure);
+        if std::env::var_os("DOCS_FIGURES_UPDATE").is_some() {
+            std::fs::write(&path, &drawn).unwrap();
+        }
+        assert!(
+            std::fs::read(&path).unwrap() == drawn,
+            "{figure} is stale: redraw it with \
+             DOCS_FIGURES_UPDATE=1 cargo test -p fuzzy-swarm-cli --test cli docs_figures"
+        );
+    }
+}

@@ -457,3 +457,57 @@ fn a_cell_that_cannot_be_written_fails_the_sweep_with_exit_1() {
     assert!(!out.join("summary.csv").exists(), "merged after a failure");
     assert!(out.join("cells/0007-meet-none-s1-v1.json").is_file());
 }
+
+/// `--profile paper` runs every cell under the paper's profile and plan.json records it (as a
+/// varied `profile` of one value), so a run of the same folder under the crate's is refused.
+#[test]
+fn a_sweep_under_the_paper_profile_records_it_and_refuses_another() {
+    let (dir, _) = sweep_dir("profile");
+    let sweep = dir.join("paper.ron");
+    std::fs::write(
+        &sweep,
+        r#"(name: "meet-paper", scenes: ["scenes/meet.ron"], controllers: [Fuzzy], vary: { "time.duration": [5.0] })"#,
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let o = run(&["sweep", s(&sweep), "--profile", "paper", "--quiet", "--out", s(&out)], &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let plan = std::fs::read_to_string(out.join("plan.json")).unwrap();
+    assert!(plan.contains("\"profile\""), "{plan}");
+    let cells: Vec<PathBuf> =
+        std::fs::read_dir(out.join("cells")).unwrap().map(|e| e.unwrap().path()).collect();
+    assert_eq!(cells.len(), 1);
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&cells[0]).unwrap()).unwrap();
+    assert_eq!(report["provenance"]["profile"], "paper", "{report}");
+    let o = run(&["sweep", s(&sweep), "--quiet", "--out", s(&out)], &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("holds another sweep"), "{}", text(&o));
+}
+
+/// A sweep's `seeds` is a count (the seeds from 0) or the seeds themselves; a list that names
+/// a seed twice, or none, is refused at its line.
+#[test]
+fn seeds_are_a_count_or_a_list() {
+    let (dir, _) = sweep_dir("seed-list");
+    let load = |seeds: &str| {
+        let path = dir.join("list.ron");
+        let text = format!(
+            "(\n    name: \"x\",\n    scenes: [\"scenes/meet.ron\"],\n    seeds: {seeds},\n)"
+        );
+        std::fs::write(&path, text).unwrap();
+        Sweep::load(&path)
+    };
+    let sweep = load("[3, 7]").unwrap();
+    let seeds: Vec<Option<u64>> = sweep.cells.iter().map(|c| c.seed).collect();
+    assert_eq!(seeds, [Some(3), Some(7)]);
+    assert!(sweep.cells[1].id.ends_with("-s7"), "{}", sweep.cells[1].id);
+    let counted = load("2").unwrap();
+    assert_eq!(counted.cells.iter().map(|c| c.seed).collect::<Vec<_>>(), [Some(0), Some(1)]);
+    for (seeds, words) in [("[3, 3]", "seed 3 twice"), ("[]", "lists no seed"), ("0", "at least 1")]
+    {
+        let e = load(seeds).unwrap_err();
+        assert_eq!(e.line, Some(4), "{e}");
+        assert!(e.to_string().contains(words), "{seeds}: {e}");
+    }
+}

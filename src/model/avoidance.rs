@@ -1,7 +1,7 @@
 use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 
-use super::{AvoidanceController, SwarmDisc, axis, direction, effective_distance};
+use super::{AvoidanceController, SwarmDisc, axis, direction};
 
 /// Which side two swarms pass each other on.
 ///
@@ -51,7 +51,8 @@ pub fn tangent<const D: usize>(n: &SVector<f32, D>, passing: Passing) -> SVector
 
 /// The avoidance force of swarm `own` against swarm `other` (eq. 15–17).
 ///
-/// `u = d − d*_ij` with `d` the [`effective_distance`] and `d*_ij` the
+/// `u = d − d*_ij` with `d` the [`effective_distance`](super::effective_distance) (or eq. 14 as printed, as the
+/// controller's [`SwarmGap`](super::SwarmGap) says) and `d*_ij` the
 /// [`pair_safe_distance`] (read on the curve's scale, see [`PairDistance`](super::PairDistance));
 /// where `u ≥ 0` there is no force.
 /// Otherwise `f = −F_av(u) · (n + t)` with `n = (c_own − c_other)/|c_own − c_other|` and `t`
@@ -69,7 +70,7 @@ pub fn avoidance_force<const D: usize>(
 ) -> SVector<f32, D> {
     let towards = direction(&other.centroid, &own.centroid);
     let safe = safe_distance_along(own, other, controller, towards.map(|(n, _)| n));
-    let mut u = effective_distance(own, other) - safe;
+    let mut u = controller.distance.between(own, other) - safe;
     if u.is_nan() || u >= 0.0 {
         return SVector::zeros();
     }
@@ -316,6 +317,7 @@ mod tests {
             pair,
             system: system.unwrap(),
             passing: Passing::Right,
+            distance: crate::model::SwarmGap::default(),
         }
     }
 

@@ -2,7 +2,7 @@ use bevy::prelude::ReflectDefault;
 
 use crate::fuzzy::Peaks;
 
-use super::Passing;
+use super::{Passing, SwarmGap};
 
 /// Parameters of the internal (formation-keeping) force, eq. 4–7.
 #[derive(Debug, Clone, PartialEq, bevy::reflect::Reflect)]
@@ -88,6 +88,8 @@ pub struct AvoidanceController {
     pub system: Peaks,
     /// Which side a swarm steps to when it meets another.
     pub passing: Passing,
+    /// How the distance `d` between two swarms is measured (eq. 14).
+    pub distance: SwarmGap,
 }
 
 /// A safe distance scaled to each pair of swarms, the paper's `d*_{Csi,Csj}` (eq. 15):

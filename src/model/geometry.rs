@@ -65,10 +65,47 @@ pub fn swarm_radius<const D: usize>(
 /// points. We subtract both radii and the robots' own size, so `d_ij = d_ji` and `d ≤ 0` means
 /// the covering discs touch. Negative when they overlap.
 pub fn effective_distance<const D: usize>(a: &SwarmDisc<D>, b: &SwarmDisc<D>) -> f32 {
-    let gap = (a.centroid.cast::<f64>() - b.centroid.cast::<f64>()).norm()
-        - f64::from(a.radius)
-        - f64::from(a.robot_radius)
-        - f64::from(b.radius)
-        - f64::from(b.robot_radius);
-    gap.clamp(-f64::from(f32::MAX), f64::from(f32::MAX)) as f32
+    SwarmGap::CoveringDiscs.between(a, b)
+}
+
+/// How the avoidance force measures the distance between two swarms (eq. 14).
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    Default,
+    PartialEq,
+    Eq,
+    serde::Serialize,
+    serde::Deserialize,
+    bevy::reflect::Reflect,
+)]
+pub enum SwarmGap {
+    /// The gap between the discs covering the robots' bodies ([`effective_distance`]):
+    /// the same for both swarms, with the robots' size. The crate's.
+    #[default]
+    CoveringDiscs,
+    /// Eq. 14 as printed: `σ − (R_i − R_j)`, `σ` the centroids' distance and `R` the
+    /// swarms' radii (robots as points). Not symmetric: a small swarm beside a large one
+    /// sees it nearer than it is seen. Never below [`SwarmGap::CoveringDiscs`]'s value.
+    Printed,
+}
+
+impl SwarmGap {
+    /// The distance from swarm `a` to swarm `b` as this rule measures it (negative where
+    /// the covering discs overlap).
+    pub fn between<const D: usize>(self, a: &SwarmDisc<D>, b: &SwarmDisc<D>) -> f32 {
+        let sigma = (a.centroid.cast::<f64>() - b.centroid.cast::<f64>()).norm();
+        let gap = match self {
+            SwarmGap::CoveringDiscs => {
+                sigma
+                    - f64::from(a.radius)
+                    - f64::from(a.robot_radius)
+                    - f64::from(b.radius)
+                    - f64::from(b.robot_radius)
+            }
+            SwarmGap::Printed => sigma - (f64::from(a.radius) - f64::from(b.radius)),
+        };
+        gap.clamp(-f64::from(f32::MAX), f64::from(f32::MAX)) as f32
+    }
 }

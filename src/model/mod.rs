@@ -40,7 +40,7 @@ pub use controllers::{
     PairSum, SwarmControllers,
 };
 pub use formation::{Formation, OPTIMAL_ASSIGNMENT_UP_TO, assign_slots, formation_template};
-pub use geometry::{SwarmDisc, centroid, effective_distance, swarm_radius};
+pub use geometry::{SwarmDisc, SwarmGap, centroid, effective_distance, swarm_radius};
 pub use internal::{internal_forces, internal_forces_shaped};
 pub use obstacle::obstacle_force;
 

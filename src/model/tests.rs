@@ -35,6 +35,7 @@ fn avoidance(passing: Passing) -> AvoidanceController {
         pair: None,
         system: peaks(&[-100.0, -50.0, -20.0, 0.0], &[-80.0, -40.0, -12.0, 0.0]),
         passing,
+        distance: SwarmGap::CoveringDiscs,
     }
 }
 
@@ -639,6 +640,7 @@ fn avoidance_acts_only_inside_the_safe_distance_and_parts_coincident_swarms_by_i
         pair: None,
         system: peaks(&[-100.0, 0.0], &[-80.0, -5.0]),
         passing: Passing::Right,
+        distance: SwarmGap::CoveringDiscs,
     };
     let a = SwarmDisc {
         centroid: Vector2::new(0.0, 0.0),
@@ -923,4 +925,32 @@ fn two_robots_far_apart_get_exactly_the_curve_s_far_value() {
     let far = controller.system.eval(60.0);
     assert_eq!(out[0], Vector2::new(far, 0.0));
     assert_eq!(out[1], -out[0]);
+}
+
+/// Eq. 14 as printed: `σ − (R_i − R_j)`, each swarm seeing the other from its own radius (not
+/// symmetric), never nearer than the covering discs' gap.
+#[test]
+fn the_printed_swarm_distance_is_eq_14_as_the_paper_writes_it() {
+    let disc = |x: f32, radius: f32| SwarmDisc {
+        centroid: Vector2::new(x, 0.0),
+        radius,
+        robot_radius: 5.0,
+        velocity: Vector2::zeros(),
+    };
+    let (small, large) = (disc(0.0, 10.0), disc(300.0, 60.0));
+    assert_eq!(SwarmGap::Printed.between(&small, &large), 300.0 - (10.0 - 60.0));
+    assert_eq!(SwarmGap::Printed.between(&large, &small), 300.0 - (60.0 - 10.0));
+    let discs = SwarmGap::CoveringDiscs.between(&small, &large);
+    assert_eq!(discs, effective_distance(&small, &large));
+    assert_eq!(discs, 300.0 - 10.0 - 5.0 - 60.0 - 5.0);
+    // Under the printed form the large swarm's avoidance starts nearer: at 300 apart with a
+    // safe distance of 260 it feels the small one (250 < 260), which it would not as printed
+    // for the small one (350).
+    let c = AvoidanceController {
+        distance: SwarmGap::Printed,
+        safe_distance: 260.0,
+        ..avoidance(Passing::Right)
+    };
+    assert!(avoidance_force(&large, &small, &c, Vector2::x()).norm() > 0.0);
+    assert_eq!(avoidance_force(&small, &large, &c, Vector2::x()), Vector2::zeros());
 }

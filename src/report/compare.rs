@@ -67,6 +67,18 @@ pub struct CompareRow {
     pub steps_per_second: f64,
 }
 
+impl CompareRow {
+    /// The smallest clearance as a table shows it: one decimal, `≥` before a lower bound
+    /// (no pair came within the horizon), `-` without one.
+    pub fn min_clearance_text(&self) -> String {
+        match (self.min_clearance, self.min_clearance_exact) {
+            (None, _) => "-".into(),
+            (Some(c), true) => format!("{c:.1}"),
+            (Some(c), false) => format!("≥ {c:.1}"),
+        }
+    }
+}
+
 /// Runs `scene` with `controller` and summarises it.
 pub fn compare_row(stem: &str, scene: &SwarmScene, controller: Steering) -> CompareRow {
     let start = std::time::Instant::now();
@@ -114,11 +126,7 @@ pub fn compare_markdown(rows: &[CompareRow]) -> String {
             r.intra,
             r.obstacle,
             r.wall,
-            match (r.min_clearance, r.min_clearance_exact) {
-                (None, _) => "-".into(),
-                (Some(c), true) => format!("{c:.1}"),
-                (Some(c), false) => format!("≥ {c:.1}"),
-            },
+            r.min_clearance_text(),
             arrivals.join(", "),
             r.max_formation_distortion,
             r.mean_path_length,

@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::fuzzy::FuzzySpec;
-use crate::model::{Formation, PairSum, Passing};
+use crate::model::{Formation, PairSum, Passing, SwarmGap};
 use crate::plugin::Steering;
 
 /// A scene file.
@@ -59,8 +59,8 @@ pub enum Profile {
     /// The crate's tuned defaults.
     #[default]
     Crate,
-    /// The paper's form: eq. 7 summed, one `d*` for every pair, the velocity set to the
-    /// command (eq. 2), every robot pulled by its own goal distance at all times, no walls,
+    /// The paper's form: eq. 7 summed, one `d*` for every pair, eq. 14 as printed, the
+    /// velocity set to the command (eq. 2), every robot pulled by its own goal distance at all times, no walls,
     /// obstacle force or routing.
     Paper,
 }
@@ -207,6 +207,10 @@ pub struct AvoidanceSpec {
     pub pair: Option<PairSpec>,
     /// Passing side.
     pub passing: Option<Passing>,
+    /// Between swarms only: how their distance is measured, `CoveringDiscs` (the gap
+    /// between the discs covering their robots, the default) or `Printed` (eq. 14 as the
+    /// paper prints it, `σ − (R_i − R_j)`).
+    pub distance: Option<SwarmGap>,
     /// Obstacles only: how many seconds ahead a moving obstacle is seen (its gap is taken as
     /// shrunk by how far it closes in that time).
     pub lookahead: Option<f32>,

@@ -160,7 +160,12 @@ impl Checker<'_> {
     /// Records a problem, locating `key` in the file after byte `start` (where given).
     fn problem_after(&mut self, start: Option<usize>, key: &str, field: String, message: String) {
         let from = start.unwrap_or(0);
-        let at = self.text[from..].find(&format!("{key}:")).map(|i| from + i).or(start);
+        // The field itself, not one whose name ends in it (`safe_distance:` for `distance`).
+        let text = self.text;
+        let own = |i: &usize| !text[..*i].ends_with(|c: char| c.is_alphanumeric() || c == '_');
+        let pattern = format!("{key}:");
+        let mut keys = text[from..].match_indices(&pattern).map(|(i, _)| from + i);
+        let at = keys.find(own).or(start);
         let (line, column) = match at {
             Some(at) => {
                 let before = &self.text[..at];
@@ -329,8 +334,7 @@ fn merge_controllers(
             let path = format!("{prefix}controllers.obstacle.lookahead");
             let message = format!("must be a finite number ≥ 0, got {t}");
             // The obstacle's `lookahead:`, not the avoidance's before it.
-            let from = anchor.and_then(|a| checker.text.find(&format!("\"{a}\""))).unwrap_or(0);
-            let start = checker.text[from..].find("obstacle:").map(|i| from + i);
+            let start = obstacle_spec_start(anchor, checker.text);
             checker.problem_after(start, "lookahead", path, message);
         }
         c.obstacle.lookahead = t;
@@ -338,10 +342,28 @@ fn merge_controllers(
     if let Some(p) = spec.avoidance.passing {
         c.avoidance.passing = p;
     }
+    if let Some(d) = spec.avoidance.distance {
+        c.avoidance.distance = d;
+    }
+    if spec.obstacle.distance.is_some() {
+        let path = format!("{prefix}controllers.obstacle.distance");
+        let message = "a swarm distance rule is for the avoidance between swarms; an \
+                       obstacle's gap is measured from each robot's body"
+            .to_string();
+        let start = obstacle_spec_start(anchor, checker.text);
+        checker.problem_after(start, "distance", path, message);
+    }
     if let Some(p) = spec.obstacle.passing {
         c.obstacle.passing = p;
     }
     (c, arrival)
+}
+
+/// Where the `obstacle:` controller of the swarm named `anchor` (or the file's first) starts
+/// in `text`, so a field of it is not found in the avoidance's before it.
+fn obstacle_spec_start(anchor: Option<&str>, text: &str) -> Option<usize> {
+    let from = anchor.and_then(|a| text.find(&format!("\"{a}\""))).unwrap_or(0);
+    text[from..].find("obstacle:").map(|i| from + i)
 }
 
 fn parse_color(text: &str) -> Option<[u8; 3]> {

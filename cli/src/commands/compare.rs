@@ -1,13 +1,17 @@
-//! `fuzzy-swarm compare`: every chosen controller on every scene, as one table.
+//! `fuzzy-swarm compare`: every chosen controller on every scene, as one table; with
+//! `--profiles`, the ablation of the paper's form instead ([`fuzzy_swarm_cli::ablation`]).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use bevy_fuzzy_swarm::report::{CONTROLLER_NAMES, compare_markdown, compare_row, parse_controller};
+use bevy_fuzzy_swarm::report::{
+    CONTROLLER_NAMES, CompareRow, compare_markdown, compare_row, parse_controller,
+};
 use bevy_fuzzy_swarm::scene::DEFAULT_MAX_ROBOTS;
+use fuzzy_swarm_cli::ablation::{ablation_markdown, ablation_row, load_model, models};
 use fuzzy_swarm_cli::write_files;
 
-use super::{load, stem_of};
+use super::{load_set, parse_sets, profile_edit, stem_of};
 
 /// `compare`'s arguments.
 #[derive(clap::Args)]
@@ -18,6 +22,18 @@ pub struct Args {
     /// Controllers to compare, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "fuzzy,orca,orca-tracking,none", value_parser = CONTROLLER_NAMES)]
     controllers: Vec<String>,
+    /// The ablation instead: each scene with its own controller under the paper's profile,
+    /// the crate's, and the crate's with each departure from the paper switched back alone.
+    #[arg(long, conflicts_with_all = ["controllers", "profile"])]
+    profiles: bool,
+    /// Set a scene field in every scene (a sweep's field path and a RON value), e.g.
+    /// `--set time.duration=60.0`; repeatable. Under `--profiles`, a model's own fields win.
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    set: Vec<String>,
+    /// Run every scene under a profile's defaults: `paper` (the paper's law) or `crate`
+    /// (the same as `--set profile=Paper` on `run`).
+    #[arg(long, value_parser = ["paper", "crate"])]
+    profile: Option<String>,
     /// Output folder for compare.md and compare.json.
     #[arg(long, default_value = "runs")]
     out: PathBuf,
@@ -36,10 +52,31 @@ pub struct Args {
 }
 
 /// Runs the comparison and writes `compare.md` and `compare.json` into the output folder.
-pub fn run(Args { scenes, controllers, out, force, seed, strict, quiet }: Args) -> ExitCode {
+pub fn run(
+    Args { scenes, controllers, profiles, set, profile, out, force, seed, strict, quiet }: Args,
+) -> ExitCode {
+    let mut sets = match parse_sets(&set) {
+        Ok(sets) => sets,
+        Err(e) => {
+            eprintln!("{e}");
+            return ExitCode::from(2);
+        }
+    };
+    if profiles {
+        return match ablation(&scenes, seed, &sets, quiet) {
+            Ok(rows) => write(&rows, &ablation_markdown(&rows), &out, force, strict, quiet),
+            Err(e) => {
+                eprintln!("{e}");
+                ExitCode::from(2)
+            }
+        };
+    }
+    if let Some(profile) = &profile {
+        sets.insert(0, profile_edit(profile));
+    }
     let mut loaded = Vec::new();
     for path in &scenes {
-        match load(path, seed, DEFAULT_MAX_ROBOTS) {
+        match load_set(path, seed, DEFAULT_MAX_ROBOTS, &sets) {
             Ok(scene) => loaded.push((stem_of(path), scene)),
             Err(e) => {
                 eprintln!("{e}");
@@ -65,6 +102,46 @@ pub fn run(Args { scenes, controllers, out, force, seed, strict, quiet }: Args) 
             rows.push(row);
         }
     }
+    write(&rows, &compare_markdown(&rows), &out, force, strict, quiet)
+}
+
+/// Every scene under every model of the ablation, in that order (every scene and model is
+/// loaded first, so a bad file runs nothing).
+fn ablation(
+    scenes: &[PathBuf],
+    seed: Option<u64>,
+    sets: &[(String, serde_json::Value)],
+    quiet: bool,
+) -> Result<Vec<CompareRow>, String> {
+    let models = models();
+    let mut loaded = Vec::new();
+    for path in scenes {
+        for model in &models {
+            loaded.push((stem_of(path), model, load_model(path, model, seed, sets)?));
+        }
+    }
+    let mut rows = Vec::new();
+    for (stem, model, scene) in &loaded {
+        let row = ablation_row(stem, scene, model);
+        if !quiet {
+            let verdict = if row.passed { "passed" } else { "not passed" };
+            println!("{stem} / {}: {verdict}", model.label);
+        }
+        rows.push(row);
+    }
+    Ok(rows)
+}
+
+/// Writes `compare.md` and `compare.json` into `out`; exit 1 under `strict` when a row did
+/// not pass.
+fn write(
+    rows: &[CompareRow],
+    markdown: &str,
+    out: &Path,
+    force: bool,
+    strict: bool,
+    quiet: bool,
+) -> ExitCode {
     let failed = rows.iter().any(|r| !r.passed);
     let json = match serde_json::to_string_pretty(&rows) {
         Ok(json) => json,
@@ -77,7 +154,7 @@ pub fn run(Args { scenes, controllers, out, force, seed, strict, quiet }: Args) 
     let parent = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let name = out.file_name().map_or("runs".into(), |n| n.to_string_lossy().into_owned());
     let written = write_files(parent, &name, force, |dir| {
-        std::fs::write(dir.join("compare.md"), compare_markdown(&rows))?;
+        std::fs::write(dir.join("compare.md"), markdown)?;
         std::fs::write(dir.join("compare.json"), json + "\n")
     });
     match written {

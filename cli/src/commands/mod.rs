@@ -51,6 +51,12 @@ fn parse_sets(sets: &[String]) -> Result<Vec<(String, serde_json::Value)>, Strin
         .collect()
 }
 
+/// `--profile NAME` (`paper` or `crate`) as the scene edit it is (`profile: Paper`).
+fn profile_edit(profile: &str) -> (String, serde_json::Value) {
+    let variant = if profile == "paper" { "Paper" } else { "Crate" };
+    ("profile".into(), serde_json::Value::String(variant.into()))
+}
+
 /// The scene file's name without `.ron`: the name of its output folder.
 fn stem_of(path: &Path) -> String {
     path.file_stem().map_or("scene".into(), |s| s.to_string_lossy().into_owned())

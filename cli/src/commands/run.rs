@@ -10,7 +10,7 @@ use bevy_fuzzy_swarm::scene::DEFAULT_MAX_ROBOTS;
 use fuzzy_swarm_cli::run_and_write;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use super::{STOP, load_set, parse_sets, stem_of};
+use super::{STOP, load_set, parse_sets, profile_edit, stem_of};
 
 /// The most physics steps one run may take unless `--max-steps` allows more.
 const DEFAULT_MAX_STEPS: u64 = 10_000_000;
@@ -116,9 +116,7 @@ pub fn run(
         }
     };
     if let Some(profile) = &profile {
-        // The profile's variant as the scene file's serde form names it.
-        let variant = if profile == "paper" { "Paper" } else { "Crate" };
-        sets.insert(0, ("profile".into(), serde_json::Value::String(variant.into())));
+        sets.insert(0, profile_edit(profile));
     }
     // Validate every scene before running any, so bad input writes nothing.
     let mut loaded = Vec::new();

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::Ordering;
 
+use bevy_fuzzy_swarm::scene::Profile;
 use fuzzy_swarm_cli::sweep::{Shard, Sweep};
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -28,6 +29,10 @@ pub struct Args {
     /// Cells run at once, each single-threaded (default: one per core).
     #[arg(long)]
     jobs: Option<usize>,
+    /// Run every cell under a profile's defaults: `paper` (the paper's law) or `crate`
+    /// (recorded in plan.json as a varied `profile` of one value).
+    #[arg(long, value_parser = ["paper", "crate"])]
+    profile: Option<String>,
     /// Print nothing but errors.
     #[arg(long)]
     quiet: bool,
@@ -35,9 +40,14 @@ pub struct Args {
 
 /// Runs the shard the arguments or the environment choose (every cell when none does, then
 /// merges the summary).
-pub fn run(Args { sweep: path, out, shard, shard_count, jobs, quiet }: Args) -> ExitCode {
+pub fn run(Args { sweep: path, out, shard, shard_count, jobs, profile, quiet }: Args) -> ExitCode {
     let (path, out) = (path.as_path(), out.as_path());
-    let sweep = match Sweep::load(path) {
+    let profile = profile.map(|p| if p == "paper" { Profile::Paper } else { Profile::Crate });
+    let loaded = Sweep::load(path).and_then(|s| match profile {
+        Some(profile) => s.with_profile(profile),
+        None => Ok(s),
+    });
+    let sweep = match loaded {
         Ok(sweep) => sweep,
         Err(e) => {
             eprintln!("{e}");

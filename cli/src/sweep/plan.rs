@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use bevy_fuzzy_swarm::plugin::Steering;
-use bevy_fuzzy_swarm::scene::{SceneError, SceneFile, SceneOptions, SwarmScene};
+use bevy_fuzzy_swarm::scene::{Profile, SceneError, SceneFile, SceneOptions, SwarmScene};
 
 /// A sweep file as serde reads it (RON).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -15,11 +15,20 @@ struct SweepFile {
     name: String,
     scenes: Vec<PathBuf>,
     #[serde(default)]
-    seeds: Option<u64>,
+    seeds: Option<Seeds>,
     #[serde(default)]
     controllers: Vec<SweepController>,
     #[serde(default, deserialize_with = "ordered_map")]
     vary: Vec<(String, Vec<ron::Value>)>,
+}
+
+/// A sweep's `seeds`: a count (`seeds: 8`, the seeds 0 to 7) or the seeds themselves
+/// (`seeds: [1, 2]`).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(untagged)]
+enum Seeds {
+    Count(u64),
+    List(Vec<u64>),
 }
 
 /// A map read in the file's order (the order of the varied fields is part of the cell order).
@@ -163,9 +172,23 @@ impl Sweep {
         if parsed.scenes.is_empty() {
             return Err(err(line_of(&text, "scenes"), "`scenes` names no scene".into()));
         }
-        if parsed.seeds == Some(0) {
-            return Err(err(line_of(&text, "seeds"), "`seeds` must be at least 1".into()));
-        }
+        let seeds: Vec<Option<u64>> = match &parsed.seeds {
+            None => vec![None],
+            Some(Seeds::Count(0)) => {
+                return Err(err(line_of(&text, "seeds"), "`seeds` must be at least 1".into()));
+            }
+            Some(Seeds::Count(n)) => (0..*n).map(Some).collect(),
+            Some(Seeds::List(list)) => {
+                let line = line_of(&text, "seeds");
+                if list.is_empty() {
+                    return Err(err(line, "`seeds` lists no seed".into()));
+                }
+                if let Some(k) = (1..list.len()).find(|&k| list[..k].contains(&list[k])) {
+                    return Err(err(line, format!("`seeds` lists seed {} twice", list[k])));
+                }
+                list.iter().copied().map(Some).collect()
+            }
+        };
         let mut edits_of_key = Vec::new();
         for (key, values) in &parsed.vary {
             let line = line_of(&text, &format!("\"{key}\""));
@@ -183,10 +206,6 @@ impl Sweep {
             vec![SweepController::Scene]
         } else {
             parsed.controllers.clone()
-        };
-        let seeds: Vec<Option<u64>> = match parsed.seeds {
-            Some(n) => (0..n).map(Some).collect(),
-            None => vec![None],
         };
         // Every combination of the varied values, the first field slowest.
         let mut combos: Vec<Vec<usize>> = vec![Vec::new()];
@@ -264,6 +283,30 @@ impl Sweep {
             }
         }
         Ok(sweep)
+    }
+
+    /// Every cell under `profile` (`sweep --profile`): as if the sweep file varied `profile`
+    /// over that one value before its other fields, so `plan.json` (every shard's) records
+    /// it and a shard run under another profile is refused. Each cell's scene is validated
+    /// again under it.
+    pub fn with_profile(mut self, profile: Profile) -> Result<Sweep, SweepError> {
+        let name = match profile {
+            Profile::Paper => "Paper",
+            Profile::Crate => "Crate",
+        };
+        let edit = ("profile".to_string(), serde_json::Value::String(name.into()));
+        let value = ron::to_string(&ron::Value::String(name.into())).unwrap_or_default();
+        self.vary.insert(0, "profile".into());
+        for (k, cell) in self.cells.iter_mut().enumerate() {
+            cell.values.insert(0, ("profile".into(), value.clone()));
+            self.edits[k].insert(0, edit.clone());
+            Self::scene_with(&self.paths[k], None, &self.edits[k]).map_err(|e| SweepError {
+                file: self.file.clone(),
+                line: None,
+                message: format!("under --profile {}: {e}", profile.name()),
+            })?;
+        }
+        Ok(self)
     }
 
     /// The scene of cell `index`, its seed and varied fields applied and validated.
