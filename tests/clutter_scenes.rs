@@ -38,21 +38,26 @@ fn verdict(scene: &SwarmScene, report: &Report) -> Result<(), String> {
 }
 
 fn run(family: Family, seed: u64, controller: Option<&str>) -> Result<(), String> {
-    run_with(family, seed, controller, true)
+    run_with(family, seed, controller, RoutingSettings::default())
+}
+
+/// The crate's routing with the robots' own ways off (swarm routes only).
+fn swarm_routes_only() -> RoutingSettings {
+    RoutingSettings { per_robot: false, ..RoutingSettings::default() }
 }
 
 fn run_with(
     family: Family,
     seed: u64,
     controller: Option<&str>,
-    per_robot: bool,
+    routing: RoutingSettings,
 ) -> Result<(), String> {
     let text = family.scene(seed);
     let scene = SwarmScene::parse(&text, format!("{family:?}-{seed}.ron"))
         .unwrap_or_else(|e| panic!("{e}\n{text}"));
     let options = RunOptions {
         controller: controller.map(|c| parse_controller(c).unwrap()),
-        routing: Some(RoutingSettings { per_robot, ..RoutingSettings::default() }),
+        routing: Some(routing),
         ..RunOptions::default()
     };
     verdict(&scene, &run_scene(&scene, &options).report)
@@ -71,19 +76,21 @@ fn clutter_table() {
             (a.parse().unwrap()..b.parse().unwrap()).collect()
         })
         .unwrap_or_else(|| (1..9).collect());
-    let runs: [(&str, Option<&str>, bool); 3] = [
-        ("fuzzy", None, true),
-        ("fuzzy, swarm routes only", None, false),
-        ("orca", Some("orca"), true),
+    let no_stall_replan = RoutingSettings { replan_on_stall: false, ..RoutingSettings::default() };
+    let runs: [(&str, Option<&str>, RoutingSettings); 4] = [
+        ("fuzzy", None, RoutingSettings::default()),
+        ("fuzzy, swarm routes only", None, swarm_routes_only()),
+        ("fuzzy, no replanning on a stall", None, no_stall_replan),
+        ("orca", Some("orca"), RoutingSettings::default()),
     ];
     let only = std::env::var("CLUTTER_FAMILIES").ok();
     let wanted =
         |f: &Family| only.as_ref().is_none_or(|o| o.split(',').any(|n| n == format!("{f:?}")));
     for family in Family::ALL.into_iter().filter(wanted) {
-        let mut passed = [0; 3];
+        let mut passed = [0; 4];
         for &seed in &seeds {
-            for (k, &(name, controller, per_robot)) in runs.iter().enumerate() {
-                match run_with(family, seed, controller, per_robot) {
+            for (k, &(name, controller, routing)) in runs.iter().enumerate() {
+                match run_with(family, seed, controller, routing) {
                     Ok(()) => passed[k] += 1,
                     Err(why) => eprintln!("{family:?} {seed} {name}: {why}"),
                 }
@@ -91,8 +98,9 @@ fn clutter_table() {
         }
         let n = seeds.len();
         println!(
-            "{family:?}: fuzzy {}/{n}, fuzzy with swarm routes only {}/{n}, orca {}/{n}",
-            passed[0], passed[1], passed[2]
+            "{family:?}: fuzzy {}/{n}, fuzzy with swarm routes only {}/{n}, fuzzy without \
+             replanning on a stall {}/{n}, orca {}/{n}",
+            passed[0], passed[1], passed[2], passed[3]
         );
     }
 }
@@ -180,9 +188,9 @@ const EXAMPLE_SEED: u64 = 1;
 /// per-robot routes every robot crosses.
 #[test]
 fn swarm_routes_alone_leave_a_robot_at_the_wall_and_per_robot_routes_bring_it_through() {
-    let why = run_with(Family::DoorOneWay, 101, None, false).unwrap_err();
+    let why = run_with(Family::DoorOneWay, 101, None, swarm_routes_only()).unwrap_err();
     assert!(why.contains("left behind [\"r4/0\"]"), "{why}");
-    run_with(Family::DoorOneWay, 101, None, true).unwrap();
+    run_with(Family::DoorOneWay, 101, None, RoutingSettings::default()).unwrap();
 }
 
 /// Writes the generated scenes to a folder, to run them with the command line:

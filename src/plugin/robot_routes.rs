@@ -157,7 +157,8 @@ pub(crate) fn follow_robot_routes(
                 let sight_due = (clock.step + k as u64).is_multiple_of(SIGHT_EVERY);
                 let slot = slots.get(k).copied();
                 let aims = Aims { aim: state.aim, slot };
-                match steer(&mut route, p, aims, wide, sight_due, &progress, &shapes) {
+                let watched = as_steered(&progress, settings.replan_on_stall);
+                match steer(&mut route, p, aims, wide, sight_due, &watched, &shapes) {
                     Planning::NotNeeded => {}
                     // A new way: progress is measured along it from here.
                     Planning::Planned(true) => {
@@ -311,6 +312,14 @@ fn fitted_slots(template: &[Vec2], positions: &[Vector2<f32>], out: &mut Vec<Vec
     }));
 }
 
+/// A robot's progress as [`steer`] reads it: without replanning on a stall
+/// ([`RoutingSettings::replan_on_stall`] off) it is never stalled there (the report's stall
+/// times still count).
+fn as_steered(progress: &RobotProgress, replan_on_stall: bool) -> RobotProgress {
+    let stalled_for = if replan_on_stall { progress.stalled_for } else { 0.0 };
+    RobotProgress { stalled_for, ..*progress }
+}
+
 /// Whether a robot has made no progress for [`STALL_SECONDS`] away from home, and has not
 /// planned in that time.
 fn stalled(progress: &RobotProgress) -> bool {
@@ -426,6 +435,24 @@ mod tests {
             let mut route = RobotRoute::default();
             assert!(matches!(steer_at(&mut route, left, slot), Planning::NotNeeded), "{slot:?}");
             assert_eq!(route, RobotRoute::default());
+        }
+    }
+
+    /// A robot stalled for [`STALL_SECONDS`] beside the bar with its aim behind it plans
+    /// round; with replanning on a stall off it waits for its next sight test instead.
+    #[test]
+    fn a_stalled_robot_plans_again_unless_replanning_on_a_stall_is_off() {
+        let stuck =
+            RobotProgress { stalled_for: STALL_SECONDS, since_plan: STALL_SECONDS, ..default() };
+        let (p, aim) = (Vec2::new(-30.0, 0.0), Vec2::new(30.0, 0.0));
+        for (replan, planned) in [(true, true), (false, false)] {
+            let mut route = RobotRoute::default();
+            let aims = Aims { aim, slot: None };
+            // No sight test this step: only the stall can make it plan.
+            let progress = as_steered(&stuck, replan);
+            let did = steer(&mut route, p, aims, 10.0, false, &progress, &Bar);
+            assert_eq!(matches!(did, Planning::Planned(true)), planned, "replan {replan}");
+            assert_eq!(route.points.is_empty(), !planned);
         }
     }
 

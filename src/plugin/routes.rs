@@ -74,11 +74,20 @@ pub struct RoutingSettings {
     /// Robots that lose sight of their swarm's aim, or stall, plan a way of their own
     /// ([`RobotRoute`](super::RobotRoute)); off, every robot follows its swarm's aim.
     pub per_robot: bool,
+    /// A robot that has made no progress for [`STALL_SECONDS`](super::STALL_SECONDS) plans
+    /// its way again (at most that often); off, only a lost sight makes it plan.
+    pub replan_on_stall: bool,
 }
 
 impl Default for RoutingSettings {
     fn default() -> Self {
-        Self { enabled: true, margin_in_radii: 1.0, cell_in_radii: 1.25, per_robot: true }
+        Self {
+            enabled: true,
+            margin_in_radii: 1.0,
+            cell_in_radii: 1.25,
+            per_robot: true,
+            replan_on_stall: true,
+        }
     }
 }
 
