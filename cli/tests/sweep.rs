@@ -299,6 +299,29 @@ fn shards_merge_to_the_bytes_of_one_run() {
     let o = run(&["merge", s(&flags), "--quiet"], &[]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     assert_eq!(outputs(&flags), reference, "after the rerun");
+
+    // A truncated report and one of another schema: merge names each file with its error
+    // (and counts the cells as without a report); the shards run them again.
+    let (cut, other) = (
+        flags.join("cells/0001-meet-fuzzy-s1-v0.json"),
+        flags.join("cells/0002-meet-fuzzy-s0-v1.json"),
+    );
+    let full = std::fs::read_to_string(&cut).unwrap();
+    std::fs::write(&cut, &full[..full.len() / 2]).unwrap();
+    let text_of_other = std::fs::read_to_string(&other).unwrap();
+    let version =
+        format!("\"schema_version\": {}", bevy_fuzzy_swarm::report::REPORT_SCHEMA_VERSION);
+    assert!(text_of_other.contains(&version), "{text_of_other}");
+    std::fs::write(&other, text_of_other.replacen(&version, "\"schema_version\": 99", 1)).unwrap();
+    let o = run(&["merge", s(&flags), "--quiet"], &[]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let said = text(&o);
+    assert!(said.contains("0001-meet-fuzzy-s1-v0.json: not a report"), "{said}");
+    assert!(said.contains("0002-meet-fuzzy-s0-v1.json: schema_version 99"), "{said}");
+    assert!(said.contains("2 of 8 cells have no report yet"), "{said}");
+    let o = run(&["sweep", s(&sweep), "--out", s(&flags), "--quiet"], &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert_eq!(outputs(&flags), reference, "after the corrupt cells ran again");
 }
 
 #[test]

@@ -49,6 +49,9 @@ pub(super) fn merge_sweep(dir: &Path, quiet: bool) -> ExitCode {
         }
         println!("-> {}: {}", dir.display(), merged.files.join(", "));
     }
+    for e in &s.unreadable {
+        eprintln!("error: {e}");
+    }
     if s.missing.is_empty() {
         ExitCode::SUCCESS
     } else {

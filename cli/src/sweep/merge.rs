@@ -6,7 +6,7 @@ use std::path::Path;
 use serde::Serialize;
 
 use super::plan::Cell;
-use super::run::{Plan, SWEEP_SCHEMA_VERSION, finished};
+use super::run::{Plan, SWEEP_SCHEMA_VERSION, cell_report};
 use bevy_fuzzy_swarm::report::Report;
 
 /// One cell's row of `summary.csv` (and `summary.json`'s `cells`).
@@ -106,8 +106,12 @@ pub struct Summary {
     pub vary: Vec<String>,
     /// Cells in the sweep.
     pub cells: usize,
-    /// Cells without a report yet, by id.
+    /// Cells without a report yet, by id (those with an unreadable one included).
     pub missing: Vec<String>,
+    /// Cells whose report file is there but cannot be used (corrupt, truncated, another
+    /// schema): the error, naming the file. Left out of `summary.json` when there are none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub unreadable: Vec<String>,
     /// One row per finished cell, in the sweep's order.
     pub rows: Vec<SummaryRow>,
     /// The rows grouped by scene × controller × values, in the sweep's order.
@@ -172,11 +176,15 @@ pub fn summarize(dir: &Path) -> std::io::Result<Summary> {
         )));
     }
     let mut rows = Vec::new();
-    let mut missing = Vec::new();
+    let (mut missing, mut unreadable) = (Vec::new(), Vec::new());
     for cell in &plan.cells {
-        match finished(dir, &cell.id) {
-            Some(report) => rows.push(row(cell, &report)),
-            None => missing.push(cell.id.clone()),
+        match cell_report(dir, &cell.id) {
+            Ok(Some(report)) => rows.push(row(cell, &report)),
+            Ok(None) => missing.push(cell.id.clone()),
+            Err(e) => {
+                missing.push(cell.id.clone());
+                unreadable.push(e);
+            }
         }
     }
     // Groups in the order their first row appears.
@@ -216,6 +224,7 @@ pub fn summarize(dir: &Path) -> std::io::Result<Summary> {
         vary: plan.vary,
         cells: plan.cells.len(),
         missing,
+        unreadable,
         rows,
         groups,
     })

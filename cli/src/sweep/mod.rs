@@ -37,4 +37,4 @@ pub use merge::{
     Group, Merged, Stats, Summary, SummaryRow, merge, summarize, summary_csv, wilson_interval,
 };
 pub use plan::{Cell, Shard, Sweep, SweepController, SweepError, apply_edits};
-pub use run::{Plan, SWEEP_SCHEMA_VERSION, ShardRun, cell_report_path, finished};
+pub use run::{Plan, SWEEP_SCHEMA_VERSION, ShardRun, cell_report, cell_report_path, finished};

@@ -45,8 +45,28 @@ pub fn cell_report_path(out: &Path, id: &str) -> PathBuf {
 
 /// The report of a finished cell, if it is there and readable.
 pub fn finished(out: &Path, id: &str) -> Option<Report> {
-    let text = std::fs::read_to_string(cell_report_path(out, id)).ok()?;
-    serde_json::from_str::<Report>(&text).ok().filter(|r| r.schema_version == REPORT_SCHEMA_VERSION)
+    cell_report(out, id).ok().flatten()
+}
+
+/// The report of cell `id`: `None` where it has none yet, an error naming the file where
+/// its file cannot be read, is not a report (corrupt or truncated) or is of another schema.
+pub fn cell_report(out: &Path, id: &str) -> Result<Option<Report>, String> {
+    let path = cell_report_path(out, id);
+    let text = match std::fs::read_to_string(&path) {
+        Ok(text) => text,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(format!("{}: {e}", path.display())),
+    };
+    let report: Report = serde_json::from_str(&text)
+        .map_err(|e| format!("{}: not a report: {e}", path.display()))?;
+    if report.schema_version != REPORT_SCHEMA_VERSION {
+        return Err(format!(
+            "{}: schema_version {}, this fuzzy-swarm reads {REPORT_SCHEMA_VERSION}",
+            path.display(),
+            report.schema_version
+        ));
+    }
+    Ok(Some(report))
 }
 
 /// Writes `text` to `path` through a temporary file beside it and a rename, so a reader (or a
