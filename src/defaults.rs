@@ -97,8 +97,8 @@ pub fn controllers() -> SwarmControllers {
 }
 
 /// The controllers of the paper's form (a scene's `profile: Paper`): eq. 7 as a plain sum,
-/// one `d*` for every pair, eq. 14 as printed, no hold at the goal, and no obstacle force (a zero curve). The
-/// curves and distances are the crate's: the paper gives no numbers.
+/// one `d*` for every pair, eq. 14 as printed, no hold at the goal, and no obstacle force (a
+/// zero curve). The curves and distances are the crate's: the paper gives no numbers.
 pub fn paper_controllers() -> SwarmControllers {
     let mut c = controllers();
     c.internal.sum = PairSum::Sum;

@@ -1,7 +1,7 @@
 //! `profile: Paper` turns the crate's departures from the paper back at once (eq. 7 summed,
-//! one `d*`, eq. 14 as printed, `v = f`, every robot pulled by its own goal distance, no walls, obstacle force or
-//! routing); each is also a field of its own, and a field the scene sets overrides the
-//! profile. The crate profile is what every other test runs.
+//! one `d*`, eq. 14 as printed, `v = f`, every robot pulled by its own goal distance, no
+//! walls, obstacle force or routing); each is also a field of its own, and a field the scene
+//! sets overrides the profile. The crate profile is what every other test runs.
 
 use bevy::prelude::*;
 use bevy_fuzzy_swarm::harness::SwarmTestApp;

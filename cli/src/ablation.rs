@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use bevy_fuzzy_swarm::report::{CompareRow, compare_row};
-use bevy_fuzzy_swarm::scene::{SceneFile, SceneOptions, SwarmScene};
+use bevy_fuzzy_swarm::scene::{Profile, SceneFile, SceneOptions, SwarmScene};
 use serde_json::{Value, json};
 
 /// One model of the ablation: its label in the table and the scene fields it sets.
@@ -26,7 +26,7 @@ pub fn models() -> Vec<Model> {
     };
     let zero_curve = json!({ "Peaks": { "input": [-1.0, 0.0], "output": [0.0, 0.0] } });
     vec![
-        model("paper", &[("profile", json!("Paper"))]),
+        Model { label: "paper", edits: vec![crate::sweep::profile_edit(Profile::Paper)] },
         model("crate", &[]),
         model("crate, eq. 7 summed", &[("controllers.internal.sum", json!("Sum"))]),
         model("crate, one d* (eq. 15)", &[("controllers.avoidance.pair", json!("Fixed"))]),

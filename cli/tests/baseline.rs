@@ -320,7 +320,7 @@ fn the_docs_ablation_table_is_what_compare_profiles_makes() {
         rows.iter().find(|r| r.starts_with(&prefix)).map(|r| r.split('|').nth(3).unwrap().trim())
     };
     assert_eq!(verdict("crate"), Some("yes"));
-    assert!(verdict("paper").is_some());
+    assert_eq!(verdict("paper"), Some("no"));
 }
 
 /// `compare --set` changes a field of every scene for that comparison (here the duration, too

@@ -51,8 +51,8 @@ pub fn tangent<const D: usize>(n: &SVector<f32, D>, passing: Passing) -> SVector
 
 /// The avoidance force of swarm `own` against swarm `other` (eq. 15–17).
 ///
-/// `u = d − d*_ij` with `d` the [`effective_distance`](super::effective_distance) (or eq. 14 as printed, as the
-/// controller's [`SwarmGap`](super::SwarmGap) says) and `d*_ij` the
+/// `u = d − d*_ij` with `d` the [`effective_distance`](super::effective_distance) (or eq. 14
+/// as printed, as the controller's [`SwarmGap`](super::SwarmGap) says) and `d*_ij` the
 /// [`pair_safe_distance`] (read on the curve's scale, see [`PairDistance`](super::PairDistance));
 /// where `u ≥ 0` there is no force.
 /// Otherwise `f = −F_av(u) · (n + t)` with `n = (c_own − c_other)/|c_own − c_other|` and `t`

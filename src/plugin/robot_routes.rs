@@ -6,8 +6,8 @@
 //! watches its slot: the template laid over the swarm as it stands (the rigid fit of least
 //! squares, mirrored where that fits better: the internal force holds the template's pair
 //! distances, which a mirror image keeps). A robot that sees the aim but not its slot plans
-//! a way to the slot, and on to the aim, and follows it until it sees the slot. Robots that need no way of their own cost one
-//! sight test every [`SIGHT_EVERY`] steps. Sight is judged against the fixed colliders; a
+//! a way to the slot, and on to the aim, and follows it until it sees the slot. Robots that
+//! need no way of their own cost one sight test every [`SIGHT_EVERY`] steps. Sight is judged against the fixed colliders; a
 //! way is planned round every collider, moving ones where they are at the time.
 //!
 //! Progress is watched for every robot ([`RobotProgress`]): the way it has left to the goal
@@ -480,6 +480,11 @@ mod tests {
             fitted_slots(&template, &shaken, &mut slots);
             let spread = |k: usize, j: usize| slots[k].distance(slots[j]);
             assert!((spread(0, 2) - 80.0).abs() < 1e-3 && (spread(1, 3) - 30.0).abs() < 1e-3);
+            // Still laid where the swarm stands (a wrong turn or mirror puts the fourth slot
+            // 60 units off; the shake moves the fit by under 4).
+            for (s, p) in slots.iter().zip(&robots) {
+                assert!(s.distance(*p) < 4.0, "shaken, mirror {mirror}: {s} against {p}");
+            }
         }
     }
 }

@@ -60,8 +60,8 @@ pub enum Profile {
     #[default]
     Crate,
     /// The paper's form: eq. 7 summed, one `d*` for every pair, eq. 14 as printed, the
-    /// velocity set to the command (eq. 2), every robot pulled by its own goal distance at all times, no walls,
-    /// obstacle force or routing.
+    /// velocity set to the command (eq. 2), every robot pulled by its own goal distance at
+    /// all times, no walls, obstacle force or routing.
     Paper,
 }
 
@@ -72,6 +72,11 @@ impl Profile {
             Profile::Crate => "crate",
             Profile::Paper => "paper",
         }
+    }
+
+    /// The profile of that [`name`](Self::name), if any.
+    pub fn from_name(name: &str) -> Option<Profile> {
+        [Profile::Crate, Profile::Paper].into_iter().find(|p| p.name() == name)
     }
 }
 

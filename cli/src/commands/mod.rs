@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
-use bevy_fuzzy_swarm::scene::{SceneFile, SceneOptions, SwarmScene};
+use bevy_fuzzy_swarm::scene::{Profile, SceneFile, SceneOptions, SwarmScene};
 
 pub mod check;
 pub mod compare;
@@ -51,10 +51,14 @@ fn parse_sets(sets: &[String]) -> Result<Vec<(String, serde_json::Value)>, Strin
         .collect()
 }
 
-/// `--profile NAME` (`paper` or `crate`) as the scene edit it is (`profile: Paper`).
-fn profile_edit(profile: &str) -> (String, serde_json::Value) {
-    let variant = if profile == "paper" { "Paper" } else { "Crate" };
-    ("profile".into(), serde_json::Value::String(variant.into()))
+/// `--profile NAME` (`paper` or `crate`, as clap checked) as the profile it names.
+fn profile_named(name: &str) -> Profile {
+    Profile::from_name(name).unwrap_or_default()
+}
+
+/// `--profile NAME` as the scene edit it is (`profile: Paper`).
+fn profile_edit(name: &str) -> (String, serde_json::Value) {
+    fuzzy_swarm_cli::sweep::profile_edit(profile_named(name))
 }
 
 /// The scene file's name without `.ron`: the name of its output folder.

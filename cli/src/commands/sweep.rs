@@ -5,12 +5,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::Ordering;
 
-use bevy_fuzzy_swarm::scene::Profile;
 use fuzzy_swarm_cli::sweep::{Shard, Sweep};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use super::STOP;
 use super::merge::merge_sweep;
+use super::{STOP, profile_named};
 
 /// `sweep`'s arguments.
 #[derive(clap::Args)]
@@ -42,8 +41,7 @@ pub struct Args {
 /// merges the summary).
 pub fn run(Args { sweep: path, out, shard, shard_count, jobs, profile, quiet }: Args) -> ExitCode {
     let (path, out) = (path.as_path(), out.as_path());
-    let profile = profile.map(|p| if p == "paper" { Profile::Paper } else { Profile::Crate });
-    let loaded = Sweep::load(path).and_then(|s| match profile {
+    let loaded = Sweep::load(path).and_then(|s| match profile.as_deref().map(profile_named) {
         Some(profile) => s.with_profile(profile),
         None => Ok(s),
     });

@@ -36,5 +36,5 @@ mod run;
 pub use merge::{
     Group, Merged, Stats, Summary, SummaryRow, merge, summarize, summary_csv, wilson_interval,
 };
-pub use plan::{Cell, Shard, Sweep, SweepController, SweepError, apply_edits};
+pub use plan::{Cell, Shard, Sweep, SweepController, SweepError, apply_edits, profile_edit};
 pub use run::{Plan, SWEEP_SCHEMA_VERSION, ShardRun, cell_report, cell_report_path, finished};

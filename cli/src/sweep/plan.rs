@@ -287,24 +287,26 @@ impl Sweep {
 
     /// Every cell under `profile` (`sweep --profile`): as if the sweep file varied `profile`
     /// over that one value before its other fields, so `plan.json` (every shard's) records
-    /// it and a shard run under another profile is refused. Each cell's scene is validated
-    /// again under it.
+    /// it and a shard run under another profile is refused. Each scene and combination of
+    /// values is validated again under it (once: the seeds of one are consecutive cells).
     pub fn with_profile(mut self, profile: Profile) -> Result<Sweep, SweepError> {
-        let name = match profile {
-            Profile::Paper => "Paper",
-            Profile::Crate => "Crate",
-        };
-        let edit = ("profile".to_string(), serde_json::Value::String(name.into()));
-        let value = ron::to_string(&ron::Value::String(name.into())).unwrap_or_default();
+        let edit = profile_edit(profile);
+        // The value as a sweep file varying `profile` would write it (`"Paper"`).
+        let name = edit.1.as_str().unwrap_or_default().to_string();
+        let value = ron::to_string(&ron::Value::String(name)).unwrap_or_default();
         self.vary.insert(0, "profile".into());
         for (k, cell) in self.cells.iter_mut().enumerate() {
             cell.values.insert(0, ("profile".into(), value.clone()));
             self.edits[k].insert(0, edit.clone());
-            Self::scene_with(&self.paths[k], None, &self.edits[k]).map_err(|e| SweepError {
-                file: self.file.clone(),
-                line: None,
-                message: format!("under --profile {}: {e}", profile.name()),
-            })?;
+            let validated =
+                k > 0 && self.paths[k] == self.paths[k - 1] && self.edits[k] == self.edits[k - 1];
+            if !validated {
+                Self::scene_with(&self.paths[k], None, &self.edits[k]).map_err(|e| SweepError {
+                    file: self.file.clone(),
+                    line: None,
+                    message: format!("under --profile {}: {e}", profile.name()),
+                })?;
+            }
         }
         Ok(self)
     }
@@ -330,6 +332,13 @@ impl Sweep {
             &SceneOptions { seed, edit: Some(&edit), ..SceneOptions::default() },
         )
     }
+}
+
+/// A profile as the scene edit it is (`profile: Paper`), as `--profile` on `run`, `compare`
+/// and `sweep` applies it.
+pub fn profile_edit(profile: Profile) -> (String, serde_json::Value) {
+    let variant = serde_json::to_value(profile).unwrap_or_default();
+    ("profile".into(), variant)
 }
 
 /// Sets each `(path, value)` in a parsed scene file: the path names fields by their scene-file
