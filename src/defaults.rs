@@ -115,5 +115,11 @@ pub fn robot() -> Robot {
     Robot::default()
 }
 
+/// The robot of the paper's form (a scene's `profile: Paper`): the crate's, with no top speed
+/// (eq. 3 has no clamp; a scene's `robot.max_speed` sets one).
+pub fn paper_robot() -> Robot {
+    Robot { max_speed: f32::INFINITY, ..robot() }
+}
+
 /// The default arrival radius: a swarm has arrived when its centroid is this close to its goal.
 pub const ARRIVAL_RADIUS: f32 = 30.0;

@@ -83,7 +83,8 @@ fn head_on_swarms_without_avoidance_collide_and_every_episode_is_classified_by_i
     assert!(ledger.min_clearance.unwrap().value <= 0.0);
 }
 
-/// Two robots of radius 8 in two force-free swarms; the first starts with `velocity`.
+/// Two robots of radius 8 in two force-free swarms, with Rapier's collision events on; the
+/// first starts with `velocity`.
 fn two_free_robots(
     a_at: Vec2,
     b_at: Vec2,
@@ -101,6 +102,8 @@ fn two_free_robots(
         sim.world_mut().entity_mut(robot).insert((
             Restitution { coefficient: restitution, combine_rule: CoefficientCombineRule::Max },
             Friction { coefficient: 0.0, combine_rule: CoefficientCombineRule::Min },
+            // Rapier's own events, which the near-miss test compares with.
+            ActiveEvents::COLLISION_EVENTS,
         ));
     }
     sim.world_mut().get_mut::<Velocity>(ra).unwrap().linear = velocity;
@@ -241,22 +244,71 @@ fn robot_driven_into_wall_and_obstacle_gives_one_episode_each() {
     }
 }
 
-#[test]
-fn twenty_thousand_steps_of_contacts_keep_message_and_plugin_buffers_flat() {
-    // A robot bounces elastically between two walls: a contact every few steps.
+/// A robot that bounces elastically between two walls, a contact every few steps, with
+/// `retention`; it asks Rapier for collision events, as a game that reads them would.
+fn bouncing_robot(retention: EpisodeRetention) -> (SwarmTestApp, Entity) {
     let mut sim = SwarmTestApp::with_plugin(
         DT,
         SwarmPlugins::default().with_actuation(Actuation::Direct { gain: 0.0 }),
     );
+    sim.world_mut().resource_mut::<ContactSettings>().retention = retention;
     sim.spawn_wall(Vec2::new(-10.0, 0.0), Vec2::new(20.0, 100.0));
     sim.spawn_wall(Vec2::new(110.0, 0.0), Vec2::new(20.0, 100.0));
     let swarm =
         sim.spawn_swarm(SwarmSpec::new("ball", Vec2::ZERO).with_positions([Vec2::new(50.0, 0.0)]));
     let robot = sim.robots(swarm)[0];
-    sim.world_mut()
-        .entity_mut(robot)
-        .insert(Restitution { coefficient: 1.0, combine_rule: CoefficientCombineRule::Max });
+    sim.world_mut().entity_mut(robot).insert((
+        Restitution { coefficient: 1.0, combine_rule: CoefficientCombineRule::Max },
+        ActiveEvents::COLLISION_EVENTS,
+    ));
     sim.world_mut().get_mut::<Velocity>(robot).unwrap().linear = Vec2::new(400.0, 0.0);
+    (sim, robot)
+}
+
+#[test]
+fn kept_episodes_follow_the_retention_and_the_counts_do_not() {
+    let run = |retention| {
+        let (mut sim, _) = bouncing_robot(retention);
+        let mut most = 0;
+        for _ in 0..3_000 {
+            sim.step();
+            most = most.max(sim.ledger().episodes.len());
+        }
+        (sim.ledger().clone(), most)
+    };
+    let (all, _) = run(EpisodeRetention::All);
+    let (last, most_last) = run(EpisodeRetention::Last(5));
+    let (ongoing, most_ongoing) = run(EpisodeRetention::Ongoing);
+    assert!(all.episodes.len() > 200, "{} episodes", all.episodes.len());
+    for (i, e) in all.episodes.iter().enumerate() {
+        assert_eq!(e.id, i, "every episode kept: the id is the index");
+    }
+    for kept in [&last, &ongoing] {
+        assert_eq!(kept.counts, all.counts);
+        assert_eq!(kept.per_swarm, all.per_swarm);
+        assert_eq!(kept.min_clearance, all.min_clearance);
+        assert_eq!(kept.started(), all.episodes.len());
+        for e in &kept.episodes {
+            assert_eq!(kept.episode(e.id), Some(e));
+            assert_eq!(all.episode(e.id), Some(e), "the same episode as with every one kept");
+        }
+    }
+    // The last five to end, and the one going on (if any).
+    let ended = |l: &ContactLedger| -> Vec<ContactEpisode> {
+        l.episodes.iter().filter(|e| e.end_step.is_some()).cloned().collect()
+    };
+    let every_ended = ended(&all);
+    assert_eq!(ended(&last), every_ended[every_ended.len() - 5..]);
+    assert_eq!(last.active().count(), all.active().count());
+    assert!(most_last <= 6, "{most_last} kept");
+    assert!(ended(&ongoing).is_empty());
+    assert_eq!(ongoing.active().collect::<Vec<_>>(), all.active().collect::<Vec<_>>());
+    assert!(most_ongoing <= 1, "{most_ongoing} kept");
+}
+
+#[test]
+fn twenty_thousand_steps_of_contacts_keep_message_and_plugin_buffers_flat() {
+    let (mut sim, robot) = bouncing_robot(EpisodeRetention::All);
     let (mut max_messages, mut max_active) = (0, 0);
     // An independent count of the bounces: each one turns the velocity round.
     let (mut bounces, mut moving_right) = (0u32, true);
@@ -275,7 +327,8 @@ fn twenty_thousand_steps_of_contacts_keep_message_and_plugin_buffers_flat() {
     let walls = ledger.counts.wall;
     assert!(walls.abs_diff(bounces) <= 1, "{walls} wall episodes for {bounces} bounces");
     // The episodes alternate between the two walls and each ends before the next starts.
-    for pair in ledger.episodes.windows(2) {
+    let episodes: Vec<_> = ledger.episodes.iter().collect();
+    for pair in episodes.windows(2) {
         assert_ne!(pair[0].other, pair[1].other, "{pair:?}");
         assert!(pair[0].end_step.is_some_and(|end| end <= pair[1].start_step), "{pair:?}");
     }
@@ -694,4 +747,169 @@ fn a_game_can_leave_out_contact_accounting_and_routing() {
         assert_eq!(state.centroid, full.world().get::<SwarmState>(same).unwrap().centroid);
     }
     assert_eq!(full.world().resource::<ContactLedger>().counts.total(), 0);
+}
+
+/// Every robot's position after `steps` of [`head_on`] with the app's `steering` and each
+/// swarm's own (west, east).
+fn head_on_steered(
+    steering: Steering,
+    own: [Option<Steering>; 2],
+    steps: usize,
+) -> (SwarmTestApp, Entity, Entity) {
+    let (mut sim, west, east) = head_on(SwarmControllers::default());
+    sim.world_mut().insert_resource(steering);
+    for (swarm, own) in [west, east].into_iter().zip(own) {
+        if let Some(s) = own {
+            sim.world_mut().entity_mut(swarm).insert(SwarmSteering(s));
+        }
+    }
+    sim.run(steps);
+    (sim, west, east)
+}
+
+fn every_position(sim: &SwarmTestApp, swarms: [Entity; 2]) -> Vec<Vec2> {
+    swarms.iter().flat_map(|&s| sim.robots(s)).map(|r| sim.position(r)).collect()
+}
+
+#[test]
+fn a_swarms_own_steering_is_what_the_apps_would_be() {
+    let steps = 400;
+    let mut steerings = vec![Steering::GoalOnly, Steering::Fuzzy];
+    if cfg!(feature = "orca") {
+        steerings.push(Steering::Orca(OrcaSettings::default()));
+    }
+    for steering in steerings {
+        let (app, w, e) = head_on_steered(steering, [None, None], steps);
+        let other = match steering {
+            Steering::Fuzzy => Steering::GoalOnly,
+            _ => Steering::Fuzzy,
+        };
+        let (own, w2, e2) = head_on_steered(other, [Some(steering); 2], steps);
+        assert_eq!(every_position(&app, [w, e]), every_position(&own, [w2, e2]), "{steering:?}");
+    }
+}
+
+#[test]
+fn one_swarm_on_the_goal_force_alone_beside_a_fuzzy_one() {
+    let (mut sim, west, east) =
+        head_on_steered(Steering::Fuzzy, [Some(Steering::GoalOnly), None], 0);
+    let (mut west_avoided, mut east_avoided) = (false, false);
+    for _ in 0..(40.0 / DT) as usize {
+        sim.step();
+        west_avoided |= sim.state(west).avoidance != Vec2::ZERO;
+        east_avoided |= sim.state(east).avoidance != Vec2::ZERO;
+        for robot in sim.robots(west) {
+            let forces = *sim.world().get::<RobotForces>(robot).unwrap();
+            assert_eq!((forces.internal, forces.swarm), (Vec2::ZERO, Vec2::ZERO));
+        }
+    }
+    assert!(!west_avoided, "the goal-only swarm computes no avoidance");
+    assert!(east_avoided, "the fuzzy swarm avoids the goal-only one");
+    // The goal-only swarm does not keep its shape: its robots pack towards one point.
+    assert!(arrived(&sim, west) || sim.state(west).centroid.x > 900.0);
+}
+
+#[cfg(feature = "orca")]
+#[test]
+fn one_swarm_on_orca_beside_a_fuzzy_one_passes_without_contact() {
+    let orca = Steering::Orca(OrcaSettings::default());
+    let (mut sim, west, east) = head_on_steered(Steering::Fuzzy, [Some(orca), None], 0);
+    for _ in 0..(90.0 / DT) as usize {
+        sim.step();
+        assert_eq!(sim.state(west).avoidance, Vec2::ZERO, "ORCA's swarm has no fuzzy avoidance");
+    }
+    assert!(arrived(&sim, west) && arrived(&sim, east));
+    assert_eq!(sim.ledger().counts.inter, 0, "{:?}", sim.ledger().episodes);
+}
+
+#[cfg(feature = "orca")]
+#[test]
+fn one_swarm_on_orca_gives_way_to_one_that_does_not() {
+    // East drives straight through on the goal force alone; west's ORCA turns out of its way
+    // (ORCA changes west's velocities, and only west's).
+    let orca = Steering::Orca(OrcaSettings::default());
+    let run = |west_steering| {
+        let (mut sim, west, east) =
+            head_on_steered(Steering::GoalOnly, [Some(west_steering), None], 0);
+        let mut turned = [false, false];
+        for _ in 0..(40.0 / DT) as usize {
+            sim.step();
+            for (k, swarm) in [west, east].into_iter().enumerate() {
+                for robot in sim.robots(swarm) {
+                    turned[k] |= sim.world().get::<RobotForces>(robot).unwrap().swarm != Vec2::ZERO;
+                }
+            }
+        }
+        (sim.ledger().counts.inter, turned)
+    };
+    let (blind, _) = run(Steering::GoalOnly);
+    let (avoided, turned) = run(orca);
+    assert!(blind > 0, "two goal-only swarms collide");
+    assert_eq!(turned, [true, false]);
+    assert!(avoided < blind, "ORCA's swarm: {avoided} inter contacts, blind {blind}");
+}
+
+/// How many of the swarm's robots Rapier has put to sleep.
+fn asleep(sim: &SwarmTestApp, swarm: Entity) -> usize {
+    let sleeping = |r| sim.world().get::<Sleeping>(r).is_some_and(|s| s.sleeping);
+    sim.robots(swarm).into_iter().filter(|&r| sleeping(r)).count()
+}
+
+#[test]
+fn robots_at_rest_sleep_when_allowed_and_wake_when_sent_on() {
+    let sent = |sleep| {
+        let mut sim = SwarmTestApp::with_plugin(DT, SwarmPlugins::default().with_sleeping(sleep));
+        let swarm =
+            sim.spawn_swarm(SwarmSpec::new("s", Vec2::new(400.0, 300.0)).with_positions(grid(
+                Vec2::new(200.0, 300.0),
+                9,
+                40.0,
+            )));
+        let arrival =
+            sim.run_until(3_000, |w| w.get::<SwarmState>(swarm).unwrap().arrived_at.is_some());
+        assert!(arrival);
+        sim.run((20.0 / DT) as usize);
+        (sim, swarm)
+    };
+    let (mut awake, swarm) = sent(false);
+    assert_eq!(asleep(&awake, swarm), 0, "robots never sleep by default");
+    let (mut sim, swarm) = sent(true);
+    assert_eq!(asleep(&sim, swarm), 9, "every robot at rest sleeps");
+    // Sent on, they wake and go, as the robots that never slept do.
+    for s in [&mut sim, &mut awake] {
+        s.world_mut().get_mut::<Swarm>(swarm).unwrap().goal = Vec2::new(600.0, 300.0);
+        s.world_mut().get_mut::<SwarmState>(swarm).unwrap().arrived_at = None;
+    }
+    let went = |s: &mut SwarmTestApp| {
+        s.run_until(3_000, |w| w.get::<SwarmState>(swarm).unwrap().arrived_at.is_some())
+    };
+    assert!(went(&mut awake));
+    assert!(went(&mut sim));
+    assert_eq!(asleep(&sim, swarm), 0, "awake while they go");
+    // Where the robots that never slept arrive (the sleepers started a little behind them).
+    let gap = sim.state(swarm).centroid.distance(awake.state(swarm).centroid);
+    assert!(gap < 1.0, "{gap} from where the robots that never slept arrived");
+}
+
+#[test]
+fn a_sleeping_robot_is_woken_by_a_body_that_touches_it() {
+    let mut sim = SwarmTestApp::with_plugin(DT, SwarmPlugins::default().with_sleeping(true));
+    let parked = sim.spawn_swarm(
+        SwarmSpec::new("parked", Vec2::new(200.0, 300.0)).with_positions([Vec2::new(200.0, 300.0)]),
+    );
+    sim.run((10.0 / DT) as usize);
+    assert_eq!(asleep(&sim, parked), 1);
+    // A ball the plugin does not steer rolls into it.
+    sim.world_mut().spawn((
+        RigidBody::Dynamic,
+        Collider::ball(8.0),
+        GravityScale(0.0),
+        Velocity::linear(Vec2::new(200.0, 0.0)),
+        Transform::from_xyz(100.0, 300.0, 0.0),
+    ));
+    let robot = sim.robots(parked)[0];
+    sim.run((1.0 / DT) as usize);
+    assert_eq!(asleep(&sim, parked), 0);
+    let moved = sim.position(robot).distance(Vec2::new(200.0, 300.0));
+    assert!(moved > 1.0, "pushed: {}", sim.position(robot));
 }

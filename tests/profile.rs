@@ -26,6 +26,8 @@ fn the_paper_profile_turns_every_departure_back() {
     assert_eq!((crate_.actuation, paper.actuation), (None, Some(Actuation::Velocity)));
     assert_eq!((crate_.routing, paper.routing), (None, Some(false)));
     for (c, p) in crate_.swarms.iter().zip(&paper.swarms) {
+        // Eq. 3 has no clamp: the paper's robots have no top speed.
+        assert_eq!((c.robot.max_speed, p.robot.max_speed), (60.0, f32::INFINITY));
         let (c, p) = (&c.controllers, &p.controllers);
         assert_eq!((c.internal.sum, p.internal.sum), (PairSum::MeanAttraction, PairSum::Sum));
         assert!(c.avoidance.pair.is_some() && p.avoidance.pair.is_none());
@@ -44,8 +46,11 @@ fn the_paper_profile_turns_every_departure_back() {
 fn fields_a_scene_sets_override_its_profile() {
     let scene = three_swarms(
         "profile: Paper, world: (size: (1200.0, 1200.0), walls: true), actuation: Tracking, routing: true, \
+         robot: (max_speed: 80.0), \
          controllers: (internal: (sum: MeanAttraction), goal: (hold_at_goal: true)), ",
     );
+    assert!(scene.swarms.iter().all(|s| s.robot.max_speed == 80.0));
+    assert!(scene.warnings().is_empty(), "{:?}", scene.warnings());
     assert_eq!(scene.world.walls, Some(true));
     assert_eq!(scene.actuation, Some(Actuation::Tracking));
     assert_eq!(scene.routing, Some(true));
@@ -90,6 +95,12 @@ fn the_paper_profile_runs_the_paper_law_and_its_report_says_so() {
     let scene = three_swarms("profile: Paper, ");
     let run = run_scene(&scene, &RunOptions { duration: Some(20.0), ..RunOptions::default() });
     assert_eq!(run.report.provenance.profile, "paper");
+    // No clamp: the robots go faster than the crate's top speed of 60.
+    let fastest = run.report.swarms.iter().map(|s| s.max_speed).fold(0.0, f32::max);
+    assert!(fastest > 60.0, "top speed {fastest}");
+    let warnings = scene.warnings();
+    assert!(warnings.iter().all(|w| w.contains("no top speed")), "{warnings:?}");
+    assert_eq!(warnings.len(), scene.swarms.len());
     let crate_ =
         run_scene(&three_swarms(""), &RunOptions { duration: Some(20.0), ..RunOptions::default() });
     assert_eq!(crate_.report.provenance.profile, "crate");

@@ -24,15 +24,23 @@ struct Cli {
     /// Warnings are shown by default.
     #[arg(short, long, action = clap::ArgAction::Count, global = true)]
     verbose: u8,
+    /// Print nothing but errors: the commands' own output and the log (RUST_LOG overrides
+    /// the log's level).
+    #[arg(short, long, global = true, conflicts_with = "verbose")]
+    quiet: bool,
     #[command(subcommand)]
     command: Command,
 }
 
 /// Installs a log subscriber writing to stderr: warnings and errors by default, more with
-/// `-v`, or what `RUST_LOG` says. (The viewer's own `LogPlugin` installs one of its own.)
-fn install_log(verbose: u8) {
+/// `-v`, errors only with `-q`, or what `RUST_LOG` says. (The viewer's own `LogPlugin`
+/// installs one of its own.)
+fn install_log(verbose: u8, quiet: bool) {
     use bevy::log::tracing_subscriber::{EnvFilter, fmt};
-    let level = ["warn", "info", "debug", "trace"][usize::from(verbose.min(3))];
+    let level = match quiet {
+        true => "error",
+        false => ["warn", "info", "debug", "trace"][usize::from(verbose.min(3))],
+    };
     let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new(level));
     let _ = fmt()
         .with_env_filter(filter)
@@ -102,7 +110,7 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     if !matches!(cli.command, Command::View(_)) {
-        install_log(cli.verbose);
+        install_log(cli.verbose, cli.quiet);
     }
     // Ctrl-C: stop the run; a write in progress is removed so nothing is half-written.
     let _ = ctrlc::set_handler(|| {
@@ -112,13 +120,26 @@ fn main() -> ExitCode {
         }
         remove_partial_output();
     });
+    let quiet = cli.quiet;
     match cli.command {
-        Command::Run(args) => commands::run::run(args),
+        Command::Run(mut args) => {
+            args.quiet = quiet;
+            commands::run::run(args)
+        }
         Command::Controllers(args) => commands::controllers::run(args),
-        Command::Compare(args) => commands::compare::run(args),
+        Command::Compare(mut args) => {
+            args.quiet = quiet;
+            commands::compare::run(args)
+        }
         Command::View(args) => commands::view::run(args),
-        Command::Sweep(args) => commands::sweep::run(args),
-        Command::Merge(args) => commands::merge::run(args),
+        Command::Sweep(mut args) => {
+            args.quiet = quiet;
+            commands::sweep::run(args)
+        }
+        Command::Merge(mut args) => {
+            args.quiet = quiet;
+            commands::merge::run(args)
+        }
         Command::Check(args) => commands::check::run(args),
     }
 }

@@ -588,8 +588,8 @@ fn an_overridden_controller_writes_to_its_own_folder_and_says_so() {
     assert_ne!(hash(&read("edited")), hash(&own));
 }
 
-/// The plugin's warnings reach the runner's stderr (a log subscriber is installed; RUST_LOG
-/// chooses the level): robots of radius 300 have a contact tolerance (0.3) beyond Rapier's
+/// The plugin's warnings reach the runner's stderr (a log subscriber is installed; `-q`, `-v`
+/// and RUST_LOG choose the level): robots of radius 300 have a contact tolerance (0.3) beyond Rapier's
 /// prediction distance (0.2), which the plugin raises with a warning.
 #[test]
 fn the_plugins_warnings_reach_the_runners_stderr() {
@@ -601,21 +601,31 @@ fn the_plugins_warnings_reach_the_runners_stderr() {
     swarms: [(name: "a", robots: 1, spawn: Points([(1000.0, 1000.0)]), goal: (3000.0, 1000.0), robot: (radius: 300.0))],
 )"#;
     let scene = write(&dir, "big.ron", big.as_bytes());
-    let run = |env: Option<&str>| {
+    let run_with = |flags: &[&str], env: Option<&str>| {
         let mut c = bin();
         c.args(["run", scene.to_str().unwrap(), "--force", "--out"]).arg(dir.join("o"));
+        c.args(flags);
         match env {
             Some(level) => c.env("RUST_LOG", level),
             None => c.env_remove("RUST_LOG"),
         };
         c.output().unwrap()
     };
+    let run = |env| run_with(&[], env);
     let o = run(None);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("WARN") && err.contains("raising the prediction distance"), "{err}");
     let o = run(Some("error"));
     assert!(!String::from_utf8_lossy(&o.stderr).contains("prediction distance"), "{}", text(&o));
+    // `-q` shows errors only; `-v` shows the plugin's info too.
+    let o = run_with(&["-q"], None);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("prediction distance"), "{}", text(&o));
+    let o = run_with(&["-v"], None);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("prediction distance"), "{}", text(&o));
+    let o = run_with(&["-q", "-v"], None);
+    assert_eq!(o.status.code(), Some(2), "-q and -v together are refused: {}", text(&o));
 }
 
 /// `--set PATH=VALUE` changes a scene field for one run or check (the sweep's field paths,

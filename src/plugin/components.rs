@@ -142,9 +142,11 @@ impl SwarmMembers {
 /// A robot: a rotation-locked dynamic disc driven by its swarm's fuzzy forces.
 ///
 /// Spawning `(Robot { .. }, MemberOf(swarm), Transform)` is enough: the rigid body, a
-/// `Collider::ball(radius)` with the given mass, collision events, zero gravity, an
-/// [`ExternalImpulse`] (the plugin's actuator) and an [`ExternalForce`] (the app's) come
-/// with it.
+/// `Collider::ball(radius)` with the given mass, zero gravity, an [`ExternalImpulse`] (the
+/// plugin's actuator) and an [`ExternalForce`] (the app's) come with it. Sleeping is disabled
+/// unless [`RobotSleep`](super::RobotSleep) allows it. Rapier's `CollisionEvent`s are not
+/// asked for (the contact ledger does not read them): insert `ActiveEvents::COLLISION_EVENTS`
+/// on a robot whose events the game reads.
 #[derive(Component, Reflect, Debug, Clone, Copy, PartialEq)]
 #[reflect(Component, Default)]
 #[component(on_insert = Robot::attach_body)]
@@ -154,12 +156,12 @@ impl SwarmMembers {
     ExternalForce,
     ExternalImpulse,
     LockedAxes::ROTATION_LOCKED,
-    ActiveEvents::COLLISION_EVENTS,
     GravityScale(0.0),
     Sleeping::disabled(),
     RobotForces,
     RobotRoute,
     RobotProgress,
+    super::RobotRest,
     Transform
 )]
 #[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
@@ -169,7 +171,7 @@ pub struct Robot {
     /// Mass of the robot.
     pub mass: f32,
     /// The commanded velocity is clamped to this speed (the crate's top speed; eq. 3 has no
-    /// clamp).
+    /// clamp, and `f32::INFINITY` has none either: the paper profile's robots).
     pub max_speed: f32,
     /// The actuator's force limit (`Tracking` actuation).
     pub max_force: f32,

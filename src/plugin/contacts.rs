@@ -34,7 +34,7 @@
 //! `fuzzy-swarm check` warns with the `substeps` that would make every step shorter than a
 //! radius of travel.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, VecDeque};
 
 use bevy::prelude::*;
 use bevy_rapier2d::parry::math::Pose;
@@ -108,6 +108,10 @@ impl ContactCounts {
 #[derive(Debug, Clone, PartialEq, Reflect)]
 #[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct ContactEpisode {
+    /// The episode's number among every episode of the run, from 0 in the order they started:
+    /// its index in [`ContactLedger::episodes`] while every episode is kept
+    /// ([`EpisodeRetention::All`]).
+    pub id: usize,
     /// What was touched.
     pub kind: ContactKind,
     /// The robot (for robot pairs, the one with the smaller entity).
@@ -170,11 +174,40 @@ pub struct ContactSettings {
     /// the swarms' avoidance controllers. Either way at least four robot radii (the largest
     /// radius present); `Some(f32::INFINITY)` measures every pair exactly (quadratic cost).
     pub clearance_horizon: Option<f32>,
+    /// Which episodes [`ContactLedger::episodes`] keeps once they have ended (default every
+    /// one); the counts and clearances are kept whatever it says.
+    pub retention: EpisodeRetention,
 }
 
 impl Default for ContactSettings {
     fn default() -> Self {
-        Self { relative_tolerance: 1e-3, clearance_horizon: None }
+        Self { relative_tolerance: 1e-3, clearance_horizon: None, retention: EpisodeRetention::All }
+    }
+}
+
+/// Which ended episodes [`ContactLedger::episodes`] keeps, so a game that runs for hours keeps
+/// its memory flat. Episodes still going on are always kept (their end is not known yet), and
+/// [`ContactLedger::counts`], [`ContactLedger::per_swarm`] and the clearances count every
+/// episode whatever this says.
+#[derive(Reflect, Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum EpisodeRetention {
+    /// Every episode of the run (what reports need; memory grows with the run).
+    #[default]
+    All,
+    /// The last `n` episodes to end, besides those still going on.
+    Last(usize),
+    /// Only the episodes still going on.
+    Ongoing,
+}
+
+impl EpisodeRetention {
+    /// How many ended episodes may be kept (`usize::MAX` for all).
+    fn ended_kept(self) -> usize {
+        match self {
+            Self::All => usize::MAX,
+            Self::Last(n) => n,
+            Self::Ongoing => 0,
+        }
     }
 }
 
@@ -187,17 +220,61 @@ pub struct ContactLedger {
     pub counts: ContactCounts,
     /// Episodes by kind for each swarm (an inter episode counts for both swarms).
     pub per_swarm: BTreeMap<Entity, ContactCounts>,
-    /// Every episode, in the order they started.
-    pub episodes: Vec<ContactEpisode>,
+    /// The episodes kept ([`ContactSettings::retention`]; by default every one), in the
+    /// order they started.
+    pub episodes: VecDeque<ContactEpisode>,
     /// The smallest inter-swarm clearance of the run.
     pub min_clearance: Option<Clearance>,
     /// Each swarm's smallest clearance to robots of other swarms.
     pub swarm_min_clearance: BTreeMap<Entity, Clearance>,
     /// The inter-swarm clearance after the last step.
     pub last_clearance: Option<Clearance>,
+    /// How many ended episodes [`episodes`](Self::episodes) holds.
+    ended: usize,
 }
 
 impl ContactLedger {
+    /// The episode with this [`id`](ContactEpisode::id), while it is kept.
+    pub fn episode(&self, id: usize) -> Option<&ContactEpisode> {
+        let at = self.episodes.binary_search_by_key(&id, |e| e.id).ok()?;
+        self.episodes.get(at)
+    }
+
+    fn episode_mut(&mut self, id: usize) -> Option<&mut ContactEpisode> {
+        let at = self.episodes.binary_search_by_key(&id, |e| e.id).ok()?;
+        self.episodes.get_mut(at)
+    }
+
+    /// How many episodes have started in the run (kept or not): the next episode's id.
+    pub fn started(&self) -> usize {
+        self.counts.total() as usize
+    }
+
+    /// Drops the oldest ended episodes until at most `retention` allows are kept.
+    fn forget_ended(&mut self, retention: EpisodeRetention) {
+        let keep = retention.ended_kept();
+        if self.ended <= keep {
+            return;
+        }
+        // The oldest episodes have usually ended: drop them from the front.
+        while self.ended > keep && self.episodes.front().is_some_and(|e| e.end_step.is_some()) {
+            self.episodes.pop_front();
+            self.ended -= 1;
+        }
+        if self.ended > keep {
+            // One that still goes on is older than the ended ones to drop.
+            let mut drop = self.ended - keep;
+            self.episodes.retain(|e| match e.end_step.is_some() && drop > 0 {
+                true => {
+                    drop -= 1;
+                    false
+                }
+                false => true,
+            });
+            self.ended = keep;
+        }
+    }
+
     /// Episodes still going on.
     pub fn active(&self) -> impl Iterator<Item = &ContactEpisode> {
         self.episodes.iter().filter(|e| e.end_step.is_none())
@@ -213,7 +290,7 @@ impl ContactLedger {
 #[derive(Message, Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct ContactStarted {
-    /// Index of the episode in [`ContactLedger::episodes`].
+    /// The episode's [`id`](ContactEpisode::id) ([`ContactLedger::episode`]).
     pub episode: usize,
     /// What was touched.
     pub kind: ContactKind,
@@ -227,7 +304,7 @@ pub struct ContactStarted {
 #[derive(Message, Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct ContactEnded {
-    /// Index of the episode in [`ContactLedger::episodes`].
+    /// The episode's [`id`](ContactEpisode::id) ([`ContactLedger::episode`]).
     pub episode: usize,
     /// What was touched.
     pub kind: ContactKind,
@@ -259,7 +336,7 @@ pub struct ContactEvent {
     pub entity: Entity,
     /// Started or ended.
     pub phase: ContactPhase,
-    /// Index of the episode in [`ContactLedger::episodes`].
+    /// The episode's [`id`](ContactEpisode::id) ([`ContactLedger::episode`]).
     pub episode: usize,
     /// What was touched.
     pub kind: ContactKind,
@@ -278,8 +355,8 @@ fn trigger_on_each(commands: &mut Commands, episode: &ContactEpisode, event: Con
     }
 }
 
-/// The pairs in contact after the last physics step, each with its episode in
-/// [`ContactLedger::episodes`].
+/// The pairs in contact after the last physics step, each with its episode's
+/// [`id`](ContactEpisode::id).
 #[derive(Resource, Default)]
 pub struct ActiveContacts {
     pairs: BTreeMap<(Entity, Entity), usize>,
@@ -301,7 +378,8 @@ impl ActiveContacts {
         self.pairs.keys().copied()
     }
 
-    /// The episode of a pair in contact now (either order).
+    /// The [`id`](ContactEpisode::id) of the episode of a pair in contact now (either order);
+    /// [`ContactLedger::episode`] finds it.
     pub fn episode(&self, a: Entity, b: Entity) -> Option<usize> {
         self.pairs.get(&ordered(a, b)).copied()
     }
@@ -461,8 +539,8 @@ pub(crate) fn detect_contacts(
     let ledger = &mut *ledger;
     for touch in touches.iter() {
         let penetration = (-touch.gap).max(0.0);
-        if let Some(&index) = active.pairs.get(&touch.pair) {
-            let episode = &mut ledger.episodes[index];
+        if let Some(&id) = active.pairs.get(&touch.pair) {
+            let episode = ledger.episode_mut(id).expect("an episode going on is kept");
             episode.max_penetration = episode.max_penetration.max(penetration);
             continue;
         }
@@ -472,14 +550,15 @@ pub(crate) fn detect_contacts(
             _ => (touch.robot, touch.other),
         };
         let kind = touch.kind;
-        let index = ledger.episodes.len();
+        let id = ledger.started();
         ledger.counts.add(kind);
         ledger.per_swarm.entry(swarm).or_default().add(kind);
         if let Some(s) = other_swarm.filter(|&s| s != swarm) {
             ledger.per_swarm.entry(s).or_default().add(kind);
         }
-        started.write(ContactStarted { episode: index, kind, robot, other });
-        ledger.episodes.push(ContactEpisode {
+        started.write(ContactStarted { episode: id, kind, robot, other });
+        ledger.episodes.push_back(ContactEpisode {
+            id,
             kind,
             robot,
             other,
@@ -494,13 +573,13 @@ pub(crate) fn detect_contacts(
         let event = ContactEvent {
             entity: robot,
             phase: ContactPhase::Started,
-            episode: index,
+            episode: id,
             kind,
             robot,
             other,
         };
-        trigger_on_each(&mut commands, &ledger.episodes[index], event);
-        active.pairs.insert(touch.pair, index);
+        trigger_on_each(&mut commands, ledger.episodes.back().expect("just kept"), event);
+        active.pairs.insert(touch.pair, id);
     }
     // Pairs in contact before this step and not now have separated (or lost a collider).
     gone.clear();
@@ -514,12 +593,13 @@ pub(crate) fn detect_contacts(
         }
     }
     for pair in gone.drain(..) {
-        let Some(index) = active.pairs.remove(&pair) else { continue };
-        let episode = &mut ledger.episodes[index];
+        let Some(id) = active.pairs.remove(&pair) else { continue };
+        ledger.ended += 1;
+        let episode = ledger.episode_mut(id).expect("an episode going on is kept");
         episode.end_step = Some(step);
         episode.end_time = Some(time);
         ended.write(ContactEnded {
-            episode: index,
+            episode: id,
             kind: episode.kind,
             robot: episode.robot,
             other: episode.other,
@@ -527,13 +607,14 @@ pub(crate) fn detect_contacts(
         let event = ContactEvent {
             entity: episode.robot,
             phase: ContactPhase::Ended,
-            episode: index,
+            episode: id,
             kind: episode.kind,
             robot: episode.robot,
             other: episode.other,
         };
         trigger_on_each(&mut commands, episode, event);
     }
+    ledger.forget_ended(settings.retention);
 }
 
 /// Rounding allowance of a gap computed in `f32` at coordinates up to `scale`.
@@ -794,6 +875,49 @@ impl Plugin for SwarmContactsPlugin {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_oldest_ended_episodes_are_forgotten_and_those_going_on_kept() {
+        let episode = |id, ended: bool| ContactEpisode {
+            id,
+            kind: ContactKind::Wall,
+            robot: Entity::PLACEHOLDER,
+            other: Entity::PLACEHOLDER,
+            swarm: Entity::PLACEHOLDER,
+            other_swarm: None,
+            start_step: id as u64,
+            start_time: 0.0,
+            end_step: ended.then_some(10),
+            end_time: ended.then_some(0.2),
+            max_penetration: 0.0,
+        };
+        let pattern = [false, true, true, false, true, true];
+        let ledger = || ContactLedger {
+            episodes: pattern.iter().enumerate().map(|(id, &e)| episode(id, e)).collect(),
+            ended: 4,
+            ..default()
+        };
+        let ids = |l: &ContactLedger| l.episodes.iter().map(|e| e.id).collect::<Vec<_>>();
+        for (retention, kept) in [
+            (EpisodeRetention::All, vec![0, 1, 2, 3, 4, 5]),
+            (EpisodeRetention::Last(4), vec![0, 1, 2, 3, 4, 5]),
+            (EpisodeRetention::Last(3), vec![0, 2, 3, 4, 5]),
+            (EpisodeRetention::Last(1), vec![0, 3, 5]),
+            (EpisodeRetention::Ongoing, vec![0, 3]),
+        ] {
+            let mut l = ledger();
+            l.forget_ended(retention);
+            assert_eq!(ids(&l), kept, "{retention:?}");
+            assert_eq!(l.ended, kept.len() - 2, "{retention:?}");
+            assert!(kept.iter().all(|&id| l.episode(id).is_some_and(|e| e.id == id)));
+            assert!(l.episode(6).is_none());
+        }
+        // With the oldest ended, they go from the front.
+        let mut l = ledger();
+        l.episodes.pop_front();
+        l.forget_ended(EpisodeRetention::Last(2));
+        assert_eq!(ids(&l), [3, 4, 5]);
+    }
 
     #[test]
     fn counts_add_up_by_kind() {

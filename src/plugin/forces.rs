@@ -8,6 +8,7 @@ use super::contacts::StaticQuery;
 use super::geometry::{GatheredRobots, GatheredSwarms, to_na, to_vec2};
 use super::near_pairs::{Item, NearPairs};
 use super::obstacles::{StaticShape, collect_statics, obstacle_force_on};
+use super::steering::Steerings;
 use super::{
     FormationTemplate, RobotForces, RobotRoute, Steering, Swarm, SwarmState, SwarmSystems,
 };
@@ -46,6 +47,8 @@ struct SwarmWork {
     /// Each robot's own aim and the length of its way from there to the swarm's aim, where
     /// it has a way of its own ([`RobotRoute`]).
     own_aims: Vec<Option<(Vector2<f32>, f32)>>,
+    /// The terms the swarm's steering computes this step.
+    terms: Terms,
 }
 
 /// Below this much work in all, counted in internal-force pairs, the swarms are computed on
@@ -76,7 +79,8 @@ const TASKS_PER_THREAD: usize = 4;
 /// ([`NearPairs`], with reaches from [`AvoidanceReach`]): the others add `+0`, so the sums keep
 /// every bit. Large runs spread the swarms over the compute task pool in a few runs of
 /// consecutive swarms a thread; each swarm's sums run in the same order on one thread, so the
-/// result does not depend on how many threads there are.
+/// result does not depend on how many threads there are. Each swarm computes the terms its
+/// own steering asks for ([`SwarmSteering`](super::SwarmSteering), else [`Steering`]).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn compute_forces(
     mut swarms: Query<(&Swarm, &mut SwarmState)>,
@@ -84,17 +88,14 @@ pub(crate) fn compute_forces(
     own_routes: Query<&RobotRoute>,
     formations: Query<&FormationTemplate>,
     statics: StaticQuery,
-    controller: Res<Steering>,
+    steerings: Steerings,
     gathered: Res<GatheredSwarms>,
     mut scratch: Local<Scratch>,
 ) {
     let Scratch { live, discs, avoidance, statics: shapes, per_swarm, reaches, near } =
         &mut *scratch;
-    let forces = match *controller {
-        Steering::Fuzzy => Terms { internal: true, avoidance: true },
-        Steering::Orca(_) => Terms { internal: true, avoidance: false },
-        Steering::GoalOnly => Terms { internal: false, avoidance: false },
-    };
+    // Whether any swarm avoids the others (and the static colliders) with the fuzzy forces.
+    let fuzzy = steerings.any(|s| Terms::of(s).avoidance);
     // The swarms with robots, as the geometry set gathered them this step (in entity order),
     // that still exist (an observer of `SwarmArrived` may have despawned one since).
     let this_step = gathered.this_step();
@@ -118,13 +119,13 @@ pub(crate) fn compute_forces(
     avoidance.clear();
     avoidance.resize(count, Vector2::zeros());
     shapes.clear();
-    if forces.avoidance {
+    if fuzzy {
         collect_statics(&statics, shapes);
     }
     // The pairs of swarms whose avoidance force may not be zero: every other pair adds `+0`
     // to the sums (eq. 18), so the sums over these alone keep every bit.
     reaches.clear();
-    match forces.avoidance {
+    match fuzzy {
         true => {
             let controllers: Vec<_> = live_swarms()
                 .map(|(entity, _)| &swarms.get(entity).expect("a live swarm").0.controllers)
@@ -152,6 +153,7 @@ pub(crate) fn compute_forces(
     let mut pairs = 0usize;
     for ((entity, robots_now), work) in live_swarms().zip(per_swarm.iter_mut()) {
         let n = robots_now.positions.len();
+        work.terms = Terms::of(&steerings.of(Some(entity)));
         work.internal.clear();
         work.internal.resize(n, Vector2::zeros());
         // A formation's template, while the swarm has one robot per point (else empty).
@@ -196,11 +198,11 @@ pub(crate) fn compute_forces(
             }
             pool.scope(|scope| {
                 for run in runs {
-                    scope.spawn(async move { run.into_iter().for_each(|j| j.run(forces, shared)) });
+                    scope.spawn(async move { run.into_iter().for_each(|j| j.run(shared)) });
                 }
             });
         }
-        None => jobs.for_each(|job| job.run(forces, shared)),
+        None => jobs.for_each(|job| job.run(shared)),
     }
 
     let computed_swarms = live_swarms().zip(per_swarm.iter()).zip(avoidance.iter());
@@ -221,13 +223,23 @@ pub(crate) fn compute_forces(
     }
 }
 
-/// Which swarm-level terms the controller computes (the goal and obstacle forces always).
-#[derive(Clone, Copy)]
+/// Which terms a swarm's steering computes (the goal force always).
+#[derive(Clone, Copy, Default)]
 struct Terms {
     /// The internal force (eq. 4–7).
     internal: bool,
-    /// The swarm avoidance force (eq. 13–18).
+    /// The swarm avoidance force (eq. 13–18) and the obstacle force.
     avoidance: bool,
+}
+
+impl Terms {
+    fn of(steering: &Steering) -> Self {
+        match steering {
+            Steering::Fuzzy => Terms { internal: true, avoidance: true },
+            Steering::Orca(_) => Terms { internal: true, avoidance: false },
+            Steering::GoalOnly => Terms { internal: false, avoidance: false },
+        }
+    }
 }
 
 /// What every swarm's job reads: every swarm's disc (in `compute_forces`' order), the pairs
@@ -266,13 +278,13 @@ struct SwarmJob<'a> {
 }
 
 impl SwarmJob<'_> {
-    /// The swarm's avoidance force, its internal force (each where `terms` asks), then every
-    /// robot's goal force, obstacle force (against the static colliders within the swarm's
-    /// reach) and commanded velocity, in robot order.
-    fn run(self, terms: Terms, shared: &Shared) {
+    /// The swarm's avoidance force, its internal force (each where its steering asks), then
+    /// every robot's goal force, obstacle force (against the static colliders within the
+    /// swarm's reach) and commanded velocity, in robot order.
+    fn run(self, shared: &Shared) {
         let SwarmJob { swarm, state, index, avoidance, robots, work } = self;
         let GatheredRobots { positions, bodies, reach, .. } = robots;
-        let SwarmWork { template, internal, commands, near, own_aims } = work;
+        let SwarmWork { template, internal, commands, near, own_aims, terms } = work;
         let controllers = &swarm.controllers;
         if terms.avoidance {
             let others = shared.near.of(index).iter().map(|&j| j as usize);
@@ -296,9 +308,10 @@ impl SwarmJob<'_> {
         let (safe, lookahead) =
             (controllers.obstacle.safe_distance, controllers.obstacle.lookahead);
         near.clear();
-        near.extend(
-            shared.shapes.iter().filter(|s| reach.may_feel(s, safe + s.ahead(lookahead))).cloned(),
-        );
+        if terms.avoidance {
+            let felt = |s: &&StaticShape| reach.may_feel(s, safe + s.ahead(lookahead));
+            near.extend(shared.shapes.iter().filter(felt).cloned());
+        }
         // A loop of arithmetic alone (the robots' square roots and divisions overlap); the
         // system writes the results.
         commands.clear();
@@ -338,6 +351,7 @@ schedule_plugin!(
 impl Plugin for SwarmForcesPlugin {
     fn build(&self, app: &mut App) {
         app.init_resource::<Steering>()
+            .register_type::<super::SwarmSteering>()
             .init_resource::<GatheredSwarms>()
             .add_systems(self.schedule, compute_forces.in_set(SwarmSystems::Forces));
     }

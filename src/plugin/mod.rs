@@ -44,7 +44,7 @@
 //! |---|---|---|
 //! | [`SwarmClockPlugin`] | the sets' order, [`SwarmClock`], [`PhysicsSubsteps`] (`Clock`) | no |
 //! | [`SwarmGeometryPlugin`] | centroids, radii, arrival, CCD for fast robots (`Geometry`) | no |
-//! | [`SwarmSteeringPlugin`] | the [`Steering`] choice | yes: the plugins that read it insert the default |
+//! | [`SwarmSteeringPlugin`] | the [`Steering`] choice (a swarm's own: [`SwarmSteering`]) | yes: the plugins that read it insert the default |
 //! | [`SwarmForcesPlugin`] | the fuzzy forces and commanded velocities (`Forces`) | no |
 //! | [`SwarmOrcaPlugin`] | ORCA's velocities under [`Steering::Orca`] (`Forces`) | yes |
 //! | [`SwarmActuationPlugin`] | the actuator, Rapier's impulses (`Actuate`) | no |
@@ -118,7 +118,7 @@ mod spawn;
 mod steering;
 mod timings;
 
-pub use actuation::{Actuation, NonFiniteForces, SwarmActuationPlugin};
+pub use actuation::{Actuation, NonFiniteForces, RobotRest, RobotSleep, SwarmActuationPlugin};
 pub use clock::{PhysicsSubsteps, SwarmClock, SwarmClockPlugin};
 pub(crate) use clock::{control_dt, step_dt};
 pub use components::{
@@ -127,7 +127,8 @@ pub use components::{
 };
 pub use contacts::{
     ActiveContacts, Clearance, ContactCounts, ContactEnded, ContactEpisode, ContactEvent,
-    ContactKind, ContactLedger, ContactPhase, ContactSettings, ContactStarted, SwarmContactsPlugin,
+    ContactKind, ContactLedger, ContactPhase, ContactSettings, ContactStarted, EpisodeRetention,
+    SwarmContactsPlugin,
 };
 pub use forces::SwarmForcesPlugin;
 pub use geometry::{SwarmArrived, SwarmGeometryPlugin};
@@ -139,7 +140,7 @@ pub use routes::{
     REPLAN_SECONDS, Route, RoutingSettings, SwarmRoutingPlugin, WaypointReached, Waypoints,
 };
 pub use spawn::{SpawnSwarm, SwarmSpec};
-pub use steering::{Steering, SwarmSteeringPlugin};
+pub use steering::{Steering, SwarmSteering, SwarmSteeringPlugin};
 pub use timings::{StepTimings, SwarmTimingsPlugin};
 
 /// The plugin's system sets, chained in this order in Rapier's schedule.
@@ -168,6 +169,7 @@ pub struct SwarmPlugins {
     schedule: Interned<dyn ScheduleLabel>,
     actuation: Actuation,
     substeps: PhysicsSubsteps,
+    sleep: RobotSleep,
 }
 
 impl Default for SwarmPlugins {
@@ -176,6 +178,7 @@ impl Default for SwarmPlugins {
             schedule: PostUpdate.intern(),
             actuation: Actuation::Tracking,
             substeps: PhysicsSubsteps::default(),
+            sleep: RobotSleep::default(),
         }
     }
 }
@@ -198,6 +201,13 @@ impl SwarmPlugins {
         self
     }
 
+    /// Lets robots at rest fall asleep ([`RobotSleep`]; default off, because it changes
+    /// results).
+    pub fn with_sleeping(mut self, allowed: bool) -> Self {
+        self.sleep = RobotSleep { allowed, ..default() };
+        self
+    }
+
     /// `n` physics steps per control step ([`PhysicsSubsteps`]; default 1).
     pub fn with_substeps(mut self, n: u32) -> Self {
         self.substeps = PhysicsSubsteps(n.max(1));
@@ -214,7 +224,7 @@ impl PluginGroup for SwarmPlugins {
             .add(SwarmSteeringPlugin)
             .add(SwarmForcesPlugin { schedule })
             .add(SwarmOrcaPlugin { schedule })
-            .add(SwarmActuationPlugin { schedule, actuation: self.actuation })
+            .add(SwarmActuationPlugin { schedule, actuation: self.actuation, sleep: self.sleep })
             .add(SwarmRoutingPlugin { schedule })
             .add(SwarmPatrolPlugin { schedule })
             .add(SwarmContactsPlugin { schedule })

@@ -14,11 +14,12 @@ use bevy_rapier2d::prelude::*;
 use serde::{Deserialize, Serialize};
 
 #[cfg(feature = "orca")]
-use super::RobotForces;
-#[cfg(feature = "orca")]
 use super::contacts::StaticQuery;
 #[cfg(feature = "orca")]
 use super::obstacles::{StaticShape, collect_statics};
+use super::steering::Steerings;
+#[cfg(feature = "orca")]
+use super::{MemberOf, RobotForces};
 use super::{Robot, Steering, SwarmSystems};
 
 /// ORCA's parameters, under the names RVO2's `setAgentDefaults` gives them.
@@ -62,12 +63,24 @@ impl Default for OrcaSettings {
 }
 
 impl OrcaSettings {
-    /// The neighbour distance of a robot ([`OrcaSettings::neighbor_dist`]).
-    pub fn neighbor_dist_for(&self, robot: &Robot) -> f32 {
+    /// The neighbour distance of a robot going at most `top_speed`
+    /// ([`OrcaSettings::neighbor_dist`]).
+    pub fn neighbor_dist_for(&self, robot: &Robot, top_speed: f32) -> f32 {
         self.neighbor_dist.unwrap_or_else(|| {
-            2.0 * (robot.max_speed.max(0.0) * self.time_horizon.max(0.0)
+            2.0 * (top_speed.max(0.0) * self.time_horizon.max(0.0)
                 + robot.radius * (1.0 + self.radius_margin.max(0.0)))
         })
+    }
+}
+
+/// ORCA's top speed for a robot (RVO2's `maxSpeed`): its `max_speed`, or where that is
+/// unbounded (the paper profile asks for no clamp) the speed of its preferred velocity, so ORCA
+/// never goes faster than the robot wants to.
+#[cfg(feature = "orca")]
+fn orca_top_speed(robot: &Robot, preferred: Vec2) -> f32 {
+    match robot.max_speed.is_finite() {
+        true => robot.max_speed,
+        false => preferred.length(),
     }
 }
 
@@ -149,8 +162,10 @@ fn glam_29(v: Vec2) -> dodgy_2d::Vec2 {
     dodgy_2d::Vec2::new(v.x, v.y)
 }
 
-/// Replaces each robot's commanded velocity by ORCA's avoiding velocity (runs after the
-/// fuzzy forces, before actuation, only under [`Steering::Orca`]).
+/// Replaces the commanded velocity of each robot ORCA steers ([`Steering::Orca`], the app's
+/// or its swarm's [`SwarmSteering`](super::SwarmSteering)) by ORCA's avoiding velocity (runs
+/// after the fuzzy forces, before actuation). Every robot near it is a neighbour, whatever
+/// steers that one.
 ///
 /// Neighbours come from Rapier's broad phase (a ball query of the neighbour distance); as
 /// in RVO2 the `max_neighbors` nearest are kept and handed to the solver nearest first
@@ -161,18 +176,28 @@ fn glam_29(v: Vec2) -> dodgy_2d::Vec2 {
 /// same point; a neighbour exactly on top of a robot is moved a thousandth of a unit along
 /// `x` (away from the smaller entity) first, so the choice is deterministic.
 #[cfg(feature = "orca")]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn choose_orca_velocities(
-    controller: Res<Steering>,
+    steerings: Steerings,
     timestep: Res<TimestepMode>,
     substeps: Res<super::PhysicsSubsteps>,
     context: ReadRapierContext,
     mut robots: Query<(Entity, &Transform, &Velocity, &Robot, &mut RobotForces)>,
+    members: Query<&MemberOf>,
     statics: StaticQuery,
     mut scratch: Local<OrcaScratch>,
 ) {
     let OrcaScratch { neighbours, agents, hits, commanded, obstacles, movers, shapes } =
         &mut *scratch;
-    let Steering::Orca(settings) = *controller else { return };
+    if !steerings.any(|s| matches!(s, Steering::Orca(_))) {
+        return;
+    }
+    // The ORCA settings of a robot's swarm, where ORCA steers it.
+    let uniform = steerings.uniform().then(|| steerings.of(None).orca().copied()).flatten();
+    let orca_of = |robot: Entity| match uniform {
+        Some(settings) => Some(settings),
+        None => steerings.of(members.get(robot).ok().map(|m| m.0)).orca().copied(),
+    };
     collect_statics(&statics, shapes);
     obstacles.clear();
     movers.clear();
@@ -188,27 +213,29 @@ pub(crate) fn choose_orca_velocities(
     }
     let Ok(context) = context.single() else { return };
     let dt = super::control_dt(&timestep, *substeps);
-    let grow = 1.0 + settings.radius_margin.max(0.0);
-    let agent = |t: &Transform, v: &Velocity, r: &Robot| dodgy_2d::Agent {
+    let agent = |t: &Transform, v: &Velocity, r: &Robot, grow: f32| dodgy_2d::Agent {
         position: glam_29(t.translation.truncate()),
         velocity: glam_29(v.linear),
         radius: r.radius * grow,
         avoidance_responsibility: 1.0,
     };
-    let mut options = dodgy_2d::AvoidanceOptions {
-        obstacle_margin: 0.0,
-        time_horizon: settings.time_horizon,
-        obstacle_time_horizon: settings.time_horizon_obst,
-    };
     commanded.clear();
     // The obstacles within a robot's reach, borrowed for this run (one buffer for all robots).
     let mut near: Vec<Cow<dodgy_2d::Obstacle>> = Vec::with_capacity(obstacles.len());
     for (entity, transform, velocity, robot, forces) in robots.iter() {
-        let me = agent(transform, velocity, robot);
+        let Some(settings) = orca_of(entity) else { continue };
+        let grow = 1.0 + settings.radius_margin.max(0.0);
+        let mut options = dodgy_2d::AvoidanceOptions {
+            obstacle_margin: 0.0,
+            time_horizon: settings.time_horizon,
+            obstacle_time_horizon: settings.time_horizon_obst,
+        };
+        let me = agent(transform, velocity, robot, grow);
         // `dodgy_2d` keeps agents this far from obstacles (their radius is for agents only).
         options.obstacle_margin = me.radius;
         let position = transform.translation.truncate();
-        let reach = settings.neighbor_dist_for(robot);
+        let top_speed = orca_top_speed(robot, forces.commanded);
+        let reach = settings.neighbor_dist_for(robot, top_speed);
         neighbours.clear();
         hits.clear();
         if settings.max_neighbors > 0 && reach > 0.0 {
@@ -227,7 +254,7 @@ pub(crate) fn choose_orca_velocities(
             if d2 >= reach * reach {
                 continue;
             }
-            let mut a = agent(t, v, r);
+            let mut a = agent(t, v, r, grow);
             if a.position == me.position {
                 let away = if other > entity { 1e-3 } else { -1e-3 };
                 a.position.x += away;
@@ -247,7 +274,7 @@ pub(crate) fn choose_orca_velocities(
                 .map(|(_, a)| Cow::Owned(a.clone())),
         );
         // The obstacles it could reach within their horizon (RVO2's range).
-        let reach = settings.time_horizon_obst.max(0.0) * robot.max_speed + me.radius;
+        let reach = settings.time_horizon_obst.max(0.0) * top_speed + me.radius;
         near.clear();
         near.extend(
             obstacles
@@ -259,7 +286,7 @@ pub(crate) fn choose_orca_velocities(
             agents,
             &near,
             glam_29(forces.commanded),
-            robot.max_speed,
+            top_speed,
             dt,
             &options,
         );
@@ -278,8 +305,8 @@ pub(crate) fn choose_orca_velocities(
 /// refuse it), it is logged once as an error and the robots get the fuzzy internal and goal
 /// forces alone.
 #[cfg(not(feature = "orca"))]
-pub(crate) fn choose_orca_velocities(controller: Res<Steering>, mut told: Local<bool>) {
-    if matches!(*controller, Steering::Orca(_)) && !*told {
+pub(crate) fn choose_orca_velocities(steerings: Steerings, mut told: Local<bool>) {
+    if !*told && steerings.any(|s| matches!(s, Steering::Orca(_))) {
         error!("Steering::Orca needs bevy_fuzzy_swarm's `orca` feature: not avoiding");
         *told = true;
     }

@@ -21,6 +21,7 @@ use super::contacts::StaticQuery;
 use super::geometry::GatheredSwarms;
 use super::obstacles::StaticShape;
 use super::routes::{RoutedWorld, clearance, in_sight, search_area};
+use super::steering::Steerings;
 use super::{FormationTemplate, RoutingSettings, Steering, Swarm, SwarmClock, SwarmState};
 use crate::model::routing::{Planned, plan_route};
 use nalgebra::Vector2;
@@ -119,7 +120,7 @@ pub(crate) fn follow_robot_routes(
     gathered: Res<GatheredSwarms>,
     statics: StaticQuery,
     settings: Res<RoutingSettings>,
-    controller: Res<Steering>,
+    steerings: Steerings,
     clock: Res<SwarmClock>,
     timestep: Res<bevy_rapier2d::prelude::TimestepMode>,
     substeps: Res<super::PhysicsSubsteps>,
@@ -127,16 +128,16 @@ pub(crate) fn follow_robot_routes(
     mut slots: Local<Vec<Vec2>>,
 ) {
     let dt = super::control_dt(&timestep, *substeps);
-    let routing = settings.enabled && settings.per_robot && *controller != Steering::GoalOnly;
-    // The colliders the router collected this step: sight is judged against the fixed ones; a
-    // way is planned round all of them.
-    let (every, seen) = match routing {
-        true => (&world.every[..], &world.fixed[..]),
-        false => (&[][..], &[][..]),
-    };
-    let shapes = Shapes { seen, every, statics: &statics };
+    let routing = settings.enabled && settings.per_robot;
     for (entity, gathered) in gathered.this_step() {
         let Ok((swarm, state, template)) = swarms.get(*entity) else { continue };
+        // The colliders the router collected this step: sight is judged against the fixed
+        // ones; a way is planned round all of them (none under the goal force alone).
+        let (every, seen) = match routing && steerings.of(Some(*entity)) != Steering::GoalOnly {
+            true => (&world.every[..], &world.fixed[..]),
+            false => (&[][..], &[][..]),
+        };
+        let shapes = Shapes { seen, every, statics: &statics };
         let n = gathered.entities.len();
         let home = home_radius(swarm, n, template);
         let margin = settings.margin_in_radii.max(0.0);

@@ -9,6 +9,7 @@ use super::Steering;
 use super::contacts::StaticQuery;
 use super::geometry::aim_along;
 use super::obstacles::{StaticShape, collect_statics};
+use super::steering::Steerings;
 use super::{Swarm, SwarmClock, SwarmState, SwarmSystems};
 use crate::model::routing::{Planned, plan_route, seen_from};
 
@@ -120,10 +121,10 @@ pub const REPLAN_SECONDS: f64 = 1.0;
 /// body) is left to the obstacle force, and to the ways robots that stall behind it plan.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn follow_routes(
-    mut swarms: Query<(&Swarm, &mut SwarmState, &Waypoints, &mut Route)>,
+    mut swarms: Query<(Entity, &Swarm, &mut SwarmState, &Waypoints, &mut Route)>,
     statics: StaticQuery,
     settings: Res<RoutingSettings>,
-    controller: Res<Steering>,
+    steerings: Steerings,
     clock: Res<SwarmClock>,
     mut world: ResMut<RoutedWorld>,
 ) {
@@ -131,7 +132,8 @@ pub(crate) fn follow_routes(
     world.changed = false;
     world.every.clear();
     world.fixed.clear();
-    if !settings.enabled || *controller == Steering::GoalOnly || swarms.is_empty() {
+    let routed = steerings.any(|s| *s != Steering::GoalOnly);
+    if !settings.enabled || !routed || swarms.is_empty() {
         for (.., mut route) in &mut swarms {
             route.set_if_neq(Route::default());
         }
@@ -149,8 +151,12 @@ pub(crate) fn follow_routes(
         world.changed = true;
     }
     let shapes = &world.fixed;
-    for (swarm, mut state, waypoints, mut route) in &mut swarms {
+    for (entity, swarm, mut state, waypoints, mut route) in &mut swarms {
         if state.robots == 0 {
+            continue;
+        }
+        if steerings.of(Some(entity)) == Steering::GoalOnly {
+            route.set_if_neq(Route::default());
             continue;
         }
         let centroid = state.centroid;

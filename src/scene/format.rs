@@ -60,8 +60,9 @@ pub enum Profile {
     #[default]
     Crate,
     /// The paper's form: eq. 7 summed, one `d*` for every pair, eq. 14 as printed, the
-    /// velocity set to the command (eq. 2), every robot pulled by its own goal distance at
-    /// all times, no walls, obstacle force or routing.
+    /// velocity set to the command (eq. 2) with no top speed unless the scene's robots have one
+    /// (eq. 3 has no clamp), every robot pulled by its own goal distance at all times, no
+    /// walls, obstacle force or routing.
     Paper,
 }
 

@@ -405,14 +405,22 @@ impl SwarmScene {
     /// What may make the run's contacts unreliable without being an error: a robot that can
     /// travel more than its radius in one physics step (`max_speed · dt / substeps`) may
     /// cross another robot between two steps, where no contact check sees it. Each warning
-    /// names the swarm and the `time.substeps` that would fix it.
+    /// names the swarm and the `time.substeps` that would fix it; robots with no top speed
+    /// (the paper profile's) are named too.
     pub fn warnings(&self) -> Vec<String> {
         let (dt, substeps) = (self.time.dt, self.time.substeps.max(1));
         let mut out = Vec::new();
         for swarm in &self.swarms {
             let r = &swarm.robot;
             let travel = r.max_speed * dt / substeps as f32;
-            if r.radius > 0.0 && travel > r.radius {
+            if r.max_speed == f32::INFINITY {
+                out.push(format!(
+                    "warning: swarm \"{}\": robots have no top speed (the paper profile; set \
+                     `robot.max_speed` for one): the runner cannot say whether they pass \
+                     through each other between steps (Rapier's CCD is on for them)",
+                    swarm.name
+                ));
+            } else if r.radius > 0.0 && travel > r.radius {
                 let needed = (r.max_speed * dt / r.radius).ceil() as u64;
                 out.push(format!(
                     "warning: swarm \"{}\": robots may travel {travel:.2} units in one physics \
@@ -584,7 +592,11 @@ impl SwarmScene {
             Some(ActuationSpec::Velocity) => Some(crate::plugin::Actuation::Velocity),
             None => paper.then_some(crate::plugin::Actuation::Velocity),
         };
-        let base_robot = merge_robot(crate::defaults::robot(), &f.robot);
+        let profile_robot = match paper {
+            true => crate::defaults::paper_robot(),
+            false => crate::defaults::robot(),
+        };
+        let base_robot = merge_robot(profile_robot, &f.robot);
         let profile_controllers = match paper {
             true => crate::defaults::paper_controllers(),
             false => crate::defaults::controllers(),
@@ -712,6 +724,8 @@ fn resolve_swarm(
         );
     }
     let robot = merge_robot(base_robot, &s.robot);
+    // The paper profile's robots have no top speed unless the scene gives one.
+    let unbounded = f.robot.max_speed.is_none() && s.robot.max_speed.is_none();
     for (key, value) in [
         ("radius", robot.radius),
         ("mass", robot.mass),
@@ -719,6 +733,9 @@ fn resolve_swarm(
         ("max_force", robot.max_force),
         ("response_time", robot.response_time),
     ] {
+        if key == "max_speed" && unbounded && value == f32::INFINITY {
+            continue;
+        }
         let overridden = s.robot_field(key);
         let path = if overridden { format!("{prefix}robot.{key}") } else { format!("robot.{key}") };
         ck.positive(if overridden { anchor } else { None }, &path, key, value);

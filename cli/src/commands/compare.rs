@@ -46,9 +46,9 @@ pub struct Args {
     /// Exit with 1 when a run of any controller did not pass.
     #[arg(long)]
     strict: bool,
-    /// Print nothing but errors.
-    #[arg(long)]
-    quiet: bool,
+    /// Print nothing but errors (the global `-q`/`--quiet`, set before the command runs).
+    #[arg(skip)]
+    pub(crate) quiet: bool,
 }
 
 /// Runs the comparison and writes `compare.md` and `compare.json` into the output folder.

@@ -10,9 +10,9 @@ use fuzzy_swarm_cli::sweep::merge;
 pub struct Args {
     /// A sweep's output folder.
     dir: PathBuf,
-    /// Print nothing but errors.
-    #[arg(long)]
-    quiet: bool,
+    /// Print nothing but errors (the global `-q`/`--quiet`, set before the command runs).
+    #[arg(skip)]
+    pub(crate) quiet: bool,
 }
 
 /// Merges the sweep in `dir`.

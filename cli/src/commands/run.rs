@@ -42,9 +42,9 @@ pub struct Args {
     /// Exit with 1 when a verdict did not pass.
     #[arg(long)]
     strict: bool,
-    /// Print nothing but errors.
-    #[arg(long)]
-    quiet: bool,
+    /// Print nothing but errors (the global `-q`/`--quiet`, set before the command runs).
+    #[arg(skip)]
+    pub(crate) quiet: bool,
     /// Overwrite files in the output folder that fuzzy-swarm did not write.
     #[arg(long)]
     force: bool,

@@ -32,9 +32,9 @@ pub struct Args {
     /// (recorded in plan.json as a varied `profile` of one value).
     #[arg(long, value_parser = ["paper", "crate"])]
     profile: Option<String>,
-    /// Print nothing but errors.
-    #[arg(long)]
-    quiet: bool,
+    /// Print nothing but errors (the global `-q`/`--quiet`, set before the command runs).
+    #[arg(skip)]
+    pub(crate) quiet: bool,
 }
 
 /// Runs the shard the arguments or the environment choose (every cell when none does, then

@@ -17,6 +17,8 @@
 //! assert!(sim.state(red).centroid.x > 0.0);
 //! ```
 
+pub mod soak;
+
 use std::time::Duration;
 
 use bevy::ecs::schedule::SingleThreadedExecutor;
@@ -158,6 +160,19 @@ impl SwarmTestApp {
     /// contacts checked after every one of them.
     pub fn with_substeps(dt: f32, substeps: usize, plugin: SwarmPlugins) -> Self {
         Self { app: headless_app(dt, substeps, plugin), ready: false }
+    }
+
+    /// Shows the app's log on stderr at `level` and above (Bevy's `LogPlugin`; `RUST_LOG`
+    /// overrides): the plugin's warnings, in a test that wants to see them. A process has one
+    /// log subscriber, so only the first app to ask installs it.
+    ///
+    /// ```
+    /// # use bevy_fuzzy_swarm::harness::SwarmTestApp;
+    /// let sim = SwarmTestApp::new(0.02).with_log(bevy::log::Level::WARN);
+    /// ```
+    pub fn with_log(mut self, level: bevy::log::Level) -> Self {
+        self.app.add_plugins(bevy::log::LogPlugin { level, ..Default::default() });
+        self
     }
 
     /// The world.
