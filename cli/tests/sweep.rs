@@ -157,6 +157,22 @@ fn assert_summary_from_cells(dir: &Path, summary: &serde_json::Value) {
         let [lo, hi] = wilson_roots(passed, n);
         close(lo, &g["pass_rate_95"][0], key);
         close(hi, &g["pass_rate_95"][1], key);
+        // Distinct outcomes: the reports less their seed and provenance, compared whole.
+        let mut outcomes: Vec<(serde_json::Value, bool)> = Vec::new();
+        for r in reports {
+            let mut bare = r.clone();
+            bare.as_object_mut().unwrap().remove("seed");
+            bare.as_object_mut().unwrap().remove("provenance");
+            if !outcomes.iter().any(|(o, _)| *o == bare) {
+                outcomes.push((bare, r["verdict"]["passed"] == true));
+            }
+        }
+        let distinct_passed = outcomes.iter().filter(|(_, p)| *p).count();
+        assert_eq!(g["distinct"].as_u64(), Some(outcomes.len() as u64), "{key}");
+        assert_eq!(g["distinct_passed"].as_u64(), Some(distinct_passed as u64), "{key}");
+        let [lo, hi] = wilson_roots(distinct_passed, outcomes.len());
+        close(lo, &g["distinct_pass_rate_95"][0], key);
+        close(hi, &g["distinct_pass_rate_95"][1], key);
         let clearances: Vec<f64> = reports
             .iter()
             .filter_map(|r| r["min_clearance"]["value"].as_f64())
@@ -217,7 +233,9 @@ fn shards_merge_to_the_bytes_of_one_run() {
         let expected = if g["controller"] == "fuzzy" { 1.0 } else { 0.0 };
         assert_eq!(g["pass_rate"], expected, "{g}");
         assert_eq!(g["runs"], 2);
+        assert_eq!(g["distinct"], 2, "the seed places the robots: {g}");
     }
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("warning"), "{}", text(&o));
     let reports: Vec<String> = (0..2)
         .map(|seed| {
             std::fs::read_to_string(one.join(format!("cells/000{seed}-meet-fuzzy-s{seed}-v0.json")))
@@ -533,4 +551,53 @@ fn seeds_are_a_count_or_a_list() {
         assert_eq!(e.line, Some(4), "{e}");
         assert!(e.to_string().contains(words), "{seeds}: {e}");
     }
+}
+
+/// Seeds that change nothing (robots at fixed points) are counted as one outcome, with the
+/// pass rate's interval over that one, and `merge` warns.
+#[test]
+fn seeds_that_change_nothing_are_one_outcome_and_merge_warns() {
+    let (dir, _) = sweep_dir("no-effect");
+    let fixed = SCENE
+        .replace(
+            "Random(center: (150.0, 200.0), radius: 45.0)",
+            "Points([(150.0, 200.0), (150.0, 240.0), (150.0, 160.0)])",
+        )
+        .replace(
+            "Random(center: (650.0, 200.0), radius: 45.0)",
+            "Points([(650.0, 200.0), (650.0, 240.0), (650.0, 160.0)])",
+        );
+    std::fs::write(dir.join("scenes/fixed.ron"), fixed).unwrap();
+    let sweep = dir.join("fixed-sweep.ron");
+    std::fs::write(
+        &sweep,
+        "(name: \"fixed\", scenes: [\"scenes/fixed.ron\"], seeds: 3, controllers: [Fuzzy], \
+         vary: { \"controllers.avoidance.safe_distance\": [80.0] })",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let o = run(&["sweep", s(&sweep), "--out", s(&out)], &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(
+            "warning: fixed / fuzzy controllers.avoidance.safe_distance=80.0: 3 seeds, the seed \
+             has no effect on this scene"
+        ),
+        "{err}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    assert_summary_from_cells(&out, &summary);
+    let g = &summary["groups"][0];
+    assert_eq!((g["runs"].as_u64(), g["distinct"].as_u64()), (Some(3), Some(1)), "{g}");
+    assert_eq!(g["distinct_passed"], 1, "{g}");
+    // One outcome is one trial: its interval is wider than three runs' would be.
+    let width = |k: &str| g[k][1].as_f64().unwrap() - g[k][0].as_f64().unwrap();
+    assert!(width("distinct_pass_rate_95") > width("pass_rate_95"), "{g}");
+    let rows = summary["rows"].as_array().unwrap();
+    assert!(rows.iter().all(|r| r["outcome"] == rows[0]["outcome"]), "{rows:?}");
+    // `merge` again says the same.
+    let o = run(&["merge", s(&out)], &[]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("the seed has no effect"), "{}", text(&o));
 }

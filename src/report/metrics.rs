@@ -253,10 +253,7 @@ impl Provenance {
         let controller = options.controller.unwrap_or(scene.controller);
         let duration = options.duration.unwrap_or(scene.time.duration);
         let text = format!("{scene:?} duration {duration:?} controller {controller:?}");
-        let mut hash = 0xcbf2_9ce4_8422_2325u64;
-        for &b in text.as_bytes() {
-            hash = (hash ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
-        }
+        let hash = fnv1a(text.as_bytes());
         Self {
             crate_version: env!("CARGO_PKG_VERSION").into(),
             controller: super::controller_name(&controller).into(),
@@ -264,6 +261,15 @@ impl Provenance {
             scene_hash: format!("{hash:016x}"),
         }
     }
+}
+
+/// FNV-1a, 64 bits: the digest of [`Provenance::scene_hash`] and of a sweep's outcomes.
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut hash = 0xcbf2_9ce4_8422_2325u64;
+    for &b in bytes {
+        hash = (hash ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+    }
+    hash
 }
 
 /// Everything a run produced.

@@ -16,7 +16,8 @@ pub use controllers::{
 };
 pub use metrics::{
     ClearanceReport, EpisodeReport, LeftBehind, Provenance, REPORT_SCHEMA_VERSION, Report,
-    RunOptions, RunOutput, SwarmReport, TimingSets, Timings, Verdict, run_scene, run_scene_to,
+    RunOptions, RunOutput, SwarmReport, TimingSets, Timings, Verdict, fnv1a, run_scene,
+    run_scene_to,
 };
 pub use recorder::Recording;
 

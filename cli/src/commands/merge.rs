@@ -49,6 +49,26 @@ pub(super) fn merge_sweep(dir: &Path, quiet: bool) -> ExitCode {
         }
         println!("-> {}: {}", dir.display(), merged.files.join(", "));
     }
+    for g in s.groups.iter().filter(|g| g.distinct < g.runs && !quiet) {
+        let values: Vec<String> =
+            s.vary.iter().zip(&g.values).map(|(f, v)| format!(" {f}={v}")).collect();
+        let effect = match g.distinct {
+            1 => "the seed has no effect on this scene".to_string(),
+            d => format!("only {d} distinct outcomes"),
+        };
+        eprintln!(
+            "warning: {} / {}{}: {} seeds, {effect}; over distinct outcomes it passed {}/{} \
+             (95 % CI {:.0}-{:.0} %)",
+            g.scene,
+            g.controller,
+            values.concat(),
+            g.runs,
+            g.distinct_passed,
+            g.distinct,
+            100.0 * g.distinct_pass_rate_95[0],
+            100.0 * g.distinct_pass_rate_95[1]
+        );
+    }
     for e in &s.unreadable {
         eprintln!("error: {e}");
     }

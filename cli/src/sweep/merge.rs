@@ -7,7 +7,7 @@ use serde::Serialize;
 
 use super::plan::Cell;
 use super::run::{Plan, SWEEP_SCHEMA_VERSION, cell_report};
-use bevy_fuzzy_swarm::report::Report;
+use bevy_fuzzy_swarm::report::{Report, fnv1a};
 
 /// One cell's row of `summary.csv` (and `summary.json`'s `cells`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -40,6 +40,9 @@ pub struct SummaryRow {
     pub min_clearance_exact: bool,
     /// The last swarm's arrival time (null: one never arrived).
     pub last_arrival: Option<f32>,
+    /// A digest of what the run produced: its report less the seed and the provenance
+    /// (`outcome_digest`). Two seeds with the same digest gave the same run.
+    pub outcome: String,
 }
 
 /// Minimum, mean and maximum.
@@ -87,8 +90,16 @@ pub struct Group {
     pub passed: usize,
     /// `passed / runs`.
     pub pass_rate: f64,
-    /// The pass rate's 95 % Wilson score interval.
+    /// The pass rate's 95 % Wilson score interval (each run counted as a trial).
     pub pass_rate_95: [f64; 2],
+    /// How many different outcomes the runs gave ([`SummaryRow::outcome`]): fewer than
+    /// `runs` where some seeds changed nothing.
+    pub distinct: usize,
+    /// The distinct outcomes that passed.
+    pub distinct_passed: usize,
+    /// The 95 % Wilson score interval of the pass rate over the distinct outcomes only: the
+    /// evidence the seeds really gave.
+    pub distinct_pass_rate_95: [f64; 2],
     /// Smallest inter-swarm clearance over the runs that measured one.
     pub clearance: Option<Stats>,
     /// The last arrival, over the runs where every swarm arrived.
@@ -131,6 +142,17 @@ pub fn wilson_interval(k: usize, n: usize) -> [f64; 2] {
     [(center - half).max(0.0), (center + half).min(1.0)]
 }
 
+/// The digest of what a run produced: FNV-1a of its report as JSON with the seed and the
+/// provenance (which names the seed through the scene's digest) left out.
+pub fn outcome_digest(report: &Report) -> String {
+    let mut value = serde_json::to_value(report).expect("a report is JSON");
+    if let Some(map) = value.as_object_mut() {
+        map.remove("seed");
+        map.remove("provenance");
+    }
+    format!("{:016x}", fnv1a(value.to_string().as_bytes()))
+}
+
 fn row(cell: &Cell, report: &Report) -> SummaryRow {
     let v = &report.verdict;
     let last_arrival = report
@@ -154,6 +176,7 @@ fn row(cell: &Cell, report: &Report) -> SummaryRow {
         min_clearance: report.min_clearance.as_ref().map(|c| c.value),
         min_clearance_exact: report.min_clearance.as_ref().is_some_and(|c| c.exact),
         last_arrival,
+        outcome: outcome_digest(report),
     }
 }
 
@@ -205,6 +228,15 @@ pub fn summarize(dir: &Path) -> std::io::Result<Summary> {
         .zip(&members)
         .map(|((scene, controller, values), runs)| {
             let passed = runs.iter().filter(|r| r.passed).count();
+            // Each outcome once, with the verdict of its first run (the same run gives the
+            // same verdict).
+            let mut outcomes: Vec<(&str, bool)> = Vec::new();
+            for r in runs {
+                if !outcomes.iter().any(|(o, _)| *o == r.outcome) {
+                    outcomes.push((&r.outcome, r.passed));
+                }
+            }
+            let distinct_passed = outcomes.iter().filter(|(_, passed)| *passed).count();
             Group {
                 scene,
                 controller,
@@ -213,6 +245,9 @@ pub fn summarize(dir: &Path) -> std::io::Result<Summary> {
                 passed,
                 pass_rate: passed as f64 / runs.len() as f64,
                 pass_rate_95: wilson_interval(passed, runs.len()),
+                distinct: outcomes.len(),
+                distinct_passed,
+                distinct_pass_rate_95: wilson_interval(distinct_passed, outcomes.len()),
                 clearance: Stats::of(runs.iter().filter_map(|r| r.min_clearance.map(f64::from))),
                 last_arrival: Stats::of(runs.iter().filter_map(|r| r.last_arrival.map(f64::from))),
             }
@@ -246,6 +281,7 @@ pub fn summary_csv(summary: &Summary) -> std::io::Result<String> {
             "min_clearance",
             "min_clearance_exact",
             "last_arrival",
+            "outcome",
         ]
         .map(String::from),
     );
@@ -265,6 +301,7 @@ pub fn summary_csv(summary: &Summary) -> std::io::Result<String> {
             opt(r.min_clearance),
             r.min_clearance_exact.to_string(),
             opt(r.last_arrival),
+            r.outcome.clone(),
         ]);
         w.write_record(&record)?;
     }
