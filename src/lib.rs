@@ -103,14 +103,14 @@ pub mod prelude {
     pub use crate::plugin::{
         ActiveContacts, Actuation, Clearance, ContactCounts, ContactEnded, ContactEpisode,
         ContactEvent, ContactKind, ContactLedger, ContactPhase, ContactSettings, ContactStarted,
-        EpisodeRetention, MemberOf, MetricsSettings, NonFiniteForces, Obstacle, OrcaActuation,
-        OrcaSettings, Patrol, PhysicsSubsteps, Robot, RobotForces, RobotProgress, RobotRest,
-        RobotRoute, RobotSleep, Route, RoutingSettings, SpawnSwarm, Steering, StepTimings, Swarm,
-        SwarmActuationPlugin, SwarmArrived, SwarmClock, SwarmClockPlugin, SwarmColor,
-        SwarmContactsPlugin, SwarmForcesPlugin, SwarmGeometryPlugin, SwarmMembers, SwarmMetrics,
-        SwarmMetricsPlugin, SwarmOrcaPlugin, SwarmPatrolPlugin, SwarmPlugins, SwarmRoutingPlugin,
-        SwarmSpec, SwarmState, SwarmSteering, SwarmSteeringPlugin, SwarmSystems,
-        SwarmTimingsPlugin, Wall, WaypointReached, Waypoints,
+        EpisodeRetention, MemberOf, MetricsSettings, Noise, NonFiniteForces, Obstacle,
+        OrcaActuation, OrcaSettings, Patrol, PhysicsSubsteps, Robot, RobotForces, RobotProgress,
+        RobotRest, RobotRoute, RobotSleep, Route, RoutingSettings, SpawnSwarm, Steering,
+        StepTimings, Swarm, SwarmActuationPlugin, SwarmArrived, SwarmClock, SwarmClockPlugin,
+        SwarmColor, SwarmContactsPlugin, SwarmForcesPlugin, SwarmGeometryPlugin, SwarmMembers,
+        SwarmMetrics, SwarmMetricsPlugin, SwarmOrcaPlugin, SwarmPatrolPlugin, SwarmPlugins,
+        SwarmRoutingPlugin, SwarmSpec, SwarmState, SwarmSteering, SwarmSteeringPlugin,
+        SwarmSystems, SwarmTimingsPlugin, Wall, WaypointReached, Waypoints,
     };
     #[cfg(feature = "asset")]
     pub use crate::scene::{PartOfScene, SceneParts, SwarmScenePlugin, SwarmSceneRoot};

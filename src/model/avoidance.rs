@@ -167,11 +167,23 @@ pub fn avoidance_force_sum_among<const D: usize>(
     others: impl IntoIterator<Item = usize>,
     controller: &AvoidanceController,
 ) -> SVector<f32, D> {
+    avoidance_force_sum_seen(i, discs, others, controller, |_, disc| *disc)
+}
+
+/// [`avoidance_force_sum_among`] with each other disc as swarm `i` perceives it: `seen(j,
+/// disc)` (the disc itself for ideal robots; with errors under [`Noise`](crate::plugin::Noise)).
+pub fn avoidance_force_sum_seen<const D: usize>(
+    i: usize,
+    discs: &[SwarmDisc<D>],
+    others: impl IntoIterator<Item = usize>,
+    controller: &AvoidanceController,
+    seen: impl Fn(usize, &SwarmDisc<D>) -> SwarmDisc<D>,
+) -> SVector<f32, D> {
     let mut sum = SVector::zeros();
     let own = &discs[i];
     for j in others.into_iter().filter(|&j| j != i) {
         let fallback = if i < j { axis(0) } else { -axis::<D>(0) };
-        sum += avoidance_force(own, &discs[j], controller, fallback);
+        sum += avoidance_force(own, &seen(j, &discs[j]), controller, fallback);
     }
     sum
 }

@@ -33,7 +33,7 @@ pub mod routing;
 pub(crate) use avoidance::surely_beyond_safe_distance;
 pub use avoidance::{
     AvoidanceReach, Passing, avoidance_force, avoidance_force_sum, avoidance_force_sum_among,
-    avoidance_forces, closing_speed, pair_safe_distance, tangent,
+    avoidance_force_sum_seen, avoidance_forces, closing_speed, pair_safe_distance, tangent,
 };
 pub use controllers::{
     AvoidanceController, GoalController, InternalController, ObstacleController, PairDistance,

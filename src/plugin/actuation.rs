@@ -166,25 +166,35 @@ pub struct NonFiniteForces {
 }
 
 /// The actuator's force from the commanded velocity (`docs/MODEL.md` §4), once per control
-/// step, into [`RobotForces::applied`] ([`apply_actuator_forces`] hands it to Rapier).
+/// step, into [`RobotForces::applied`] ([`apply_actuator_forces`] hands it to Rapier). With
+/// [`Noise::actuation`](super::Noise::actuation) the commanded velocity first takes its error:
+/// [`RobotForces::commanded`] is then what the actuator was told.
 ///
 /// `Tracking`: `F = clamp(m · (v_cmd − v) / τ, max_force)`, with `τ` no shorter than the
 /// control step (a shorter one would overshoot in one explicit step). `Direct { gain }`:
 /// `F = gain · v_cmd`. `Velocity` (also for robots ORCA steers unless its settings say
 /// otherwise, see [`Steering::actuation`]): no force; the body's velocity is set. A non-finite force
 /// is replaced by zero and counted in [`NonFiniteForces`].
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn compute_actuator_forces(
     actuation: Res<Actuation>,
     steerings: Steerings,
     timestep: Res<TimestepMode>,
     substeps: Res<PhysicsSubsteps>,
-    mut robots: Query<(&Robot, &mut RobotForces, &Velocity, Option<&MemberOf>)>,
+    noise: Res<super::Noise>,
+    clock: Res<super::SwarmClock>,
+    mut robots: Query<(Entity, &Robot, &mut RobotForces, &Velocity, Option<&MemberOf>)>,
     mut non_finite: ResMut<NonFiniteForces>,
 ) {
     // The force is held for the whole control step.
     let dt = super::control_dt(&timestep, *substeps);
     let uniform = uniform_actuation(&steerings, *actuation);
-    for (robot, mut forces, velocity, member) in &mut robots {
+    for (entity, robot, mut forces, velocity, member) in &mut robots {
+        if noise.actuation > 0.0 {
+            // What the actuator delivers is off the command ([`Noise::actuation`]).
+            let draw = noise.normal2(super::noise::Stream::Actuation, clock.step, entity, entity);
+            forces.commanded += draw * noise.actuation;
+        }
         let force = match uniform.unwrap_or_else(|| actuation_of(&steerings, *actuation, member)) {
             Actuation::Tracking => {
                 let tau = robot.response_time.max(dt);
@@ -296,6 +306,7 @@ impl Plugin for SwarmActuationPlugin {
             .init_resource::<Steering>()
             .init_resource::<PhysicsSubsteps>()
             .init_resource::<TimestepMode>()
+            .init_resource::<super::Noise>()
             .add_systems(
                 self.schedule,
                 (

@@ -7,10 +7,12 @@ use nalgebra::Vector2;
 use super::contacts::StaticQuery;
 use super::geometry::{GatheredRobots, GatheredSwarms, to_na, to_vec2};
 use super::near_pairs::{Item, NearPairs};
+use super::noise::{Noise, Stream};
 use super::obstacles::{StaticShape, collect_statics, obstacle_force_on};
 use super::steering::Steerings;
 use super::{
-    FormationTemplate, RobotForces, RobotRoute, Steering, Swarm, SwarmState, SwarmSystems,
+    FormationTemplate, RobotForces, RobotRoute, Steering, Swarm, SwarmClock, SwarmState,
+    SwarmSystems,
 };
 use crate::model::{self, AvoidanceReach, SwarmDisc};
 
@@ -20,6 +22,8 @@ pub(crate) struct Scratch {
     /// The gathered swarms that have robots and still exist (their indices, in entity order).
     live: Vec<usize>,
     discs: Vec<SwarmDisc<2>>,
+    /// Each disc's swarm and its robot count (as `discs`).
+    owners: Vec<(Entity, usize)>,
     avoidance: Vec<Vector2<f32>>,
     statics: Vec<StaticShape>,
     /// Per live swarm (as `discs`).
@@ -90,9 +94,11 @@ pub(crate) fn compute_forces(
     statics: StaticQuery,
     steerings: Steerings,
     gathered: Res<GatheredSwarms>,
+    noise: Res<Noise>,
+    clock: Res<SwarmClock>,
     mut scratch: Local<Scratch>,
 ) {
-    let Scratch { live, discs, avoidance, statics: shapes, per_swarm, reaches, near } =
+    let Scratch { live, discs, owners, avoidance, statics: shapes, per_swarm, reaches, near } =
         &mut *scratch;
     // Whether any swarm avoids the others (and the static colliders) with the fuzzy forces.
     let fuzzy = steerings.any(|s| Terms::of(s).avoidance);
@@ -115,6 +121,8 @@ pub(crate) fn compute_forces(
             velocity: to_na(state.velocity),
         }
     }));
+    owners.clear();
+    owners.extend(live_swarms().map(|(entity, robots)| (entity, robots.positions.len())));
     let count = discs.len();
     avoidance.clear();
     avoidance.resize(count, Vector2::zeros());
@@ -132,13 +140,26 @@ pub(crate) fn compute_forces(
                 .map(|c| &c.avoidance)
                 .collect();
             let widest = AvoidanceReach::widest(controllers.iter().copied());
+            // Perceived discs stray from the true ones: six σ of the centroid, and of the
+            // velocity through the closing-speed term, on each axis of both swarms.
+            let stray = match noise.perceives() {
+                true => {
+                    6.0 * noise.position.max(0.0) * 2.0f32.sqrt()
+                        + widest.weight() * 24.0 * noise.velocity.max(0.0)
+                }
+                false => 0.0,
+            };
             let item = |(d, c): (&SwarmDisc<2>, &model::AvoidanceController)| Item {
                 centre: to_vec2(d.centroid),
-                reach: widest.reach(d, c),
+                reach: widest.reach(d, c) + stray,
                 motion: to_vec2(d.velocity),
             };
             reaches.extend(discs.iter().zip(controllers.iter().copied()).map(item));
             near.find(reaches, widest.weight(), |a, b| {
+                if stray > 0.0 {
+                    // The exact test reads the true discs; each swarm sees perceived ones.
+                    return [true, true];
+                }
                 let (da, db) = (&discs[a], &discs[b]);
                 [
                     !model::surely_beyond_safe_distance(da, db, controllers[a]),
@@ -169,7 +190,9 @@ pub(crate) fn compute_forces(
         pairs += n * n.saturating_sub(1) / 2;
     }
 
-    let shared = &Shared { discs, near, shapes, statics: &statics };
+    let perceived =
+        noise.perceives().then_some(Perceived { noise: *noise, step: clock.step, owners });
+    let shared = &Shared { discs, near, shapes, statics: &statics, perceived };
     let jobs = live_swarms().zip(per_swarm.iter_mut()).zip(avoidance.iter_mut()).enumerate().map(
         |(index, (((entity, robots), work), avoidance))| {
             let (swarm, state) = swarms.get(entity).expect("a live swarm");
@@ -249,6 +272,34 @@ struct Shared<'a, 'w, 's> {
     near: &'a NearPairs,
     shapes: &'a [StaticShape],
     statics: &'a StaticQuery<'w, 's>,
+    /// How swarms perceive each other, where [`Noise`] gives them errors.
+    perceived: Option<Perceived<'a>>,
+}
+
+/// The draws of [`Noise`]'s perception errors this step.
+struct Perceived<'a> {
+    noise: Noise,
+    step: u64,
+    /// Each disc's swarm and robot count.
+    owners: &'a [(Entity, usize)],
+}
+
+impl Perceived<'_> {
+    /// Disc `j` as swarm `i` perceives it: its centroid and velocity off by `σ / √n` on each
+    /// axis ([`Noise`]).
+    fn seen(&self, i: usize, j: usize, disc: &SwarmDisc<2>) -> SwarmDisc<2> {
+        let ((me, _), (them, n)) = (self.owners[i], self.owners[j]);
+        let scale = 1.0 / (n.max(1) as f32).sqrt();
+        let draw = |stream, sigma: f32| match sigma > 0.0 {
+            true => to_na(self.noise.normal2(stream, self.step, me, them) * sigma * scale),
+            false => Vector2::zeros(),
+        };
+        SwarmDisc {
+            centroid: disc.centroid + draw(Stream::Position, self.noise.position),
+            velocity: disc.velocity + draw(Stream::Velocity, self.noise.velocity),
+            ..*disc
+        }
+    }
 }
 
 /// One swarm's internal force: shaped by its formation's `template` (one point a robot), with
@@ -288,12 +339,15 @@ impl SwarmJob<'_> {
         let controllers = &swarm.controllers;
         if terms.avoidance {
             let others = shared.near.of(index).iter().map(|&j| j as usize);
-            *avoidance = model::avoidance_force_sum_among(
-                index,
-                shared.discs,
-                others,
-                &controllers.avoidance,
-            );
+            let c = &controllers.avoidance;
+            *avoidance = match &shared.perceived {
+                None => model::avoidance_force_sum_among(index, shared.discs, others, c),
+                Some(p) => {
+                    model::avoidance_force_sum_seen(index, shared.discs, others, c, |j, d| {
+                        p.seen(index, j, d)
+                    })
+                }
+            };
         }
         let avoidance = *avoidance;
         if terms.internal {
@@ -351,6 +405,8 @@ schedule_plugin!(
 impl Plugin for SwarmForcesPlugin {
     fn build(&self, app: &mut App) {
         app.init_resource::<Steering>()
+            .init_resource::<Noise>()
+            .register_type::<Noise>()
             .register_type::<super::SwarmSteering>()
             .init_resource::<GatheredSwarms>()
             .add_systems(self.schedule, compute_forces.in_set(SwarmSystems::Forces));

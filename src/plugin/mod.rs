@@ -109,6 +109,7 @@ mod forces;
 mod geometry;
 mod metrics;
 mod near_pairs;
+mod noise;
 mod obstacles;
 mod orca;
 mod patrol;
@@ -133,6 +134,7 @@ pub use contacts::{
 pub use forces::SwarmForcesPlugin;
 pub use geometry::{SwarmArrived, SwarmGeometryPlugin};
 pub use metrics::{MetricsSettings, SwarmMetrics, SwarmMetricsPlugin, distortion, pair_distances};
+pub use noise::Noise;
 pub use orca::{OrcaActuation, OrcaSettings, SwarmOrcaPlugin};
 pub use patrol::{Patrol, SwarmPatrolPlugin};
 pub use robot_routes::{RobotProgress, RobotRoute, SIGHT_EVERY, STALL_SECONDS, home_radius};

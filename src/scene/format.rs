@@ -51,6 +51,26 @@ pub struct SceneFile {
     /// Plan routes round obstacles (the profile's when left out: on, off for `Paper`).
     #[serde(default)]
     pub routing: Option<bool>,
+    /// Robots that are not ideal: errors on what they perceive and do, drawn from `seed`
+    /// (every σ 0 when left out: ideal robots).
+    #[serde(default)]
+    pub noise: NoiseSpec,
+}
+
+/// A scene's `noise: (position: σ, velocity: σ, actuation: σ, start: radius)`: each field 0
+/// when left out. See [`Noise`](crate::plugin::Noise) for what the first three perturb.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NoiseSpec {
+    /// σ of each robot's perceived position, units.
+    pub position: f32,
+    /// σ of each robot's perceived velocity, units/s.
+    pub velocity: f32,
+    /// σ of what each robot's actuator delivers, units/s on each axis.
+    pub actuation: f32,
+    /// Each robot's start position is moved by up to this far, uniformly over the disc, from
+    /// where the spawn layout puts it (no overlap check: keep it under half the spacing).
+    pub start: f32,
 }
 
 /// The model a scene's defaults come from.

@@ -55,6 +55,9 @@ pub struct SwarmScene {
     /// Whether routes are planned round obstacles, where the scene (or its profile) says;
     /// `None` leaves the app's [`RoutingSettings`](crate::plugin::RoutingSettings).
     pub routing: Option<bool>,
+    /// Errors on what robots perceive and do, with the scene's seed
+    /// ([`Noise`](crate::plugin::Noise)).
+    pub noise: crate::plugin::Noise,
 }
 
 /// One swarm of a validated scene.
@@ -609,9 +612,11 @@ impl SwarmScene {
                 resolve_swarm(i, s, &f, (&base, base_robot), max_robots, &mut rng, &mut ck)
             })
             .collect();
+        let noise = check_noise(&f, &mut ck);
         check_obstacles(&f.obstacles, &mut ck);
         check_goals_clear_of_obstacles(&swarms, &f.obstacles, &mut ck);
         check_spawn_overlaps(&swarms, &f.world, &f.obstacles, &mut ck);
+        let swarms = jitter_starts(swarms, f.noise.start, f.seed);
         if ck.problems.is_empty() {
             Ok(SwarmScene {
                 name: f.name,
@@ -626,6 +631,7 @@ impl SwarmScene {
                 profile: f.profile,
                 actuation,
                 routing: f.routing.or(paper.then_some(false)),
+                noise,
             })
         } else {
             ck.problems.sort_by_key(|p| (p.line.is_none(), p.line, p.column));
@@ -642,6 +648,44 @@ impl SwarmScene {
     pub fn steps(&self) -> u64 {
         (f64::from(self.time.duration) / f64::from(self.time.dt)).round() as u64
     }
+}
+
+/// The scene's `noise`: every field a finite number at least 0; the plugin's [`Noise`] with
+/// the scene's seed.
+fn check_noise(f: &SceneFile, ck: &mut Checker) -> crate::plugin::Noise {
+    let n = f.noise;
+    for (key, value) in [
+        ("position", n.position),
+        ("velocity", n.velocity),
+        ("actuation", n.actuation),
+        ("start", n.start),
+    ] {
+        if !(value.is_finite() && value >= 0.0) {
+            let message = format!("must be a finite number at least 0, got {value}");
+            ck.problem(None, key, format!("noise.{key}"), message);
+        }
+    }
+    crate::plugin::Noise {
+        position: n.position,
+        velocity: n.velocity,
+        actuation: n.actuation,
+        seed: f.seed,
+    }
+}
+
+/// Moves every start position by up to `radius`, uniformly over the disc, from a stream of
+/// `seed` of its own (the layouts' draws are not touched, so `radius` 0 changes nothing).
+fn jitter_starts(mut swarms: Vec<SceneSwarm>, radius: f32, seed: u64) -> Vec<SceneSwarm> {
+    if !(radius > 0.0 && radius.is_finite()) {
+        return swarms;
+    }
+    let mut rng = SplitMix64::new(seed ^ 0x6a69_7474_6572);
+    for p in swarms.iter_mut().flat_map(|s| s.positions.iter_mut()) {
+        let r = radius * rng.unit().sqrt();
+        let angle = std::f32::consts::TAU * rng.unit();
+        *p += Vec2::from_angle(angle) * r;
+    }
+    swarms
 }
 
 /// The scene's own fields: the world, the time, the name, the robot limit, the controller.
