@@ -1,6 +1,6 @@
 //! A game's squads: contact accounting switched off, one squad steered by ORCA and the others by
 //! the fuzzy forces, and robots that sleep once their squad has arrived. Prints each arrival
-//! from an observer, and how many robots sleep at the end.
+//! from an observer, then how far each squad ends from its goal and how many robots sleep.
 //!
 //! `cargo run --example squads --features orca`
 
@@ -20,13 +20,17 @@ fn main() {
         .add_systems(Startup, spawn_squads);
     app.finish();
     app.cleanup();
-    for _ in 0..2_500 {
-        app.update(); // 50 simulated seconds
+    for _ in 0..6_000 {
+        app.update(); // 120 simulated seconds
     }
     let world = app.world_mut();
     assert!(world.get_resource::<ContactLedger>().is_none(), "no contact accounting");
+    let mut squads = world.query::<(&Name, &Swarm, &SwarmState)>();
+    for (name, swarm, state) in squads.iter(world) {
+        println!("{name}: {:.0} from its goal", state.centroid.distance(swarm.goal));
+    }
     let sleeping = world.query::<&Sleeping>().iter(world).filter(|s| s.sleeping).count();
-    println!("{sleeping} robots asleep at the end");
+    println!("{sleeping} of 27 robots asleep at the end");
 }
 
 fn spawn_squads(mut commands: Commands, mut contexts: Query<&mut RapierConfiguration>) {
