@@ -12,13 +12,18 @@ fn swarms_4(extra: &str, seed: u64) -> SwarmScene {
     SwarmScene::parse(&text, "swarms_4.ron").unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// The report of 20 simulated seconds, as JSON, less the seed and the provenance.
-fn outcome(scene: &SwarmScene) -> String {
-    let run = run_scene(scene, &RunOptions { duration: Some(20.0), ..RunOptions::default() });
-    let mut value = serde_json::to_value(&run.report).unwrap();
+/// A report as JSON, less the seed and the provenance: what the run produced.
+fn bare(report: &bevy_fuzzy_swarm::report::Report) -> serde_json::Value {
+    let mut value = serde_json::to_value(report).unwrap();
     value.as_object_mut().unwrap().remove("seed");
     value.as_object_mut().unwrap().remove("provenance");
-    value.to_string()
+    value
+}
+
+/// What 20 simulated seconds of `scene` produced.
+fn outcome(scene: &SwarmScene) -> String {
+    let run = run_scene(scene, &RunOptions { duration: Some(20.0), ..RunOptions::default() });
+    bare(&run.report).to_string()
 }
 
 #[test]
@@ -97,13 +102,7 @@ fn a_noisy_crowd_repeats_with_its_seed_and_keeps_clear() {
     let run =
         |seed| run_scene(&crowd(seed), &RunOptions { duration: Some(15.0), ..Default::default() });
     let (one, again, other) = (run(1), run(1), run(2));
-    let bare = |r: &bevy_fuzzy_swarm::report::RunOutput| {
-        let mut v = serde_json::to_value(&r.report).unwrap();
-        v.as_object_mut().unwrap().remove("seed");
-        v.as_object_mut().unwrap().remove("provenance");
-        v
-    };
-    assert_eq!(bare(&one), bare(&again));
-    assert_ne!(bare(&one), bare(&other));
+    assert_eq!(bare(&one.report), bare(&again.report));
+    assert_ne!(bare(&one.report), bare(&other.report));
     assert_eq!(one.report.verdict.inter_swarm_contacts, 0, "{:?}", one.report.min_clearance);
 }

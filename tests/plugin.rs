@@ -805,7 +805,7 @@ fn one_swarm_on_the_goal_force_alone_beside_a_fuzzy_one() {
     }
     assert!(!west_avoided, "the goal-only swarm computes no avoidance");
     assert!(east_avoided, "the fuzzy swarm avoids the goal-only one");
-    // The goal-only swarm does not keep its shape: its robots pack towards one point.
+    // And it still drives on to its goal.
     assert!(arrived(&sim, west) || sim.state(west).centroid.x > 900.0);
 }
 

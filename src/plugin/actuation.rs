@@ -83,11 +83,16 @@ pub struct RobotRest {
 pub(crate) fn set_robot_sleep(
     sleep: Res<RobotSleep>,
     mut robots: Query<(Ref<Robot>, &mut Sleeping)>,
+    added: Query<(), Added<Robot>>,
 ) {
     let (thresholds, all) = match sleep.allowed {
         true => (Sleeping::default(), sleep.is_changed()),
         false => (Sleeping::disabled(), sleep.is_changed() && !sleep.is_added()),
     };
+    // Most steps the setting is as it was and no robot joined: nothing to do.
+    if !all && added.is_empty() {
+        return;
+    }
     for (robot, mut sleeping) in &mut robots {
         if !(all || robot.is_added()) {
             continue;
