@@ -105,7 +105,7 @@ pub mod prelude {
         ContactEvent, ContactKind, ContactLedger, ContactPhase, ContactSettings, ContactStarted,
         EpisodeRetention, MemberOf, MetricsSettings, Noise, NonFiniteForces, Obstacle,
         OrcaActuation, OrcaSettings, Patrol, PhysicsSubsteps, Robot, RobotForces, RobotProgress,
-        RobotRest, RobotRoute, RobotSleep, Route, RoutingSettings, SpawnSwarm, Steering,
+        RobotRest, RobotRoute, RobotSleep, Route, RoutingSettings, Sensing, SpawnSwarm, Steering,
         StepTimings, Swarm, SwarmActuationPlugin, SwarmArrived, SwarmClock, SwarmClockPlugin,
         SwarmColor, SwarmContactsPlugin, SwarmForcesPlugin, SwarmGeometryPlugin, SwarmMembers,
         SwarmMetrics, SwarmMetricsPlugin, SwarmOrcaPlugin, SwarmPatrolPlugin, SwarmPlugins,

@@ -221,3 +221,80 @@ fn the_benchmark_rings_on_disk_are_the_benchmarks_own() {
         assert!(scene.swarms.iter().all(|s| s.positions.len() == per), "{path}");
     }
 }
+
+/// Every scene file this repository ships, recursively.
+fn shipped_scene_files() -> Vec<std::path::PathBuf> {
+    fn walk(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                walk(&path, out);
+            } else if path.extension().is_some_and(|e| e == "ron") {
+                out.push(path);
+            }
+        }
+    }
+    let mut files = Vec::new();
+    walk(Path::new("scenes"), &mut files);
+    walk(Path::new("benches/scenes"), &mut files);
+    files.retain(|f| !f.starts_with("scenes/controllers"));
+    files.sort();
+    files
+}
+
+/// `scene.resolved.ron` ([`SwarmScene::to_ron`]): every shipped scene written with its
+/// defaults filled in loads again, from another folder, as the same scene (imported fuzzy
+/// systems come back as the tables they compiled to, so that one's run is compared instead).
+/// A paper-profile scene with noise, a `Random` spawn and swarms of their own robot and
+/// controllers round-trips too.
+#[test]
+fn every_scene_written_resolved_loads_as_the_same_scene() {
+    let elsewhere = std::env::temp_dir().join("fuzzy-swarm-resolved/scene.resolved.ron");
+    let mut files = shipped_scene_files();
+    assert!(files.len() > 25, "{files:?}");
+    let mixed = r#"(name: "mixed", profile: Paper, seed: 7,
+        noise: (position: 2.0, velocity: 1.0, actuation: 0.5, start: 3.0),
+        controllers: (avoidance: (safe_distance: 90.0)),
+        swarms: [
+            (name: "a", robots: 9, spawn: Random(center: (200.0, 600.0), radius: 80.0),
+             goal: (1000.0, 600.0), formation: Some(Ring)),
+            (name: "b", robots: 4, spawn: Grid(center: (1000.0, 300.0), spacing: 40.0),
+             goal: (200.0, 300.0), robot: (radius: 12.0, max_speed: 60.0),
+             controllers: (goal: (arrival_radius: 30.0, hold_at_goal: true),
+                           avoidance: (pair: Scaled(swarm: 1.5)))),
+        ])"#;
+    std::fs::write(std::env::temp_dir().join("fuzzy-swarm-mixed.ron"), mixed).unwrap();
+    files.push(std::env::temp_dir().join("fuzzy-swarm-mixed.ron"));
+    for file in &files {
+        let scene = SwarmScene::load(file).unwrap();
+        let text = scene.to_ron();
+        let again = SwarmScene::parse(&text, &elsewhere)
+            .unwrap_or_else(|e| panic!("{}: {e}\n{text}", file.display()));
+        if file.ends_with("three_swarms_imported.ron") {
+            // Tables that came from files compare unequal to the same tables written inline
+            // (they keep their source), so the second writing is the one that must repeat.
+            let third = SwarmScene::parse(&again.to_ron(), &elsewhere).unwrap();
+            assert_eq!(third.to_ron(), again.to_ron(), "{}", file.display());
+            let short = RunOptions { duration: Some(3.0), ..RunOptions::default() };
+            let bare = |s: &SwarmScene| Report {
+                provenance: Default::default(),
+                ..run_scene(s, &short).report
+            };
+            assert_eq!(bare(&again), bare(&scene), "{}", file.display());
+        } else {
+            assert_eq!(again.to_ron(), text, "{}", file.display());
+            assert_eq!(format!("{again:?}"), format!("{scene:?}"), "{}", file.display());
+        }
+    }
+    // A controller with settings of its own (ORCA's, where the feature is built).
+    if cfg!(feature = "orca") {
+        let text = std::fs::read_to_string("scenes/swarms_4.ron").unwrap();
+        let text = text.replacen('(', "(controller: Orca(time_horizon: 3.0), ", 1);
+        let scene = SwarmScene::parse(&text, "orca.ron").unwrap();
+        let again = SwarmScene::parse(&scene.to_ron(), &elsewhere).unwrap();
+        assert_eq!(format!("{again:?}"), format!("{scene:?}"));
+    }
+    let mixed = SwarmScene::load(files.last().unwrap()).unwrap();
+    assert_eq!(mixed.swarms[0].robot.max_speed, f32::INFINITY);
+    assert!(mixed.to_ron().contains("Random("), "the layout stays as the file gives it");
+}

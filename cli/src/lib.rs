@@ -3,9 +3,10 @@
 //!
 //! - [`ablation`]: the paper's form against the crate's, one departure at a time
 //!   (`compare --profiles`).
-//! - [`write`](mod@write): a run's output folder (`report.json`, `trajectories.csv`, the plots), written
-//!   through a temporary folder so nothing is half-written.
-//! - [`plots`]: the PNG plots of a run and of a scene's fuzzy systems.
+//! - [`write`](mod@write): a run's output folder (`report.json`, `trajectories.csv`,
+//!   `metrics.csv`, `scene.resolved.ron`, the plots), written through a temporary folder so
+//!   nothing is half-written.
+//! - [`plots`]: the plots of a run and of a scene's fuzzy systems, PNG or SVG.
 //! - [`sweep`]: sweeps over seeds, controllers and scene fields, sharded for clusters, and their
 //!   merged summary.
 //!
@@ -22,4 +23,21 @@ pub mod plots;
 pub mod sweep;
 pub mod write;
 
-pub use write::{MANIFEST, remove_partial_output, run_and_write, write_files};
+pub use write::{MANIFEST, WriteOptions, remove_partial_output, run_and_write, write_files};
+
+/// The commit this program was built from (`git rev-parse HEAD`, `-dirty` where tracked files
+/// differed from it), where the build knew it: the reports' `provenance.git_commit`.
+pub const GIT_COMMIT: Option<&str> = option_env!("FUZZY_SWARM_GIT_COMMIT");
+
+/// This build as `plan.json` records it: the crate's version and, where known, its commit.
+pub fn build_id() -> String {
+    build_id_of(env!("CARGO_PKG_VERSION"), GIT_COMMIT)
+}
+
+/// A build as `plan.json` records it: `0.1.0 (COMMIT)`, or the version alone.
+pub fn build_id_of(version: &str, commit: Option<&str>) -> String {
+    match commit {
+        Some(commit) => format!("{version} ({commit})"),
+        None => version.to_string(),
+    }
+}

@@ -6,10 +6,10 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-use bevy_fuzzy_swarm::report::{RunOptions, RunOutput, run_scene_to};
+use bevy_fuzzy_swarm::report::{RunOptions, RunOutput, RunSinks, run_scene_into};
 use bevy_fuzzy_swarm::scene::SwarmScene;
 
-use crate::plots::{PlotResult, plot_metrics, plot_snapshots, plot_trajectories};
+use crate::plots::{PlotFormat, PlotResult, plot_metrics, plot_snapshots, plot_trajectories};
 
 /// The temporary folder being written now, so an interrupt can remove it.
 static PARTIAL: Mutex<Option<PathBuf>> = Mutex::new(None);
@@ -26,8 +26,23 @@ pub fn remove_partial_output() {
     }
 }
 
-/// Runs `scene` and writes `report.json`, `trajectories.csv` (streamed as the run goes)
-/// and the three plots to `out/<stem>/`; returns the folder and the run.
+/// How [`run_and_write`] writes a run's folder.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct WriteOptions {
+    /// Overwrite files in the folder that `fuzzy-swarm` did not write.
+    pub force: bool,
+    /// The plots' format.
+    pub plot_format: PlotFormat,
+}
+
+/// Runs `scene` and writes its folder `out/<stem>/`; returns the folder and the run:
+///
+/// - `report.json`, its provenance naming this build's commit ([`GIT_COMMIT`](crate::GIT_COMMIT));
+/// - `trajectories.csv` and `metrics.csv`, streamed as the run goes;
+/// - `scene.resolved.ron`, the scene as the run played it (`options`' duration and controller
+///   in) with every default filled in ([`SwarmScene::to_ron`]), which `fuzzy-swarm run` takes
+///   as it is;
+/// - the three plots, PNG or SVG.
 ///
 /// Everything is written to a temporary folder first (see [`write_files`]): a run that is
 /// interrupted ([`RunOptions::stop`](bevy_fuzzy_swarm::report::RunOptions::stop)) or fails publishes nothing, and its
@@ -35,19 +50,23 @@ pub fn remove_partial_output() {
 pub fn run_and_write(
     out: &Path,
     stem: &str,
-    force: bool,
+    write: WriteOptions,
     scene: &SwarmScene,
     options: &RunOptions,
 ) -> std::io::Result<(PathBuf, RunOutput)> {
     let mut result = None;
-    let dir = write_files(out, stem, force, |dir| {
+    let dir = write_files(out, stem, write.force, |dir| {
+        fs::write(dir.join("scene.resolved.ron"), options.played(scene).to_ron())?;
         let mut csv = BufWriter::new(fs::File::create(dir.join("trajectories.csv"))?);
-        let run = run_scene_to(scene, options, &mut csv)?;
-        drop(csv);
+        let mut metrics = BufWriter::new(fs::File::create(dir.join("metrics.csv"))?);
+        let sinks = RunSinks { trajectories: &mut csv, metrics: &mut metrics };
+        let mut run = run_scene_into(scene, options, sinks)?;
+        drop((csv, metrics));
         if run.interrupted {
             return Err(std::io::Error::new(std::io::ErrorKind::Interrupted, "interrupted"));
         }
-        write_rest(dir, scene, &run)?;
+        run.report.provenance.git_commit = crate::GIT_COMMIT.map(str::to_owned);
+        write_rest(dir, scene, &run, write.plot_format)?;
         result = Some(run);
         Ok(())
     })?;
@@ -125,16 +144,21 @@ fn publish(temp: &Path, target: &Path, force: bool) -> std::io::Result<()> {
     fs::write(manifest, ours.join("\n") + "\n")
 }
 
-fn write_rest(dir: &Path, scene: &SwarmScene, run: &RunOutput) -> std::io::Result<()> {
+fn write_rest(
+    dir: &Path,
+    scene: &SwarmScene,
+    run: &RunOutput,
+    format: PlotFormat,
+) -> std::io::Result<()> {
     let json = serde_json::to_string_pretty(&run.report).map_err(std::io::Error::other)?;
     fs::write(dir.join("report.json"), json + "\n")?;
     let plot = |name: &str, f: fn(&Path, &SwarmScene, &RunOutput) -> PlotResult| {
-        let path = dir.join(name);
-        f(&path, scene, run).map_err(|e| std::io::Error::other(format!("{name}: {e}")))
+        let name = format!("{name}.{}", format.extension());
+        f(&dir.join(&name), scene, run).map_err(|e| std::io::Error::other(format!("{name}: {e}")))
     };
-    plot("trajectories.png", plot_trajectories)?;
-    plot("snapshots.png", plot_snapshots)?;
-    plot("metrics.png", plot_metrics)?;
+    plot("trajectories", plot_trajectories)?;
+    plot("snapshots", plot_snapshots)?;
+    plot("metrics", plot_metrics)?;
     if let Some(timings) = &run.timings {
         let json = serde_json::to_string_pretty(timings).map_err(std::io::Error::other)?;
         fs::write(dir.join("timings.json"), json + "\n")?;

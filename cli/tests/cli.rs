@@ -586,6 +586,12 @@ fn an_overridden_controller_writes_to_its_own_folder_and_says_so() {
     }
     assert_eq!(hash(&read("again")), hash(&own));
     assert_ne!(hash(&read("edited")), hash(&own));
+    // The override's resolved scene is the scene it played: it runs to the same report.
+    let resolved = out.join("small-orca/scene.resolved.ron");
+    let o = bin().args(["run", resolved.to_str().unwrap(), "--out"]).arg(dir.join("r")).output();
+    assert_eq!(o.as_ref().unwrap().status.code(), Some(0), "{}", text(&o.unwrap()));
+    let replayed = std::fs::read(dir.join("r/scene.resolved/report.json")).unwrap();
+    assert_eq!(replayed, std::fs::read(out.join("small-orca/report.json")).unwrap());
 }
 
 /// The plugin's warnings reach the runner's stderr (a log subscriber is installed; `-q`, `-v`
@@ -697,4 +703,95 @@ fn the_docs_figures_are_what_run_draws_now() {
              DOCS_FIGURES_UPDATE=1 cargo test -p fuzzy-swarm-cli --test cli docs_figures"
         );
     }
+}
+
+/// A run's folder holds `scene.resolved.ron` (which runs as it is, to the same report, byte
+/// for byte) and `metrics.csv` (a row per recorded step and swarm), and its report names the
+/// commit the binary was built from.
+#[test]
+fn a_run_writes_its_resolved_scene_and_metrics_and_names_its_commit() {
+    let dir = temp("resolved");
+    let scene = write(&dir, "small.ron", SMALL.as_bytes());
+    let out = dir.join("o");
+    let o = bin().args(["run", scene.to_str().unwrap(), "--out"]).arg(&out).output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let first = out.join("small");
+    let resolved = std::fs::read_to_string(first.join("scene.resolved.ron")).unwrap();
+    assert!(resolved.contains("max_force:") && resolved.contains("Peaks("), "{resolved}");
+    let o = bin()
+        .args(["run", first.join("scene.resolved.ron").to_str().unwrap(), "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let report = std::fs::read(first.join("report.json")).unwrap();
+    assert_eq!(std::fs::read(out.join("scene.resolved/report.json")).unwrap(), report);
+
+    let parsed: serde_json::Value = serde_json::from_slice(&report).unwrap();
+    let head = std::process::Command::new("git")
+        .args(["rev-parse", "HEAD"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .ok()
+        .filter(|o| o.status.success());
+    let commit = parsed["provenance"]["git_commit"].as_str();
+    if let Some(head) = head {
+        let head = String::from_utf8_lossy(&head.stdout).trim().to_string();
+        assert!(commit.is_some_and(|c| c.starts_with(&head)), "{commit:?} is not {head}");
+    }
+
+    let metrics = std::fs::read_to_string(first.join("metrics.csv")).unwrap();
+    let mut lines = metrics.lines();
+    assert_eq!(
+        lines.next(),
+        Some("t,swarm,clearance,clearance_measured,distortion,speed,goal_distance")
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    // Every 10th step of 200, and the last, for each of the two swarms.
+    assert_eq!(rows.len(), 2 * 21);
+    let min = parsed["min_clearance"]["value"].as_f64().unwrap();
+    // Before the first step nothing was measured yet: the clearance is empty there only.
+    assert!(rows[..2].iter().all(|r| r[0] == "0" && r[2].is_empty()), "{:?}", &rows[..2]);
+    let gaps: Vec<f64> = rows[2..].iter().map(|r| r[2].parse().unwrap()).collect();
+    assert!(gaps.iter().all(|&g| g >= min - 1e-3), "{gaps:?} below {min}");
+    assert!(rows[2..].iter().all(|r| r[3] == "true" || r[3] == "false"));
+    let last_a = rows.iter().rev().find(|r| r[1] == "a").unwrap();
+    let final_a = parsed["swarms"][0]["final_goal_distance"].as_f64().unwrap();
+    assert!((last_a[6].parse::<f64>().unwrap() - final_a).abs() < 1e-2, "{last_a:?} {final_a}");
+    let start_a = rows.iter().find(|r| r[1] == "a").unwrap();
+    assert!(start_a[5].parse::<f64>().unwrap() < 1.0, "at rest at the start: {start_a:?}");
+    assert!(rows.iter().any(|r| r[5].parse::<f64>().unwrap() > 10.0), "they move");
+}
+
+/// `--plot-format svg` draws the plots as SVG (and `controllers` its picture).
+#[test]
+fn plots_can_be_svg() {
+    let dir = temp("svg");
+    let scene = write(&dir, "small.ron", SMALL.as_bytes());
+    let o = bin()
+        .args(["run", scene.to_str().unwrap(), "--plot-format", "svg", "--out"])
+        .arg(dir.join("o"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    for (name, caption) in [
+        ("trajectories.svg", "small: trajectories"),
+        ("snapshots.svg", "t = 0.0 s"),
+        ("metrics.svg", "formation distortion"),
+    ] {
+        let svg = std::fs::read_to_string(dir.join("o/small").join(name)).unwrap();
+        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"), "{name}");
+        assert!(svg.contains(caption), "{name} has its captions as text");
+        assert!(!dir.join("o/small").join(name.replace("svg", "png")).exists());
+    }
+    let o = bin()
+        .args(["controllers", scene.to_str().unwrap(), "--plot-format", "svg", "--out"])
+        .arg(dir.join("c"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let svg = std::fs::read_to_string(dir.join("c/small/controllers.svg")).unwrap();
+    assert!(svg.starts_with("<svg"), "{svg}");
+    let o = bin().args(["run", scene.to_str().unwrap(), "--plot-format", "jpg"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
 }

@@ -227,6 +227,16 @@ fn shards_merge_to_the_bytes_of_one_run() {
     // and the seed moves the robots.
     let summary: serde_json::Value = serde_json::from_slice(&reference[3].1).unwrap();
     assert_summary_from_cells(&one, &summary);
+    // The plots again as SVG.
+    let o = run(&["merge", s(&one), "--plot-format", "svg", "--quiet"], &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let svg =
+        std::fs::read_to_string(one.join("pass_rate_controllers_avoidance_safe_distance.svg"));
+    assert!(svg.unwrap().contains("pass rate (95 % Wilson interval)"));
+    for name in ["pass_rate", "clearance"] {
+        std::fs::remove_file(one.join(format!("{name}_controllers_avoidance_safe_distance.svg")))
+            .unwrap();
+    }
     let groups = summary["groups"].as_array().unwrap();
     assert_eq!(groups.len(), 4);
     for g in groups {
@@ -434,7 +444,9 @@ fn ctrl_c_keeps_the_finished_cells_and_a_rerun_resumes() {
     let dir = temp("interrupt");
     std::fs::create_dir_all(dir.join("scenes")).unwrap();
     std::fs::write(dir.join("scenes/meet.ron"), SCENE).unwrap();
-    let long = SCENE.replace("duration: 60.0", "duration: 100000.0");
+    // Long enough to be running when the interrupt comes, short enough to finish on the rerun
+    // (a scene edited between the two would be refused: the plan holds its digest).
+    let long = SCENE.replace("duration: 60.0", "duration: 1500.0");
     std::fs::write(dir.join("scenes/long.ron"), &long).unwrap();
     let sweep = dir.join("sweep.ron");
     std::fs::write(
@@ -474,8 +486,7 @@ fn ctrl_c_keeps_the_finished_cells_and_a_rerun_resumes() {
     left.sort();
     assert_eq!(left, ["0000-meet-fuzzy.json"], "the long cell is neither written nor half there");
     assert!(!dir.join("summary.csv").exists() && !out.join("summary.csv").exists());
-    // The long scene made short: the rerun runs only the missing cell and merges both.
-    std::fs::write(dir.join("scenes/long.ron"), SCENE).unwrap();
+    // The rerun runs only the missing cell and merges both.
     let o = run(&["sweep", s(&sweep), "--out", s(&out), "--jobs", "1"], &[]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     assert!(text(&o).contains("2 cells, 1 run, 1 finished before"), "{}", text(&o));
@@ -548,7 +559,8 @@ fn seeds_are_a_count_or_a_list() {
     for (seeds, words) in [("[3, 3]", "seed 3 twice"), ("[]", "lists no seed"), ("0", "at least 1")]
     {
         let e = load(seeds).unwrap_err();
-        assert_eq!(e.line, Some(4), "{e}");
+        assert_eq!(e.problems[0].line, Some(4), "{e}");
+        assert_eq!(e.problems[0].field, "seeds", "{e}");
         assert!(e.to_string().contains(words), "{seeds}: {e}");
     }
 }
@@ -600,4 +612,88 @@ fn seeds_that_change_nothing_are_one_outcome_and_merge_warns() {
     // `merge` again says the same.
     let o = run(&["merge", s(&out)], &[]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("the seed has no effect"), "{}", text(&o));
+}
+
+/// A sweep file's problems are listed at once, each with its line and field.
+#[test]
+fn every_problem_of_a_sweep_file_is_listed_at_once() {
+    let (dir, _) = sweep_dir("all-problems");
+    let path = dir.join("several.ron");
+    let text_of = "(\n    name: \"x\",\n    scenes: [\"scenes/meet.ron\", \"scenes/none.ron\"],\n    \
+                   seeds: [4, 4],\n    vary: { \"time.duration\": [], \"robot.radius\": [-1.0] },\n)";
+    std::fs::write(&path, text_of).unwrap();
+    let e = Sweep::load(&path).unwrap_err();
+    let fields: Vec<&str> = e.problems.iter().map(|p| p.field.as_str()).collect();
+    assert_eq!(fields, ["scenes[1]", "seeds", "vary.\"time.duration\"", "vary"], "{e}");
+    let lines: Vec<Option<usize>> = e.problems.iter().map(|p| p.line).collect();
+    assert_eq!(lines, [Some(3), Some(4), Some(5), Some(5)], "{e}");
+    let o = run(&["sweep", s(&path), "--out", s(&dir.join("out"))], &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let said = text(&o);
+    assert!(said.contains("several.ron: 4 problems"), "{said}");
+    for words in ["cannot read", "seed 4 twice", "no values", "radius"] {
+        assert!(said.contains(words), "{words}: {said}");
+    }
+}
+
+/// plan.json records the build and each cell's scene digest: a shard after the scene was
+/// edited is refused (naming the scene and `scene_hash`), so is one of another build
+/// (`build`), and `merge` sets aside a cell report of another scene, naming its file.
+#[test]
+fn a_shard_after_an_edit_or_from_another_build_is_refused() {
+    let (dir, sweep) = sweep_dir("edited");
+    let out = dir.join("out");
+    let shard =
+        |k: &str| run(&["sweep", s(&sweep), "--out", s(&out), "--shard", k, "--quiet"], &[]);
+    let o = shard("0/8");
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let plan: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("plan.json")).unwrap()).unwrap();
+    assert_eq!(plan["build"], fuzzy_swarm_cli::build_id());
+    let hashes: Vec<&str> = plan["cells"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["scene_hash"].as_str().unwrap())
+        .collect();
+    assert!(hashes.iter().all(|h| h.len() == 16), "{hashes:?}");
+    // Cells differing only in their seed or controller run different scenes.
+    assert_ne!(hashes[0], hashes[1]);
+    let scene = dir.join("scenes/meet.ron");
+    std::fs::write(&scene, SCENE.replace("duration: 60.0", "duration: 61.0")).unwrap();
+    let o = shard("1/8");
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let said = text(&o);
+    assert!(
+        said.contains("scenes/meet.ron changed since") && said.contains("`scene_hash`"),
+        "{said}"
+    );
+    std::fs::write(&scene, SCENE).unwrap();
+    let o = shard("1/8");
+    assert_eq!(o.status.code(), Some(0), "restored, it runs: {}", text(&o));
+
+    // Another build: plan.json as a build of another commit would have written it.
+    let planned = std::fs::read_to_string(out.join("plan.json")).unwrap();
+    let other = planned.replace(
+        &format!("\"build\": \"{}\"", fuzzy_swarm_cli::build_id()),
+        "\"build\": \"0.0.1\"",
+    );
+    assert_ne!(other, planned);
+    std::fs::write(out.join("plan.json"), &other).unwrap();
+    let o = shard("2/8");
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("`build` is 0.0.1"), "{}", text(&o));
+    std::fs::write(out.join("plan.json"), &planned).unwrap();
+
+    // A cell report of another scene (as a shard run before an edit would have left it).
+    let cell = out.join("cells").join(format!("{}.json", plan["cells"][0]["id"].as_str().unwrap()));
+    let report = std::fs::read_to_string(&cell).unwrap();
+    std::fs::write(&cell, report.replace(hashes[0], "0123456789abcdef")).unwrap();
+    let o = run(&["merge", s(&out)], &[]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let said = text(&o);
+    assert!(
+        said.contains(&cell.display().to_string()) && said.contains("0123456789abcdef"),
+        "{said}"
+    );
 }

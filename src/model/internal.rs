@@ -264,3 +264,46 @@ pub fn internal_forces_shaped<const D: usize>(
         }
     }
 }
+
+/// The internal force (eq. 4–7) as robots that sense their swarm-mates only within `range`
+/// (centre to centre) compute it: a pair farther apart adds nothing, and robot `i`'s weights
+/// count the `k_i` mates it senses in place of `N − 1` (`PairSum::weights(k_i + 1)`). With a
+/// formation `template` (one point a robot; empty for none) a pair's desired distance is its
+/// template distance, as in [`internal_forces_shaped`](super::internal_forces_shaped).
+///
+/// Each robot sums its pairs in robot order. With robots at different counts the pair forces
+/// no longer cancel: what one senses of the other need not be what the other senses.
+pub fn internal_forces_within<const D: usize>(
+    positions: &[SVector<f32, D>],
+    template: &[SVector<f32, D>],
+    controller: &InternalController,
+    range: f32,
+    out: &mut [SVector<f32, D>],
+) {
+    let n = positions.len().min(out.len());
+    let shaped = template.len() >= n && n > 0;
+    let desired = controller.desired_distance;
+    for i in 0..n {
+        let sensed = |j: usize| j != i && (positions[j] - positions[i]).norm() <= range;
+        let weights = controller.sum.weights((0..n).filter(|&j| sensed(j)).count() + 1);
+        let mut f = SVector::zeros();
+        for j in (0..n).filter(|&j| sensed(j)) {
+            // Coincident robots: the lower index is pushed along the first axis.
+            let (unit, distance) = match direction(&positions[i], &positions[j]) {
+                Some(d) => d,
+                None if i < j => (axis(0), 0.0),
+                None => (-axis::<D>(0), 0.0),
+            };
+            let e = match shaped {
+                true => {
+                    let target = (template[i] - template[j]).norm();
+                    let strain = if target > 0.0 { (desired / target).sqrt() } else { 1.0 };
+                    (distance - target) * strain
+                }
+                false => distance - desired,
+            };
+            f += unit * weighted(controller.system.eval(e), weights);
+        }
+        out[i] = f;
+    }
+}

@@ -41,7 +41,7 @@ pub use controllers::{
 };
 pub use formation::{Formation, OPTIMAL_ASSIGNMENT_UP_TO, assign_slots, formation_template};
 pub use geometry::{SwarmDisc, SwarmGap, centroid, effective_distance, swarm_radius};
-pub use internal::{internal_forces, internal_forces_shaped};
+pub use internal::{internal_forces, internal_forces_shaped, internal_forces_within};
 pub use obstacle::obstacle_force;
 
 use nalgebra::SVector;

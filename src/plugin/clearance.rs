@@ -258,6 +258,7 @@ impl ClearanceGrid {
     /// and the smallest so far, of all and of each swarm.
     pub(crate) fn record(&self, ledger: &mut ContactLedger, step: u64, time: f32) {
         // One disc for each swarm with robots this step.
+        ledger.last_swarm_clearance.clear();
         if self.discs.len() < 2 {
             ledger.last_clearance = None;
             return;
@@ -275,6 +276,7 @@ impl ClearanceGrid {
         for (d, &found) in self.discs.iter().zip(&self.found) {
             let swarm = d.swarm;
             let c = clearance(found);
+            ledger.last_swarm_clearance.push((swarm, c));
             let slot = ledger.swarm_min_clearance.entry(swarm).or_insert(c);
             if c.value < slot.value {
                 *slot = c;

@@ -229,6 +229,9 @@ pub struct ContactLedger {
     pub swarm_min_clearance: BTreeMap<Entity, Clearance>,
     /// The inter-swarm clearance after the last step.
     pub last_clearance: Option<Clearance>,
+    /// Each swarm's clearance to robots of other swarms after the last step, in no set
+    /// order (empty while fewer than two swarms have robots).
+    pub last_swarm_clearance: Vec<(Entity, Clearance)>,
     /// How many ended episodes [`episodes`](Self::episodes) holds.
     ended: usize,
 }

@@ -11,7 +11,7 @@ use super::noise::{Noise, Stream};
 use super::obstacles::{StaticShape, collect_statics, obstacle_force_on};
 use super::steering::Steerings;
 use super::{
-    FormationTemplate, RobotForces, RobotRoute, Steering, Swarm, SwarmClock, SwarmState,
+    FormationTemplate, RobotForces, RobotRoute, Sensing, Steering, Swarm, SwarmClock, SwarmState,
     SwarmSystems,
 };
 use crate::model::{self, AvoidanceReach, SwarmDisc};
@@ -95,6 +95,7 @@ pub(crate) fn compute_forces(
     steerings: Steerings,
     gathered: Res<GatheredSwarms>,
     noise: Res<Noise>,
+    sensing: Res<Sensing>,
     clock: Res<SwarmClock>,
     mut scratch: Local<Scratch>,
 ) {
@@ -192,7 +193,7 @@ pub(crate) fn compute_forces(
 
     let perceived =
         noise.perceives().then_some(Perceived { noise: *noise, step: clock.step, owners });
-    let shared = &Shared { discs, near, shapes, statics: &statics, perceived };
+    let shared = &Shared { discs, near, shapes, statics: &statics, perceived, sensing: *sensing };
     let jobs = live_swarms().zip(per_swarm.iter_mut()).zip(avoidance.iter_mut()).enumerate().map(
         |(index, (((entity, robots), work), avoidance))| {
             let (swarm, state) = swarms.get(entity).expect("a live swarm");
@@ -274,6 +275,8 @@ struct Shared<'a, 'w, 's> {
     statics: &'a StaticQuery<'w, 's>,
     /// How swarms perceive each other, where [`Noise`] gives them errors.
     perceived: Option<Perceived<'a>>,
+    /// How far robots sense.
+    sensing: Sensing,
 }
 
 /// The draws of [`Noise`]'s perception errors this step.
@@ -303,14 +306,18 @@ impl Perceived<'_> {
 }
 
 /// One swarm's internal force: shaped by its formation's `template` (one point a robot), with
-/// the single desired distance where the template is empty.
+/// the single desired distance where the template is empty, over the swarm-mates each robot
+/// senses (`range`).
 fn internal(
     positions: &[Vector2<f32>],
     template: &[Vector2<f32>],
     controller: &crate::model::InternalController,
+    range: f32,
     out: &mut [Vector2<f32>],
 ) {
-    if template.is_empty() {
+    if range < f32::INFINITY {
+        model::internal_forces_within(positions, template, controller, range, out);
+    } else if template.is_empty() {
         model::internal_forces(positions, controller, out);
     } else {
         model::internal_forces_shaped(positions, template, controller, out);
@@ -338,7 +345,16 @@ impl SwarmJob<'_> {
         let SwarmWork { template, internal, commands, near, own_aims, terms } = work;
         let controllers = &swarm.controllers;
         if terms.avoidance {
-            let others = shared.near.of(index).iter().map(|&j| j as usize);
+            // The swarms this one senses: their covering discs within its range.
+            let range = shared.sensing.swarm_range;
+            let me = &shared.discs[index];
+            let others = shared.near.of(index).iter().map(|&j| j as usize).filter(|&j| {
+                range == f32::INFINITY || {
+                    let d = &shared.discs[j];
+                    let reach = me.radius + me.robot_radius + d.radius + d.robot_radius;
+                    (me.centroid - d.centroid).norm() - reach <= range
+                }
+            });
             let c = &controllers.avoidance;
             *avoidance = match &shared.perceived {
                 None => model::avoidance_force_sum_among(index, shared.discs, others, c),
@@ -351,7 +367,8 @@ impl SwarmJob<'_> {
         }
         let avoidance = *avoidance;
         if terms.internal {
-            self::internal(positions, template, &controllers.internal, internal);
+            let range = shared.sensing.robot_range;
+            self::internal(positions, template, &controllers.internal, range, internal);
         }
         let (aim, beyond) = (to_na(state.aim), state.beyond);
         let held = state.arrived_at.filter(|_| controllers.goal.hold_at_goal).map(|_| {
@@ -383,11 +400,10 @@ impl SwarmJob<'_> {
             let f_obs = match near.is_empty() {
                 true => Vector2::zeros(),
                 false => obstacle_force_on(
-                    to_vec2(*p),
-                    radius,
+                    (to_vec2(*p), radius),
                     f_goal.try_normalize(0.0).unwrap_or_else(Vector2::zeros),
                     &controllers.obstacle,
-                    near,
+                    (near, shared.sensing.obstacle_range),
                     shared.statics,
                 ),
             };
@@ -407,6 +423,8 @@ impl Plugin for SwarmForcesPlugin {
         app.init_resource::<Steering>()
             .init_resource::<Noise>()
             .register_type::<Noise>()
+            .init_resource::<Sensing>()
+            .register_type::<Sensing>()
             .register_type::<super::SwarmSteering>()
             .init_resource::<GatheredSwarms>()
             .add_systems(self.schedule, compute_forces.in_set(SwarmSystems::Forces));

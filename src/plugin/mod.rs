@@ -115,6 +115,7 @@ mod orca;
 mod patrol;
 mod robot_routes;
 mod routes;
+mod sensing;
 mod spawn;
 mod steering;
 mod timings;
@@ -141,6 +142,7 @@ pub use robot_routes::{RobotProgress, RobotRoute, SIGHT_EVERY, STALL_SECONDS, ho
 pub use routes::{
     REPLAN_SECONDS, Route, RoutingSettings, SwarmRoutingPlugin, WaypointReached, Waypoints,
 };
+pub use sensing::Sensing;
 pub use spawn::{SpawnSwarm, SwarmSpec};
 pub use steering::{Steering, SwarmSteering, SwarmSteeringPlugin};
 pub use timings::{StepTimings, SwarmTimingsPlugin};

@@ -79,17 +79,17 @@ pub(crate) fn collect_statics(statics: &StaticQuery, out: &mut Vec<StaticShape>)
 
 /// The obstacle force on a robot (a ball of `radius` at `position`, wanting to go along
 /// `heading`): [`model::obstacle_force`] summed over the colliders whose surface is within
-/// the safe distance, in `shapes` order (with a safe distance of 0, those the robot
-/// overlaps). Colliders whose bounding box is farther are skipped without a query.
+/// the safe distance and the robot's sensing `range`, in `shapes` order (with a safe distance
+/// of 0, those the robot overlaps). Colliders whose bounding box is farther are skipped
+/// without a query.
 ///
 /// A moving collider is also seen where it will be ([`near_or_dodge`]), and felt as much
 /// farther out as it moves in [`lookahead`](ObstacleController::lookahead) seconds.
 pub(crate) fn obstacle_force_on(
-    position: Vec2,
-    radius: f32,
+    (position, radius): (Vec2, f32),
     heading: Vector2<f32>,
     controller: &ObstacleController,
-    shapes: &[StaticShape],
+    (shapes, range): (&[StaticShape], f32),
     statics: &StaticQuery,
 ) -> Vector2<f32> {
     let reach = controller.safe_distance;
@@ -101,7 +101,8 @@ pub(crate) fn obstacle_force_on(
     let robot = Pose::translation(position.x, position.y);
     for s in shapes {
         let ahead = s.ahead(controller.lookahead);
-        let felt = reach + ahead;
+        // Nothing beyond the robot's sensing range (`Sensing::obstacle_range`) is felt.
+        let felt = (reach + ahead).min(range);
         if s.box_distance(position) - radius >= felt {
             continue;
         }

@@ -185,6 +185,7 @@ pub(crate) fn choose_orca_velocities(
     mut robots: Query<(Entity, &Transform, &Velocity, &Robot, &mut RobotForces)>,
     members: Query<&MemberOf>,
     statics: StaticQuery,
+    sensing: Res<super::Sensing>,
     mut scratch: Local<OrcaScratch>,
 ) {
     let OrcaScratch { neighbours, agents, hits, commanded, obstacles, movers, shapes } =
@@ -235,7 +236,8 @@ pub(crate) fn choose_orca_velocities(
         options.obstacle_margin = me.radius;
         let position = transform.translation.truncate();
         let top_speed = orca_top_speed(robot, forces.commanded);
-        let reach = settings.neighbor_dist_for(robot, top_speed);
+        // A robot senses no robot beyond its range (`Sensing::robot_range`).
+        let reach = settings.neighbor_dist_for(robot, top_speed).min(sensing.robot_range);
         neighbours.clear();
         hits.clear();
         if settings.max_neighbors > 0 && reach > 0.0 {
@@ -321,7 +323,7 @@ schedule_plugin!(
 
 impl Plugin for SwarmOrcaPlugin {
     fn build(&self, app: &mut App) {
-        app.init_resource::<Steering>().add_systems(
+        app.init_resource::<Steering>().init_resource::<super::Sensing>().add_systems(
             self.schedule,
             choose_orca_velocities
                 .in_set(SwarmSystems::Forces)

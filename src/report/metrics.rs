@@ -2,7 +2,7 @@ use bevy::prelude::*;
 use bevy_rapier2d::prelude::Velocity;
 use serde::{Deserialize, Serialize};
 
-use super::recorder::{Recorder, Recording};
+use super::recorder::{Recorder, Recording, SwarmSample};
 use crate::plugin::{
     Clearance, ContactCounts, ContactKind, ContactLedger, FormationTemplate, MetricsSettings,
     RobotProgress, SwarmMembers, SwarmMetrics, SwarmMetricsPlugin, SwarmPlugins, SwarmState,
@@ -28,6 +28,18 @@ pub struct RunOptions {
     pub threads: Option<usize>,
     /// Replaces the plugin's routing settings (to compare with per-robot routes off, say).
     pub routing: Option<crate::plugin::RoutingSettings>,
+}
+
+impl RunOptions {
+    /// `scene` as a run under these options plays it: its duration and controller replaced
+    /// where the options replace them (what `scene.resolved.ron` writes, and what
+    /// [`Provenance::scene_hash`] digests).
+    pub fn played(&self, scene: &SwarmScene) -> SwarmScene {
+        let mut played = scene.clone();
+        played.time.duration = self.duration.unwrap_or(scene.time.duration);
+        played.controller = self.controller.unwrap_or(scene.controller);
+        played
+    }
 }
 
 /// `timings.json`: wall seconds per phase (never part of the deterministic report).
@@ -238,24 +250,29 @@ pub struct Report {
 pub struct Provenance {
     /// This crate's version.
     pub crate_version: String,
+    /// The commit the program that ran it was built from, where it knows (the command line
+    /// records its build's `git rev-parse HEAD`, with `-dirty` for uncommitted changes; the
+    /// library alone leaves it `None`, and `report.json` then leaves it out).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub git_commit: Option<String>,
     /// The controller's command-line name (`fuzzy`, `orca`, `orca-tracking`, `none`).
     pub controller: String,
     /// The model the scene's defaults came from: `crate` or `paper`.
     pub profile: String,
-    /// FNV-1a (64 bits, hex) of the resolved scene's debug form with the run's duration: the
-    /// same for the same scene contents under one crate version.
+    /// FNV-1a (64 bits, hex) of the debug form of the resolved scene as the run played it
+    /// ([`RunOptions::played`]): the same for the same scene contents under one crate version.
     pub scene_hash: String,
 }
 
 impl Provenance {
     /// The provenance of a run of `scene` as `options` change it.
     pub fn of(scene: &SwarmScene, options: &RunOptions) -> Self {
-        let controller = options.controller.unwrap_or(scene.controller);
-        let duration = options.duration.unwrap_or(scene.time.duration);
-        let text = format!("{scene:?} duration {duration:?} controller {controller:?}");
-        let hash = fnv1a(text.as_bytes());
+        let played = options.played(scene);
+        let hash = fnv1a(format!("{played:?}").as_bytes());
+        let controller = played.controller;
         Self {
             crate_version: env!("CARGO_PKG_VERSION").into(),
+            git_commit: None,
             controller: super::controller_name(&controller).into(),
             profile: scene.profile.name().into(),
             scene_hash: format!("{hash:016x}"),
@@ -303,14 +320,32 @@ pub fn run_scene(scene: &SwarmScene, options: &RunOptions) -> RunOutput {
     }
 }
 
-/// Runs a scene headless to its end: builds the app (Rapier, [`SwarmPlugins`],
-/// [`SwarmMetricsPlugin`]), steps it, streams the recorded steps' rows of
-/// `trajectories.csv` to `csv` as it goes, and collects the report from the plugins'
-/// resources and components.
+/// Runs a scene headless to its end, streaming `trajectories.csv` to `csv` and keeping
+/// nothing of `metrics.csv` (see [`run_scene_into`]).
 pub fn run_scene_to(
     scene: &SwarmScene,
     options: &RunOptions,
     csv: &mut dyn std::io::Write,
+) -> std::io::Result<RunOutput> {
+    run_scene_into(scene, options, RunSinks { trajectories: csv, metrics: &mut std::io::sink() })
+}
+
+/// Where a run streams its recorded steps (every `time.record_every` steps, and the last).
+pub struct RunSinks<'a> {
+    /// `trajectories.csv`: `t,swarm,robot,x,y,vx,vy`, a row per robot.
+    pub trajectories: &'a mut dyn std::io::Write,
+    /// `metrics.csv`: a row per swarm ([`METRICS_HEADER`](super::METRICS_HEADER) names the
+    /// columns).
+    pub metrics: &'a mut dyn std::io::Write,
+}
+
+/// Runs a scene headless to its end: builds the app (Rapier, [`SwarmPlugins`],
+/// [`SwarmMetricsPlugin`]), steps it, streams the recorded steps' rows to `sinks` as it goes,
+/// and collects the report from the plugins' resources and components.
+pub fn run_scene_into(
+    scene: &SwarmScene,
+    options: &RunOptions,
+    sinks: RunSinks,
 ) -> std::io::Result<RunOutput> {
     let duration = options.duration.unwrap_or(scene.time.duration);
     let steps = (f64::from(duration) / f64::from(scene.time.dt)).round() as u64;
@@ -342,7 +377,13 @@ pub fn run_scene_to(
         })
         .collect();
     let names = scene.swarms.iter().map(|s| s.name.clone()).collect();
-    let mut recorder = Recorder::new(csv, names, robots.iter().map(Vec::len).sum())?;
+    let goals = scene.swarms.iter().map(|s| s.goal).collect();
+    let mut recorder = Recorder::new(
+        sinks.trajectories,
+        sinks.metrics,
+        (names, goals),
+        robots.iter().map(Vec::len).sum(),
+    )?;
     let states = |world: &World| -> Vec<Vec<(Vec2, Vec2)>> {
         robots
             .iter()
@@ -386,12 +427,18 @@ pub fn run_scene_to(
         let now = states(world);
         let t = (step as f64 * f64::from(scene.time.dt)) as f32;
         if record {
-            let distortions = swarm_entities
+            let ledger = world.resource::<ContactLedger>();
+            let gaps: std::collections::HashMap<Entity, (f32, bool)> =
+                ledger.last_swarm_clearance.iter().map(|(e, c)| (*e, (c.value, c.exact))).collect();
+            let samples: Vec<SwarmSample> = swarm_entities
                 .iter()
-                .map(|&e| world.get::<SwarmMetrics>(e).map_or(0.0, |m| m.distortion))
+                .map(|&e| SwarmSample {
+                    clearance: gaps.get(&e).copied(),
+                    distortion: world.get::<SwarmMetrics>(e).map_or(0.0, |m| m.distortion),
+                })
                 .collect();
-            let clearance = world.resource::<ContactLedger>().last_clearance.map(|c| c.value);
-            recorder.record(t, &now, clearance, distortions)?;
+            let clearance = ledger.last_clearance.map(|c| c.value);
+            recorder.record(t, &now, clearance, &samples)?;
         }
         if snapshot {
             recorder.snapshot(t, &now);

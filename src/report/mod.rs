@@ -16,10 +16,10 @@ pub use controllers::{
 };
 pub use metrics::{
     ClearanceReport, EpisodeReport, LeftBehind, Provenance, REPORT_SCHEMA_VERSION, Report,
-    RunOptions, RunOutput, SwarmReport, TimingSets, Timings, Verdict, fnv1a, run_scene,
-    run_scene_to,
+    RunOptions, RunOutput, RunSinks, SwarmReport, TimingSets, Timings, Verdict, fnv1a, run_scene,
+    run_scene_into, run_scene_to,
 };
-pub use recorder::Recording;
+pub use recorder::{METRICS_HEADER, Recording};
 
 #[cfg(test)]
 mod tests;

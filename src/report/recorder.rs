@@ -57,6 +57,14 @@ pub(crate) fn set_field(field: &mut String, value: impl std::fmt::Display) {
     let _ = write!(field, "{value}");
 }
 
+/// `metrics.csv`'s columns: the time; the swarm; its smallest gap to another swarm's robot
+/// (empty before the first step and while fewer than two swarms have robots) and whether that
+/// gap was measured (`false`:
+/// no other swarm within the clearance horizon, which the gap then is); its formation
+/// distortion; its robots' mean speed; its centroid's distance to its goal.
+pub const METRICS_HEADER: [&str; 7] =
+    ["t", "swarm", "clearance", "clearance_measured", "distortion", "speed", "goal_distance"];
+
 /// What the runner keeps of a run for its files and plots.
 #[derive(Debug, Clone)]
 pub struct Recording {
@@ -72,12 +80,26 @@ pub struct Recording {
     pub rows: u64,
 }
 
+/// One swarm at a recorded step, as `metrics.csv` gives it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SwarmSample {
+    /// The smallest gap to another swarm's robot, and whether it was measured (`false`: no
+    /// other swarm within the clearance horizon, which `value` then is); `None` while fewer
+    /// than two swarms have robots.
+    pub clearance: Option<(f32, bool)>,
+    /// Formation distortion.
+    pub distortion: f32,
+}
+
 /// Streams the recorded steps and keeps the bounded copies.
 pub(crate) struct Recorder<'w> {
     csv: csv::Writer<&'w mut dyn Write>,
+    /// `metrics.csv`: a row per recorded step and swarm.
+    metrics: csv::Writer<&'w mut dyn Write>,
     /// The fields of the row being written, reused.
     fields: [String; 7],
     names: Vec<String>,
+    goals: Vec<Vec2>,
     paths: Thinned<Vec<Vec<Vec2>>>,
     series: Thinned<(f32, Option<f32>, Vec<f32>)>,
     snapshots: Vec<(f32, Vec<Vec<Vec2>>)>,
@@ -86,19 +108,25 @@ pub(crate) struct Recorder<'w> {
 }
 
 impl<'w> Recorder<'w> {
-    /// A recorder for swarms of these names and sizes; writes the CSV header.
+    /// A recorder for swarms of these names and goals, `robots` in all; writes both CSV
+    /// headers.
     pub(crate) fn new(
         csv: &'w mut dyn Write,
-        names: Vec<String>,
+        metrics: &'w mut dyn Write,
+        (names, goals): (Vec<String>, Vec<Vec2>),
         robots: usize,
     ) -> io::Result<Self> {
         let mut csv = csv_writer(csv);
         csv.write_record(["t", "swarm", "robot", "x", "y", "vx", "vy"])?;
+        let mut metrics = csv_writer(metrics);
+        metrics.write_record(METRICS_HEADER)?;
         let per_path = (PATH_POINTS_IN_ALL / robots.max(1)).clamp(16, PATH_POINTS);
         Ok(Self {
             csv,
+            metrics,
             fields: Default::default(),
             names,
+            goals,
             paths: Thinned::new(per_path),
             series: Thinned::new(SERIES_POINTS),
             snapshots: Vec::new(),
@@ -107,16 +135,34 @@ impl<'w> Recorder<'w> {
         })
     }
 
-    /// A recorded step: `states[s][k]` is robot `k` of swarm `s` as (position, velocity).
+    /// A recorded step: `states[s][k]` is robot `k` of swarm `s` as (position, velocity),
+    /// `swarms[s]` what swarm `s`'s metrics were.
     pub(crate) fn record(
         &mut self,
         t: f32,
         states: &[Vec<(Vec2, Vec2)>],
         clearance: Option<f32>,
-        distortions: Vec<f32>,
+        swarms: &[SwarmSample],
     ) -> io::Result<()> {
         let f = &mut self.fields;
         set_field(&mut f[0], t);
+        for (((name, robots), sample), goal) in
+            self.names.iter().zip(states).zip(swarms).zip(&self.goals)
+        {
+            set_field(&mut f[1], name);
+            let (gap, measured) = sample
+                .clearance
+                .map_or((String::new(), String::new()), |c| (c.0.to_string(), c.1.to_string()));
+            set_field(&mut f[2], gap);
+            set_field(&mut f[3], measured);
+            set_field(&mut f[4], sample.distortion);
+            let n = robots.len().max(1) as f32;
+            let speed = robots.iter().map(|s| s.1.length()).sum::<f32>() / n;
+            let centroid = robots.iter().map(|s| s.0).sum::<Vec2>() / n;
+            set_field(&mut f[5], speed);
+            set_field(&mut f[6], centroid.distance(*goal));
+            self.metrics.write_record(f.iter())?;
+        }
         for (name, robots) in self.names.iter().zip(states) {
             set_field(&mut f[1], name);
             for (k, (p, v)) in robots.iter().enumerate() {
@@ -132,7 +178,7 @@ impl<'w> Recorder<'w> {
         self.paths.offer(index, || {
             states.iter().map(|robots| robots.iter().map(|s| s.0).collect()).collect()
         });
-        self.series.offer(index, || (t, clearance, distortions));
+        self.series.offer(index, || (t, clearance, swarms.iter().map(|s| s.distortion).collect()));
         self.records += 1;
         Ok(())
     }
@@ -148,6 +194,7 @@ impl<'w> Recorder<'w> {
     /// The bounded copies, with the state after the last step.
     pub(crate) fn finish(mut self, last: Vec<Vec<(Vec2, Vec2)>>) -> io::Result<Recording> {
         self.csv.flush()?;
+        self.metrics.flush()?;
         let swarms = last.len();
         let mut paths: Vec<Vec<Vec<Vec2>>> =
             last.iter().map(|r| vec![Vec::new(); r.len()]).collect();

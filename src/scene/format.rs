@@ -55,6 +55,23 @@ pub struct SceneFile {
     /// (every σ 0 when left out: ideal robots).
     #[serde(default)]
     pub noise: NoiseSpec,
+    /// How far robots sense the other swarms, their swarm-mates and the obstacles (unlimited
+    /// when left out).
+    #[serde(default)]
+    pub sensing: SensingSpec,
+}
+
+/// A scene's `sensing: (swarm_range: R, robot_range: q, obstacle_range: r)`: each unlimited
+/// when left out. See [`Sensing`](crate::plugin::Sensing) for what each limits.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensingSpec {
+    /// The largest gap between two swarms' covering discs at which one reacts to the other.
+    pub swarm_range: Option<f32>,
+    /// The largest distance from a robot to a swarm-mate (or, under ORCA, any robot) it senses.
+    pub robot_range: Option<f32>,
+    /// The largest gap from a robot's body to an obstacle it senses.
+    pub obstacle_range: Option<f32>,
 }
 
 /// A scene's `noise: (position: σ, velocity: σ, actuation: σ, start: radius)`: each field 0

@@ -25,14 +25,16 @@ mod format;
 mod layout;
 mod live;
 mod resolve;
+mod resolved;
 mod spawn;
 
 #[cfg(feature = "asset")]
 pub use asset::{PartOfScene, SceneParts, SwarmSceneLoader, SwarmScenePlugin, SwarmSceneRoot};
 pub use error::{Problem, SceneError};
 pub use format::{
-    ActuationSpec, AvoidanceSpec, ControllersSpec, GoalSpec, InternalSpec, Motion, ObstacleSpec,
-    PairSpec, Profile, RobotSpec, SceneFile, Spawn, SwarmFile, TimeSpec, WorldSpec,
+    ActuationSpec, AvoidanceSpec, ControllersSpec, GoalSpec, InternalSpec, Motion, NoiseSpec,
+    ObstacleSpec, PairSpec, Profile, RobotSpec, SceneFile, SensingSpec, Spawn, SwarmFile, TimeSpec,
+    WorldSpec,
 };
 pub use live::{LivePlayback, LiveScene, RestartScene, SwarmLiveScenePlugin, step_once};
 pub use resolve::{DEFAULT_MAX_ROBOTS, EditScene, ReadFile, SceneOptions, SceneSwarm, SwarmScene};

@@ -58,6 +58,10 @@ pub struct SwarmScene {
     /// Errors on what robots perceive and do, with the scene's seed
     /// ([`Noise`](crate::plugin::Noise)).
     pub noise: crate::plugin::Noise,
+    /// How far each start position was moved at random (`noise.start`; 0: not at all).
+    pub start_jitter: f32,
+    /// How far robots sense ([`Sensing`](crate::plugin::Sensing); unlimited by default).
+    pub sensing: crate::plugin::Sensing,
 }
 
 /// One swarm of a validated scene.
@@ -79,7 +83,9 @@ pub struct SceneSwarm {
     pub robot: Robot,
     /// Controllers after defaults and overrides.
     pub controllers: SwarmControllers,
-    /// Start positions.
+    /// The start layout as the file gives it.
+    pub spawn: super::Spawn,
+    /// Start positions (the layout's, moved by the scene's `noise.start`).
     pub positions: Vec<Vec2>,
 }
 
@@ -613,6 +619,7 @@ impl SwarmScene {
             })
             .collect();
         let noise = check_noise(&f, &mut ck);
+        let sensing = check_sensing(&f, &mut ck);
         check_obstacles(&f.obstacles, &mut ck);
         check_goals_clear_of_obstacles(&swarms, &f.obstacles, &mut ck);
         check_spawn_overlaps(&swarms, &f.world, &f.obstacles, &mut ck);
@@ -632,6 +639,8 @@ impl SwarmScene {
                 actuation,
                 routing: f.routing.or(paper.then_some(false)),
                 noise,
+                start_jitter: f.noise.start,
+                sensing,
             })
         } else {
             ck.problems.sort_by_key(|p| (p.line.is_none(), p.line, p.column));
@@ -670,6 +679,25 @@ fn check_noise(f: &SceneFile, ck: &mut Checker) -> crate::plugin::Noise {
         velocity: n.velocity,
         actuation: n.actuation,
         seed: f.seed,
+    }
+}
+
+/// The scene's `sensing`: each range a number at least 0 (`inf` as good as left out).
+fn check_sensing(f: &SceneFile, ck: &mut Checker) -> crate::plugin::Sensing {
+    let s = f.sensing;
+    let mut range = |key: &str, value: Option<f32>| match value {
+        None => f32::INFINITY,
+        Some(v) if v >= 0.0 => v,
+        Some(v) => {
+            let message = format!("must be a number at least 0, got {v}");
+            ck.problem(None, key, format!("sensing.{key}"), message);
+            f32::INFINITY
+        }
+    };
+    crate::plugin::Sensing {
+        swarm_range: range("swarm_range", s.swarm_range),
+        robot_range: range("robot_range", s.robot_range),
+        obstacle_range: range("obstacle_range", s.obstacle_range),
     }
 }
 
@@ -888,6 +916,7 @@ fn resolve_swarm(
         arrival_radius,
         robot,
         controllers,
+        spawn: s.spawn.clone(),
         positions,
     }
 }

@@ -28,6 +28,7 @@ const WALL_THICKNESS: f32 = 50.0;
 pub fn spawn_scene(world: &mut World, scene: &SwarmScene) -> Vec<Entity> {
     world.insert_resource(scene.controller);
     world.insert_resource(scene.noise);
+    world.insert_resource(scene.sensing);
     if let Some(actuation) = scene.actuation {
         world.insert_resource(actuation);
     }

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 
 use bevy_fuzzy_swarm::report::{controllers_csv, export_controllers, scene_controllers};
 use bevy_fuzzy_swarm::scene::SwarmScene;
-use fuzzy_swarm_cli::plots::plot_controllers;
+use fuzzy_swarm_cli::plots::{PlotFormat, plot_controllers};
 use fuzzy_swarm_cli::write_files;
 
 use super::stem_of;
@@ -16,7 +16,7 @@ use super::stem_of;
 pub struct Args {
     /// Scene file (RON).
     scene: PathBuf,
-    /// Output folder; writes DIR/STEM/controllers.png and controllers.csv.
+    /// Output folder; writes DIR/STEM/controllers.png (or .svg) and controllers.csv.
     #[arg(long, default_value = "runs")]
     out: PathBuf,
     /// Overwrite files in the output folder that fuzzy-swarm did not write.
@@ -25,10 +25,13 @@ pub struct Args {
     /// Also write every system as OWNER-SYSTEM.fis and .fll (MATLAB, fuzzylite).
     #[arg(long)]
     export: bool,
+    /// The picture's file format.
+    #[arg(long, value_enum, default_value_t = PlotFormat::Png)]
+    plot_format: PlotFormat,
 }
 
 /// Writes `controllers.csv`, `controllers.png` (and the exports) and prints each system.
-pub fn run(Args { scene: path, out, force, export }: Args) -> ExitCode {
+pub fn run(Args { scene: path, out, force, export, plot_format }: Args) -> ExitCode {
     let scene = match SwarmScene::load(&path) {
         Ok(scene) => scene,
         Err(e) => {
@@ -45,7 +48,8 @@ pub fn run(Args { scene: path, out, force, export }: Args) -> ExitCode {
                 std::fs::write(dir.join(name), text)?;
             }
         }
-        plot_controllers(&dir.join("controllers.png"), &curves)
+        let picture = format!("controllers.{}", plot_format.extension());
+        plot_controllers(&dir.join(picture), &curves)
             .map_err(|e| std::io::Error::other(e.to_string()))
     });
     match written {

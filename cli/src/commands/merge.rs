@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use fuzzy_swarm_cli::plots::PlotFormat;
 use fuzzy_swarm_cli::sweep::merge;
 
 /// `merge`'s arguments.
@@ -10,20 +11,23 @@ use fuzzy_swarm_cli::sweep::merge;
 pub struct Args {
     /// A sweep's output folder.
     dir: PathBuf,
+    /// The plots' file format.
+    #[arg(long, value_enum, default_value_t = PlotFormat::Png)]
+    plot_format: PlotFormat,
     /// Print nothing but errors (the global `-q`/`--quiet`, set before the command runs).
     #[arg(skip)]
     pub(crate) quiet: bool,
 }
 
 /// Merges the sweep in `dir`.
-pub fn run(Args { dir, quiet }: Args) -> ExitCode {
-    merge_sweep(&dir, quiet)
+pub fn run(Args { dir, plot_format, quiet }: Args) -> ExitCode {
+    merge_sweep(&dir, plot_format, quiet)
 }
 
 /// Writes the summary of the sweep in `dir` and prints each group's pass rate; exit 1 when
 /// cells have no report yet (they are listed).
-pub(super) fn merge_sweep(dir: &Path, quiet: bool) -> ExitCode {
-    let merged = match merge(dir) {
+pub(super) fn merge_sweep(dir: &Path, format: PlotFormat, quiet: bool) -> ExitCode {
+    let merged = match merge(dir, format) {
         Ok(merged) => merged,
         Err(e) => {
             eprintln!("error: {e}");

@@ -7,7 +7,8 @@ use std::sync::OnceLock;
 
 use bevy_fuzzy_swarm::report::{CONTROLLER_NAMES, RunOptions, parse_controller};
 use bevy_fuzzy_swarm::scene::DEFAULT_MAX_ROBOTS;
-use fuzzy_swarm_cli::run_and_write;
+use fuzzy_swarm_cli::plots::PlotFormat;
+use fuzzy_swarm_cli::{WriteOptions, run_and_write};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::{STOP, load_set, parse_sets, profile_edit, stem_of};
@@ -48,6 +49,9 @@ pub struct Args {
     /// Overwrite files in the output folder that fuzzy-swarm did not write.
     #[arg(long)]
     force: bool,
+    /// The plots' file format.
+    #[arg(long, value_enum, default_value_t = PlotFormat::Png)]
+    plot_format: PlotFormat,
     /// Write timings.json (wall time per phase) beside the report and print the shares.
     #[arg(long)]
     timings: bool,
@@ -90,6 +94,7 @@ pub fn run(
         strict,
         quiet,
         force,
+        plot_format,
         timings,
         controller,
         threads,
@@ -172,7 +177,8 @@ pub fn run(
             threads,
             routing: None,
         };
-        let written = run_and_write(&out, &stem, force, &scene, &options);
+        let written =
+            run_and_write(&out, &stem, WriteOptions { force, plot_format }, &scene, &options);
         if let Some(bar) = BAR.get() {
             bar.finish_and_clear();
         }

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::Ordering;
 
+use fuzzy_swarm_cli::plots::PlotFormat;
 use fuzzy_swarm_cli::sweep::{Shard, Sweep};
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -32,6 +33,9 @@ pub struct Args {
     /// (recorded in plan.json as a varied `profile` of one value).
     #[arg(long, value_parser = ["paper", "crate"])]
     profile: Option<String>,
+    /// The merged summary's plots' file format (when every cell runs here).
+    #[arg(long, value_enum, default_value_t = PlotFormat::Png)]
+    plot_format: PlotFormat,
     /// Print nothing but errors (the global `-q`/`--quiet`, set before the command runs).
     #[arg(skip)]
     pub(crate) quiet: bool,
@@ -39,7 +43,9 @@ pub struct Args {
 
 /// Runs the shard the arguments or the environment choose (every cell when none does, then
 /// merges the summary).
-pub fn run(Args { sweep: path, out, shard, shard_count, jobs, profile, quiet }: Args) -> ExitCode {
+pub fn run(
+    Args { sweep: path, out, shard, shard_count, jobs, profile, plot_format, quiet }: Args,
+) -> ExitCode {
     let (path, out) = (path.as_path(), out.as_path());
     let loaded = Sweep::load(path).and_then(|s| match profile.as_deref().map(profile_named) {
         Some(profile) => s.with_profile(profile),
@@ -118,7 +124,7 @@ pub fn run(Args { sweep: path, out, shard, shard_count, jobs, profile, quiet }: 
         return ExitCode::from(1);
     }
     if chosen.is_none() {
-        return merge_sweep(out, quiet);
+        return merge_sweep(out, plot_format, quiet);
     }
     ExitCode::SUCCESS
 }

@@ -5,14 +5,20 @@ use std::path::Path;
 use bevy_fuzzy_swarm::report::{ControllerCurve, sample_inputs};
 use plotters::prelude::*;
 
-use super::{FONT, PlotResult, register_font};
+use super::{Canvas, FONT, PlotResult, on_canvas};
 
 /// `controllers.png`: for each system, its input sets (as in the paper's Figures 1, 3 and 5)
 /// above its transfer curve `f(u)`.
 pub fn plot_controllers(path: &Path, curves: &[ControllerCurve]) -> PlotResult {
-    register_font();
     let columns = curves.len().max(1);
-    let root = BitMapBackend::new(path, (380 * columns as u32, 600)).into_drawing_area();
+    on_canvas!(path, (380 * columns as u32, 600), controllers(curves))
+}
+
+fn controllers<DB: DrawingBackend>(root: Canvas<DB>, curves: &[ControllerCurve]) -> PlotResult
+where
+    DB::ErrorType: 'static,
+{
+    let columns = curves.len().max(1);
     root.fill(&WHITE)?;
     for (area, c) in root.split_evenly((1, columns)).iter().zip(curves) {
         let (top, bottom) = area.split_vertically(280);

@@ -28,6 +28,56 @@ pub(crate) fn register_font() {
 /// What a plot function returns.
 pub type PlotResult = Result<(), Box<dyn std::error::Error>>;
 
+/// The whole drawing area of a plot's backend.
+pub(crate) type Canvas<DB> = DrawingArea<DB, plotters::coord::Shift>;
+
+/// A plot's file format: PNG (drawn with the bundled font) or SVG (text as text, in the
+/// viewer's sans-serif).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum PlotFormat {
+    /// `.png`.
+    #[default]
+    Png,
+    /// `.svg`.
+    Svg,
+}
+
+impl PlotFormat {
+    /// The file extension, without the dot.
+    pub fn extension(self) -> &'static str {
+        match self {
+            PlotFormat::Png => "png",
+            PlotFormat::Svg => "svg",
+        }
+    }
+
+    /// The format a plot's path asks for: SVG where it ends in `.svg`, PNG otherwise.
+    pub fn of(path: &Path) -> PlotFormat {
+        match path.extension() {
+            Some(e) if e.eq_ignore_ascii_case("svg") => PlotFormat::Svg,
+            _ => PlotFormat::Png,
+        }
+    }
+}
+
+/// `on_canvas!(path, size, draw(args..))` calls `draw(canvas, args..)` on a `size` canvas that
+/// writes to `path`, in the format its extension names ([`PlotFormat::of`]).
+macro_rules! on_canvas {
+    ($path:expr, $size:expr, $draw:ident($($arg:expr),* $(,)?)) => {{
+        let (path, size): (&std::path::Path, (u32, u32)) = ($path, $size);
+        $crate::plots::register_font();
+        match $crate::plots::PlotFormat::of(path) {
+            $crate::plots::PlotFormat::Svg => {
+                $draw(plotters::prelude::SVGBackend::new(path, size).into_drawing_area(), $($arg),*)
+            }
+            $crate::plots::PlotFormat::Png => {
+                $draw(plotters::prelude::BitMapBackend::new(path, size).into_drawing_area(), $($arg),*)
+            }
+        }
+    }};
+}
+pub(crate) use on_canvas;
+
 /// A legend names this many series at most; past it, the first `LEGEND_MAX - 1` and one
 /// line saying how many more there are.
 pub(crate) const LEGEND_MAX: usize = 12;
@@ -141,10 +191,21 @@ fn draw_obstacles<DB: DrawingBackend>(
 /// final positions, ★ at the goals, obstacles in grey (a moving one lighter, where it starts,
 /// with its patrol's loop) (the paper's Figures 7 and 8).
 pub fn plot_trajectories(path: &Path, scene: &SwarmScene, run: &RunOutput) -> PlotResult {
-    register_font();
     let (w, h) = scene.world.size;
     let size = field_canvas(w, h, 820, (100, 90));
-    let root = BitMapBackend::new(path, size).into_drawing_area();
+    on_canvas!(path, size, trajectories(size, scene, run))
+}
+
+fn trajectories<DB: DrawingBackend>(
+    root: Canvas<DB>,
+    size: (u32, u32),
+    scene: &SwarmScene,
+    run: &RunOutput,
+) -> PlotResult
+where
+    DB::ErrorType: 'static,
+{
+    let (w, h) = scene.world.size;
     root.fill(&WHITE)?;
     let mut chart = ChartBuilder::on(&root)
         .caption(format!("{}: trajectories", scene.name), (FONT, 22))
@@ -201,11 +262,23 @@ pub fn plot_trajectories(path: &Path, scene: &SwarmScene, run: &RunOutput) -> Pl
 
 /// `snapshots.png`: the swarms at five times of the run, side by side.
 pub fn plot_snapshots(path: &Path, scene: &SwarmScene, run: &RunOutput) -> PlotResult {
-    register_font();
     let (w, h) = scene.world.size;
     let n = run.recording.snapshots.len().max(1);
     let (pw, ph) = field_canvas(w, h, 300, (46, 54));
-    let root = BitMapBackend::new(path, (pw * n as u32, ph)).into_drawing_area();
+    on_canvas!(path, (pw * n as u32, ph), snapshots((pw, ph), scene, run))
+}
+
+fn snapshots<DB: DrawingBackend>(
+    root: Canvas<DB>,
+    (pw, ph): (u32, u32),
+    scene: &SwarmScene,
+    run: &RunOutput,
+) -> PlotResult
+where
+    DB::ErrorType: 'static,
+{
+    let (w, h) = scene.world.size;
+    let n = run.recording.snapshots.len().max(1);
     root.fill(&WHITE)?;
     for (panel, (t, swarms)) in root.split_evenly((1, n)).iter().zip(&run.recording.snapshots) {
         let mut chart = ChartBuilder::on(panel)
@@ -235,8 +308,13 @@ pub fn plot_snapshots(path: &Path, scene: &SwarmScene, run: &RunOutput) -> PlotR
 /// `metrics.png`: the minimum inter-swarm clearance and each swarm's formation distortion
 /// over time.
 pub fn plot_metrics(path: &Path, scene: &SwarmScene, run: &RunOutput) -> PlotResult {
-    register_font();
-    let root = BitMapBackend::new(path, (900, 700)).into_drawing_area();
+    on_canvas!(path, (900, 700), metrics(scene, run))
+}
+
+fn metrics<DB: DrawingBackend>(root: Canvas<DB>, scene: &SwarmScene, run: &RunOutput) -> PlotResult
+where
+    DB::ErrorType: 'static,
+{
     root.fill(&WHITE)?;
     let (top, bottom) = root.split_vertically(350);
     let t_end = run.recording.series.last().map_or(1.0, |s| s.0).max(1e-3);

@@ -7,6 +7,7 @@ use serde::Serialize;
 
 use super::plan::Cell;
 use super::run::{Plan, SWEEP_SCHEMA_VERSION, cell_report};
+use crate::plots::PlotFormat;
 use bevy_fuzzy_swarm::report::{Report, fnv1a};
 
 /// One cell's row of `summary.csv` (and `summary.json`'s `cells`).
@@ -202,6 +203,31 @@ pub fn summarize(dir: &Path) -> std::io::Result<Summary> {
     let (mut missing, mut unreadable) = (Vec::new(), Vec::new());
     for cell in &plan.cells {
         match cell_report(dir, &cell.id) {
+            Ok(Some(report)) if report.provenance.scene_hash != cell.scene_hash => {
+                missing.push(cell.id.clone());
+                unreadable.push(format!(
+                    "{}: ran a scene of digest {}, plan.json's cell has {} (its scene was \
+                     edited between shards): run the cell again",
+                    super::run::cell_report_path(dir, &cell.id).display(),
+                    report.provenance.scene_hash,
+                    cell.scene_hash
+                ));
+            }
+            Ok(Some(report))
+                if crate::build_id_of(
+                    &report.provenance.crate_version,
+                    report.provenance.git_commit.as_deref(),
+                ) != plan.build =>
+            {
+                missing.push(cell.id.clone());
+                unreadable.push(format!(
+                    "{}: run by another build ({} {}), plan.json's is {}: run the cell again",
+                    super::run::cell_report_path(dir, &cell.id).display(),
+                    report.provenance.crate_version,
+                    report.provenance.git_commit.as_deref().unwrap_or("of no known commit"),
+                    plan.build
+                ));
+            }
             Ok(Some(report)) => rows.push(row(cell, &report)),
             Ok(None) => missing.push(cell.id.clone()),
             Err(e) => {
@@ -320,15 +346,15 @@ pub struct Merged {
 
 /// Writes `dir/summary.csv`, `dir/summary.json` and the pass rate and
 /// clearance against each numeric varied field (`pass_rate_FIELD.png`,
-/// `clearance_FIELD.png`).
-pub fn merge(dir: &Path) -> std::io::Result<Merged> {
+/// `clearance_FIELD.png`, or `.svg`).
+pub fn merge(dir: &Path, format: PlotFormat) -> std::io::Result<Merged> {
     let summary = summarize(dir)?;
     std::fs::write(dir.join("summary.csv"), summary_csv(&summary)?)?;
     let json = serde_json::to_string_pretty(&summary).map_err(std::io::Error::other)? + "\n";
     std::fs::write(dir.join("summary.json"), json)?;
     let mut files = vec!["summary.csv".to_string(), "summary.json".to_string()];
     files.extend(
-        super::plots::plot_summary(dir, &summary)
+        super::plots::plot_summary(dir, &summary, format)
             .map_err(|e| std::io::Error::other(format!("cannot draw the plots: {e}")))?,
     );
     Ok(Merged { summary, files })

@@ -6,7 +6,8 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use bevy_fuzzy_swarm::plugin::Steering;
-use bevy_fuzzy_swarm::scene::{Profile, SceneError, SceneFile, SceneOptions, SwarmScene};
+use bevy_fuzzy_swarm::report::{Provenance, RunOptions};
+use bevy_fuzzy_swarm::scene::{Problem, Profile, SceneError, SceneFile, SceneOptions, SwarmScene};
 
 /// A sweep file as serde reads it (RON).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -110,6 +111,10 @@ pub struct Cell {
     pub controller: SweepController,
     /// Each varied field and its value here, as RON text, in the sweep file's order.
     pub values: Vec<(String, String)>,
+    /// The digest of the scene this cell runs, resolved with its seed, values and controller
+    /// ([`Provenance::scene_hash`]): a shard that finds another is refused, and `merge` sets
+    /// aside a cell report of another.
+    pub scene_hash: String,
 }
 
 /// A validated sweep: every cell's scene has been loaded with its edits.
@@ -129,78 +134,89 @@ pub struct Sweep {
     edits: Vec<Vec<(String, serde_json::Value)>>,
 }
 
-/// A problem with a sweep file: the file, the line (where known) and what is wrong.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SweepError {
-    /// The sweep file.
-    pub file: PathBuf,
-    /// 1-based line, where known.
-    pub line: Option<usize>,
-    /// What is wrong.
-    pub message: String,
-}
-
-impl fmt::Display for SweepError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self.line {
-            Some(line) => write!(f, "{}: line {line}: {}", self.file.display(), self.message),
-            None => write!(f, "{}: {}", self.file.display(), self.message),
-        }
-    }
-}
-
-impl std::error::Error for SweepError {}
+/// Every problem of a sweep file, each with its line (where known) and field, listed as a
+/// scene file's are (the same type: [`SceneError`]).
+pub type SweepError = SceneError;
 
 /// The 1-based line of the first occurrence of `needle` in `text`.
 fn line_of(text: &str, needle: &str) -> Option<usize> {
     text.find(needle).map(|at| text[..at].matches('\n').count() + 1)
 }
 
+/// The problems found so far in one sweep file.
+struct Problems<'a> {
+    text: &'a str,
+    found: Vec<Problem>,
+}
+
+impl Problems<'_> {
+    /// A problem with `field`, at the line where `needle` first appears.
+    fn add(&mut self, needle: &str, field: impl Into<String>, message: impl Into<String>) {
+        let line = line_of(self.text, needle);
+        self.found.push(Problem {
+            line,
+            column: None,
+            field: field.into(),
+            message: message.into(),
+        });
+    }
+}
+
 impl Sweep {
     /// Reads a sweep file, expands its cells and validates every cell's scene (so that a bad
-    /// path or value is found before anything runs).
+    /// path or value is found before anything runs). Every problem is listed, with its field.
     pub fn load(path: impl AsRef<Path>) -> Result<Sweep, SweepError> {
         let file = path.as_ref().to_path_buf();
-        let err =
-            |line: Option<usize>, message: String| SweepError { file: file.clone(), line, message };
+        let whole = |message: String| SceneError {
+            file: file.clone(),
+            problems: vec![Problem { line: None, column: None, field: String::new(), message }],
+        };
         let text = std::fs::read_to_string(&file)
-            .map_err(|e| err(None, format!("cannot read the file: {e}")))?;
+            .map_err(|e| whole(format!("cannot read the file: {e}")))?;
         let parsed: SweepFile = ron::Options::default()
             .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
             .from_str(&text)
-            .map_err(|e| err(Some(e.span.start.line), e.code.to_string()))?;
+            .map_err(|e| SceneError {
+                file: file.clone(),
+                problems: vec![Problem {
+                    line: Some(e.span.start.line),
+                    column: Some(e.span.start.col),
+                    field: String::new(),
+                    message: e.code.to_string(),
+                }],
+            })?;
+        let mut problems = Problems { text: &text, found: Vec::new() };
         if parsed.scenes.is_empty() {
-            return Err(err(line_of(&text, "scenes"), "`scenes` names no scene".into()));
+            problems.add("scenes", "scenes", "names no scene");
         }
         let seeds: Vec<Option<u64>> = match &parsed.seeds {
             None => vec![None],
             Some(Seeds::Count(0)) => {
-                return Err(err(line_of(&text, "seeds"), "`seeds` must be at least 1".into()));
+                problems.add("seeds", "seeds", "must be at least 1");
+                Vec::new()
             }
             Some(Seeds::Count(n)) => (0..*n).map(Some).collect(),
             Some(Seeds::List(list)) => {
-                let line = line_of(&text, "seeds");
                 if list.is_empty() {
-                    return Err(err(line, "`seeds` lists no seed".into()));
+                    problems.add("seeds", "seeds", "lists no seed");
                 }
                 if let Some(k) = (1..list.len()).find(|&k| list[..k].contains(&list[k])) {
-                    return Err(err(line, format!("`seeds` lists seed {} twice", list[k])));
+                    problems.add("seeds", "seeds", format!("lists seed {} twice", list[k]));
                 }
                 list.iter().copied().map(Some).collect()
             }
         };
         let mut edits_of_key = Vec::new();
         for (key, values) in &parsed.vary {
-            let line = line_of(&text, &format!("\"{key}\""));
+            let (needle, field) = (format!("\"{key}\""), format!("vary.\"{key}\""));
             if values.is_empty() {
-                return Err(err(line, format!("`{key}` is varied over no values")));
+                problems.add(&needle, field, "is varied over no values");
+                continue;
             }
-            let json: Vec<serde_json::Value> = values
-                .iter()
-                .map(serde_json::to_value)
-                .collect::<Result<_, _>>()
-                .map_err(|e| err(line, format!("`{key}`: {e}")))?;
-            edits_of_key.push((key.clone(), line, json, values));
+            match values.iter().map(serde_json::to_value).collect::<Result<Vec<_>, _>>() {
+                Ok(json) => edits_of_key.push((key.clone(), json, values)),
+                Err(e) => problems.add(&needle, field, e.to_string()),
+            }
         }
         let controllers = if parsed.controllers.is_empty() {
             vec![SweepController::Scene]
@@ -209,7 +225,7 @@ impl Sweep {
         };
         // Every combination of the varied values, the first field slowest.
         let mut combos: Vec<Vec<usize>> = vec![Vec::new()];
-        for (_, _, json, _) in &edits_of_key {
+        for (_, json, _) in &edits_of_key {
             combos = combos
                 .into_iter()
                 .flat_map(|c| {
@@ -230,33 +246,55 @@ impl Sweep {
             paths: Vec::new(),
             edits: Vec::new(),
         };
-        for scene in &parsed.scenes {
+        for (i, scene) in parsed.scenes.iter().enumerate() {
             let path = base.join(scene);
             let stem =
                 path.file_stem().map_or("scene".into(), |s| s.to_string_lossy().into_owned());
+            let needle = scene.to_string_lossy().into_owned();
+            // A file that cannot be read or parsed, once, without trying the values on it.
+            if let Err(e) = Self::scene_with(&path, None, &[])
+                && e.problems.iter().all(|p| p.field.is_empty())
+            {
+                problems.add(&needle, format!("scenes[{i}]"), e.to_string());
+                continue;
+            }
+            // Each of this scene's errors once, however many combinations share it.
+            let mut seen: Vec<String> = Vec::new();
             for &controller in &controllers {
                 for combo in &combos {
                     let edits: Vec<(String, serde_json::Value)> = combo
                         .iter()
                         .zip(&edits_of_key)
-                        .map(|(&k, (key, _, json, _))| (key.clone(), json[k].clone()))
+                        .map(|(&k, (key, json, _))| (key.clone(), json[k].clone()))
                         .collect();
-                    // The scene with these values must be valid (checked once per
-                    // combination, with the scene's own seed).
-                    Self::scene_with(&path, None, &edits).map_err(|e| {
-                        let line = edits_of_key
-                            .first()
-                            .and_then(|(_, line, _, _)| *line)
-                            .or_else(|| line_of(&text, &scene.to_string_lossy()));
-                        err(line, e.to_string())
-                    })?;
                     let values: Vec<(String, String)> = combo
                         .iter()
                         .zip(&edits_of_key)
-                        .map(|(&k, (key, _, _, raw))| {
+                        .map(|(&k, (key, _, raw))| {
                             (key.clone(), ron::to_string(&raw[k]).unwrap_or_default())
                         })
                         .collect();
+                    // The scene with these values must be valid (checked once per
+                    // combination and controller, with the scene's own seed); a combination
+                    // that fails is named once, under the first controller.
+                    if let Err(e) = Self::scene_with(&path, None, &edits) {
+                        let e = e.to_string();
+                        if !seen.contains(&e) {
+                            let with: Vec<String> =
+                                values.iter().map(|(k, v)| format!("{k} = {v}")).collect();
+                            // At the varied fields' line where the values are to blame.
+                            match edits_of_key.first() {
+                                None => problems.add(&needle, format!("scenes[{i}]"), e.clone()),
+                                Some((key, _, _)) => problems.add(
+                                    &format!("\"{key}\""),
+                                    "vary",
+                                    format!("{} with {}: {e}", scene.display(), with.join(", ")),
+                                ),
+                            }
+                            seen.push(e);
+                        }
+                        continue;
+                    }
                     for &seed in &seeds {
                         let index = sweep.cells.len();
                         let mut id = format!("{index:04}-{stem}-{}", controller.name());
@@ -275,6 +313,7 @@ impl Sweep {
                             seed,
                             controller,
                             values: values.clone(),
+                            scene_hash: String::new(),
                         });
                         sweep.paths.push(path.clone());
                         sweep.edits.push(edits.clone());
@@ -282,7 +321,22 @@ impl Sweep {
                 }
             }
         }
+        if !problems.found.is_empty() {
+            problems.found.sort_by_key(|p| (p.line.is_none(), p.line));
+            return Err(SceneError { file, problems: problems.found });
+        }
+        sweep.hash_scenes()?;
         Ok(sweep)
+    }
+
+    /// Fills in each cell's [`Cell::scene_hash`]: its scene loaded with its seed, values and
+    /// controller, as the report's provenance hashes it.
+    fn hash_scenes(&mut self) -> Result<(), SweepError> {
+        for k in 0..self.cells.len() {
+            let scene = self.scene(k)?;
+            self.cells[k].scene_hash = Provenance::of(&scene, &RunOptions::default()).scene_hash;
+        }
+        Ok(())
     }
 
     /// Every cell under `profile` (`sweep --profile`): as if the sweep file varied `profile`
@@ -300,14 +354,14 @@ impl Sweep {
             self.edits[k].insert(0, edit.clone());
             let validated =
                 k > 0 && self.paths[k] == self.paths[k - 1] && self.edits[k] == self.edits[k - 1];
-            if !validated {
-                Self::scene_with(&self.paths[k], None, &self.edits[k]).map_err(|e| SweepError {
-                    file: self.file.clone(),
-                    line: None,
-                    message: format!("under --profile {}: {e}", profile.name()),
-                })?;
+            if !validated && let Err(e) = Self::scene_with(&self.paths[k], None, &self.edits[k]) {
+                let message = format!("{}: {e}", self.cells[k].scene.display());
+                let problem =
+                    Problem { line: None, column: None, field: "--profile".into(), message };
+                return Err(SceneError { file: self.file.clone(), problems: vec![problem] });
             }
         }
+        self.hash_scenes()?;
         Ok(self)
     }
 

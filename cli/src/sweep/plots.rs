@@ -6,7 +6,7 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::merge::Summary;
-use crate::plots::{FONT, PlotResult, register_font};
+use crate::plots::{Canvas, FONT, PlotFormat, PlotResult, on_canvas};
 use bevy_fuzzy_swarm::plugin::SwarmColor;
 
 /// Series a legend names one by one; past this many it says how many lines there are.
@@ -15,12 +15,14 @@ const LEGEND_MAX: usize = 12;
 /// One line: its label and points `(x, y, low, high)`.
 type Series = (String, Vec<(f64, f64, f64, f64)>);
 
-/// Draws `pass_rate_FIELD.png` and `clearance_FIELD.png` for each varied field whose values
-/// are all numbers; returns the files written.
+/// Draws `pass_rate_FIELD.png` and `clearance_FIELD.png` (or `.svg`) for each varied field
+/// whose values are all numbers; returns the files written.
 pub fn plot_summary(
     dir: &Path,
     summary: &Summary,
+    format: PlotFormat,
 ) -> Result<Vec<String>, Box<dyn std::error::Error>> {
+    let ext = format.extension();
     let mut files = Vec::new();
     for (j, field) in summary.vary.iter().enumerate() {
         let numeric = summary.groups.iter().all(|g| g.values[j].parse::<f64>().is_ok());
@@ -56,7 +58,7 @@ pub fn plot_summary(
         }
         let slug: String =
             field.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect();
-        let name = format!("pass_rate_{slug}.png");
+        let name = format!("pass_rate_{slug}.{ext}");
         draw(
             &dir.join(&name),
             &format!("pass rate (95 % Wilson interval) against {field}"),
@@ -67,7 +69,7 @@ pub fn plot_summary(
         )?;
         files.push(name);
         if !clearance.is_empty() {
-            let name = format!("clearance_{slug}.png");
+            let name = format!("clearance_{slug}.{ext}");
             draw(
                 &dir.join(&name),
                 &format!("minimum inter-swarm clearance (mean, min to max) against {field}"),
@@ -90,7 +92,19 @@ fn draw(
     series: &[Series],
     y_range: Option<(f64, f64)>,
 ) -> PlotResult {
-    register_font();
+    on_canvas!(path, (900, 560), chart(caption, (x_desc, y_desc), series, y_range))
+}
+
+fn chart<DB: DrawingBackend>(
+    root: Canvas<DB>,
+    caption: &str,
+    (x_desc, y_desc): (&str, &str),
+    series: &[Series],
+    y_range: Option<(f64, f64)>,
+) -> PlotResult
+where
+    DB::ErrorType: 'static,
+{
     let points = series.iter().flat_map(|s| s.1.iter());
     let (mut x0, mut x1, mut y0, mut y1) =
         (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
@@ -105,7 +119,6 @@ fn draw(
     }
     let pad = |a: f64, b: f64| if b > a { (b - a) * 0.05 } else { 1.0 };
     let (px, py) = (pad(x0, x1), pad(y0, y1));
-    let root = BitMapBackend::new(path, (900, 560)).into_drawing_area();
     root.fill(&WHITE)?;
     let mut chart = ChartBuilder::on(&root)
         .caption(caption, (FONT, 18))

@@ -14,14 +14,58 @@ pub struct Plan {
     pub schema_version: u32,
     /// The sweep's name.
     pub name: String,
+    /// The build that wrote it ([`build_id`](crate::build_id)): every shard must be run by
+    /// it.
+    pub build: String,
     /// The varied fields, in order.
     pub vary: Vec<String>,
-    /// Every cell of the sweep (of every shard).
+    /// Every cell of the sweep (of every shard), with the digest of its scene.
     pub cells: Vec<Cell>,
 }
 
-/// The version of `plan.json` and `summary.json`.
-pub const SWEEP_SCHEMA_VERSION: u32 = 1;
+impl Plan {
+    /// Why a shard of `self` (the sweep as this process loaded it) may not write into a folder
+    /// whose `plan.json` is `there`, if it may not: another sweep, another build, or a scene
+    /// edited since, named with the field that differs.
+    pub fn conflict(&self, there: &Plan) -> Option<String> {
+        let ids = |p: &Plan| p.cells.iter().map(|c| c.id.clone()).collect::<Vec<_>>();
+        if (there.schema_version, &there.name, &there.vary, ids(there))
+            != (self.schema_version, &self.name, &self.vary, ids(self))
+        {
+            return Some(
+                "holds another sweep (its plan.json names other cells); choose another --out"
+                    .into(),
+            );
+        }
+        if there.build != self.build {
+            return Some(format!(
+                "was planned by another build: plan.json's `build` is {}, this is {}; run every \
+                 shard with one build, or choose another --out",
+                there.build, self.build
+            ));
+        }
+        let changed: Vec<(&Cell, &Cell)> = (there.cells.iter().zip(&self.cells))
+            .filter(|(a, b)| a.scene_hash != b.scene_hash)
+            .collect();
+        let (old, new) = changed.first()?;
+        let mut scenes: Vec<String> =
+            changed.iter().map(|(_, b)| b.scene.display().to_string()).collect();
+        scenes.dedup();
+        Some(format!(
+            "was planned with other scene contents: {} changed since (cell {}'s `scene_hash` is \
+             {} in plan.json, {} now; {} cells differ); restore the scene, or choose another --out",
+            scenes.join(", "),
+            new.id,
+            old.scene_hash,
+            new.scene_hash,
+            changed.len()
+        ))
+    }
+}
+
+/// The version of `plan.json` and `summary.json`: 2 since the plan records its build and each
+/// cell's scene digest.
+pub const SWEEP_SCHEMA_VERSION: u32 = 2;
 
 /// What a shard did.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -83,6 +127,7 @@ impl Sweep {
         Plan {
             schema_version: SWEEP_SCHEMA_VERSION,
             name: self.name.clone(),
+            build: crate::build_id(),
             vary: self.vary.clone(),
             cells: self.cells.clone(),
         }
@@ -90,9 +135,10 @@ impl Sweep {
 
     /// Runs the cells of `shard` not already finished in `out`, over `jobs` threads, each
     /// run single-threaded; `done` is called after each cell (finished or skipped) with the
-    /// count so far. Writes `out/plan.json` first (refusing a folder that holds another
-    /// sweep's plan) and each cell's report to `out/cells/ID.json` as it finishes. `stop`
-    /// ends the shard after the runs in progress (their reports are not written).
+    /// count so far. Writes `out/plan.json` first (refusing a folder whose plan is another
+    /// sweep's, another build's or one of other scene contents: [`Plan::conflict`]) and each
+    /// cell's report to `out/cells/ID.json` as it finishes. `stop` ends the shard after the
+    /// runs in progress (their reports are not written).
     pub fn run_shard(
         &self,
         out: &Path,
@@ -107,11 +153,13 @@ impl Sweep {
         let plan_path = out.join("plan.json");
         match std::fs::read_to_string(&plan_path) {
             Ok(existing) if existing != plan => {
-                return Err(std::io::Error::other(format!(
-                    "{} holds another sweep (its plan.json differs from this sweep's cells); \
-                     choose another --out",
-                    out.display()
-                )));
+                let why = match serde_json::from_str::<Plan>(&existing) {
+                    Ok(there) => self.plan().conflict(&there).unwrap_or_else(|| {
+                        "holds a plan.json written differently; choose another --out".into()
+                    }),
+                    Err(e) => format!("holds a plan.json this fuzzy-swarm cannot read ({e})"),
+                };
+                return Err(std::io::Error::other(format!("{} {why}", out.display())));
             }
             Ok(_) => {}
             Err(_) => write_atomic(&plan_path, &plan)?,
@@ -165,10 +213,11 @@ impl Sweep {
         let cell = &self.cells[index];
         let scene = self.scene(index).map_err(|e| e.to_string())?;
         let options = RunOptions { threads: Some(1), stop, ..RunOptions::default() };
-        let run = run_scene(&scene, &options);
+        let mut run = run_scene(&scene, &options);
         if run.interrupted {
             return Ok(false);
         }
+        run.report.provenance.git_commit = crate::GIT_COMMIT.map(str::to_owned);
         let json = serde_json::to_string_pretty(&run.report).map_err(|e| e.to_string())? + "\n";
         write_atomic(&cell_report_path(out, &cell.id), &json)
             .map_err(|e| format!("cannot write its report: {e}"))?;
