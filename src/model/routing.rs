@@ -240,21 +240,87 @@ fn along(a: Vec2, b: Vec2, step: f32) -> impl Iterator<Item = Vec2> {
 pub fn plan_route(
     start: Vec2,
     target: Vec2,
-    (min, max): (Vec2, Vec2),
+    area: (Vec2, Vec2),
     radius: f32,
     squeeze: f32,
     cell: f32,
     clearance: impl Fn(Vec2) -> f32,
 ) -> Planned {
+    let mut once = GridCache::default();
+    plan_route_on(start, target, area, (radius, squeeze), cell, clearance, &mut once)
+}
+
+/// [`plan_route`] on the grids `cache` keeps: a grid already built for this area, cell and
+/// inflation is searched again instead of built again (the same grid, so the same route).
+/// The caller clears the cache when the colliders behind `clearance` change.
+pub fn plan_route_on(
+    start: Vec2,
+    target: Vec2,
+    (min, max): (Vec2, Vec2),
+    (radius, squeeze): (f32, f32),
+    cell: f32,
+    clearance: impl Fn(Vec2) -> f32,
+    cache: &mut GridCache,
+) -> Planned {
     // The common case first, without a grid: the segment keeps the radius everywhere.
     if clear_between(start, target, radius, cell * SIGHT_STEP, &clearance) {
         return Planned::Direct;
     }
-    let wide = FreeGrid::new(min, max, cell, radius, &clearance).plan(start, target);
+    let wide = cache.grid((min, max), cell, radius, &clearance).plan(start, target);
     if wide != Planned::Blocked || squeeze >= radius {
         return wide;
     }
-    FreeGrid::new(min, max, cell, squeeze, &clearance).plan(start, target)
+    cache.grid((min, max), cell, squeeze, &clearance).plan(start, target)
+}
+
+/// Free grids kept from one plan to the next, so that planning again round colliders that
+/// have not changed is a search alone: building a grid (a clearance query for each of up to
+/// 250,000 cells) is most of a plan's cost, and the robots of a scene plan on a few grids (one
+/// an inflation, the area being the colliders' box wherever the world has walls). The last
+/// [`GridCache::KEEP`] grids are kept until [`GridCache::clear`].
+#[derive(Default)]
+pub struct GridCache {
+    grids: Vec<([u32; 6], FreeGrid)>,
+    /// Grids built.
+    pub built: u64,
+    /// Plans that searched a grid already built.
+    pub reused: u64,
+}
+
+impl GridCache {
+    /// How many grids are kept (the oldest is dropped for a new one past it).
+    pub const KEEP: usize = 8;
+
+    /// Forgets every grid (the colliders changed).
+    pub fn clear(&mut self) {
+        self.grids.clear();
+    }
+
+    /// The grid over `min..max` of `cell` size for `radius`, built where not kept.
+    fn grid(
+        &mut self,
+        (min, max): (Vec2, Vec2),
+        cell: f32,
+        radius: f32,
+        clearance: impl Fn(Vec2) -> f32,
+    ) -> &FreeGrid {
+        let key = [min.x, min.y, max.x, max.y, cell, radius].map(f32::to_bits);
+        let at = match self.grids.iter().position(|(k, _)| *k == key) {
+            Some(at) => {
+                self.reused += 1;
+                at
+            }
+            None => {
+                if self.grids.len() >= Self::KEEP {
+                    self.grids.remove(0);
+                }
+                self.built += 1;
+                self.grids.push((key, FreeGrid::new(min, max, cell, radius, clearance)));
+                self.grids.len() - 1
+            }
+        };
+        &self.grids[at].1
+    }
 }
 
 #[cfg(test)]
@@ -377,6 +443,37 @@ mod tests {
             panic!("expected a route");
         };
         assert!(!points.iter().any(in_gap) && points.iter().any(|p| p.y > 800.0), "{points:?}");
+    }
+
+    /// Plans on kept grids are the plans made afresh; a grid is built once for each inflation
+    /// and area, searched again by every later plan on it, and built again after a clear.
+    #[test]
+    fn kept_grids_give_the_same_routes_and_are_built_once() {
+        let mut cache = GridCache::default();
+        let closed = gapped(false);
+        let ends = [
+            (200.0, 300.0, 800.0, 300.0),
+            (150.0, 200.0, 850.0, 350.0),
+            (250.0, 250.0, 750.0, 250.0),
+        ];
+        for (k, &(ax, ay, bx, by)) in ends.iter().enumerate() {
+            let (a, b) = (Vec2::new(ax, ay), Vec2::new(bx, by));
+            let fresh = plan_route(a, b, bounds(), 60.0, 12.0, 10.0, &closed);
+            let kept = plan_route_on(a, b, bounds(), (60.0, 12.0), 10.0, &closed, &mut cache);
+            assert!(matches!(fresh, Planned::Via(_)), "{fresh:?}");
+            assert_eq!(kept, fresh);
+            // The wide grid finds no way, the squeezed one does: two grids, built at the first
+            // plan and searched by the others.
+            assert_eq!((cache.built, cache.reused), (2, 2 * k as u64));
+        }
+        cache.clear();
+        let (a, b) = (Vec2::new(200.0, 300.0), Vec2::new(800.0, 300.0));
+        plan_route_on(a, b, bounds(), (60.0, 12.0), 10.0, &closed, &mut cache);
+        assert_eq!(cache.built, 4, "cleared, built again");
+        // Another area is another grid.
+        let smaller = (Vec2::ZERO, Vec2::splat(990.0));
+        plan_route_on(a, b, smaller, (60.0, 12.0), 10.0, &closed, &mut cache);
+        assert_eq!(cache.built, 6);
     }
 
     #[test]

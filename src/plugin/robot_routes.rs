@@ -20,10 +20,10 @@ use bevy::prelude::*;
 use super::contacts::StaticQuery;
 use super::geometry::GatheredSwarms;
 use super::obstacles::StaticShape;
-use super::routes::{RoutedWorld, clearance, in_sight, search_area};
+use super::routes::{KeptGrids, RoutedWorld, clearance, in_sight, search_area};
 use super::steering::Steerings;
 use super::{FormationTemplate, RoutingSettings, Steering, Swarm, SwarmClock, SwarmState};
-use crate::model::routing::{Planned, plan_route};
+use crate::model::routing::{GridCache, Planned, plan_route_on};
 use nalgebra::Vector2;
 
 /// A robot's own way to its swarm's aim, where it has one: the points still to pass, next
@@ -126,7 +126,10 @@ pub(crate) fn follow_robot_routes(
     substeps: Res<super::PhysicsSubsteps>,
     world: Res<RoutedWorld>,
     mut slots: Local<Vec<Vec2>>,
+    mut kept: Local<KeptGrids>,
 ) {
+    // The grids of the ways planned round every collider, kept while none moves.
+    let grids = std::cell::RefCell::new(std::mem::take(kept.round(&world.every)));
     let dt = super::control_dt(&timestep, *substeps);
     let routing = settings.enabled && settings.per_robot;
     for (entity, gathered) in gathered.this_step() {
@@ -137,7 +140,7 @@ pub(crate) fn follow_robot_routes(
             true => (&world.every[..], &world.fixed[..]),
             false => (&[][..], &[][..]),
         };
-        let shapes = Shapes { seen, every, statics: &statics };
+        let shapes = Shapes { seen, every, statics: &statics, grids: &grids };
         let n = gathered.entities.len();
         let home = home_radius(swarm, n, template);
         let margin = settings.margin_in_radii.max(0.0);
@@ -183,6 +186,7 @@ pub(crate) fn follow_robot_routes(
             );
         }
     }
+    *kept.round(&world.every) = grids.into_inner();
 }
 
 /// The colliders a robot's way is judged by: its sight of the swarm's aim by the fixed ones
@@ -191,6 +195,8 @@ struct Shapes<'a, 'w, 's> {
     seen: &'a [StaticShape],
     every: &'a [StaticShape],
     statics: &'a StaticQuery<'w, 's>,
+    /// The grids planned on round `every`.
+    grids: &'a std::cell::RefCell<GridCache>,
 }
 
 /// Where a robot is headed: its swarm's aim, and its formation slot where the swarm holds
@@ -352,7 +358,8 @@ impl Surroundings for Shapes<'_, '_, '_> {
         let cell = wide / 1.6;
         let area = search_area(from, to, self.every, wide, cell);
         let clearance = |q: Vec2| clearance(q, self.every, self.statics);
-        plan_route(from, to, area, wide, wide, cell, clearance)
+        let grids = &mut *self.grids.borrow_mut();
+        plan_route_on(from, to, area, (wide, wide), cell, clearance, grids)
     }
 
     fn free(&self, at: Vec2, wide: f32) -> bool {

@@ -11,7 +11,7 @@ use super::geometry::aim_along;
 use super::obstacles::{StaticShape, collect_statics};
 use super::steering::Steerings;
 use super::{Swarm, SwarmClock, SwarmState, SwarmSystems};
-use crate::model::routing::{Planned, plan_route, seen_from};
+use crate::model::routing::{GridCache, Planned, plan_route_on, seen_from};
 
 /// Points a swarm visits in order before its goal (a scene's `waypoints`, or the app's).
 ///
@@ -109,6 +109,26 @@ pub(crate) struct RoutedWorld {
     pub(crate) changed: bool,
 }
 
+/// The free grids a system's plans searched ([`GridCache`]), kept while the colliders they
+/// were built round stay as they are: plans round unchanged colliders are searches alone.
+#[derive(Default)]
+pub(crate) struct KeptGrids {
+    round: Vec<StaticShape>,
+    cache: GridCache,
+}
+
+impl KeptGrids {
+    /// The grids for plans round `shapes`: those kept, unless `shapes` changed since.
+    pub(crate) fn round(&mut self, shapes: &[StaticShape]) -> &mut GridCache {
+        if self.round != shapes {
+            self.round.clear();
+            self.round.extend_from_slice(shapes);
+            self.cache.clear();
+        }
+        &mut self.cache
+    }
+}
+
 /// Routes are planned again for a change of the fixed colliders at most once in this many
 /// seconds (a game that moves a fixed collider every frame does not replan every step).
 pub const REPLAN_SECONDS: f64 = 1.0;
@@ -127,6 +147,7 @@ pub(crate) fn follow_routes(
     steerings: Steerings,
     clock: Res<SwarmClock>,
     mut world: ResMut<RoutedWorld>,
+    mut kept: Local<KeptGrids>,
 ) {
     let world = &mut *world;
     world.changed = false;
@@ -151,6 +172,7 @@ pub(crate) fn follow_routes(
         world.changed = true;
     }
     let shapes = &world.fixed;
+    let grids = kept.round(shapes);
     for (entity, swarm, mut state, waypoints, mut route) in &mut swarms {
         if state.robots == 0 {
             continue;
@@ -164,7 +186,8 @@ pub(crate) fn follow_routes(
         // A new target (a goal that moved by less than the arrival radius keeps its route, so
         // a slowly moving goal is not planned for every step), or a changed world.
         if world.changed || route.target.is_none_or(|t| t.distance(target) > swarm.arrival_radius) {
-            let planned = plan_for(&state, centroid, target, &settings, shapes, &statics);
+            let round = (shapes.as_slice(), &statics, &mut *grids);
+            let planned = plan_for(&state, (centroid, target), &settings, round);
             *route = Route {
                 target: Some(target),
                 blocked: planned == Planned::Blocked,
@@ -207,11 +230,9 @@ pub(crate) fn follow_routes(
 /// margin, or squeezed to one robot plus the margin where nothing that wide connects.
 fn plan_for(
     state: &SwarmState,
-    from: Vec2,
-    target: Vec2,
+    (from, target): (Vec2, Vec2),
     settings: &RoutingSettings,
-    shapes: &[StaticShape],
-    statics: &StaticQuery,
+    (shapes, statics, grids): (&[StaticShape], &StaticQuery, &mut GridCache),
 ) -> Planned {
     if shapes.is_empty() {
         return Planned::Direct;
@@ -220,7 +241,7 @@ fn plan_for(
     let cell = (settings.cell_in_radii * state.robot_radius).max(1e-3);
     let clearance = |p: Vec2| clearance(p, shapes, statics);
     let area = search_area(from, target, shapes, wide, cell);
-    plan_route(from, target, area, wide, squeeze, cell, clearance)
+    plan_route_on(from, target, area, (wide, squeeze), cell, clearance, grids)
 }
 
 /// The rectangle a plan from `from` to `target` searches: both ends and every collider's
