@@ -619,7 +619,8 @@ fn seeds_that_change_nothing_are_one_outcome_and_merge_warns() {
 fn every_problem_of_a_sweep_file_is_listed_at_once() {
     let (dir, _) = sweep_dir("all-problems");
     let path = dir.join("several.ron");
-    let text_of = "(\n    name: \"x\",\n    scenes: [\"scenes/meet.ron\", \"scenes/none.ron\"],\n    \
+    // The name holds the words `seeds` and `scenes`: each problem is still at its field's line.
+    let text_of = "(\n    name: \"seeds, scenes\",\n    scenes: [\"scenes/meet.ron\", \"scenes/none.ron\"],\n    \
                    seeds: [4, 4],\n    vary: { \"time.duration\": [], \"robot.radius\": [-1.0] },\n)";
     std::fs::write(&path, text_of).unwrap();
     let e = Sweep::load(&path).unwrap_err();

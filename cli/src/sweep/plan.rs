@@ -150,9 +150,10 @@ struct Problems<'a> {
 }
 
 impl Problems<'_> {
-    /// A problem with `field`, at the line where `needle` first appears.
+    /// A problem with `field`, at the line where `needle` first appears (as a field, `needle:`,
+    /// where it is one: a sweep's name may hold the word).
     fn add(&mut self, needle: &str, field: impl Into<String>, message: impl Into<String>) {
-        let line = line_of(self.text, needle);
+        let line = line_of(self.text, &format!("{needle}:")).or_else(|| line_of(self.text, needle));
         self.found.push(Problem {
             line,
             column: None,
