@@ -73,7 +73,9 @@ pub fn step_app(app: &mut App) {
 /// Builds the headless app the harness and the runner use: zero gravity,
 /// [`LENGTH_UNIT`], one fixed physics step of `dt / substeps` per update, and the plugin's
 /// [`PhysicsSubsteps`] set to `substeps`, so that [`step_app`] runs one step of `dt` and the
-/// contact pass sees the state after each physics step.
+/// contact pass sees the state after each physics step. Every frame schedule runs
+/// single-threaded, and Bevy's [`StaticTransformOptimizations`] are off (a scene has no
+/// transform hierarchy for them to skip).
 pub fn headless_app(dt: f32, substeps: usize, plugin: SwarmPlugins) -> App {
     headless_app_with_threads(dt, substeps, plugin, None)
 }
@@ -134,7 +136,10 @@ fn physics_app(dt: f32, substeps: usize, threads: Option<usize>) -> App {
     // One update is `dt` of virtual time and exactly one fixed pass, so Bevy clears
     // messages every update (it waits for a fixed pass before clearing them).
     .insert_resource(TimeUpdateStrategy::ManualDuration(Duration::from_secs_f32(dt)))
-    .insert_resource(Time::<Fixed>::from_seconds(f64::from(dt)));
+    .insert_resource(Time::<Fixed>::from_seconds(f64::from(dt)))
+    // Scenes have no transform hierarchy (swarms are relationships, not parents): Bevy's
+    // marking of dirty trees would only hand every frame to the task pool and back.
+    .insert_resource(StaticTransformOptimizations::Disabled);
     // A step of a few hundred robots is far shorter than the multi-threaded executor's
     // hand-offs between threads (measured: 1.1 ms a step for the 33-robot paper scene, 0.12 ms
     // single-threaded), so every schedule of the frame runs on the calling thread. The task

@@ -22,6 +22,10 @@ pub fn internal_forces<const D: usize>(
     let n = positions.len().min(out.len());
     let (positions, out) = (&positions[..n], &mut out[..n]);
     out.fill(SVector::zeros());
+    // A robot alone (a crowd's one-robot swarm) has no pairs.
+    if n < 2 {
+        return;
+    }
     // Coordinates this small cannot overflow `f32` in a squared distance.
     let sane = positions.iter().all(|p| p.iter().all(|c| c.abs() < 1e15));
     let weights = controller.sum.weights(n);

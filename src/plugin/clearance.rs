@@ -3,6 +3,7 @@
 
 use bevy::prelude::*;
 
+use super::contact_grid::ContactGrid;
 use super::contacts::{Touch, ball_gap, ordered, rounding};
 use super::near_pairs::{Item, NearPairs};
 use super::obstacles::box_offset;
@@ -39,7 +40,19 @@ pub(crate) struct ClearanceGrid {
     /// come within the horizon of its box.
     reaches: Vec<Item>,
     near: NearPairs,
+    /// The finer grid of [`ClearanceGrid::pairs_by_nearest`], and its touches with their
+    /// place in the entries' order.
+    fine: ContactGrid,
+    ordered_touches: Vec<((u32, u32), Touch)>,
+    /// Whether [`ClearanceGrid::pairs_by_nearest`] runs whatever the crowd (tests compare
+    /// the two passes).
+    #[cfg(test)]
+    nearest: Option<bool>,
 }
+
+/// From this many robots in the grid a dense crowd is searched robot by robot
+/// ([`ClearanceGrid::pairs_by_nearest`]).
+const NEAREST_FROM: usize = 256;
 
 /// A swarm's covering disc and the bounding box of its robots' centres, accumulated from its
 /// robots.
@@ -141,6 +154,35 @@ impl ClearanceGrid {
         self.entries.sort_by_key(|e| e.cell);
         self.found.clear();
         self.found.resize(self.discs.len(), None);
+        self.best = match self.fine_cell(cell) {
+            Some(fine) => self.pairs_by_nearest(fine, relative, horizon, max_radius, slack),
+            None => self.pairs_by_cells(relative),
+        };
+    }
+
+    /// The cells of a finer grid for [`ClearanceGrid::pairs_by_nearest`] (about two robots a
+    /// cell), for a crowd dense in the grid's `cell`s; `None` where
+    /// [`ClearanceGrid::pairs_by_cells`] is as cheap, or something is not finite.
+    fn fine_cell(&self, cell: f32) -> Option<f32> {
+        #[cfg(test)]
+        if let Some(nearest) = self.nearest {
+            return nearest.then_some(cell / 4.0);
+        }
+        let n = self.entries.len();
+        let finite = |e: &GridEntry| e.position.is_finite() && e.radius.is_finite();
+        if n < NEAREST_FROM || !cell.is_finite() || !self.entries.iter().all(finite) {
+            return None;
+        }
+        // Robots an occupied cell of the grid (the entries are sorted by cell).
+        let cells = 1 + self.entries.windows(2).filter(|w| w[0].cell != w[1].cell).count();
+        let dense = n as f32 / cells as f32;
+        (dense >= 8.0).then(|| cell / (dense / 2.0).sqrt().floor().clamp(2.0, 8.0))
+    }
+
+    /// Every inter-swarm pair in the same or neighbouring cells of the grid, each once, in the
+    /// entries' order (`(i, k)`, `i < k`, by `i` then `k`): each disc keeps its smallest gap, of
+    /// equal ones the pair met first; the smallest of all is returned.
+    fn pairs_by_cells(&mut self, relative: f32) -> Option<(f32, Entity, Entity)> {
         let (entries, found, touches) = (&self.entries, &mut self.found, &mut self.touches);
         let mut best: Option<(f32, Entity, Entity)> = None;
         // Each pair once, from the entry that comes first. The entries are sorted by cell, `x`
@@ -184,7 +226,91 @@ impl ClearanceGrid {
                 }
             }
         }
-        self.best = best;
+        best
+    }
+
+    /// What [`ClearanceGrid::pairs_by_cells`] finds, the same bits, for a crowd: each robot
+    /// searches a grid of `fine` cells ring by ring, nearest first, until no robot left can
+    /// come within its smallest gap so far (or the contact tolerance, or the `horizon`), and
+    /// of equal gaps keeps the pair that comes first in the entries' order, as the grid's pass
+    /// meets them. Pairs beyond the horizon it may leave out count as none there too.
+    fn pairs_by_nearest(
+        &mut self,
+        fine: f32,
+        relative: f32,
+        horizon: f32,
+        max_radius: f32,
+        slack: f32,
+    ) -> Option<(f32, Entity, Entity)> {
+        /// A gap, the pair's place in the entries' order, and the pair.
+        type Met = (f32, (u32, u32), (Entity, Entity));
+        let earlier =
+            |a: &Met, b: &Option<Met>| b.is_none_or(|b| a.0 < b.0 || (a.0 == b.0 && a.1 < b.1));
+        let entries = &self.entries;
+        self.fine.rebuild(entries.iter().map(|e| (e.position, e.radius)), fine);
+        // Rings beyond this one are farther than the horizon (and the contact tolerance) from
+        // every robot.
+        let reach = horizon.max(relative * max_radius) + 2.0 * max_radius + slack;
+        let rings = (reach / fine).ceil() as i32 + 2;
+        let mut touches = std::mem::take(&mut self.ordered_touches);
+        touches.clear();
+        let mut best: Option<Met> = None;
+        let mut by_disc: Vec<Option<Met>> = vec![None; self.discs.len()];
+        for (i, e) in entries.iter().enumerate() {
+            let mut mine: Option<Met> = None;
+            let tolerance = relative * e.radius;
+            for ring in 0..=rings {
+                // A robot in this ring or beyond is at least `ring − 1` cells away, but for
+                // the rounding of the cells (a robot lies within `ε |p|` of its cell) and of
+                // the gap (the slack and the factor).
+                let apart = (ring - 1).max(0) as f32 * fine * (1.0 - 1e-5);
+                let least = apart - e.radius - max_radius - slack;
+                let wanted = mine.map_or(f32::INFINITY, |m| m.0).min(horizon).max(tolerance);
+                if least > wanted {
+                    break;
+                }
+                self.fine.for_each_in_ring(e.position, ring, |k| {
+                    let o = &entries[k];
+                    if k == i || o.swarm == e.swarm {
+                        return;
+                    }
+                    // As the grid's pass computes it: the earlier entry first.
+                    let (first, second) = if i < k { (e, o) } else { (o, e) };
+                    let gap =
+                        ball_gap(first.position, first.radius, second.position, second.radius);
+                    let met = (gap, (i.min(k) as u32, i.max(k) as u32), ordered(e.robot, o.robot));
+                    if i < k && gap <= relative * e.radius.min(o.radius) {
+                        let touch = Touch {
+                            pair: met.2,
+                            gap,
+                            kind: ContactKind::Inter,
+                            robot: (e.robot, e.swarm),
+                            other: (o.robot, Some(o.swarm)),
+                        };
+                        touches.push((met.1, touch));
+                    }
+                    if earlier(&met, &mine) {
+                        mine = Some(met);
+                    }
+                });
+            }
+            if let Some(met) = mine {
+                let slot = &mut by_disc[e.disc as usize];
+                if earlier(&met, slot) {
+                    *slot = Some(met);
+                }
+                if earlier(&met, &best) {
+                    best = Some(met);
+                }
+            }
+        }
+        for (found, met) in self.found.iter_mut().zip(by_disc) {
+            *found = met.map(|(gap, _, (a, b))| (gap, a, b));
+        }
+        touches.sort_unstable_by_key(|(key, _)| *key);
+        self.touches.extend(touches.drain(..).map(|(_, t)| t));
+        self.ordered_touches = touches;
+        best.map(|(gap, _, (a, b))| (gap, a, b))
     }
 
     /// Leaves out of the grid the robots farther than the horizon from every other swarm's
@@ -312,6 +438,58 @@ mod tests {
         assert_eq!(ledger.swarm_min_clearance[&swarms[1]].robots, first);
         let last = Some(ordered(robots[3], robots[4]));
         assert_eq!(ledger.swarm_min_clearance[&swarms[4]].robots, last);
+    }
+
+    proptest::proptest! {
+        /// A crowd searched robot by robot finds what the grid's pass finds, bit for bit:
+        /// every disc's smallest gap and its pair (of equal gaps on a lattice, the same one),
+        /// the smallest of all, and the touches in the same order.
+        #[test]
+        fn the_nearest_robot_search_finds_what_the_grid_pass_finds(
+            lattice in 4usize..30,
+            spacing in proptest::prop_oneof![proptest::strategy::Just(12.0f32), 10.0f32..40.0],
+            jitter in proptest::collection::vec((-3.0f32..3.0, -3.0f32..3.0, 0usize..4), 0..60),
+            per_swarm in 1usize..4,
+            origin in proptest::prop_oneof![proptest::strategy::Just(0.0f32), -2e4f32..2e4],
+        ) {
+            let mut world = World::new();
+            let n = lattice * lattice;
+            let mut at: Vec<Vec2> = (0..n)
+                .map(|k| Vec2::new(origin + spacing * (k % lattice) as f32, spacing * (k / lattice) as f32))
+                .collect();
+            let mut radii = vec![5.0f32; n];
+            for (k, &(dx, dy, what)) in jitter.iter().enumerate() {
+                let i = (k * 7919) % n;
+                match what {
+                    0 => at[i] += Vec2::new(dx, dy),
+                    1 => at[i] = at[(i + 1) % n] + Vec2::new(dx, dy) * 0.5,
+                    2 => radii[i] = 4.0 + dx.abs(),
+                    _ => at[i] = at[(i + lattice) % n],
+                }
+            }
+            let robots: Vec<Entity> = (0..n).map(|_| world.spawn_empty().id()).collect();
+            let swarms: Vec<Entity> = (0..n.div_ceil(per_swarm)).map(|_| world.spawn_empty().id()).collect();
+            let settings = ContactSettings { relative_tolerance: 0.05, ..default() };
+            let measured = |nearest: bool| {
+                let mut grid = ClearanceGrid { nearest: Some(nearest), ..default() };
+                let members = |s: usize| {
+                    (s * per_swarm..((s + 1) * per_swarm).min(n)).map(|i| (robots[i], at[i], radii[i]))
+                };
+                grid.measure(&settings, (0..swarms.len()).map(|s| (swarms[s], 40.0, members(s))));
+                let touches: Vec<_> = grid.touches().iter().map(|t| (t.pair, t.gap.to_bits())).collect();
+                let bits = |f: &Option<(f32, Entity, Entity)>| f.map(|(g, a, b)| (g.to_bits(), a, b));
+                let found: Vec<_> = grid.found.iter().map(bits).collect();
+                (bits(&grid.best), found, touches, grid.bound)
+            };
+            let (by_cells, by_nearest) = (measured(false), measured(true));
+            // Pairs beyond the horizon count as none (the record reads them so).
+            type Found = Option<(u32, Entity, Entity)>;
+            let within = |(best, found, touches, bound): (Found, Vec<Found>, _, f32)| {
+                let keep = |f: Found| f.filter(|f| f32::from_bits(f.0) <= bound);
+                (keep(best), found.into_iter().map(keep).collect::<Vec<_>>(), touches)
+            };
+            proptest::prop_assert_eq!(within(by_cells), within(by_nearest));
+        }
     }
 
     /// Two swarms of two robots in a row at `x` + (−50, 0, `l`, `l` + 50), radius 5, with a

@@ -95,17 +95,25 @@ impl ContactGrid {
             .filter(move |&k| self.cells[k] == cell)
     }
 
-    /// Calls `visit(i)` once for every robot (index as given) in the cell holding `p` or a
-    /// neighbouring one: every robot within one cell of `p`, and possibly others.
-    pub(crate) fn for_each_near(&self, p: Vec2, mut visit: impl FnMut(usize)) {
+    /// Calls `visit(i)` once for every robot (index as given) in the cells `ring` cells from
+    /// the cell holding `p` (the cell itself for `ring` 0, else the square of cells round it).
+    pub(crate) fn for_each_in_ring(&self, p: Vec2, ring: i32, mut visit: impl FnMut(usize)) {
         let (cx, cy) = cell_of(p, self.cell);
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                let key = (cx.saturating_add(dx), cy.saturating_add(dy));
-                for m in self.slots_in(key) {
-                    visit(self.index[m] as usize);
-                }
+        let mut cell = |x: i32, y: i32| {
+            for m in self.slots_in((x, y)) {
+                visit(self.index[m] as usize);
             }
+        };
+        if ring == 0 {
+            return cell(cx, cy);
+        }
+        for x in cx - ring..=cx + ring {
+            cell(x, cy - ring);
+            cell(x, cy + ring);
+        }
+        for y in cy - ring + 1..cy + ring {
+            cell(cx - ring, y);
+            cell(cx + ring, y);
         }
     }
 

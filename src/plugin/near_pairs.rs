@@ -1,5 +1,5 @@
 //! The broad phase of the swarm-level sums for crowds: which pairs of swarms can be near
-//! enough to matter, found through grids over the swarms' centres instead of by visiting
+//! enough to matter, found through a tree over the swarms' centres instead of by visiting
 //! every pair.
 //!
 //! Each swarm comes with a reach and a motion, and a pair matters only if its centres are
@@ -10,26 +10,21 @@
 //! Each makes its exact test on the candidates offered here, so the result is the same set, in
 //! the same order, as the exact test over every pair.
 //!
-//! Swarms are binned by motion (a crowd moving together shares a bin, where the weight adds
-//! little to the reach) and each pair of bins is searched through a grid over the centres
-//! with cells as wide as that pair of bins needs. A swarm with a reach far above the crowd's
-//! (a big swarm among small ones), or one with something not finite, is paired with every
-//! other, so the cells stay the size of the crowd's reaches.
+//! The tree halves the swarms at the median of their centres along the wider side of their
+//! box until a node holds a few, and each node bounds its swarms' centres, their motions and
+//! their largest reach. A swarm descends only into the nodes where some swarm may be within
+//! its reach: the motions' bound is taken against its own motion, so neighbours moving alike
+//! (a crowd's usual case) add little to the reach, and a big swarm among small ones widens
+//! only the nodes above it. A swarm with something not finite, or a negative reach, is paired
+//! with every other.
 
-use bevy::math::Vec2;
+use bevy::math::{DVec2, Vec2};
 
-use super::contact_grid::ContactGrid;
+/// Below this many swarms every pair is offered: the tree costs more than it saves.
+const TREE_FROM: usize = 48;
 
-/// Below this many swarms every pair is offered: the grids cost more than they save.
-const GRID_FROM: usize = 48;
-
-/// A reach above this many times the crowd's mean makes a swarm wide: paired with every
-/// other instead of widening every cell.
-const WIDE_FACTOR: f32 = 4.0;
-
-/// At most this many bins of motion: each pair of bins is one search, so the bins widen
-/// until there are no more than this.
-const MAX_BINS: usize = 16;
+/// A node with at most this many swarms is a leaf.
+const LEAF: usize = 8;
 
 /// One swarm as the index takes it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -48,16 +43,52 @@ impl Item {
     fn finite(&self) -> bool {
         self.centre.is_finite() && self.reach.is_finite() && self.motion.is_finite()
     }
+
+    /// Whether the tree takes it (else it is paired with every other).
+    fn regular(&self) -> bool {
+        self.finite() && self.reach >= 0.0
+    }
+}
+
+/// A node of the tree: the boxes of its swarms' centres and motions, their largest reach,
+/// its swarms (`order[start..end]`), and the next node after its subtree (its first child,
+/// if it has children, is the node after it).
+#[derive(Clone, Copy)]
+struct Node {
+    lo: Vec2,
+    hi: Vec2,
+    motion_lo: Vec2,
+    motion_hi: Vec2,
+    reach: f32,
+    start: u32,
+    end: u32,
+    next: u32,
+}
+
+impl Node {
+    /// Whether some swarm of the node may be a candidate of `x`: not when every one's centre
+    /// is at least `x`'s reach, the node's largest and the weight times the largest motions'
+    /// difference away. Computed in `f64` as the exact test of [`NearPairs::find`] is, every
+    /// step bounding that test's (rounding is monotone), so no candidate is left out.
+    fn may_reach(&self, x: &Item, weight: f64) -> bool {
+        let c = x.centre.as_dvec2();
+        let (lo, hi) = (self.lo.as_dvec2(), self.hi.as_dvec2());
+        let gap = (lo - c).max(c - hi).max(DVec2::ZERO);
+        let m = x.motion.as_dvec2();
+        let moving =
+            (m - self.motion_lo.as_dvec2()).abs().max((self.motion_hi.as_dvec2() - m).abs());
+        let reach = f64::from(x.reach) + f64::from(self.reach) + weight * moving.element_sum();
+        gap.length_squared() < reach * reach
+    }
 }
 
 /// Candidate pairs of swarms, and the buffers that find them.
 #[derive(Default)]
 pub(crate) struct NearPairs {
-    grid: ContactGrid,
-    /// The swarms in the grids by bin of motion (sorted by bin, then index), as indices of
-    /// the items given, and where each bin's run starts.
-    regular: Vec<((i32, i32), u32)>,
-    bins: Vec<usize>,
+    /// The tree's swarms (indices of the items given) in its order, and its nodes in
+    /// depth-first order.
+    order: Vec<u32>,
+    nodes: Vec<Node>,
     /// The swarms paired with every other.
     wide: Vec<u32>,
     /// Directed pairs `(i, j)` the caller kept, and by swarm (`lists[starts[i]..starts[i + 1]]`,
@@ -102,7 +133,7 @@ impl NearPairs {
             }
         };
         let n = items.len();
-        if n < GRID_FROM {
+        if n < TREE_FROM {
             for a in 0..n {
                 for b in a + 1..n {
                     offer(a, b, &mut self.kept);
@@ -111,106 +142,92 @@ impl NearPairs {
             self.sort_by_swarm(n);
             return;
         }
-        let width = self.split(items, weight);
-        let scale = self.regular.iter().map(|&(_, k)| items[k as usize].centre.abs().max_element());
-        let scale = scale.fold(0.0f32, f32::max);
-        let motions =
-            self.regular.iter().map(|&(_, k)| items[k as usize].motion.abs().max_element());
-        let motions = motions.fold(0.0f32, f32::max);
-        let kept = &mut self.kept;
-        for (x, run) in self.bins.windows(2).enumerate() {
-            for other in self.bins.windows(2).skip(x) {
-                let (ours, theirs) =
-                    (&self.regular[run[0]..run[1]], &self.regular[other[0]..other[1]]);
-                let (p, q) = (ours[0].0, theirs[0].0);
-                // The motions of two bins differ by at most their bins' distance plus one
-                // bin's width, on each axis, and the rounding of the bins' division (a few
-                // units of 2⁻²⁴ of the largest motion).
-                let steps = (p.0.abs_diff(q.0) + p.1.abs_diff(q.1) + 2) as f32;
-                let extra = weight * (width * steps + motions * 1e-6);
-                let reaches = ours.iter().chain(theirs).map(|&(_, k)| items[k as usize].reach);
-                let widest = reaches.fold(0.0f32, f32::max);
-                // Two centres closer than their reaches and the motions' term are in the same
-                // or neighbouring cells; the margins cover the rounding of the cell
-                // coordinates (relative to the coordinates' size) and of the reaches.
-                let cell = (2.0 * widest + extra) * (1.0 + 1e-4) + scale * 1e-5 + f32::MIN_POSITIVE;
-                let centre = |&(_, k): &((i32, i32), u32)| (items[k as usize].centre, 0.0);
-                if p == q {
-                    self.grid.rebuild(ours.iter().map(centre), cell);
-                    self.grid.for_each_near_pair(|a, b, _, _| {
-                        offer(ours[a].1 as usize, ours[b].1 as usize, kept)
-                    });
-                } else {
-                    self.grid.rebuild(theirs.iter().map(centre), cell);
-                    for &(_, a) in ours {
-                        self.grid.for_each_near(items[a as usize].centre, |b| {
-                            offer(a as usize, theirs[b].1 as usize, kept)
-                        });
-                    }
+        self.build(items);
+        // Each swarm of the tree meets those after it in the tree's order: the nodes wholly
+        // before it are skipped, and so is every node beyond its reach.
+        let (order, nodes, kept) = (&self.order, &self.nodes, &mut self.kept);
+        for (k, &a) in order.iter().enumerate() {
+            let x = &items[a as usize];
+            let mut i = 0;
+            while let Some(node) = nodes.get(i) {
+                let after = node.end as usize > k + 1;
+                if !(after && node.may_reach(x, w)) {
+                    i = node.next as usize;
+                    continue;
                 }
+                if node.end - node.start > LEAF as u32 {
+                    i += 1;
+                    continue;
+                }
+                for &b in &order[(node.start as usize).max(k + 1)..node.end as usize] {
+                    offer(a as usize, b as usize, kept);
+                }
+                i = node.next as usize;
             }
         }
         for (i, &a) in self.wide.iter().enumerate() {
-            let regular = self.regular.iter().map(|&(_, k)| k);
-            for b in regular.chain(self.wide[i + 1..].iter().copied()) {
+            for &b in self.order.iter().chain(&self.wide[i + 1..]) {
                 offer(a as usize, b as usize, kept);
             }
         }
         self.sort_by_swarm(n);
     }
 
-    /// Splits the items into the wide ones and the grids' (binned by motion, in bins of the
-    /// width it returns, no more than [`MAX_BINS`] of them).
-    fn split(&mut self, items: &[Item], weight: f32) -> f32 {
-        // Motions beyond `1e5` (a speed no robot has) would need bins past `i32`.
-        let regular = |item: &Item| {
-            item.finite() && item.reach >= 0.0 && item.motion.abs().max_element() <= 1e5
-        };
-        let (sum, count) = items
-            .iter()
-            .filter(|item| regular(item))
-            .fold((0.0f64, 0usize), |(s, n), item| (s + f64::from(item.reach), n + 1));
-        let mean = (sum / count.max(1) as f64) as f32;
-        let limit = mean * WIDE_FACTOR;
-        // One pass sorts the items out; the bins are filled in below.
+    /// Sorts the items out into the tree's and the wide ones, and builds the tree.
+    fn build(&mut self, items: &[Item]) {
+        self.order.clear();
         self.wide.clear();
-        self.regular.clear();
         for (k, item) in items.iter().enumerate() {
-            match regular(item) && item.reach <= limit {
-                true => self.regular.push(((0, 0), k as u32)),
+            match item.regular() {
+                true => self.order.push(k as u32),
                 false => self.wide.push(k as u32),
             }
         }
-        // Bins as wide as the motion a mean reach is worth (one bin where motion has no
-        // weight), widened until there are few enough.
-        let mut width = match weight > 0.0 {
-            true => (mean / weight).max(1e-3),
-            false => f32::INFINITY,
-        };
-        loop {
-            let bin = |m: Vec2| match width.is_finite() {
-                true => {
-                    let b = (m / width).floor();
-                    (b.x as i32, b.y as i32)
-                }
-                false => (0, 0),
-            };
-            for (key, k) in &mut self.regular {
-                *key = bin(items[*k as usize].motion);
-            }
-            self.regular.sort_unstable();
-            self.bins.clear();
-            for (i, r) in self.regular.iter().enumerate() {
-                if i == 0 || self.regular[i - 1].0 != r.0 {
-                    self.bins.push(i);
-                }
-            }
-            self.bins.push(self.regular.len());
-            if self.bins.len() <= MAX_BINS + 1 {
-                return if width.is_finite() { width } else { 0.0 };
-            }
-            width *= 2.0;
+        self.nodes.clear();
+        if !self.order.is_empty() {
+            self.subtree(items, 0, self.order.len());
         }
+    }
+
+    /// Adds the node of `order[start..end]` and its subtree.
+    fn subtree(&mut self, items: &[Item], start: usize, end: usize) {
+        let first = &items[self.order[start] as usize];
+        let mut node = Node {
+            lo: first.centre,
+            hi: first.centre,
+            motion_lo: first.motion,
+            motion_hi: first.motion,
+            reach: first.reach,
+            start: start as u32,
+            end: end as u32,
+            next: 0,
+        };
+        for &k in &self.order[start + 1..end] {
+            let item = &items[k as usize];
+            (node.lo, node.hi) = (node.lo.min(item.centre), node.hi.max(item.centre));
+            node.motion_lo = node.motion_lo.min(item.motion);
+            node.motion_hi = node.motion_hi.max(item.motion);
+            node.reach = node.reach.max(item.reach);
+        }
+        let at = self.nodes.len();
+        self.nodes.push(node);
+        if end - start > LEAF {
+            // Halved at the median along the wider side (ties by index, so the tree does
+            // not depend on how the sort breaks them).
+            let size = node.hi - node.lo;
+            let along = |k: &u32| {
+                let c = items[*k as usize].centre;
+                (if size.x >= size.y { c.x } else { c.y }, *k)
+            };
+            let mid = start + (end - start) / 2;
+            self.order[start..end].select_nth_unstable_by(mid - start, |a, b| {
+                let ((p, i), (q, j)) = (along(a), along(b));
+                p.total_cmp(&q).then(i.cmp(&j))
+            });
+            self.subtree(items, start, mid);
+            self.subtree(items, mid, end);
+        }
+        self.nodes[at].next = self.nodes.len() as u32;
     }
 
     /// Keeps no pair of `n` items.
@@ -305,10 +322,10 @@ mod tests {
     }
 
     proptest! {
-        /// Crowds large enough for the grids, moving in a few directions or every way, with a
+        /// Crowds large enough for the tree, moving in a few directions or every way, with a
         /// few wide and non-finite items.
         #[test]
-        fn the_grid_keeps_what_brute_force_keeps(
+        fn the_tree_keeps_what_brute_force_keeps(
             raw in prop::collection::vec(
                 (
                     (-2000.0f32..2000.0, -2000.0f32..2000.0),
@@ -319,7 +336,7 @@ mod tests {
                         (-80.0f32..80.0, -80.0f32..80.0),
                     ],
                 ),
-                GRID_FROM..200,
+                TREE_FROM..200,
             ),
             weight in prop_oneof![Just(0.0f32), 0.0f32..3.0],
             wide in prop::collection::vec((0usize..200, 300.0f32..3000.0), 0..4),
@@ -344,12 +361,12 @@ mod tests {
             check(&items, weight)?;
         }
 
-        /// Fewer than the grid's threshold: every pair is offered.
+        /// Fewer than the tree's threshold: every pair is offered.
         #[test]
         fn small_sets_are_brute_force(
             raw in prop::collection::vec(
                 ((-200.0f32..200.0, -200.0f32..200.0), 0.0f32..60.0, (-80.0f32..80.0, -80.0f32..80.0)),
-                0..GRID_FROM,
+                0..TREE_FROM,
             ),
             weight in 0.0f32..3.0,
         ) {
@@ -403,7 +420,7 @@ mod tests {
                     (-80.0f32..80.0, -80.0f32..80.0),
                     0usize..3,
                 ),
-                GRID_FROM..160,
+                TREE_FROM..160,
             ),
             safe in 20.0f32..200.0,
         ) {
@@ -443,7 +460,7 @@ mod tests {
         }
     }
 
-    /// Far coordinates: pairs at the edge of their reach are still found where the cell
+    /// Far coordinates: pairs at the edge of their reach are still found where the
     /// coordinates round.
     #[test]
     fn pairs_at_their_reach_are_found_far_from_the_origin() {
@@ -460,8 +477,8 @@ mod tests {
                 .map(|(k, &i)| Item { motion: Vec2::new((k % 2) as f32, 0.0), ..i })
                 .collect();
             check(&moving, 0.4).unwrap();
-            // Fast and nearly together (a game's pixels a second): the bins are narrow beside
-            // the motions, and their rounding must not lose a pair.
+            // Fast and nearly together (a game's pixels a second): the motions' differences
+            // are small beside the motions, and their rounding must not lose a pair.
             let fast: Vec<Item> = items
                 .iter()
                 .enumerate()
