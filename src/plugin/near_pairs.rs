@@ -26,6 +26,10 @@ const TREE_FROM: usize = 48;
 /// A node with at most this many swarms is a leaf.
 const LEAF: usize = 8;
 
+/// A tree is refitted to the swarms' new places for this many steps, then built anew (its
+/// shape follows them; it finds the same pairs either way).
+const REFIT_STEPS: u32 = 8;
+
 /// One swarm as the index takes it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Item {
@@ -66,6 +70,41 @@ struct Node {
 }
 
 impl Node {
+    /// The bounds of the swarms `members` (at least one; the node's place is left empty).
+    fn of(items: &[Item], members: &[u32]) -> Self {
+        let first = &items[members[0] as usize];
+        let mut node = Node {
+            lo: first.centre,
+            hi: first.centre,
+            motion_lo: first.motion,
+            motion_hi: first.motion,
+            reach: first.reach,
+            start: 0,
+            end: 0,
+            next: 0,
+        };
+        for &k in &members[1..] {
+            let item = &items[k as usize];
+            (node.lo, node.hi) = (node.lo.min(item.centre), node.hi.max(item.centre));
+            node.motion_lo = node.motion_lo.min(item.motion);
+            node.motion_hi = node.motion_hi.max(item.motion);
+            node.reach = node.reach.max(item.reach);
+        }
+        node
+    }
+
+    /// The bounds of both nodes' swarms (the place is `self`'s).
+    fn union(&self, other: &Node) -> Self {
+        Node {
+            lo: self.lo.min(other.lo),
+            hi: self.hi.max(other.hi),
+            motion_lo: self.motion_lo.min(other.motion_lo),
+            motion_hi: self.motion_hi.max(other.motion_hi),
+            reach: self.reach.max(other.reach),
+            ..*self
+        }
+    }
+
     /// Whether some swarm of the node may be a candidate of `x`: not when every one's centre
     /// is at least `x`'s reach, the node's largest and the weight times the largest motions'
     /// difference away. Computed in `f64` as the exact test of [`NearPairs::find`] is, every
@@ -89,8 +128,12 @@ pub(crate) struct NearPairs {
     /// depth-first order.
     order: Vec<u32>,
     nodes: Vec<Node>,
-    /// The swarms paired with every other.
+    /// The swarms paired with every other, and this step's before they replace them.
     wide: Vec<u32>,
+    fresh: Vec<u32>,
+    /// How many items the tree was last built for, and the steps it has been refitted since.
+    built_for: usize,
+    refits: u32,
     /// Directed pairs `(i, j)` the caller kept, and by swarm (`lists[starts[i]..starts[i + 1]]`,
     /// increasing).
     kept: Vec<(u32, u32)>,
@@ -173,42 +216,52 @@ impl NearPairs {
         self.sort_by_swarm(n);
     }
 
-    /// Sorts the items out into the tree's and the wide ones, and builds the tree.
+    /// Sorts the items out into the tree's and the wide ones, and builds the tree, or refits
+    /// last step's where the same items are the tree's (for at most [`REFIT_STEPS`] steps).
     fn build(&mut self, items: &[Item]) {
-        self.order.clear();
-        self.wide.clear();
-        for (k, item) in items.iter().enumerate() {
-            match item.regular() {
-                true => self.order.push(k as u32),
-                false => self.wide.push(k as u32),
-            }
+        let regular = |k: &u32| items[*k as usize].regular();
+        self.fresh.clear();
+        self.fresh.extend((0..items.len() as u32).filter(|k| !regular(k)));
+        let same = items.len() == self.built_for && self.fresh == self.wide;
+        std::mem::swap(&mut self.fresh, &mut self.wide);
+        if same && self.refits < REFIT_STEPS {
+            self.refits += 1;
+            return self.refit(items);
         }
+        self.refits = 0;
+        self.built_for = items.len();
+        self.order.clear();
+        self.order.extend((0..items.len() as u32).filter(regular));
         self.nodes.clear();
         if !self.order.is_empty() {
             self.subtree(items, 0, self.order.len());
         }
     }
 
+    /// Renews every node's bounds from its swarms as they are now, keeping the tree's shape:
+    /// any shape finds the same pairs (a stale one only offers more candidates).
+    fn refit(&mut self, items: &[Item]) {
+        // Children come after their parent: in reverse, each is refitted before it.
+        for i in (0..self.nodes.len()).rev() {
+            let node = self.nodes[i];
+            let fitted = match node.end - node.start > LEAF as u32 {
+                true => {
+                    let left = self.nodes[i + 1];
+                    left.union(&self.nodes[left.next as usize])
+                }
+                false => Node::of(items, &self.order[node.start as usize..node.end as usize]),
+            };
+            self.nodes[i] = Node { start: node.start, end: node.end, next: node.next, ..fitted };
+        }
+    }
+
     /// Adds the node of `order[start..end]` and its subtree.
     fn subtree(&mut self, items: &[Item], start: usize, end: usize) {
-        let first = &items[self.order[start] as usize];
-        let mut node = Node {
-            lo: first.centre,
-            hi: first.centre,
-            motion_lo: first.motion,
-            motion_hi: first.motion,
-            reach: first.reach,
+        let node = Node {
             start: start as u32,
             end: end as u32,
-            next: 0,
+            ..Node::of(items, &self.order[start..end])
         };
-        for &k in &self.order[start + 1..end] {
-            let item = &items[k as usize];
-            (node.lo, node.hi) = (node.lo.min(item.centre), node.hi.max(item.centre));
-            node.motion_lo = node.motion_lo.min(item.motion);
-            node.motion_hi = node.motion_hi.max(item.motion);
-            node.reach = node.reach.max(item.reach);
-        }
         let at = self.nodes.len();
         self.nodes.push(node);
         if end - start > LEAF {
@@ -282,6 +335,11 @@ mod tests {
 
     /// The kept lists of every pair within the reaches, and of nothing else, as brute force.
     fn check(items: &[Item], weight: f32) -> Result<(), TestCaseError> {
+        check_with(&mut NearPairs::default(), items, weight)
+    }
+
+    /// [`check`] with `pairs` as last step left it.
+    fn check_with(pairs: &mut NearPairs, items: &[Item], weight: f32) -> Result<(), TestCaseError> {
         // Closer than the reaches and the motions' term (in `f64`), or something not finite.
         let near = |a: usize, b: usize| {
             let (x, y) = (&items[a], &items[b]);
@@ -292,7 +350,6 @@ mod tests {
         };
         // Keeps some directions of a near pair and not others, by the items' labels.
         let keep = |from: usize, to: usize| near(from, to) && !(from + 2 * to).is_multiple_of(3);
-        let mut pairs = NearPairs::default();
         let mut offered = std::collections::BTreeSet::new();
         pairs.find(items, weight, |a, b| {
             assert_ne!(a, b);
@@ -359,6 +416,38 @@ mod tests {
                 }
             }
             check(&items, weight)?;
+        }
+
+        /// Steps of a crowd that moves (and at times loses a swarm, or has one turn wide): the
+        /// refitted tree, then the one built anew, keeps what brute force keeps every step.
+        #[test]
+        fn a_refitted_tree_keeps_what_brute_force_keeps(
+            raw in prop::collection::vec(
+                ((-2000.0f32..2000.0, -2000.0f32..2000.0), 0.0f32..60.0, (-80.0f32..80.0, -80.0f32..80.0)),
+                TREE_FROM..150,
+            ),
+            moves in prop::collection::vec((0usize..150, -900.0f32..900.0, -900.0f32..900.0), 0..40),
+            weight in 0.0f32..3.0,
+            events in prop::collection::vec(0usize..4, 2 * REFIT_STEPS as usize),
+        ) {
+            let mut items = items_of(raw);
+            let mut pairs = NearPairs::default();
+            for (step, event) in events.into_iter().enumerate() {
+                check_with(&mut pairs, &items, weight)?;
+                let n = items.len();
+                for &(k, dx, dy) in &moves {
+                    let item = &mut items[(k + step) % n];
+                    item.centre += Vec2::new(dx, dy) / (1 + step) as f32;
+                    item.motion = Vec2::new(item.motion.y, item.motion.x);
+                }
+                match event {
+                    0 if n > TREE_FROM => {
+                        items.remove(step % n);
+                    }
+                    1 => items[step % n].reach = f32::INFINITY,
+                    _ => {}
+                }
+            }
         }
 
         /// Fewer than the tree's threshold: every pair is offered.
