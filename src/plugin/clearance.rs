@@ -3,8 +3,8 @@
 
 use bevy::prelude::*;
 
-use super::contact_grid::ContactGrid;
 use super::contacts::{Touch, ball_gap, ordered, rounding};
+use super::dense_grid::DenseGrid;
 use super::near_pairs::{Item, NearPairs};
 use super::obstacles::box_offset;
 use super::{Clearance, ContactKind, ContactLedger, ContactSettings};
@@ -42,7 +42,7 @@ pub(crate) struct ClearanceGrid {
     near: NearPairs,
     /// The finer grid of [`ClearanceGrid::pairs_by_nearest`], and its touches with their
     /// place in the entries' order.
-    fine: ContactGrid,
+    fine: DenseGrid,
     ordered_touches: Vec<((u32, u32), Touch)>,
     /// Whether [`ClearanceGrid::pairs_by_nearest`] runs whatever the crowd (tests compare
     /// the two passes).
@@ -155,34 +155,51 @@ impl ClearanceGrid {
         self.found.clear();
         self.found.resize(self.discs.len(), None);
         self.best = match self.fine_cell(cell) {
-            Some(fine) => self.pairs_by_nearest(fine, relative, horizon, max_radius, slack),
-            None => self.pairs_by_cells(relative),
+            Some((fine, lo, hi)) => {
+                self.fine.rebuild(self.entries.iter().map(|e| e.position), lo, hi, fine);
+                self.pairs_by_nearest(fine, relative, horizon, max_radius, slack)
+            }
+            None => {
+                // Centres farther apart than this (squared) have a gap beyond the horizon and the
+                // contact tolerance, which the record takes as no pair: skipped before their
+                // square root (the factor covers the gap's rounding).
+                let reach = horizon.max(relative * max_radius) + 2.0 * max_radius + slack;
+                self.pairs_by_cells(relative, (reach * (1.0 + 1e-5)).powi(2))
+            }
         };
     }
 
     /// The cells of a finer grid for [`ClearanceGrid::pairs_by_nearest`] (about two robots a
-    /// cell), for a crowd dense in the grid's `cell`s; `None` where
+    /// cell) and the box of the robots, for a crowd dense in the grid's `cell`s; `None` where
     /// [`ClearanceGrid::pairs_by_cells`] is as cheap, or something is not finite.
-    fn fine_cell(&self, cell: f32) -> Option<f32> {
-        #[cfg(test)]
-        if let Some(nearest) = self.nearest {
-            return nearest.then_some(cell / 4.0);
-        }
+    fn fine_cell(&self, cell: f32) -> Option<(f32, Vec2, Vec2)> {
         let n = self.entries.len();
         let finite = |e: &GridEntry| e.position.is_finite() && e.radius.is_finite();
-        if n < NEAREST_FROM || !cell.is_finite() || !self.entries.iter().all(finite) {
+        if n == 0 || !cell.is_finite() || !self.entries.iter().all(finite) {
             return None;
         }
         // Robots an occupied cell of the grid (the entries are sorted by cell).
         let cells = 1 + self.entries.windows(2).filter(|w| w[0].cell != w[1].cell).count();
         let dense = n as f32 / cells as f32;
-        (dense >= 8.0).then(|| cell / (dense / 2.0).sqrt().floor().clamp(2.0, 8.0))
+        let fine = cell / (dense / 2.0).sqrt().floor().clamp(2.0, 8.0);
+        let (lo, hi) =
+            self.entries.iter().fold((Vec2::INFINITY, Vec2::NEG_INFINITY), |(lo, hi), e| {
+                (lo.min(e.position), hi.max(e.position))
+            });
+        // A few cells a robot at most: the crowd fills its box.
+        let few = DenseGrid::cells_over(lo, hi, fine).is_some_and(|c| c <= 4 * n as u64 + 64);
+        #[cfg(test)]
+        if let Some(nearest) = self.nearest {
+            return (nearest && few).then_some((fine, lo, hi));
+        }
+        (n >= NEAREST_FROM && dense >= 8.0 && few).then_some((fine, lo, hi))
     }
 
     /// Every inter-swarm pair in the same or neighbouring cells of the grid, each once, in the
     /// entries' order (`(i, k)`, `i < k`, by `i` then `k`): each disc keeps its smallest gap, of
     /// equal ones the pair met first; the smallest of all is returned.
-    fn pairs_by_cells(&mut self, relative: f32) -> Option<(f32, Entity, Entity)> {
+    /// Pairs whose centres are farther apart than `√far` count as none and are skipped.
+    fn pairs_by_cells(&mut self, relative: f32, far: f32) -> Option<(f32, Entity, Entity)> {
         let (entries, found, touches) = (&self.entries, &mut self.found, &mut self.touches);
         let mut best: Option<(f32, Entity, Entity)> = None;
         // Each pair once, from the entry that comes first. The entries are sorted by cell, `x`
@@ -200,7 +217,8 @@ impl ClearanceGrid {
                 }
                 let column = entries.iter().enumerate().skip((*cursor).max(i + 1));
                 for (k, o) in column.take_while(|(_, o)| o.cell <= last) {
-                    if k <= i || o.swarm == e.swarm {
+                    if k <= i || o.swarm == e.swarm || e.position.distance_squared(o.position) > far
+                    {
                         continue;
                     }
                     let gap = ball_gap(e.position, e.radius, o.position, o.radius);
@@ -247,7 +265,6 @@ impl ClearanceGrid {
         let earlier =
             |a: &Met, b: &Option<Met>| b.is_none_or(|b| a.0 < b.0 || (a.0 == b.0 && a.1 < b.1));
         let entries = &self.entries;
-        self.fine.rebuild(entries.iter().map(|e| (e.position, e.radius)), fine);
         // Rings beyond this one are farther than the horizon (and the contact tolerance) from
         // every robot.
         let reach = horizon.max(relative * max_radius) + 2.0 * max_radius + slack;
@@ -266,12 +283,17 @@ impl ClearanceGrid {
                 let apart = (ring - 1).max(0) as f32 * fine * (1.0 - 1e-5);
                 let least = apart - e.radius - max_radius - slack;
                 let wanted = mine.map_or(f32::INFINITY, |m| m.0).min(horizon).max(tolerance);
-                if least > wanted {
+                if least > wanted || !self.fine.has_ring(e.position, ring) {
                     break;
                 }
+                // Robots farther than this (squared) have a gap above the one wanted: their
+                // square roots are skipped (not where the gap wanted is an overlap's).
+                let beyond = (wanted + e.radius + max_radius) * (1.0 + 1e-5) + slack;
+                let far = if beyond > 0.0 { beyond * beyond } else { f32::INFINITY };
                 self.fine.for_each_in_ring(e.position, ring, |k| {
                     let o = &entries[k];
-                    if k == i || o.swarm == e.swarm {
+                    if k == i || o.swarm == e.swarm || e.position.distance_squared(o.position) > far
+                    {
                         return;
                     }
                     // As the grid's pass computes it: the earlier entry first.

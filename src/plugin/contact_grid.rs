@@ -95,28 +95,6 @@ impl ContactGrid {
             .filter(move |&k| self.cells[k] == cell)
     }
 
-    /// Calls `visit(i)` once for every robot (index as given) in the cells `ring` cells from
-    /// the cell holding `p` (the cell itself for `ring` 0, else the square of cells round it).
-    pub(crate) fn for_each_in_ring(&self, p: Vec2, ring: i32, mut visit: impl FnMut(usize)) {
-        let (cx, cy) = cell_of(p, self.cell);
-        let mut cell = |x: i32, y: i32| {
-            for m in self.slots_in((x, y)) {
-                visit(self.index[m] as usize);
-            }
-        };
-        if ring == 0 {
-            return cell(cx, cy);
-        }
-        for x in cx - ring..=cx + ring {
-            cell(x, cy - ring);
-            cell(x, cy + ring);
-        }
-        for y in cy - ring + 1..cy + ring {
-            cell(cx - ring, y);
-            cell(cx + ring, y);
-        }
-    }
-
     /// Calls `visit(i, j, disc_i, disc_j)` once for every pair of robots (indices as
     /// given) in the same or neighbouring cells.
     pub(crate) fn for_each_near_pair(

@@ -105,6 +105,7 @@ mod clock;
 mod components;
 mod contact_grid;
 mod contacts;
+mod dense_grid;
 mod forces;
 mod geometry;
 mod metrics;
