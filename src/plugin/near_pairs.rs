@@ -12,11 +12,11 @@
 //!
 //! The tree halves the swarms at the median of their centres along the wider side of their
 //! box until a node holds a few, and each node bounds its swarms' centres, their motions and
-//! their largest reach. A swarm descends only into the nodes where some swarm may be within
-//! its reach: the motions' bound is taken against its own motion, so neighbours moving alike
-//! (a crowd's usual case) add little to the reach, and a big swarm among small ones widens
-//! only the nodes above it. A swarm with something not finite, or a negative reach, is paired
-//! with every other.
+//! their largest reach. The tree is joined with itself: two nodes are searched further only
+//! where some pair of their swarms may be within reach, the motions' bound being the largest
+//! difference of the two nodes' motions, so neighbours moving alike (a crowd's usual case)
+//! add little to the reach, and a big swarm among small ones widens only the nodes above it.
+//! A swarm with something not finite, or a negative reach, is paired with every other.
 
 use bevy::math::{DVec2, Vec2};
 
@@ -105,19 +105,69 @@ impl Node {
         }
     }
 
-    /// Whether some swarm of the node may be a candidate of `x`: not when every one's centre
-    /// is at least `x`'s reach, the node's largest and the weight times the largest motions'
-    /// difference away. Computed in `f64` as the exact test of [`NearPairs::find`] is, every
-    /// step bounding that test's (rounding is monotone), so no candidate is left out.
-    fn may_reach(&self, x: &Item, weight: f64) -> bool {
-        let c = x.centre.as_dvec2();
-        let (lo, hi) = (self.lo.as_dvec2(), self.hi.as_dvec2());
-        let gap = (lo - c).max(c - hi).max(DVec2::ZERO);
-        let m = x.motion.as_dvec2();
-        let moving =
-            (m - self.motion_lo.as_dvec2()).abs().max((self.motion_hi.as_dvec2() - m).abs());
-        let reach = f64::from(x.reach) + f64::from(self.reach) + weight * moving.element_sum();
+    /// Whether some swarm of the node may be a candidate of some swarm of `other`: not when
+    /// every two are farther apart than the nodes' largest reaches and the weight times the
+    /// largest difference of their motions. Computed in `f64` as the exact test of
+    /// [`NearPairs::find`] is, every step bounding that test's (rounding is monotone), so no
+    /// candidate is left out.
+    fn may_meet(&self, other: &Node, weight: f64) -> bool {
+        let d = |v: Vec2| v.as_dvec2();
+        let gap = (d(other.lo) - d(self.hi)).max(d(self.lo) - d(other.hi)).max(DVec2::ZERO);
+        let moving = (d(self.motion_hi) - d(other.motion_lo))
+            .abs()
+            .max((d(other.motion_hi) - d(self.motion_lo)).abs());
+        let reach = f64::from(self.reach) + f64::from(other.reach) + weight * moving.element_sum();
         gap.length_squared() < reach * reach
+    }
+}
+
+/// Offers every pair of swarms of nodes `a` and `b` (of every two swarms of `a` where they are
+/// the same node) that the nodes' bounds do not rule out, each once.
+fn join(
+    nodes: &[Node],
+    order: &[u32],
+    (a, b): (usize, usize),
+    weight: f64,
+    offer: &mut impl FnMut(u32, u32),
+) {
+    let (x, y) = (&nodes[a], &nodes[b]);
+    let leaf = |n: &Node| n.end - n.start <= LEAF as u32;
+    let children = |i: usize| (i + 1, nodes[i + 1].next as usize);
+    let swarms = |n: &Node| &order[n.start as usize..n.end as usize];
+    if a == b {
+        if leaf(x) {
+            let members = swarms(x);
+            for (k, &p) in members.iter().enumerate() {
+                members[k + 1..].iter().for_each(|&q| offer(p, q));
+            }
+        } else {
+            let (l, r) = children(a);
+            join(nodes, order, (l, l), weight, offer);
+            join(nodes, order, (l, r), weight, offer);
+            join(nodes, order, (r, r), weight, offer);
+        }
+        return;
+    }
+    if !x.may_meet(y, weight) {
+        return;
+    }
+    match (leaf(x), leaf(y)) {
+        (true, true) => {
+            for &p in swarms(x) {
+                swarms(y).iter().for_each(|&q| offer(p, q));
+            }
+        }
+        // The larger node (or the one that is not a leaf) is split.
+        (false, _) if leaf(y) || x.end - x.start >= y.end - y.start => {
+            let (l, r) = children(a);
+            join(nodes, order, (l, b), weight, offer);
+            join(nodes, order, (r, b), weight, offer);
+        }
+        _ => {
+            let (l, r) = children(b);
+            join(nodes, order, (a, l), weight, offer);
+            join(nodes, order, (a, r), weight, offer);
+        }
     }
 }
 
@@ -186,27 +236,12 @@ impl NearPairs {
             return;
         }
         self.build(items);
-        // Each swarm of the tree meets those after it in the tree's order: the nodes wholly
-        // before it are skipped, and so is every node beyond its reach.
+        // The tree is joined with itself: two nodes are searched further only where some
+        // pair of their swarms may be within reach, and each pair is offered once.
         let (order, nodes, kept) = (&self.order, &self.nodes, &mut self.kept);
-        for (k, &a) in order.iter().enumerate() {
-            let x = &items[a as usize];
-            let mut i = 0;
-            while let Some(node) = nodes.get(i) {
-                let after = node.end as usize > k + 1;
-                if !(after && node.may_reach(x, w)) {
-                    i = node.next as usize;
-                    continue;
-                }
-                if node.end - node.start > LEAF as u32 {
-                    i += 1;
-                    continue;
-                }
-                for &b in &order[(node.start as usize).max(k + 1)..node.end as usize] {
-                    offer(a as usize, b as usize, kept);
-                }
-                i = node.next as usize;
-            }
+        if !nodes.is_empty() {
+            let mut pair = |a: u32, b: u32| offer(a as usize, b as usize, kept);
+            join(nodes, order, (0, 0), w, &mut pair);
         }
         for (i, &a) in self.wide.iter().enumerate() {
             for &b in self.order.iter().chain(&self.wide[i + 1..]) {
