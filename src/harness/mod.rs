@@ -21,6 +21,7 @@ pub mod soak;
 
 use std::time::Duration;
 
+use bevy::app::FixedMain;
 use bevy::ecs::schedule::SingleThreadedExecutor;
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
@@ -45,12 +46,18 @@ pub struct SwarmTestApp {
 /// (`400 × 10` units/s).
 pub const LENGTH_UNIT: f32 = 10.0;
 
-/// Applies `edit` to every schedule a frame of `MinimalPlugins` runs.
+/// Applies `edit` to every schedule a frame of `MinimalPlugins` runs, the fixed pass's
+/// included (`FixedMain` and each schedule it runs).
 fn for_each_frame_schedule(app: &mut App, mut edit: impl FnMut(&mut Schedule)) {
     app.edit_schedule(First, &mut edit)
         .edit_schedule(PreUpdate, &mut edit)
         .edit_schedule(RunFixedMainLoop, &mut edit)
+        .edit_schedule(FixedMain, &mut edit)
+        .edit_schedule(FixedFirst, &mut edit)
+        .edit_schedule(FixedPreUpdate, &mut edit)
         .edit_schedule(FixedUpdate, &mut edit)
+        .edit_schedule(FixedPostUpdate, &mut edit)
+        .edit_schedule(FixedLast, &mut edit)
         .edit_schedule(Update, &mut edit)
         .edit_schedule(PostUpdate, &mut edit)
         .edit_schedule(Last, &mut edit);

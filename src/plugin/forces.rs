@@ -57,7 +57,7 @@ struct SwarmWork {
 
 /// Below this much work in all, counted in internal-force pairs, the swarms are computed on
 /// the calling thread (the task pool's hand-off costs more than it saves).
-const PARALLEL_PAIRS: usize = 100_000;
+pub(crate) const PARALLEL_PAIRS: usize = 100_000;
 
 /// What one swarm pair of the avoidance sum weighs, in internal-force pairs: an estimate, from
 /// about 20 ns a swarm pair (0.2 ms for the 9,900 of 100 swarms, hand-timed) against

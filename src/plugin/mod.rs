@@ -133,6 +133,7 @@ pub use contacts::{
     ContactKind, ContactLedger, ContactPhase, ContactSettings, ContactStarted, EpisodeRetention,
     SwarmContactsPlugin,
 };
+pub(crate) use forces::PARALLEL_PAIRS;
 pub use forces::SwarmForcesPlugin;
 pub use geometry::{SwarmArrived, SwarmGeometryPlugin};
 pub use metrics::{MetricsSettings, SwarmMetrics, SwarmMetricsPlugin, distortion, pair_distances};

@@ -24,7 +24,9 @@ pub struct RunOptions {
     /// Replaces the scene's controller.
     pub controller: Option<crate::plugin::Steering>,
     /// Limits Bevy's task pools to this many threads (the first run of a process fixes
-    /// them; results are the same for any count).
+    /// them; results are the same for any count). `None`: one where the scene's swarms have
+    /// too few robot pairs for the forces set ever to hand them to the pool (it would only
+    /// pay Bevy's parallel loops' hand-offs), else one per core.
     pub threads: Option<usize>,
     /// Replaces the plugin's routing settings (to compare with per-robot routes off, say).
     pub routing: Option<crate::plugin::RoutingSettings>,
@@ -339,6 +341,17 @@ pub struct RunSinks<'a> {
     pub metrics: &'a mut dyn std::io::Write,
 }
 
+/// The threads a run of `scene` takes where [`RunOptions::threads`] is `None`: one where its
+/// swarms' internal-force pairs stay below the forces set's parallel threshold (a crowd of
+/// small swarms, the paper's scenes), so no step would use the pool; `None` (one per core)
+/// otherwise. On two cores one thread ran the paper's three swarms 1.7 times as fast
+/// (`docs/performance.md`).
+fn run_threads(scene: &SwarmScene) -> Option<usize> {
+    let pairs: usize =
+        scene.swarms.iter().map(|s| s.positions.len()).map(|n| n * n.saturating_sub(1) / 2).sum();
+    (pairs < crate::plugin::PARALLEL_PAIRS).then_some(1)
+}
+
 /// Runs a scene headless to its end: builds the app (Rapier, [`SwarmPlugins`],
 /// [`SwarmMetricsPlugin`]), steps it, streams the recorded steps' rows to `sinks` as it goes,
 /// and collects the report from the plugins' resources and components.
@@ -353,7 +366,7 @@ pub fn run_scene_into(
         scene.time.dt,
         scene.time.substeps,
         SwarmPlugins::default(),
-        options.threads,
+        options.threads.or(run_threads(scene)),
     );
     let record_every = scene.time.record_every.max(1) as u64;
     app.add_plugins(SwarmMetricsPlugin::default())

@@ -55,8 +55,9 @@ pub struct Args {
     /// Write timings.json (wall time per phase) beside the report and print the shares.
     #[arg(long)]
     timings: bool,
-    /// Threads for Bevy's task pools (default: one per core); the report is the same for
-    /// any count.
+    /// Threads for Bevy's task pools (default: one for a scene whose swarms are too small
+    /// for the forces' parallel loop, else one per core); the report is the same for any
+    /// count.
     #[arg(long)]
     threads: Option<usize>,
     /// Replace the scene's controller: fuzzy, orca (velocity set as RVO2 does), orca-tracking
