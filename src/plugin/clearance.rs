@@ -44,11 +44,16 @@ pub(crate) struct ClearanceGrid {
     /// place in the entries' order.
     fine: DenseGrid,
     ordered_touches: Vec<((u32, u32), Touch)>,
+    /// Each disc's smallest gap met by [`ClearanceGrid::pairs_by_nearest`].
+    met_by_disc: Vec<Option<Met>>,
     /// Whether [`ClearanceGrid::pairs_by_nearest`] runs whatever the crowd (tests compare
     /// the two passes).
     #[cfg(test)]
     nearest: Option<bool>,
 }
+
+/// A gap, the pair's place in the entries' order, and the pair.
+type Met = (f32, (u32, u32), (Entity, Entity));
 
 /// From this many robots in the grid a dense crowd is searched robot by robot
 /// ([`ClearanceGrid::pairs_by_nearest`]).
@@ -197,8 +202,8 @@ impl ClearanceGrid {
 
     /// Every inter-swarm pair in the same or neighbouring cells of the grid, each once, in the
     /// entries' order (`(i, k)`, `i < k`, by `i` then `k`): each disc keeps its smallest gap, of
-    /// equal ones the pair met first; the smallest of all is returned.
-    /// Pairs whose centres are farther apart than `√far` count as none and are skipped.
+    /// equal ones the pair met first; the smallest of all is returned. Pairs whose centres are
+    /// farther apart than `√far` count as none and are skipped.
     fn pairs_by_cells(&mut self, relative: f32, far: f32) -> Option<(f32, Entity, Entity)> {
         let (entries, found, touches) = (&self.entries, &mut self.found, &mut self.touches);
         let mut best: Option<(f32, Entity, Entity)> = None;
@@ -260,8 +265,6 @@ impl ClearanceGrid {
         max_radius: f32,
         slack: f32,
     ) -> Option<(f32, Entity, Entity)> {
-        /// A gap, the pair's place in the entries' order, and the pair.
-        type Met = (f32, (u32, u32), (Entity, Entity));
         let earlier =
             |a: &Met, b: &Option<Met>| b.is_none_or(|b| a.0 < b.0 || (a.0 == b.0 && a.1 < b.1));
         let entries = &self.entries;
@@ -272,7 +275,9 @@ impl ClearanceGrid {
         let mut touches = std::mem::take(&mut self.ordered_touches);
         touches.clear();
         let mut best: Option<Met> = None;
-        let mut by_disc: Vec<Option<Met>> = vec![None; self.discs.len()];
+        let by_disc = &mut self.met_by_disc;
+        by_disc.clear();
+        by_disc.resize(self.discs.len(), None);
         for (i, e) in entries.iter().enumerate() {
             let mut mine: Option<Met> = None;
             let tolerance = relative * e.radius;
@@ -326,7 +331,7 @@ impl ClearanceGrid {
                 }
             }
         }
-        for (found, met) in self.found.iter_mut().zip(by_disc) {
+        for (found, met) in self.found.iter_mut().zip(by_disc.iter()) {
             *found = met.map(|(gap, _, (a, b))| (gap, a, b));
         }
         touches.sort_unstable_by_key(|(key, _)| *key);
