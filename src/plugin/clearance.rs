@@ -52,6 +52,19 @@ pub(crate) struct ClearanceGrid {
     nearest: Option<bool>,
 }
 
+impl GridEntry {
+    /// The inter-swarm touch of this robot and `other` (their `pair`, ordered) at `gap`.
+    fn touch(&self, other: &GridEntry, pair: (Entity, Entity), gap: f32) -> Touch {
+        Touch {
+            pair,
+            gap,
+            kind: ContactKind::Inter,
+            robot: (self.robot, self.swarm),
+            other: (other.robot, Some(other.swarm)),
+        }
+    }
+}
+
 /// A gap, the pair's place in the entries' order, and the pair.
 type Met = (f32, (u32, u32), (Entity, Entity));
 
@@ -179,8 +192,12 @@ impl ClearanceGrid {
     /// [`ClearanceGrid::pairs_by_cells`] is as cheap, or something is not finite.
     fn fine_cell(&self, cell: f32) -> Option<(f32, Vec2, Vec2)> {
         let n = self.entries.len();
+        #[cfg(test)]
+        let small = self.nearest.is_none() && n < NEAREST_FROM;
+        #[cfg(not(test))]
+        let small = n < NEAREST_FROM;
         let finite = |e: &GridEntry| e.position.is_finite() && e.radius.is_finite();
-        if n == 0 || !cell.is_finite() || !self.entries.iter().all(finite) {
+        if small || n == 0 || !cell.is_finite() || !self.entries.iter().all(finite) {
             return None;
         }
         // Robots an occupied cell of the grid (the entries are sorted by cell).
@@ -197,7 +214,7 @@ impl ClearanceGrid {
         if let Some(nearest) = self.nearest {
             return (nearest && few).then_some((fine, lo, hi));
         }
-        (n >= NEAREST_FROM && dense >= 8.0 && few).then_some((fine, lo, hi))
+        (dense >= 8.0 && few).then_some((fine, lo, hi))
     }
 
     /// Every inter-swarm pair in the same or neighbouring cells of the grid, each once, in the
@@ -229,13 +246,7 @@ impl ClearanceGrid {
                     let gap = ball_gap(e.position, e.radius, o.position, o.radius);
                     let pair = ordered(e.robot, o.robot);
                     if gap <= relative * e.radius.min(o.radius) {
-                        touches.push(Touch {
-                            pair,
-                            gap,
-                            kind: ContactKind::Inter,
-                            robot: (e.robot, e.swarm),
-                            other: (o.robot, Some(o.swarm)),
-                        });
+                        touches.push(e.touch(o, pair, gap));
                     }
                     for s in [e.disc, o.disc] {
                         let slot = found[s as usize].get_or_insert((f32::INFINITY, pair.0, pair.1));
@@ -268,10 +279,6 @@ impl ClearanceGrid {
         let earlier =
             |a: &Met, b: &Option<Met>| b.is_none_or(|b| a.0 < b.0 || (a.0 == b.0 && a.1 < b.1));
         let entries = &self.entries;
-        // Rings beyond this one are farther than the horizon (and the contact tolerance) from
-        // every robot.
-        let reach = horizon.max(relative * max_radius) + 2.0 * max_radius + slack;
-        let rings = (reach / fine).ceil() as i32 + 2;
         let mut touches = std::mem::take(&mut self.ordered_touches);
         touches.clear();
         let mut best: Option<Met> = None;
@@ -281,21 +288,24 @@ impl ClearanceGrid {
         for (i, e) in entries.iter().enumerate() {
             let mut mine: Option<Met> = None;
             let tolerance = relative * e.radius;
-            for ring in 0..=rings {
+            let cell = self.fine.cell_of(e.position);
+            // The rings end where nothing beyond can matter (`wanted` is at most the horizon
+            // or the tolerance, both finite here) or past the grid's edge.
+            for ring in 0.. {
                 // A robot in this ring or beyond is at least `ring − 1` cells away, but for
                 // the rounding of the cells (a robot lies within `ε |p|` of its cell) and of
                 // the gap (the slack and the factor).
                 let apart = (ring - 1).max(0) as f32 * fine * (1.0 - 1e-5);
                 let least = apart - e.radius - max_radius - slack;
                 let wanted = mine.map_or(f32::INFINITY, |m| m.0).min(horizon).max(tolerance);
-                if least > wanted || !self.fine.has_ring(e.position, ring) {
+                if least > wanted || !self.fine.has_ring(cell, ring) {
                     break;
                 }
                 // Robots farther than this (squared) have a gap above the one wanted: their
                 // square roots are skipped (not where the gap wanted is an overlap's).
                 let beyond = (wanted + e.radius + max_radius) * (1.0 + 1e-5) + slack;
                 let far = if beyond > 0.0 { beyond * beyond } else { f32::INFINITY };
-                self.fine.for_each_in_ring(e.position, ring, |k| {
+                self.fine.for_each_in_ring(cell, ring, |k| {
                     let o = &entries[k];
                     if k == i || o.swarm == e.swarm || e.position.distance_squared(o.position) > far
                     {
@@ -307,14 +317,7 @@ impl ClearanceGrid {
                         ball_gap(first.position, first.radius, second.position, second.radius);
                     let met = (gap, (i.min(k) as u32, i.max(k) as u32), ordered(e.robot, o.robot));
                     if i < k && gap <= relative * e.radius.min(o.radius) {
-                        let touch = Touch {
-                            pair: met.2,
-                            gap,
-                            kind: ContactKind::Inter,
-                            robot: (e.robot, e.swarm),
-                            other: (o.robot, Some(o.swarm)),
-                        };
-                        touches.push((met.1, touch));
+                        touches.push((met.1, e.touch(o, met.2, gap)));
                     }
                     if earlier(&met, &mine) {
                         mine = Some(met);

@@ -44,6 +44,36 @@ fn bucket(cell: (i32, i32), shift: u32) -> usize {
     (h.wrapping_mul(0x1656_67B1_9E37_79F9) >> shift) as usize
 }
 
+/// Counting-sorts items by their `keys` (each below `buckets`): fills `starts` so that key
+/// `b`'s items take the slots `starts[b]..starts[b + 1]`, and calls `place(item, slot)` for
+/// every item, in order (items keep their given order within a key).
+pub(super) fn counting_sort(
+    keys: impl Iterator<Item = u32> + Clone,
+    buckets: usize,
+    starts: &mut Vec<u32>,
+    mut place: impl FnMut(usize, usize),
+) {
+    starts.clear();
+    starts.resize(buckets + 1, 0);
+    for b in keys.clone() {
+        starts[b as usize + 1] += 1;
+    }
+    for b in 0..buckets {
+        starts[b + 1] += starts[b];
+    }
+    // Each item goes to its key's next free slot, which advances every key's start to its
+    // end: a key's end is the next one's start, so they are shifted back after.
+    for (i, b) in keys.enumerate() {
+        let k = &mut starts[b as usize];
+        place(i, *k as usize);
+        *k += 1;
+    }
+    for b in (1..=buckets).rev() {
+        starts[b] = starts[b - 1];
+    }
+    starts[0] = 0;
+}
+
 /// The neighbour cells each robot looks at besides its own; the other four look at it.
 const HALF_NEIGHBOURS: [(i32, i32); 4] = [(1, -1), (1, 0), (1, 1), (0, 1)];
 
@@ -55,36 +85,21 @@ impl ContactGrid {
         let bits = n.next_power_of_two().max(16).trailing_zeros();
         self.shift = 64 - bits;
         let buckets = 1usize << bits;
-        self.starts.clear();
-        self.starts.resize(buckets + 1, 0);
         self.staged.clear();
         self.staged.extend(discs.map(|d| {
             let c = cell_of(d.0, cell);
             (bucket(c, self.shift) as u32, c, d)
         }));
-        for &(b, ..) in &self.staged {
-            self.starts[b as usize + 1] += 1;
-        }
-        for b in 0..buckets {
-            self.starts[b + 1] += self.starts[b];
-        }
         self.index.resize(n, 0);
         self.cells.resize(n, (0, 0));
         self.discs.resize(n, (Vec2::ZERO, 0.0));
-        // Each robot goes to its bucket's next free slot (robots keep their given order
-        // within a bucket); that advances every bucket's start to its end.
-        for (i, &(b, c, d)) in self.staged.iter().enumerate() {
-            let k = self.starts[b as usize] as usize;
-            self.starts[b as usize] += 1;
+        let staged = &self.staged;
+        counting_sort(staged.iter().map(|s| s.0), buckets, &mut self.starts, |i, k| {
+            let (_, c, d) = staged[i];
             self.index[k] = i as u32;
             self.cells[k] = c;
             self.discs[k] = d;
-        }
-        // A bucket's end is the next one's start: shift them back.
-        for b in (1..=buckets).rev() {
-            self.starts[b] = self.starts[b - 1];
-        }
-        self.starts[0] = 0;
+        });
     }
 
     /// The sorted slots of the robots whose cell is exactly `cell`.

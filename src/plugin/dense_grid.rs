@@ -3,6 +3,8 @@
 
 use bevy::math::Vec2;
 
+use super::contact_grid::counting_sort;
+
 /// Points binned by cell (counting-sorted), over the box they were given in.
 #[derive(Default)]
 pub(crate) struct DenseGrid {
@@ -46,45 +48,32 @@ impl DenseGrid {
             let (x, y) = self.cell_of(p);
             (x + y * self.width) as u32
         }));
+        self.slots.resize(cells.len(), 0);
+        let slots = &mut self.slots;
+        counting_sort(cells.iter().copied(), count, &mut self.starts, |i, k| slots[k] = i as u32);
         self.cells = cells;
-        self.starts.clear();
-        self.starts.resize(count + 1, 0);
-        for &c in &self.cells {
-            self.starts[c as usize + 1] += 1;
-        }
-        for c in 0..count {
-            self.starts[c + 1] += self.starts[c];
-        }
-        self.slots.resize(self.cells.len(), 0);
-        // Each point goes to its cell's next free slot (points keep their order in a cell),
-        // which advances every cell's start to its end; then they are shifted back.
-        for (i, &c) in self.cells.iter().enumerate() {
-            let k = &mut self.starts[c as usize];
-            self.slots[*k as usize] = i as u32;
-            *k += 1;
-        }
-        for c in (1..=count).rev() {
-            self.starts[c] = self.starts[c - 1];
-        }
-        self.starts[0] = 0;
     }
 
     /// The cell holding `p` (clamped into the grid: a point lies within `ε |p|` of its cell).
-    fn cell_of(&self, p: Vec2) -> (i32, i32) {
+    pub(crate) fn cell_of(&self, p: Vec2) -> (i32, i32) {
         let c = ((p - self.origin) / self.cell).floor();
         ((c.x as i32).clamp(0, self.width - 1), (c.y as i32).clamp(0, self.height - 1))
     }
 
-    /// Whether a ring `ring` cells from `p`'s cell, or one beyond it, has a cell of the grid.
-    pub(crate) fn has_ring(&self, p: Vec2, ring: i32) -> bool {
-        let (x, y) = self.cell_of(p);
+    /// Whether the ring `ring` cells from `cell` ([`DenseGrid::cell_of`]), or one beyond it,
+    /// has a cell of the grid.
+    pub(crate) fn has_ring(&self, (x, y): (i32, i32), ring: i32) -> bool {
         ring <= x.max(self.width - 1 - x).max(y).max(self.height - 1 - y)
     }
 
-    /// Calls `visit(i)` for every point (index as given) in the cells `ring` cells from the
-    /// cell holding `p` (the cell itself for `ring` 0, else the square of cells round it).
-    pub(crate) fn for_each_in_ring(&self, p: Vec2, ring: i32, mut visit: impl FnMut(usize)) {
-        let (cx, cy) = self.cell_of(p);
+    /// Calls `visit(i)` for every point (index as given) in the cells `ring` cells from `cell`
+    /// ([`DenseGrid::cell_of`]): the cell itself for `ring` 0, else the square round it.
+    pub(crate) fn for_each_in_ring(
+        &self,
+        (cx, cy): (i32, i32),
+        ring: i32,
+        mut visit: impl FnMut(usize),
+    ) {
         let mut row = |y: i32, x0: i32, x1: i32| {
             if (0..self.height).contains(&y) {
                 let (x0, x1) = (x0.max(0), x1.min(self.width - 1));
@@ -130,8 +119,9 @@ mod tests {
             let q = Vec2::new(query.0, query.1).clamp(lo, hi);
             let mut seen = vec![0; points.len()];
             let mut ring = 0;
-            while grid.has_ring(q, ring) {
-                grid.for_each_in_ring(q, ring, |i| {
+            let at = grid.cell_of(q);
+            while grid.has_ring(at, ring) {
+                grid.for_each_in_ring(at, ring, |i| {
                     seen[i] += 1;
                     // At least `ring − 1` cells away (a little less for the rounding).
                     let least = (ring - 1).max(0) as f32 * cell * (1.0 - 1e-5) - 1e-3;

@@ -70,6 +70,11 @@ struct Node {
 }
 
 impl Node {
+    /// Whether the node has no children.
+    fn is_leaf(&self) -> bool {
+        self.end - self.start <= LEAF as u32
+    }
+
     /// The bounds of the swarms `members` (at least one; the node's place is left empty).
     fn of(items: &[Item], members: &[u32]) -> Self {
         let first = &items[members[0] as usize];
@@ -131,11 +136,10 @@ fn join(
     offer: &mut impl FnMut(u32, u32),
 ) {
     let (x, y) = (&nodes[a], &nodes[b]);
-    let leaf = |n: &Node| n.end - n.start <= LEAF as u32;
     let children = |i: usize| (i + 1, nodes[i + 1].next as usize);
     let swarms = |n: &Node| &order[n.start as usize..n.end as usize];
     if a == b {
-        if leaf(x) {
+        if x.is_leaf() {
             let members = swarms(x);
             for (k, &p) in members.iter().enumerate() {
                 members[k + 1..].iter().for_each(|&q| offer(p, q));
@@ -151,14 +155,14 @@ fn join(
     if !x.may_meet(y, weight) {
         return;
     }
-    match (leaf(x), leaf(y)) {
+    match (x.is_leaf(), y.is_leaf()) {
         (true, true) => {
             for &p in swarms(x) {
                 swarms(y).iter().for_each(|&q| offer(p, q));
             }
         }
         // The larger node (or the one that is not a leaf) is split.
-        (false, _) if leaf(y) || x.end - x.start >= y.end - y.start => {
+        (false, _) if y.is_leaf() || x.end - x.start >= y.end - y.start => {
             let (l, r) = children(a);
             join(nodes, order, (l, b), weight, offer);
             join(nodes, order, (r, b), weight, offer);
@@ -279,12 +283,12 @@ impl NearPairs {
         // Children come after their parent: in reverse, each is refitted before it.
         for i in (0..self.nodes.len()).rev() {
             let node = self.nodes[i];
-            let fitted = match node.end - node.start > LEAF as u32 {
-                true => {
+            let fitted = match node.is_leaf() {
+                true => Node::of(items, &self.order[node.start as usize..node.end as usize]),
+                false => {
                     let left = self.nodes[i + 1];
                     left.union(&self.nodes[left.next as usize])
                 }
-                false => Node::of(items, &self.order[node.start as usize..node.end as usize]),
             };
             self.nodes[i] = Node { start: node.start, end: node.end, next: node.next, ..fitted };
         }
@@ -299,7 +303,7 @@ impl NearPairs {
         };
         let at = self.nodes.len();
         self.nodes.push(node);
-        if end - start > LEAF {
+        if !node.is_leaf() {
             // Halved at the median along the wider side (ties by index, so the tree does
             // not depend on how the sort breaks them).
             let size = node.hi - node.lo;

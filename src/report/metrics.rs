@@ -25,8 +25,7 @@ pub struct RunOptions {
     pub controller: Option<crate::plugin::Steering>,
     /// Limits Bevy's task pools to this many threads (the first run of a process fixes
     /// them; results are the same for any count). `None`: one where the scene's swarms have
-    /// too few robot pairs for the forces set ever to hand them to the pool (it would only
-    /// pay Bevy's parallel loops' hand-offs), else one per core.
+    /// fewer robot pairs than the forces set's parallel threshold, else one per core.
     pub threads: Option<usize>,
     /// Replaces the plugin's routing settings (to compare with per-robot routes off, say).
     pub routing: Option<crate::plugin::RoutingSettings>,
@@ -343,9 +342,10 @@ pub struct RunSinks<'a> {
 
 /// The threads a run of `scene` takes where [`RunOptions::threads`] is `None`: one where its
 /// swarms' internal-force pairs stay below the forces set's parallel threshold (a crowd of
-/// small swarms, the paper's scenes), so no step would use the pool; `None` (one per core)
-/// otherwise. On two cores one thread ran the paper's three swarms 1.7 times as fast
-/// (`docs/performance.md`).
+/// small swarms, the paper's scenes), `None` (one per core) otherwise. Measured on two cores
+/// (`docs/performance.md`): one thread ran the paper's three swarms 1.7 times as fast and the
+/// crowds (whose avoidance pairs can still reach the threshold) as fast or a little faster,
+/// since Bevy's own parallel loops pay their hand-offs every frame.
 fn run_threads(scene: &SwarmScene) -> Option<usize> {
     let pairs: usize =
         scene.swarms.iter().map(|s| s.positions.len()).map(|n| n * n.saturating_sub(1) / 2).sum();
