@@ -81,16 +81,21 @@
 // `unsafe` only in `model::dispatch` (runtime AVX2 dispatch; its reason is written there).
 #![deny(unsafe_code)]
 
-#[cfg(feature = "debug")]
+#[cfg(all(feature = "debug", not(feature = "dim3")))]
 pub mod debug;
 pub mod defaults;
+pub mod dim;
 pub mod fuzzy;
 pub mod harness;
 pub mod model;
 pub mod plugin;
+// Planar only, for now: the 3-D build (`dim3`) has the plugin, the model and the harness
+// (docs/dimensions.md).
+#[cfg(not(feature = "dim3"))]
 pub mod report;
+#[cfg(not(feature = "dim3"))]
 pub mod scene;
-#[cfg(feature = "viewer")]
+#[cfg(all(feature = "viewer", not(feature = "dim3")))]
 pub mod viewer;
 
 /// The types a Bevy app needs: `use bevy_fuzzy_swarm::prelude::*;`.
@@ -100,6 +105,8 @@ pub mod prelude {
         AvoidanceController, GoalController, InternalController, ObstacleController, PairSum,
         Passing, SwarmControllers,
     };
+    #[cfg(not(feature = "dim3"))]
+    pub use crate::plugin::SwarmRoutingPlugin;
     pub use crate::plugin::{
         ActiveContacts, Actuation, Clearance, ContactCounts, ContactEnded, ContactEpisode,
         ContactEvent, ContactKind, ContactLedger, ContactPhase, ContactSettings, ContactStarted,
@@ -109,15 +116,16 @@ pub mod prelude {
         StepTimings, Swarm, SwarmActuationPlugin, SwarmArrived, SwarmClock, SwarmClockPlugin,
         SwarmColor, SwarmContactsPlugin, SwarmForcesPlugin, SwarmGeometryPlugin, SwarmMembers,
         SwarmMetrics, SwarmMetricsPlugin, SwarmOrcaPlugin, SwarmPatrolPlugin, SwarmPlugins,
-        SwarmRoutingPlugin, SwarmSpec, SwarmState, SwarmSteering, SwarmSteeringPlugin,
-        SwarmSystems, SwarmTimingsPlugin, Wall, WaypointReached, Waypoints,
+        SwarmSpec, SwarmState, SwarmSteering, SwarmSteeringPlugin, SwarmSystems,
+        SwarmTimingsPlugin, Wall, WaypointReached, Waypoints,
     };
-    #[cfg(feature = "asset")]
+    #[cfg(all(feature = "asset", not(feature = "dim3")))]
     pub use crate::scene::{PartOfScene, SceneParts, SwarmScenePlugin, SwarmSceneRoot};
+    #[cfg(not(feature = "dim3"))]
     pub use crate::scene::{SwarmScene, spawn_scene};
 }
 
 /// The README's examples compile (they are doc tests of this hidden item).
-#[cfg(doctest)]
+#[cfg(all(doctest, not(feature = "dim3")))]
 #[doc = include_str!("../README.md")]
 struct ReadmeDoctests;

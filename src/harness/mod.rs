@@ -17,18 +17,21 @@
 //! assert!(sim.state(red).centroid.x > 0.0);
 //! ```
 
+#[cfg(not(feature = "dim3"))]
 pub mod soak;
 
+use crate::dim::{Vect, position, translation};
 use std::time::Duration;
 
+use crate::dim::rapier::prelude::*;
+use crate::dim::rapier::rapier::dynamics::IntegrationParameters;
 use bevy::app::FixedMain;
 use bevy::ecs::schedule::SingleThreadedExecutor;
 use bevy::prelude::*;
 use bevy::time::TimeUpdateStrategy;
-use bevy_rapier2d::prelude::*;
-use bevy_rapier2d::rapier::dynamics::IntegrationParameters;
 
 use crate::prelude::*;
+#[cfg(not(feature = "dim3"))]
 use crate::scene::{SceneOptions, SwarmScene};
 
 /// A headless Bevy app with `MinimalPlugins`, `TransformPlugin`, Rapier (zero gravity,
@@ -111,7 +114,7 @@ pub fn rapier_initialization() -> RapierContextInitialization {
     RapierContextInitialization::InitializeDefaultRapierContext {
         integration_parameters: IntegrationParameters { length_unit: LENGTH_UNIT, ..default() },
         rapier_configuration: RapierConfiguration {
-            gravity: Vec2::ZERO,
+            gravity: Vect::ZERO,
             ..RapierConfiguration::new(LENGTH_UNIT)
         },
     }
@@ -203,27 +206,27 @@ impl SwarmTestApp {
     }
 
     /// Spawns a fixed circular obstacle.
-    pub fn spawn_circle_obstacle(&mut self, center: Vec2, radius: f32) -> Entity {
+    pub fn spawn_circle_obstacle(&mut self, center: Vect, radius: f32) -> Entity {
         self.app
             .world_mut()
             .spawn((
                 Obstacle,
                 RigidBody::Fixed,
                 Collider::ball(radius),
-                Transform::from_xyz(center.x, center.y, 0.0),
+                Transform::from_translation(translation(center)),
             ))
             .id()
     }
 
     /// Spawns a fixed wall: an axis-aligned box of `size` centred at `center`.
-    pub fn spawn_wall(&mut self, center: Vec2, size: Vec2) -> Entity {
+    pub fn spawn_wall(&mut self, center: Vect, size: Vect) -> Entity {
         self.app
             .world_mut()
             .spawn((
                 Wall,
                 RigidBody::Fixed,
-                Collider::cuboid(size.x / 2.0, size.y / 2.0),
-                Transform::from_xyz(center.x, center.y, 0.0),
+                crate::dim::cuboid(size / 2.0),
+                Transform::from_translation(translation(center)),
             ))
             .id()
     }
@@ -282,12 +285,12 @@ impl SwarmTestApp {
     }
 
     /// A robot's position.
-    pub fn position(&self, robot: Entity) -> Vec2 {
-        self.world().get::<Transform>(robot).expect("not a robot").translation.truncate()
+    pub fn position(&self, robot: Entity) -> Vect {
+        position(self.world().get::<Transform>(robot).expect("not a robot").translation)
     }
 
     /// A robot's velocity.
-    pub fn velocity(&self, robot: Entity) -> Vec2 {
+    pub fn velocity(&self, robot: Entity) -> Vect {
         self.world().get::<Velocity>(robot).expect("not a robot").linear
     }
 
@@ -299,6 +302,7 @@ impl SwarmTestApp {
 
 /// The benchmarks' scene: `swarms` swarms of `per` robots (radius 5, 30 apart) in a ring,
 /// each heading across it (`benches/swarm.rs`, `examples/step_cost.rs`).
+#[cfg(not(feature = "dim3"))]
 pub fn ring_scene(swarms: usize, per: usize) -> SwarmScene {
     let options = SceneOptions { max_robots: 100_000, ..SceneOptions::default() };
     SwarmScene::parse_with(&ring_scene_text(swarms, per), "ring.ron", &options)
@@ -307,6 +311,7 @@ pub fn ring_scene(swarms: usize, per: usize) -> SwarmScene {
 
 /// [`ring_scene`] as a scene file's text: `benches/scenes/ring_100x100.ron` and
 /// `ring_10x1000.ron` hold it, for the runner's `--timings`.
+#[cfg(not(feature = "dim3"))]
 pub fn ring_scene_text(swarms: usize, per: usize) -> String {
     let side = (per as f32).sqrt().ceil();
     let ring = (swarms as f32 * side * 30.0 * 1.6 / std::f32::consts::TAU).max(side * 30.0) + 100.0;
@@ -328,6 +333,7 @@ pub fn ring_scene_text(swarms: usize, per: usize) -> String {
 
 /// A crowd of one-robot swarms, the case of RVO2's and Menge's crowds and of a game's units
 /// (`benches/scenes/crowd_*.ron`, `benches/swarm.rs`).
+#[cfg(not(feature = "dim3"))]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Crowd {
     /// `n` robots evenly on a circle, 20 apart along it, each bound for its antipode
@@ -340,6 +346,7 @@ pub enum Crowd {
 
 /// [`Crowd`] as a scene file's text: radius-6 robots, each its own swarm, the crate's
 /// defaults otherwise.
+#[cfg(not(feature = "dim3"))]
 pub fn crowd_scene_text(crowd: Crowd) -> String {
     let mut robots: Vec<(Vec2, Vec2)> = Vec::new();
     let (name, size) = match crowd {

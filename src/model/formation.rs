@@ -1,4 +1,4 @@
-use nalgebra::Vector2;
+use nalgebra::{SVector, Vector2};
 use pathfinding::prelude::{Matrix, kuhn_munkres_min};
 use serde::{Deserialize, Serialize};
 
@@ -99,12 +99,15 @@ pub const OPTIMAL_ASSIGNMENT_UP_TO: usize = 300;
 /// laid over the robots' centroid; up to [`OPTIMAL_ASSIGNMENT_UP_TO`] robots the assignment
 /// minimises the summed squared distances (Kuhn–Munkres), beyond it each robot in turn takes
 /// the nearest free point. Deterministic. `template` must be as long as `positions`.
-pub fn assign_slots(positions: &[Vector2<f32>], template: &[Vector2<f32>]) -> Vec<usize> {
+pub fn assign_slots<const D: usize>(
+    positions: &[SVector<f32, D>],
+    template: &[SVector<f32, D>],
+) -> Vec<usize> {
     let n = positions.len().min(template.len());
     if n == 0 {
         return Vec::new();
     }
-    let centre = positions[..n].iter().sum::<Vector2<f32>>() / n as f32;
+    let centre = positions[..n].iter().sum::<SVector<f32, D>>() / n as f32;
     let cost =
         |i: usize, k: usize| ((positions[i] - centre - template[k]).norm_squared() * 16.0) as i64;
     if n <= OPTIMAL_ASSIGNMENT_UP_TO {

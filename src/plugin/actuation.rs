@@ -1,8 +1,9 @@
 //! The `Actuate` set: the actuator's force from the commanded velocity, once per control
 //! step, and that force handed to Rapier before every physics step.
 
+use crate::dim::Vect;
+use crate::dim::rapier::prelude::*;
 use bevy::prelude::*;
-use bevy_rapier2d::prelude::*;
 
 use bevy::ecs::intern::Interned;
 use bevy::ecs::schedule::ScheduleLabel;
@@ -123,7 +124,8 @@ pub(crate) fn put_resting_robots_to_sleep(
         return;
     }
     let dt = super::control_dt(&timestep, *substeps);
-    let until = bevy_rapier2d::rapier::dynamics::RigidBodyActivation::default_time_until_sleep();
+    let until =
+        crate::dim::rapier::rapier::dynamics::RigidBodyActivation::default_time_until_sleep();
     for (robot, forces, mut velocity, member, mut sleeping, mut rest) in &mut robots {
         let limit = sleep.rest_speed(robot);
         let arrived = swarms.get(member.0).is_ok_and(|s| s.arrived_at.is_some());
@@ -137,7 +139,7 @@ pub(crate) fn put_resting_robots_to_sleep(
             // Rapier stops a body it puts to sleep; the velocity it is handed after that must
             // be the same, or it wakes the body again.
             sleeping.sleeping = true;
-            velocity.linear = Vec2::ZERO;
+            velocity.linear = Vect::ZERO;
             rest.seconds = 0.0;
         }
     }
@@ -155,7 +157,7 @@ impl RobotSleep {
 
     /// Whether the actuator leaves a robot alone this step: it sleeps, and its commanded
     /// velocity is within its rest speed.
-    fn lets_sleep(&self, robot: &Robot, sleeping: Option<&Sleeping>, commanded: Vec2) -> bool {
+    fn lets_sleep(&self, robot: &Robot, sleeping: Option<&Sleeping>, commanded: Vect) -> bool {
         let asleep = self.allowed && sleeping.is_some_and(|s| s.sleeping);
         asleep && commanded.length() <= self.rest_speed(robot)
     }
@@ -197,7 +199,7 @@ pub(crate) fn compute_actuator_forces(
     for (entity, robot, mut forces, velocity, member) in &mut robots {
         if noise.actuation > 0.0 {
             // What the actuator delivers is off the command ([`Noise::actuation`]).
-            let draw = noise.normal2(super::noise::Stream::Actuation, clock.step, entity, entity);
+            let draw = noise.normal(super::noise::Stream::Actuation, clock.step, entity, entity);
             forces.commanded += draw * noise.actuation;
         }
         let force = match uniform.unwrap_or_else(|| actuation_of(&steerings, *actuation, member)) {
@@ -207,13 +209,13 @@ pub(crate) fn compute_actuator_forces(
                 f.clamp_length_max(robot.max_force.max(0.0))
             }
             Actuation::Direct { gain } => gain * forces.commanded,
-            Actuation::Velocity => Vec2::ZERO,
+            Actuation::Velocity => Vect::ZERO,
         };
         let force = if force.is_finite() {
             force
         } else {
             non_finite.zeroed += 1;
-            Vec2::ZERO
+            Vect::ZERO
         };
         forces.applied = force;
     }
@@ -255,7 +257,7 @@ pub(crate) fn apply_actuator_forces(
                 }
             }
             _ => {
-                if forces.applied != Vec2::ZERO {
+                if forces.applied != Vect::ZERO {
                     impulse.impulse += forces.applied * dt;
                 }
             }

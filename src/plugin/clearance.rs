@@ -1,6 +1,7 @@
 //! The minimum inter-swarm clearance after each physics step, from a grid of the clearance
 //! horizon.
 
+use crate::dim::{DVect, Vect, narrow, wide};
 use bevy::prelude::*;
 
 use super::contacts::{Touch, ball_gap, ordered, rounding};
@@ -13,7 +14,7 @@ use super::{Clearance, ContactKind, ContactLedger, ContactSettings};
 #[derive(Clone, Copy)]
 struct GridEntry {
     cell: (i32, i32),
-    position: Vec2,
+    position: Vect,
     radius: f32,
     swarm: Entity,
     /// Its swarm's index among the discs.
@@ -78,15 +79,15 @@ struct Disc {
     swarm: Entity,
     /// Its robots' entries.
     robots: std::ops::Range<usize>,
-    sum: bevy::math::DVec2,
-    center: Vec2,
+    sum: DVect,
+    center: Vect,
     radius: f32,
     robot_radius: f32,
     /// The box of the centres. `Vec2::min` and `max` are selects: a NaN centre after the
     /// first makes the box NaN, which the box tests may take as near (a `max` with a NaN on
     /// its left gives its right side), leaving the choice to the disc tests.
-    lo: Vec2,
-    hi: Vec2,
+    lo: Vect,
+    hi: Vect,
 }
 
 impl ClearanceGrid {
@@ -101,7 +102,7 @@ impl ClearanceGrid {
         settings: &ContactSettings,
         swarms: impl Iterator<Item = (Entity, f32, R)>,
     ) where
-        R: Iterator<Item = (Entity, Vec2, f32)>,
+        R: Iterator<Item = (Entity, Vect, f32)>,
     {
         self.touches.clear();
         let relative = settings.relative_tolerance.max(0.0);
@@ -120,25 +121,25 @@ impl ClearanceGrid {
             let mut d = Disc {
                 swarm,
                 robots: start..start,
-                sum: bevy::math::DVec2::ZERO,
-                center: Vec2::ZERO,
+                sum: DVect::ZERO,
+                center: Vect::ZERO,
                 radius: 0.0,
                 robot_radius: f32::NAN,
-                lo: Vec2::NAN,
-                hi: Vec2::NAN,
+                lo: Vect::NAN,
+                hi: Vect::NAN,
             };
             for (robot, position, radius) in robots {
                 max_radius = max_radius.max(radius);
                 scale = scale.max(position.abs().max_element());
                 let disc = self.discs.len() as u32;
                 self.entries.push(GridEntry { cell: (0, 0), position, radius, swarm, disc, robot });
-                d.sum += position.as_dvec2();
+                d.sum += wide(position);
                 d.robot_radius = d.robot_radius.max(radius);
                 (d.lo, d.hi) = (d.lo.min(position), d.hi.max(position));
             }
             d.robots.end = self.entries.len();
             if !d.robots.is_empty() {
-                d.center = (d.sum / d.robots.len() as f64).as_vec2();
+                d.center = narrow(d.sum / d.robots.len() as f64);
                 self.discs.push(d);
             }
         }
@@ -161,7 +162,7 @@ impl ClearanceGrid {
         // neighbouring cells have centres more than `cell` apart, and robots left out of the grid
         // are farther than the horizon from every other swarm.
         self.bound = horizon;
-        let cell_of = |p: Vec2| {
+        let cell_of = |p: Vect| {
             let c = (p / cell).floor();
             (c.x.clamp(-1e9, 1e9) as i32, c.y.clamp(-1e9, 1e9) as i32)
         };
@@ -190,7 +191,7 @@ impl ClearanceGrid {
     /// The cells of a finer grid for [`ClearanceGrid::pairs_by_nearest`] (about two robots a
     /// cell) and the box of the robots, for a crowd dense in the grid's `cell`s; `None` where
     /// [`ClearanceGrid::pairs_by_cells`] is as cheap, or something is not finite.
-    fn fine_cell(&self, cell: f32) -> Option<(f32, Vec2, Vec2)> {
+    fn fine_cell(&self, cell: f32) -> Option<(f32, Vect, Vect)> {
         let n = self.entries.len();
         #[cfg(test)]
         let small = self.nearest.is_none() && n < NEAREST_FROM;
@@ -205,7 +206,7 @@ impl ClearanceGrid {
         let dense = n as f32 / cells as f32;
         let fine = cell / (dense / 2.0).sqrt().floor().clamp(2.0, 8.0);
         let (lo, hi) =
-            self.entries.iter().fold((Vec2::INFINITY, Vec2::NEG_INFINITY), |(lo, hi), e| {
+            self.entries.iter().fold((Vect::INFINITY, Vect::NEG_INFINITY), |(lo, hi), e| {
                 (lo.min(e.position), hi.max(e.position))
             });
         // A few cells a robot at most: the crowd fills its box.
@@ -441,7 +442,7 @@ impl ClearanceGrid {
     }
 }
 
-#[cfg(test)]
+#[cfg(all(test, not(feature = "dim3")))]
 mod tests {
     use super::*;
 
@@ -454,7 +455,7 @@ mod tests {
         let mut spawn = |n: usize| (0..n).map(|_| world.spawn_empty().id()).collect::<Vec<_>>();
         let (swarms, robots) = (spawn(5), spawn(5));
         // Three in a row 20 apart (gaps of 10), and two more 20 apart in a cell found later.
-        let at = [0.0f32, 20.0, 40.0, 1000.0, 1020.0].map(|x| Vec2::new(x, 0.0));
+        let at = [0.0f32, 20.0, 40.0, 1000.0, 1020.0].map(|x| Vect::new(x, 0.0));
         let mut grid = ClearanceGrid::default();
         let one_robot_swarms =
             (0..5).map(|k| (swarms[k], 100.0, std::iter::once((robots[k], at[k], 5.0))));
@@ -484,15 +485,15 @@ mod tests {
         ) {
             let mut world = World::new();
             let n = lattice * lattice;
-            let mut at: Vec<Vec2> = (0..n)
-                .map(|k| Vec2::new(origin + spacing * (k % lattice) as f32, spacing * (k / lattice) as f32))
+            let mut at: Vec<Vect> = (0..n)
+                .map(|k| Vect::new(origin + spacing * (k % lattice) as f32, spacing * (k / lattice) as f32))
                 .collect();
             let mut radii = vec![5.0f32; n];
             for (k, &(dx, dy, what)) in jitter.iter().enumerate() {
                 let i = (k * 7919) % n;
                 match what {
-                    0 => at[i] += Vec2::new(dx, dy),
-                    1 => at[i] = at[(i + 1) % n] + Vec2::new(dx, dy) * 0.5,
+                    0 => at[i] += Vect::new(dx, dy),
+                    1 => at[i] = at[(i + 1) % n] + Vect::new(dx, dy) * 0.5,
                     2 => radii[i] = 4.0 + dx.abs(),
                     _ => at[i] = at[(i + lattice) % n],
                 }
@@ -534,7 +535,7 @@ mod tests {
         let mut world = World::new();
         let mut spawn = |n: usize| (0..n).map(|_| world.spawn_empty().id()).collect::<Vec<_>>();
         let (swarms, robots) = (spawn(2), spawn(4));
-        let at = offsets.map(|dx| Vec2::new(x + dx, 0.0));
+        let at = offsets.map(|dx| Vect::new(x + dx, 0.0));
         let settings = ContactSettings { clearance_horizon: Some(horizon), ..default() };
         let swarm = |k: usize| {
             let members = (2 * k..2 * k + 2).map(|i| (robots[i], at[i], radius));

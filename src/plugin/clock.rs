@@ -1,16 +1,16 @@
 //! The `Clock` set: [`SwarmClock`] advanced by the physics steps Rapier really took, and the
 //! control step that holds the forces for [`PhysicsSubsteps`] physics steps.
 
+use crate::dim::rapier::pipeline::ContactForceEvent;
+use crate::dim::rapier::plugin::DefaultRapierContext;
+use crate::dim::rapier::plugin::context::SimulationToRenderTime;
+use crate::dim::rapier::prelude::*;
 use bevy::ecs::change_detection::Tick;
 use bevy::ecs::intern::Interned;
 use bevy::ecs::message::MessageRegistry;
 use bevy::ecs::schedule::ScheduleLabel;
 use bevy::ecs::system::SystemChangeTick;
 use bevy::prelude::*;
-use bevy_rapier2d::pipeline::ContactForceEvent;
-use bevy_rapier2d::plugin::DefaultRapierContext;
-use bevy_rapier2d::plugin::context::SimulationToRenderTime;
-use bevy_rapier2d::prelude::*;
 
 use super::SwarmSystems;
 

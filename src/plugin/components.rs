@@ -1,7 +1,8 @@
+use crate::dim::Vect;
+use crate::dim::rapier::prelude::*;
 use bevy::ecs::lifecycle::HookContext;
 use bevy::ecs::world::DeferredWorld;
 use bevy::prelude::*;
-use bevy_rapier2d::prelude::*;
 
 use super::{RobotProgress, RobotRoute, Route, Waypoints};
 use crate::model::SwarmControllers;
@@ -17,7 +18,7 @@ use crate::model::SwarmControllers;
 #[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct Swarm {
     /// Where the swarm's robots are attracted to (eq. 8).
-    pub goal: Vec2,
+    pub goal: Vect,
     /// The swarm has arrived once its centroid is within this distance of the goal.
     pub arrival_radius: f32,
     /// Internal, goal and avoidance controllers (the desired distance and the passing side
@@ -29,7 +30,7 @@ impl Default for Swarm {
     /// A swarm bound for the origin with the default arrival radius and controllers.
     fn default() -> Self {
         Self {
-            goal: Vec2::ZERO,
+            goal: Vect::ZERO,
             arrival_radius: crate::defaults::ARRIVAL_RADIUS,
             controllers: SwarmControllers::default(),
         }
@@ -76,26 +77,26 @@ impl SwarmColor {
 #[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct SwarmState {
     /// The centroid `c_s` (eq. 10), or the goal while the swarm has no robots.
-    pub centroid: Vec2,
+    pub centroid: Vect,
     /// The swarm radius `R_s` (eq. 12), between robot centres.
     pub radius: f32,
     /// The largest robot radius in the swarm.
     pub robot_radius: f32,
     /// The mean of its robots' velocities (what the per-pair safe distance's closing speed
     /// reads, [`PairDistance`](crate::model::PairDistance)).
-    pub velocity: Vec2,
+    pub velocity: Vect,
     /// Robots in the swarm.
     pub robots: usize,
     /// The avoidance force every robot of the swarm receives (eq. 18).
-    pub avoidance: Vec2,
+    pub avoidance: Vect,
     /// Simulated time of arrival, once the centroid has come within the arrival radius of
     /// the current goal.
     pub arrived_at: Option<f32>,
     /// The goal `arrived_at` refers to (a different goal re-arms arrival).
-    pub arrival_goal: Option<Vec2>,
+    pub arrival_goal: Option<Vect>,
     /// Where the goal force pulls: the next point of the swarm's [`Route`], else its next
     /// [`Waypoints`] entry, else its goal.
-    pub aim: Vec2,
+    pub aim: Vect,
     /// The length of the way from `aim` on to the goal (through the rest of the route and
     /// the waypoints); the goal force's input is the distance to `aim` plus this.
     pub beyond: f32,
@@ -110,7 +111,7 @@ pub struct SwarmState {
 #[derive(Component, Reflect, Debug, Clone, Default, PartialEq)]
 #[reflect(Component, Default)]
 #[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
-pub struct FormationTemplate(pub Vec<Vec2>);
+pub struct FormationTemplate(pub Vec<Vect>);
 
 impl FormationTemplate {
     /// The template's pair distances in the order of [`pair_distances`](super::pair_distances).
@@ -212,17 +213,17 @@ impl Robot {
 #[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct RobotForces {
     /// Internal force `f_int` (eq. 7).
-    pub internal: Vec2,
+    pub internal: Vect,
     /// Goal force `f_goal` (eq. 9).
-    pub goal: Vec2,
+    pub goal: Vect,
     /// Avoidance force `f_swarm` (eq. 18).
-    pub swarm: Vec2,
+    pub swarm: Vect,
     /// Obstacle-avoidance force `f_obs` (summed over the static colliders near the robot).
-    pub obstacle: Vec2,
+    pub obstacle: Vect,
     /// Commanded velocity: eq. 3's sum of the forces, clamped to `max_speed`.
-    pub commanded: Vec2,
+    pub commanded: Vect,
     /// The actuator's force, held for the control step (zero under `Actuation::Velocity`).
-    pub applied: Vec2,
+    pub applied: Vect,
 }
 
 /// Marks a fixed collider as a wall (world bound): robot contacts with it are `wall`

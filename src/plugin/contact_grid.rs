@@ -7,12 +7,13 @@
 //! robots are counting-sorted by bucket, so a bucket's robots (their cells, positions and
 //! radii) lie side by side in memory. A collision of two cells in one bucket only adds
 //! candidates that are filtered by their cell, so no pair is seen twice. Each robot looks
-//! at its own cell and four of its eight neighbours (the other four see it).
+//! at its own cell and half of its neighbours (four of eight in the plane, 13 of 26 in
+//! space; the other half see it).
 
-use bevy::math::Vec2;
+use crate::dim::{Cell, DIM, HALF_NEIGHBOURS, Vect, cell_hash, cell_of, offset};
 
 /// A robot before the sort: its bucket, cell and disc.
-type Staged = (u32, (i32, i32), (Vec2, f32));
+type Staged = (u32, Cell, (Vect, f32));
 
 /// Robots binned by cell, sorted by bucket.
 #[derive(Default)]
@@ -24,24 +25,16 @@ pub(crate) struct ContactGrid {
     starts: Vec<u32>,
     /// Per sorted slot: the robot's index as given, its cell, position and radius.
     index: Vec<u32>,
-    cells: Vec<(i32, i32)>,
-    discs: Vec<(Vec2, f32)>,
+    cells: Vec<Cell>,
+    discs: Vec<(Vect, f32)>,
     /// Per robot as given: its bucket, cell and disc (scratch for the sort).
     staged: Vec<Staged>,
 }
 
-/// The cell holding `p` for cells of size `cell` (coordinates far outside `i32` clamp).
-fn cell_of(p: Vec2, cell: f32) -> (i32, i32) {
-    let c = (p / cell).floor();
-    (c.x.clamp(-1e9, 1e9) as i32, c.y.clamp(-1e9, 1e9) as i32)
-}
-
-/// Multiplicative hashing: the top bits of a product of the two coordinates' mix.
+/// Multiplicative hashing: the top bits of a product of the coordinates' mix.
 #[inline]
-fn bucket(cell: (i32, i32), shift: u32) -> usize {
-    let h = (cell.0 as u32 as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
-        ^ (cell.1 as u32 as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
-    (h.wrapping_mul(0x1656_67B1_9E37_79F9) >> shift) as usize
+fn bucket(cell: Cell, shift: u32) -> usize {
+    (cell_hash(cell).wrapping_mul(0x1656_67B1_9E37_79F9) >> shift) as usize
 }
 
 /// Counting-sorts items by their `keys` (each below `buckets`): fills `starts` so that key
@@ -74,12 +67,9 @@ pub(super) fn counting_sort(
     starts[0] = 0;
 }
 
-/// The neighbour cells each robot looks at besides its own; the other four look at it.
-const HALF_NEIGHBOURS: [(i32, i32); 4] = [(1, -1), (1, 0), (1, 1), (0, 1)];
-
 impl ContactGrid {
     /// Bins the discs `(centre, radius)` into cells of size `cell` (finite and positive).
-    pub(crate) fn rebuild(&mut self, discs: impl ExactSizeIterator<Item = (Vec2, f32)>, cell: f32) {
+    pub(crate) fn rebuild(&mut self, discs: impl ExactSizeIterator<Item = (Vect, f32)>, cell: f32) {
         let n = discs.len();
         self.cell = cell;
         let bits = n.next_power_of_two().max(16).trailing_zeros();
@@ -91,8 +81,8 @@ impl ContactGrid {
             (bucket(c, self.shift) as u32, c, d)
         }));
         self.index.resize(n, 0);
-        self.cells.resize(n, (0, 0));
-        self.discs.resize(n, (Vec2::ZERO, 0.0));
+        self.cells.resize(n, [0; DIM]);
+        self.discs.resize(n, (Vect::ZERO, 0.0));
         let staged = &self.staged;
         counting_sort(staged.iter().map(|s| s.0), buckets, &mut self.starts, |i, k| {
             let (_, c, d) = staged[i];
@@ -104,7 +94,7 @@ impl ContactGrid {
 
     /// The sorted slots of the robots whose cell is exactly `cell`.
     #[inline]
-    fn slots_in(&self, cell: (i32, i32)) -> impl Iterator<Item = usize> + '_ {
+    fn slots_in(&self, cell: Cell) -> impl Iterator<Item = usize> + '_ {
         let b = bucket(cell, self.shift);
         (self.starts[b] as usize..self.starts[b + 1] as usize)
             .filter(move |&k| self.cells[k] == cell)
@@ -114,22 +104,22 @@ impl ContactGrid {
     /// given) in the same or neighbouring cells.
     pub(crate) fn for_each_near_pair(
         &self,
-        mut visit: impl FnMut(usize, usize, (Vec2, f32), (Vec2, f32)),
+        mut visit: impl FnMut(usize, usize, (Vect, f32), (Vect, f32)),
     ) {
         for k in 0..self.cells.len() {
-            let (cx, cy) = self.cells[k];
+            let cell = self.cells[k];
             let me = self.discs[k];
             let i = self.index[k] as usize;
             // The robot's own cell: the robots after it in its bucket.
-            let end = self.starts[bucket((cx, cy), self.shift) + 1] as usize;
+            let end = self.starts[bucket(cell, self.shift) + 1] as usize;
             for m in k + 1..end {
-                if self.cells[m] == (cx, cy) {
+                if self.cells[m] == cell {
                     visit(i, self.index[m] as usize, me, self.discs[m]);
                 }
             }
-            for (dx, dy) in HALF_NEIGHBOURS {
-                let key = (cx.saturating_add(dx), cy.saturating_add(dy));
-                for m in self.slots_in(key) {
+            // Half of the neighbour cells; the robots in the other half look at this one.
+            for by in HALF_NEIGHBOURS {
+                for m in self.slots_in(offset(cell, by)) {
                     visit(i, self.index[m] as usize, me, self.discs[m]);
                 }
             }
@@ -137,13 +127,13 @@ impl ContactGrid {
     }
 }
 
-#[cfg(test)]
+#[cfg(all(test, not(feature = "dim3")))]
 mod tests {
     use super::*;
     use proptest::prelude::*;
 
-    fn grid_of(points: &[(f32, f32)], cell: f32) -> (Vec<Vec2>, ContactGrid) {
-        let positions: Vec<Vec2> = points.iter().map(|&(x, y)| Vec2::new(x, y)).collect();
+    fn grid_of(points: &[(f32, f32)], cell: f32) -> (Vec<Vect>, ContactGrid) {
+        let positions: Vec<Vect> = points.iter().map(|&(x, y)| Vect::new(x, y)).collect();
         let mut grid = ContactGrid::default();
         grid.rebuild(positions.iter().map(|&p| (p, 1.0)), cell);
         (positions, grid)
@@ -153,7 +143,7 @@ mod tests {
     /// does not hand every pair to the caller.
     #[test]
     fn far_apart_robots_are_not_paired() {
-        for origin in [Vec2::ZERO, Vec2::new(-5_000.0, 7_000.0)] {
+        for origin in [Vect::ZERO, Vect::new(-5_000.0, 7_000.0)] {
             let points: Vec<(f32, f32)> = (0..400)
                 .map(|k| (origin.x + 35.0 * (k % 20) as f32, origin.y + 35.0 * (k / 20) as f32))
                 .collect();

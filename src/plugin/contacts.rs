@@ -34,13 +34,14 @@
 //! `fuzzy-swarm check` warns with the `substeps` that would make every step shorter than a
 //! radius of travel.
 
+use crate::dim::{Vect, pose, pose_at, position};
 use std::collections::{BTreeMap, VecDeque};
 
+use crate::dim::rapier::parry::math::Pose;
+use crate::dim::rapier::parry::query;
+use crate::dim::rapier::parry::shape::{Ball, Shape};
+use crate::dim::rapier::prelude::*;
 use bevy::prelude::*;
-use bevy_rapier2d::parry::math::Pose;
-use bevy_rapier2d::parry::query;
-use bevy_rapier2d::parry::shape::{Ball, Shape};
-use bevy_rapier2d::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::clearance::ClearanceGrid;
@@ -396,7 +397,7 @@ pub(crate) fn ordered(a: Entity, b: Entity) -> (Entity, Entity) {
 /// overlap). Symmetric bit for bit, and the one expression the contact pass and the
 /// clearance both use.
 #[inline]
-pub(crate) fn ball_gap(p: Vec2, r: f32, q: Vec2, s: f32) -> f32 {
+pub(crate) fn ball_gap(p: Vect, r: f32, q: Vect, s: f32) -> f32 {
     p.distance(q) - (r + s)
 }
 
@@ -414,12 +415,12 @@ pub(crate) fn static_pose(
 }
 
 fn pose_of(transform: &Transform) -> Pose {
-    Pose::new(transform.translation.truncate(), transform.rotation.to_euler(EulerRot::ZYX).0)
+    pose(transform.translation, transform.rotation)
 }
 
 fn global_pose(transform: &GlobalTransform) -> Pose {
     let (_, rotation, translation) = transform.to_scale_rotation_translation();
-    Pose::new(translation.truncate(), rotation.to_euler(EulerRot::ZYX).0)
+    pose(translation, rotation)
 }
 
 /// A pair found within the tolerance after this physics step.
@@ -437,7 +438,7 @@ pub(crate) struct Touch {
 /// One robot of this step's pass, swarm by swarm.
 struct RobotEntry {
     entity: Entity,
-    position: Vec2,
+    position: Vect,
     radius: f32,
     /// A lower bound of its gap to every static collider (`-∞`: unknown).
     static_bound: f32,
@@ -464,7 +465,7 @@ pub(crate) struct ContactScratch {
     swarms: Vec<SwarmSpan>,
     statics: Vec<StaticShape>,
     /// Last step's robots (entity, position, static bound), swarms' bounds and statics.
-    last_robots: Vec<(Entity, Vec2, f32)>,
+    last_robots: Vec<(Entity, Vect, f32)>,
     last_swarms: Vec<(Entity, f32)>,
     last_statics: Vec<StaticShape>,
     grid: ContactGrid,
@@ -659,7 +660,7 @@ fn collect(
             if let Ok((transform, r, _)) = robots.get(robot) {
                 entries.push(RobotEntry {
                     entity: robot,
-                    position: transform.translation.truncate(),
+                    position: position(transform.translation),
                     radius: r.radius,
                     static_bound: f32::NEG_INFINITY,
                 });
@@ -679,7 +680,7 @@ fn collect(
     for (k, span) in spans.iter_mut().enumerate() {
         let range = span.range.clone();
         let n = range.len().max(1) as f32;
-        let mean = range.clone().map(|i| entries[i].position - last_robots[i].1).sum::<Vec2>() / n;
+        let mean = range.clone().map(|i| entries[i].position - last_robots[i].1).sum::<Vect>() / n;
         let mut relative = 0.0f32;
         for i in range {
             let moved = entries[i].position - last_robots[i].1;
@@ -781,7 +782,7 @@ fn find_static_touches(
                 };
                 let p = e.position;
                 let contact = query::contact(
-                    &Pose::translation(p.x, p.y),
+                    &pose_at(p),
                     robot_shape,
                     &s.pose,
                     shape.raw.as_ref(),
@@ -875,7 +876,7 @@ impl Plugin for SwarmContactsPlugin {
     }
 }
 
-#[cfg(test)]
+#[cfg(all(test, not(feature = "dim3")))]
 mod tests {
     use super::*;
 

@@ -1,14 +1,14 @@
 //! A dense uniform grid over a box of points, for searches ring by ring round a point: cells
 //! in rows, each cell's points side by side, no hashing.
 
-use bevy::math::Vec2;
+use crate::dim::Vect;
 
 use super::contact_grid::counting_sort;
 
 /// Points binned by cell (counting-sorted), over the box they were given in.
 #[derive(Default)]
 pub(crate) struct DenseGrid {
-    origin: Vec2,
+    origin: Vect,
     cell: f32,
     width: i32,
     height: i32,
@@ -23,7 +23,7 @@ pub(crate) struct DenseGrid {
 impl DenseGrid {
     /// How many cells of size `cell` a grid over the box `lo..=hi` has (`None` past `u32`, or
     /// where something is not finite).
-    pub(crate) fn cells_over(lo: Vec2, hi: Vec2, cell: f32) -> Option<u64> {
+    pub(crate) fn cells_over(lo: Vect, hi: Vect, cell: f32) -> Option<u64> {
         let span = ((hi - lo) / cell).floor() + 1.0;
         (span.is_finite() && span.min_element() >= 1.0 && span.x * span.y < u32::MAX as f32)
             .then(|| span.x as u64 * span.y as u64)
@@ -33,9 +33,9 @@ impl DenseGrid {
     /// and positive; [`DenseGrid::cells_over`] the box is `Some`).
     pub(crate) fn rebuild(
         &mut self,
-        points: impl Iterator<Item = Vec2>,
-        lo: Vec2,
-        hi: Vec2,
+        points: impl Iterator<Item = Vect>,
+        lo: Vect,
+        hi: Vect,
         cell: f32,
     ) {
         let span = ((hi - lo) / cell).floor() + 1.0;
@@ -55,7 +55,7 @@ impl DenseGrid {
     }
 
     /// The cell holding `p` (clamped into the grid: a point lies within `ε |p|` of its cell).
-    pub(crate) fn cell_of(&self, p: Vec2) -> (i32, i32) {
+    pub(crate) fn cell_of(&self, p: Vect) -> (i32, i32) {
         let c = ((p - self.origin) / self.cell).floor();
         ((c.x as i32).clamp(0, self.width - 1), (c.y as i32).clamp(0, self.height - 1))
     }
@@ -96,7 +96,7 @@ impl DenseGrid {
     }
 }
 
-#[cfg(test)]
+#[cfg(all(test, not(feature = "dim3")))]
 mod tests {
     use super::*;
     use proptest::prelude::*;
@@ -110,13 +110,13 @@ mod tests {
             query in (-400.0f32..400.0, -400.0f32..400.0),
             cell in 5.0f32..80.0,
         ) {
-            let points: Vec<Vec2> = points.into_iter().map(|(x, y)| Vec2::new(x, y)).collect();
-            let lo = points.iter().fold(Vec2::INFINITY, |a, &p| a.min(p));
-            let hi = points.iter().fold(Vec2::NEG_INFINITY, |a, &p| a.max(p));
+            let points: Vec<Vect> = points.into_iter().map(|(x, y)| Vect::new(x, y)).collect();
+            let lo = points.iter().fold(Vect::INFINITY, |a, &p| a.min(p));
+            let hi = points.iter().fold(Vect::NEG_INFINITY, |a, &p| a.max(p));
             prop_assume!(DenseGrid::cells_over(lo, hi, cell).is_some());
             let mut grid = DenseGrid::default();
             grid.rebuild(points.iter().copied(), lo, hi, cell);
-            let q = Vec2::new(query.0, query.1).clamp(lo, hi);
+            let q = Vect::new(query.0, query.1).clamp(lo, hi);
             let mut seen = vec![0; points.len()];
             let mut ring = 0;
             let at = grid.cell_of(q);

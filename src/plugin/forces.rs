@@ -1,11 +1,11 @@
 //! The `Forces` set: the fuzzy forces and the commanded velocity of every robot (eq. 3–18).
 
+use crate::dim::{DIM, NaVect, to_na, to_vect};
 use bevy::prelude::*;
 use bevy::tasks::ComputeTaskPool;
-use nalgebra::Vector2;
 
 use super::contacts::StaticQuery;
-use super::geometry::{GatheredRobots, GatheredSwarms, to_na, to_vec2};
+use super::geometry::{GatheredRobots, GatheredSwarms};
 use super::near_pairs::{Item, NearPairs};
 use super::noise::{Noise, Stream};
 use super::obstacles::{StaticShape, collect_statics, obstacle_force_on};
@@ -21,10 +21,10 @@ use crate::model::{self, AvoidanceReach, SwarmDisc};
 pub(crate) struct Scratch {
     /// The gathered swarms that have robots and still exist (their indices, in entity order).
     live: Vec<usize>,
-    discs: Vec<SwarmDisc<2>>,
+    discs: Vec<SwarmDisc<DIM>>,
     /// Each disc's swarm and its robot count (as `discs`).
     owners: Vec<(Entity, usize)>,
-    avoidance: Vec<Vector2<f32>>,
+    avoidance: Vec<NaVect>,
     statics: Vec<StaticShape>,
     /// Per live swarm (as `discs`).
     per_swarm: Vec<SwarmWork>,
@@ -39,18 +39,18 @@ pub(crate) struct Scratch {
 #[derive(Default)]
 struct SwarmWork {
     /// The formation's points, one a robot (empty without one).
-    template: Vec<Vector2<f32>>,
+    template: Vec<NaVect>,
     /// Each robot's internal force.
-    internal: Vec<Vector2<f32>>,
+    internal: Vec<NaVect>,
     /// Each robot's goal force, obstacle force and commanded velocity, computed before any
     /// is written.
-    commands: Vec<[Vector2<f32>; 3]>,
+    commands: Vec<[NaVect; 3]>,
     /// The static colliders some robot of the swarm may feel (a subset of the statics, in
     /// their order).
     near: Vec<StaticShape>,
     /// Each robot's own aim and the length of its way from there to the swarm's aim, where
     /// it has a way of its own ([`RobotRoute`]).
-    own_aims: Vec<Option<(Vector2<f32>, f32)>>,
+    own_aims: Vec<Option<(NaVect, f32)>>,
     /// The terms the swarm's steering computes this step.
     terms: Terms,
 }
@@ -126,7 +126,7 @@ pub(crate) fn compute_forces(
     owners.extend(live_swarms().map(|(entity, robots)| (entity, robots.positions.len())));
     let count = discs.len();
     avoidance.clear();
-    avoidance.resize(count, Vector2::zeros());
+    avoidance.resize(count, NaVect::zeros());
     shapes.clear();
     if fuzzy {
         collect_statics(&statics, shapes);
@@ -145,15 +145,15 @@ pub(crate) fn compute_forces(
             // velocity through the closing-speed term, on each axis of both swarms.
             let stray = match noise.perceives() {
                 true => {
-                    6.0 * noise.position.max(0.0) * 2.0f32.sqrt()
+                    6.0 * noise.position.max(0.0) * (DIM as f32).sqrt()
                         + widest.weight() * 24.0 * noise.velocity.max(0.0)
                 }
                 false => 0.0,
             };
-            let item = |(d, c): (&SwarmDisc<2>, &model::AvoidanceController)| Item {
-                centre: to_vec2(d.centroid),
+            let item = |(d, c): (&SwarmDisc<DIM>, &model::AvoidanceController)| Item {
+                centre: to_vect(d.centroid),
                 reach: widest.reach(d, c) + stray,
-                motion: to_vec2(d.velocity),
+                motion: to_vect(d.velocity),
             };
             reaches.extend(discs.iter().zip(controllers.iter().copied()).map(item));
             near.find(reaches, widest.weight(), |a, b| {
@@ -177,7 +177,7 @@ pub(crate) fn compute_forces(
         let n = robots_now.positions.len();
         work.terms = Terms::of(&steerings.of(Some(entity)));
         work.internal.clear();
-        work.internal.resize(n, Vector2::zeros());
+        work.internal.resize(n, NaVect::zeros());
         // A formation's template, while the swarm has one robot per point (else empty).
         work.template.clear();
         if let Some(t) = formations.get(entity).ok().filter(|t| t.0.len() == n) {
@@ -235,14 +235,14 @@ pub(crate) fn compute_forces(
         let computed = work.commands.iter().zip(&work.internal);
         for (&robot, (&[f_goal, f_obs, v], f_int)) in robots_now.entities.iter().zip(computed) {
             let Ok(mut forces) = robots.get_mut(robot) else { continue };
-            forces.internal = to_vec2(*f_int);
-            forces.goal = to_vec2(f_goal);
-            forces.swarm = to_vec2(avoidance);
-            forces.obstacle = to_vec2(f_obs);
-            forces.commanded = to_vec2(v);
+            forces.internal = to_vect(*f_int);
+            forces.goal = to_vect(f_goal);
+            forces.swarm = to_vect(avoidance);
+            forces.obstacle = to_vect(f_obs);
+            forces.commanded = to_vect(v);
         }
         if let Ok((_, mut state)) = swarms.get_mut(entity) {
-            state.avoidance = to_vec2(avoidance);
+            state.avoidance = to_vect(avoidance);
         }
     }
 }
@@ -269,7 +269,7 @@ impl Terms {
 /// What every swarm's job reads: every swarm's disc (in `compute_forces`' order), the pairs
 /// of them whose avoidance may not be zero, and the static colliders.
 struct Shared<'a, 'w, 's> {
-    discs: &'a [SwarmDisc<2>],
+    discs: &'a [SwarmDisc<DIM>],
     near: &'a NearPairs,
     shapes: &'a [StaticShape],
     statics: &'a StaticQuery<'w, 's>,
@@ -290,12 +290,12 @@ struct Perceived<'a> {
 impl Perceived<'_> {
     /// Disc `j` as swarm `i` perceives it: its centroid and velocity off by `σ / √n` on each
     /// axis ([`Noise`]).
-    fn seen(&self, i: usize, j: usize, disc: &SwarmDisc<2>) -> SwarmDisc<2> {
+    fn seen(&self, i: usize, j: usize, disc: &SwarmDisc<DIM>) -> SwarmDisc<DIM> {
         let ((me, _), (them, n)) = (self.owners[i], self.owners[j]);
         let scale = 1.0 / (n.max(1) as f32).sqrt();
         let draw = |stream, sigma: f32| match sigma > 0.0 {
-            true => to_na(self.noise.normal2(stream, self.step, me, them) * sigma * scale),
-            false => Vector2::zeros(),
+            true => to_na(self.noise.normal(stream, self.step, me, them) * sigma * scale),
+            false => NaVect::zeros(),
         };
         SwarmDisc {
             centroid: disc.centroid + draw(Stream::Position, self.noise.position),
@@ -309,11 +309,11 @@ impl Perceived<'_> {
 /// the single desired distance where the template is empty, over the swarm-mates each robot
 /// senses (`range`).
 fn internal(
-    positions: &[Vector2<f32>],
-    template: &[Vector2<f32>],
+    positions: &[NaVect],
+    template: &[NaVect],
     controller: &crate::model::InternalController,
     range: f32,
-    out: &mut [Vector2<f32>],
+    out: &mut [NaVect],
 ) {
     if range < f32::INFINITY {
         model::internal_forces_within(positions, template, controller, range, out);
@@ -330,7 +330,7 @@ struct SwarmJob<'a> {
     swarm: &'a Swarm,
     state: &'a SwarmState,
     index: usize,
-    avoidance: &'a mut Vector2<f32>,
+    avoidance: &'a mut NaVect,
     robots: &'a GatheredRobots,
     work: &'a mut SwarmWork,
 }
@@ -398,10 +398,10 @@ impl SwarmJob<'_> {
                     .unwrap_or_else(|| model::goal_force_along(p, &aim, beyond, &controllers.goal)),
             };
             let f_obs = match near.is_empty() {
-                true => Vector2::zeros(),
+                true => NaVect::zeros(),
                 false => obstacle_force_on(
-                    (to_vec2(*p), radius),
-                    f_goal.try_normalize(0.0).unwrap_or_else(Vector2::zeros),
+                    (to_vect(*p), radius),
+                    f_goal.try_normalize(0.0).unwrap_or_else(NaVect::zeros),
                     &controllers.obstacle,
                     (near, shared.sensing.obstacle_range),
                     shared.statics,

@@ -1,9 +1,9 @@
 //! The `Geometry` set: each swarm's robots gathered once a step, its centroid and radius
 //! (eq. 10–12), arrival, CCD for fast robots, and edited controllers rebuilt.
 
+use crate::dim::rapier::prelude::*;
+use crate::dim::{NaVect, Vect, position, to_na, to_vect};
 use bevy::prelude::*;
-use bevy_rapier2d::prelude::*;
-use nalgebra::Vector2;
 
 use super::obstacles::StaticShape;
 use super::{
@@ -27,16 +27,6 @@ pub struct SwarmArrived {
     pub time: f32,
 }
 
-#[inline]
-pub(super) fn to_na(v: Vec2) -> Vector2<f32> {
-    Vector2::new(v.x, v.y)
-}
-
-#[inline]
-pub(super) fn to_vec2(v: Vector2<f32>) -> Vec2 {
-    Vec2::new(v.x, v.y)
-}
-
 /// Every swarm's robots as [`update_geometry`] gathered them this step, by swarm entity:
 /// [`compute_forces`] reads them instead of gathering every robot again.
 #[derive(Resource, Default)]
@@ -57,7 +47,7 @@ impl GatheredSwarms {
 #[derive(Default)]
 pub(super) struct GatheredRobots {
     pub(super) entities: Vec<Entity>,
-    pub(super) positions: Vec<Vector2<f32>>,
+    pub(super) positions: Vec<NaVect>,
     /// Each robot's radius and top speed.
     pub(super) bodies: Vec<(f32, f32)>,
     pub(super) reach: Reach,
@@ -71,7 +61,7 @@ impl GatheredRobots {
         self.reach = Reach::default();
     }
 
-    fn push(&mut self, entity: Entity, p: Vec2, robot: &Robot) {
+    fn push(&mut self, entity: Entity, p: Vect, robot: &Robot) {
         self.entities.push(entity);
         self.reach.add(p, robot.radius);
         self.positions.push(to_na(p));
@@ -83,19 +73,19 @@ impl GatheredRobots {
 /// radius (NaN if one is NaN).
 #[derive(Clone, Copy)]
 pub(super) struct Reach {
-    lo: Vec2,
-    hi: Vec2,
+    lo: Vect,
+    hi: Vect,
     radius: f32,
 }
 
 impl Default for Reach {
     fn default() -> Self {
-        Self { lo: Vec2::INFINITY, hi: Vec2::NEG_INFINITY, radius: 0.0 }
+        Self { lo: Vect::INFINITY, hi: Vect::NEG_INFINITY, radius: 0.0 }
     }
 }
 
 impl Reach {
-    fn add(&mut self, p: Vec2, radius: f32) {
+    fn add(&mut self, p: Vect, radius: f32) {
         if p.is_finite() {
             (self.lo, self.hi) = (self.lo.min(p), self.hi.max(p));
         }
@@ -151,22 +141,22 @@ pub(crate) fn update_geometry(
         *slot = entity;
         robots_now.clear();
         let mut robot_radius = 0.0f32;
-        let mut velocity = Vec2::ZERO;
+        let mut velocity = Vect::ZERO;
         for &robot in members.map_or(&[][..], SwarmMembers::robots) {
             if let Ok((transform, r, v)) = robots.get(robot) {
-                robots_now.push(robot, transform.translation.truncate(), r);
+                robots_now.push(robot, position(transform.translation), r);
                 robot_radius = robot_radius.max(r.radius);
-                velocity += v.map_or(Vec2::ZERO, |v| v.linear);
+                velocity += v.map_or(Vect::ZERO, |v| v.linear);
             }
         }
         let positions = &robots_now.positions;
         let disc = SwarmDisc::new(positions, robot_radius);
         state.robots = positions.len();
         state.velocity = velocity / positions.len().max(1) as f32;
-        state.avoidance = Vec2::ZERO;
+        state.avoidance = Vect::ZERO;
         state.robot_radius = robot_radius;
         (state.centroid, state.radius) =
-            disc.map_or((swarm.goal, 0.0), |d| (to_vec2(d.centroid), d.radius));
+            disc.map_or((swarm.goal, 0.0), |d| (to_vect(d.centroid), d.radius));
         if state.arrived_at.is_some() && state.arrival_goal != Some(swarm.goal) {
             // A new goal: the swarm travels again and arrives anew.
             state.arrived_at = None;
@@ -248,7 +238,7 @@ pub(crate) fn follow_waypoints(
 
 /// The first of `points` (else `goal`) and the length of the way from it through the rest to
 /// `goal`.
-pub(super) fn aim_along<'a>(points: impl Iterator<Item = &'a Vec2>, goal: Vec2) -> (Vec2, f32) {
+pub(super) fn aim_along<'a>(points: impl Iterator<Item = &'a Vect>, goal: Vect) -> (Vect, f32) {
     let mut ahead = points.copied().chain(std::iter::once(goal));
     let aim = ahead.next().expect("the goal is always ahead");
     let (mut beyond, mut last) = (0.0, aim);
@@ -304,13 +294,13 @@ impl Plugin for SwarmGeometryPlugin {
     }
 }
 
-#[cfg(test)]
+#[cfg(all(test, not(feature = "dim3")))]
 mod tests {
     use super::*;
-    use bevy_rapier2d::parry::math::Pose;
+    use crate::dim::rapier::parry::math::Pose;
     use proptest::prelude::*;
 
-    fn shape(mins: Vec2, maxs: Vec2) -> StaticShape {
+    fn shape(mins: Vect, maxs: Vect) -> StaticShape {
         let pose = Pose::translation(0.0, 0.0);
         StaticShape {
             entity: Entity::PLACEHOLDER,
@@ -319,7 +309,7 @@ mod tests {
             maxs,
             wall: true,
             moving: false,
-            velocity: Vec2::ZERO,
+            velocity: Vect::ZERO,
         }
     }
 
@@ -337,13 +327,13 @@ mod tests {
         ) {
             let mut swarm = Reach::default();
             for &((x, y), r) in &robots {
-                swarm.add(Vec2::new(x, y), r);
+                swarm.add(Vect::new(x, y), r);
             }
-            let mins = Vec2::new(swarm.hi.x + reach + swarm.radius + off.0, swarm.lo.y + off.1);
-            let wall = shape(mins, mins + Vec2::from(size));
+            let mins = Vect::new(swarm.hi.x + reach + swarm.radius + off.0, swarm.lo.y + off.1);
+            let wall = shape(mins, mins + Vect::from(size));
             if !swarm.may_feel(&wall, reach) {
                 for &((x, y), r) in &robots {
-                    prop_assert!(wall.box_distance(Vec2::new(x, y)) - r >= reach);
+                    prop_assert!(wall.box_distance(Vect::new(x, y)) - r >= reach);
                 }
             }
         }
@@ -352,27 +342,27 @@ mod tests {
     #[test]
     fn a_swarm_feels_a_shape_within_reach_of_its_box_and_largest_robot() {
         let mut swarm = Reach::default();
-        swarm.add(Vec2::new(0.0, 0.0), 2.0);
-        swarm.add(Vec2::new(10.0, 0.0), 5.0);
+        swarm.add(Vect::new(0.0, 0.0), 2.0);
+        swarm.add(Vect::new(10.0, 0.0), 5.0);
         // A wall whose box begins 30 beyond the swarm's box: felt by a robot of radius 5
         // within a reach above 25, not at 25 (where the robot's own test skips it).
-        let wall = shape(Vec2::new(40.0, -100.0), Vec2::new(50.0, 100.0));
+        let wall = shape(Vect::new(40.0, -100.0), Vect::new(50.0, 100.0));
         assert!(swarm.may_feel(&wall, 25.5));
         assert!(!swarm.may_feel(&wall, 25.0));
         assert!(!swarm.may_feel(&wall, 10.0));
         // Beyond the box's other side, across its width and diagonally.
-        assert!(swarm.may_feel(&shape(Vec2::new(-30.0, 0.0), Vec2::new(-29.0, 1.0)), 25.5));
-        assert!(!swarm.may_feel(&shape(Vec2::new(-30.0, 0.0), Vec2::new(-29.0, 1.0)), 24.0));
-        let corner = shape(Vec2::new(13.0, 4.0), Vec2::new(20.0, 20.0));
+        assert!(swarm.may_feel(&shape(Vect::new(-30.0, 0.0), Vect::new(-29.0, 1.0)), 25.5));
+        assert!(!swarm.may_feel(&shape(Vect::new(-30.0, 0.0), Vect::new(-29.0, 1.0)), 24.0));
+        let corner = shape(Vect::new(13.0, 4.0), Vect::new(20.0, 20.0));
         assert!(swarm.may_feel(&corner, 0.1) && !swarm.may_feel(&corner, 0.0));
         // A NaN radius or reach keeps every shape; non-finite positions are left out.
         let mut odd = swarm;
-        odd.add(Vec2::new(0.0, 0.0), f32::NAN);
+        odd.add(Vect::new(0.0, 0.0), f32::NAN);
         assert!(odd.may_feel(&wall, 1.0));
         assert!(swarm.may_feel(&wall, f32::NAN));
         let mut lost = Reach::default();
-        lost.add(Vec2::new(f32::NAN, 0.0), 1.0);
-        lost.add(Vec2::new(f32::INFINITY, 0.0), 1.0);
+        lost.add(Vect::new(f32::NAN, 0.0), 1.0);
+        lost.add(Vect::new(f32::INFINITY, 0.0), 1.0);
         assert!(!lost.may_feel(&wall, 1e9));
     }
 }

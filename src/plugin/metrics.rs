@@ -3,10 +3,11 @@
 //! so the viewer) and any app that adds [`SwarmMetricsPlugin`] share them; arrival is the
 //! plugin's own ([`SwarmState::arrived_at`](super::SwarmState)).
 
+use crate::dim::rapier::prelude::Velocity;
+use crate::dim::{Vect, position};
 use bevy::ecs::intern::Interned;
 use bevy::ecs::schedule::ScheduleLabel;
 use bevy::prelude::*;
-use bevy_rapier2d::prelude::Velocity;
 
 use super::{FormationTemplate, Swarm, SwarmClock, SwarmMembers, SwarmState, SwarmSystems};
 
@@ -18,7 +19,7 @@ pub struct SwarmMetrics {
     /// Length of the centroid's path (summed in `f64`).
     pub path_length: f64,
     /// The last centroid the path length was summed to (after the last step).
-    pub centroid: Option<Vec2>,
+    pub centroid: Option<Vect>,
     /// Fastest robot speed seen after a step.
     pub max_speed: f32,
     /// Formation distortion at the last sample: the RMS over robot pairs of
@@ -84,7 +85,7 @@ impl Plugin for SwarmMetricsPlugin {
 
 /// The distortion of `positions` against `reference` (the report's formation metric): RMS over
 /// pairs of `(|p_i − p_j| − ref_ij) / desired`.
-pub fn distortion(positions: &[Vec2], reference: &[f32], desired: f32) -> f32 {
+pub fn distortion(positions: &[Vect], reference: &[f32], desired: f32) -> f32 {
     let mut sum = 0.0f64;
     let mut k = 0;
     for i in 0..positions.len() {
@@ -99,7 +100,7 @@ pub fn distortion(positions: &[Vec2], reference: &[f32], desired: f32) -> f32 {
 }
 
 /// The distances of every pair `i < j`.
-pub fn pair_distances(positions: &[Vec2]) -> Vec<f32> {
+pub fn pair_distances(positions: &[Vect]) -> Vec<f32> {
     let mut out = Vec::with_capacity(positions.len() * positions.len().saturating_sub(1) / 2);
     for i in 0..positions.len() {
         for j in i + 1..positions.len() {
@@ -125,7 +126,7 @@ fn update_metrics(
     settings: Res<MetricsSettings>,
     mut swarms: Query<MetricsSwarm>,
     robots: Query<(&Transform, &Velocity, Option<&super::RobotProgress>)>,
-    mut positions: Local<Vec<Vec2>>,
+    mut positions: Local<Vec<Vect>>,
 ) {
     if clock.substep != 0 {
         return;
@@ -137,7 +138,7 @@ fn update_metrics(
         let (mut top, mut stall) = (metrics.max_speed, metrics.max_stall);
         for &robot in members.map_or(&[][..], SwarmMembers::robots) {
             if let Ok((t, v, progress)) = robots.get(robot) {
-                positions.push(t.translation.truncate());
+                positions.push(position(t.translation));
                 top = top.max(v.linear.length());
                 stall = stall.max(progress.map_or(0.0, |p| p.stalled_for));
             }
@@ -146,7 +147,7 @@ fn update_metrics(
         if positions.is_empty() {
             continue;
         }
-        let centroid = positions.iter().copied().sum::<Vec2>() / positions.len() as f32;
+        let centroid = positions.iter().copied().sum::<Vect>() / positions.len() as f32;
         // The state's centroid is the one before this step: the start of the path.
         let last = metrics.centroid.unwrap_or(state.centroid);
         metrics.path_length += f64::from(centroid.distance(last));

@@ -133,6 +133,7 @@ pub use contacts::{
     ContactKind, ContactLedger, ContactPhase, ContactSettings, ContactStarted, EpisodeRetention,
     SwarmContactsPlugin,
 };
+#[cfg(not(feature = "dim3"))]
 pub(crate) use forces::PARALLEL_PAIRS;
 pub use forces::SwarmForcesPlugin;
 pub use geometry::{SwarmArrived, SwarmGeometryPlugin};
@@ -141,9 +142,9 @@ pub use noise::Noise;
 pub use orca::{OrcaActuation, OrcaSettings, SwarmOrcaPlugin};
 pub use patrol::{Patrol, SwarmPatrolPlugin};
 pub use robot_routes::{RobotProgress, RobotRoute, SIGHT_EVERY, STALL_SECONDS, home_radius};
-pub use routes::{
-    REPLAN_SECONDS, Route, RoutingSettings, SwarmRoutingPlugin, WaypointReached, Waypoints,
-};
+#[cfg(not(feature = "dim3"))]
+pub use routes::SwarmRoutingPlugin;
+pub use routes::{REPLAN_SECONDS, Route, RoutingSettings, WaypointReached, Waypoints};
 pub use sensing::Sensing;
 pub use spawn::{SpawnSwarm, SwarmSpec};
 pub use steering::{Steering, SwarmSteering, SwarmSteeringPlugin};
@@ -224,15 +225,17 @@ impl SwarmPlugins {
 impl PluginGroup for SwarmPlugins {
     fn build(self) -> PluginGroupBuilder {
         let schedule = self.schedule;
-        PluginGroupBuilder::start::<Self>()
+        let group = PluginGroupBuilder::start::<Self>()
             .add(SwarmClockPlugin { schedule, substeps: self.substeps })
             .add(SwarmGeometryPlugin { schedule })
             .add(SwarmSteeringPlugin)
             .add(SwarmForcesPlugin { schedule })
             .add(SwarmOrcaPlugin { schedule })
             .add(SwarmActuationPlugin { schedule, actuation: self.actuation, sleep: self.sleep })
-            .add(SwarmRoutingPlugin { schedule })
             .add(SwarmPatrolPlugin { schedule })
-            .add(SwarmContactsPlugin { schedule })
+            .add(SwarmContactsPlugin { schedule });
+        #[cfg(not(feature = "dim3"))]
+        let group = group.add_after::<SwarmActuationPlugin>(SwarmRoutingPlugin { schedule });
+        group
     }
 }

@@ -18,7 +18,7 @@
 //! add little to the reach, and a big swarm among small ones widens only the nodes above it.
 //! A swarm with something not finite, or a negative reach, is paired with every other.
 
-use bevy::math::{DVec2, Vec2};
+use crate::dim::{DIM, DVect, Vect, wide};
 
 /// Below this many swarms every pair is offered: the tree costs more than it saves.
 const TREE_FROM: usize = 48;
@@ -33,15 +33,15 @@ const REFIT_STEPS: u32 = 8;
 /// One swarm as the index takes it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Item {
-    pub(crate) centre: Vec2,
+    pub(crate) centre: Vect,
     pub(crate) reach: f32,
-    pub(crate) motion: Vec2,
+    pub(crate) motion: Vect,
 }
 
 impl Item {
     /// An item that does not move (or whose motion has no weight).
-    pub(crate) fn still(centre: Vec2, reach: f32) -> Self {
-        Self { centre, reach, motion: Vec2::ZERO }
+    pub(crate) fn still(centre: Vect, reach: f32) -> Self {
+        Self { centre, reach, motion: Vect::ZERO }
     }
 
     fn finite(&self) -> bool {
@@ -59,10 +59,10 @@ impl Item {
 /// if it has children, is the node after it).
 #[derive(Clone, Copy)]
 struct Node {
-    lo: Vec2,
-    hi: Vec2,
-    motion_lo: Vec2,
-    motion_hi: Vec2,
+    lo: Vect,
+    hi: Vect,
+    motion_lo: Vect,
+    motion_hi: Vect,
     reach: f32,
     start: u32,
     end: u32,
@@ -116,8 +116,8 @@ impl Node {
     /// [`NearPairs::find`] is, every step bounding that test's (rounding is monotone), so no
     /// candidate is left out.
     fn may_meet(&self, other: &Node, weight: f64) -> bool {
-        let d = |v: Vec2| v.as_dvec2();
-        let gap = (d(other.lo) - d(self.hi)).max(d(self.lo) - d(other.hi)).max(DVec2::ZERO);
+        let d = wide;
+        let gap = (d(other.lo) - d(self.hi)).max(d(self.lo) - d(other.hi)).max(DVect::ZERO);
         let moving = (d(self.motion_hi) - d(other.motion_lo))
             .abs()
             .max((d(other.motion_hi) - d(self.motion_lo)).abs());
@@ -214,8 +214,8 @@ impl NearPairs {
             // rest rounds far below the reaches' margins): not a candidate.
             let (x, y) = (&items[a], &items[b]);
             if x.finite() && y.finite() {
-                let apart = (x.centre.as_dvec2() - y.centre.as_dvec2()).length_squared();
-                let moving = (x.motion.as_dvec2() - y.motion.as_dvec2()).abs().element_sum();
+                let apart = (wide(x.centre) - wide(y.centre)).length_squared();
+                let moving = (wide(x.motion) - wide(y.motion)).abs().element_sum();
                 let reach = f64::from(x.reach) + f64::from(y.reach) + w * moving;
                 if apart >= reach * reach {
                     return;
@@ -304,13 +304,12 @@ impl NearPairs {
         let at = self.nodes.len();
         self.nodes.push(node);
         if !node.is_leaf() {
-            // Halved at the median along the wider side (ties by index, so the tree does
-            // not depend on how the sort breaks them).
+            // Halved at the median along the widest side (the first of equal ones; ties by
+            // index, so the tree does not depend on how the sort breaks them).
             let size = node.hi - node.lo;
-            let along = |k: &u32| {
-                let c = items[*k as usize].centre;
-                (if size.x >= size.y { c.x } else { c.y }, *k)
-            };
+            let axis =
+                (1..DIM).fold(0, |widest, k| if size[widest] >= size[k] { widest } else { k });
+            let along = |k: &u32| (items[*k as usize].centre[axis], *k);
             let mid = start + (end - start) / 2;
             self.order[start..end].select_nth_unstable_by(mid - start, |a, b| {
                 let ((p, i), (q, j)) = (along(a), along(b));
@@ -361,10 +360,11 @@ impl NearPairs {
     }
 }
 
-#[cfg(test)]
+#[cfg(all(test, not(feature = "dim3")))]
 mod tests {
     use super::*;
     use crate::defaults;
+    use crate::dim::NaVect;
     use crate::model::{
         AvoidanceController, AvoidanceReach, PairDistance, SwarmDisc, avoidance_force_sum,
         avoidance_force_sum_among, surely_beyond_safe_distance,
@@ -410,9 +410,9 @@ mod tests {
     /// Items from their drawn parts.
     fn items_of(raw: Vec<Raw>) -> Vec<Item> {
         let item = |((x, y), reach, (u, v))| Item {
-            centre: Vec2::new(x, y),
+            centre: Vect::new(x, y),
             reach,
-            motion: Vec2::new(u, v),
+            motion: Vect::new(u, v),
         };
         raw.into_iter().map(item).collect()
     }
@@ -476,8 +476,8 @@ mod tests {
                 let n = items.len();
                 for &(k, dx, dy) in &moves {
                     let item = &mut items[(k + step) % n];
-                    item.centre += Vec2::new(dx, dy) / (1 + step) as f32;
-                    item.motion = Vec2::new(item.motion.y, item.motion.x);
+                    item.centre += Vect::new(dx, dy) / (1 + step) as f32;
+                    item.motion = Vect::new(item.motion.y, item.motion.x);
                 }
                 match event {
                     0 if n > TREE_FROM => {
@@ -506,15 +506,18 @@ mod tests {
     /// [`AvoidanceReach`], candidates kept by the exact test), equal the sums over every pair
     /// bit for bit: crowds of swarms of every size, moving, with the crate's pair rule, one
     /// `d*` for all, or a mixture.
-    fn indexed_sums_equal_every_pair(discs: &[SwarmDisc<2>], controllers: &[AvoidanceController]) {
+    fn indexed_sums_equal_every_pair(
+        discs: &[SwarmDisc<DIM>],
+        controllers: &[AvoidanceController],
+    ) {
         let widest = AvoidanceReach::widest(controllers);
         let items: Vec<Item> = discs
             .iter()
             .zip(controllers)
             .map(|(d, c)| Item {
-                centre: Vec2::new(d.centroid.x, d.centroid.y),
+                centre: Vect::new(d.centroid.x, d.centroid.y),
                 reach: widest.reach(d, c),
-                motion: Vec2::new(d.velocity.x, d.velocity.y),
+                motion: Vect::new(d.velocity.x, d.velocity.y),
             })
             .collect();
         let mut near = NearPairs::default();
@@ -530,7 +533,7 @@ mod tests {
             let indexed = avoidance_force_sum_among(i, discs, others, c);
             let every = avoidance_force_sum(i, discs, c);
             assert_eq!(indexed.map(f32::to_bits), every.map(f32::to_bits), "swarm {i}");
-            felt += usize::from(every != Vector2::zeros());
+            felt += usize::from(every != NaVect::zeros());
         }
         // Some sums are forces, and the index left pairs out.
         assert!(felt > 0, "no swarm felt another");
@@ -571,7 +574,7 @@ mod tests {
     #[test]
     fn avoidance_through_the_index_keeps_every_bit_in_a_crowd() {
         for (n, speed) in [(400, 0.0), (400, 60.0), (2000, 45.0)] {
-            let discs: Vec<SwarmDisc<2>> = (0..n)
+            let discs: Vec<SwarmDisc<DIM>> = (0..n)
                 .map(|k| {
                     let (row, col) = ((k / 40) as f32, (k % 40) as f32);
                     let centroid = Vector2::new(col * 15.0 + 0.37 * row, row * 15.0);
@@ -594,7 +597,7 @@ mod tests {
     fn pairs_at_their_reach_are_found_far_from_the_origin() {
         for origin in [0.0f32, 1.0e5, -3.0e6] {
             let items: Vec<Item> = (0..100)
-                .map(|k| Item::still(Vec2::new(origin + 9.999 * k as f32, origin), 5.0))
+                .map(|k| Item::still(Vect::new(origin + 9.999 * k as f32, origin), 5.0))
                 .collect();
             check(&items, 0.0).unwrap();
             // The same robots, every other one moving at 1 unit/s more: each pair's motions
@@ -602,7 +605,7 @@ mod tests {
             let moving: Vec<Item> = items
                 .iter()
                 .enumerate()
-                .map(|(k, &i)| Item { motion: Vec2::new((k % 2) as f32, 0.0), ..i })
+                .map(|(k, &i)| Item { motion: Vect::new((k % 2) as f32, 0.0), ..i })
                 .collect();
             check(&moving, 0.4).unwrap();
             // Fast and nearly together (a game's pixels a second): the motions' differences
@@ -611,7 +614,7 @@ mod tests {
                 .iter()
                 .enumerate()
                 .map(|(k, &i)| Item {
-                    motion: Vec2::new(5000.0 + 0.01 * (k % 7) as f32, -3000.0),
+                    motion: Vect::new(5000.0 + 0.01 * (k % 7) as f32, -3000.0),
                     ..i
                 })
                 .collect();

@@ -2,15 +2,17 @@
 //! the fuzzy inter-swarm avoidance.
 
 #[cfg(feature = "orca")]
+use crate::dim::Vect;
+#[cfg(feature = "orca")]
 use std::borrow::Cow;
 
+#[cfg(feature = "orca")]
+use crate::dim::rapier::parry::math::Pose;
+#[cfg(feature = "orca")]
+use crate::dim::rapier::parry::shape::{Ball, Shape};
+#[cfg(feature = "orca")]
+use crate::dim::rapier::prelude::*;
 use bevy::prelude::*;
-#[cfg(feature = "orca")]
-use bevy_rapier2d::parry::math::Pose;
-#[cfg(feature = "orca")]
-use bevy_rapier2d::parry::shape::{Ball, Shape};
-#[cfg(feature = "orca")]
-use bevy_rapier2d::prelude::*;
 use serde::{Deserialize, Serialize};
 
 #[cfg(feature = "orca")]
@@ -77,7 +79,7 @@ impl OrcaSettings {
 /// unbounded (the paper profile asks for no clamp) the speed of its preferred velocity, so ORCA
 /// never goes faster than the robot wants to.
 #[cfg(feature = "orca")]
-fn orca_top_speed(robot: &Robot, preferred: Vec2) -> f32 {
+fn orca_top_speed(robot: &Robot, preferred: Vect) -> f32 {
     match robot.max_speed.is_finite() {
         true => robot.max_speed,
         false => preferred.length(),
@@ -107,7 +109,7 @@ pub(crate) struct OrcaScratch {
     /// The kept neighbours, nearest first, as `dodgy_2d` takes them.
     agents: Vec<Cow<'static, dodgy_2d::Agent>>,
     hits: Vec<Entity>,
-    commanded: Vec<(Entity, Vec2)>,
+    commanded: Vec<(Entity, Vect)>,
     /// The fixed colliders as ORCA polygons, each with its index in `shapes`.
     obstacles: Vec<(usize, dodgy_2d::Obstacle)>,
     /// The moving colliders as agents that do not give way, each with its index in `shapes`.
@@ -136,21 +138,21 @@ fn orca_mover(shape: &dyn Shape, s: &StaticShape) -> dodgy_2d::Agent {
 /// a ball as its circumscribed 16-gon, a cuboid or convex polygon as itself, any other shape
 /// as its bounding box.
 #[cfg(feature = "orca")]
-fn orca_obstacle(shape: &dyn Shape, pose: &Pose, aabb: (Vec2, Vec2)) -> dodgy_2d::Obstacle {
-    let local: Vec<Vec2> = if let Some(ball) = shape.as_ball() {
+fn orca_obstacle(shape: &dyn Shape, pose: &Pose, aabb: (Vect, Vect)) -> dodgy_2d::Obstacle {
+    let local: Vec<Vect> = if let Some(ball) = shape.as_ball() {
         let sides = 16;
         let r = ball.radius / (std::f32::consts::PI / sides as f32).cos();
         (0..sides)
-            .map(|k| Vec2::from_angle(std::f32::consts::TAU * k as f32 / sides as f32) * r)
+            .map(|k| Vect::from_angle(std::f32::consts::TAU * k as f32 / sides as f32) * r)
             .collect()
     } else if let Some(cuboid) = shape.as_cuboid() {
         let h = cuboid.half_extents;
-        vec![Vec2::new(-h.x, -h.y), Vec2::new(h.x, -h.y), Vec2::new(h.x, h.y), Vec2::new(-h.x, h.y)]
+        vec![Vect::new(-h.x, -h.y), Vect::new(h.x, -h.y), Vect::new(h.x, h.y), Vect::new(-h.x, h.y)]
     } else if let Some(polygon) = shape.as_convex_polygon() {
         polygon.points().to_vec()
     } else {
         let (min, max) = aabb;
-        let corners = [min, Vec2::new(max.x, min.y), max, Vec2::new(min.x, max.y)];
+        let corners = [min, Vect::new(max.x, min.y), max, Vect::new(min.x, max.y)];
         return dodgy_2d::Obstacle::Closed { vertices: corners.map(glam_29).to_vec() };
     };
     let vertices = local.into_iter().map(|p| glam_29(pose.transform_point(p))).collect();
@@ -158,7 +160,7 @@ fn orca_obstacle(shape: &dyn Shape, pose: &Pose, aabb: (Vec2, Vec2)) -> dodgy_2d
 }
 
 #[cfg(feature = "orca")]
-fn glam_29(v: Vec2) -> dodgy_2d::Vec2 {
+fn glam_29(v: Vect) -> dodgy_2d::Vec2 {
     dodgy_2d::Vec2::new(v.x, v.y)
 }
 
@@ -292,8 +294,8 @@ pub(crate) fn choose_orca_velocities(
             dt,
             &options,
         );
-        let v = Vec2::new(v.x, v.y);
-        commanded.push((entity, if v.is_finite() { v } else { Vec2::ZERO }));
+        let v = Vect::new(v.x, v.y);
+        commanded.push((entity, if v.is_finite() { v } else { Vect::ZERO }));
     }
     for &(entity, v) in commanded.iter() {
         if let Ok((.., mut forces)) = robots.get_mut(entity) {

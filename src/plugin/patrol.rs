@@ -8,9 +8,10 @@
 //! round the fixed colliders only, and the contact pass judges contacts with it as obstacle
 //! (or wall) contacts.
 
+use crate::dim::rapier::plugin::PhysicsSet;
+use crate::dim::rapier::prelude::{RigidBody, TimestepMode};
+use crate::dim::{Vect, translation_at};
 use bevy::prelude::*;
-use bevy_rapier2d::plugin::PhysicsSet;
-use bevy_rapier2d::prelude::{RigidBody, TimestepMode};
 
 use super::{SwarmClock, SwarmSystems, step_dt};
 
@@ -26,21 +27,21 @@ use super::{SwarmClock, SwarmSystems, step_dt};
 #[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct Patrol {
     /// The loop's corners, from its start.
-    pub points: Vec<Vec2>,
+    pub points: Vec<Vect>,
     /// Units a second along the loop.
     pub speed: f32,
     /// Its velocity over the physics step under way (set with its position).
-    velocity: Vec2,
+    velocity: Vect,
 }
 
 impl Patrol {
     /// The loop through `points` (from the first) at `speed`.
-    pub fn new(points: impl IntoIterator<Item = Vec2>, speed: f32) -> Self {
-        Self { points: points.into_iter().collect(), speed, velocity: Vec2::ZERO }
+    pub fn new(points: impl IntoIterator<Item = Vect>, speed: f32) -> Self {
+        Self { points: points.into_iter().collect(), speed, velocity: Vect::ZERO }
     }
 
     /// Its velocity over the last physics step it was moved for (zero before the first).
-    pub fn velocity(&self) -> Vec2 {
+    pub fn velocity(&self) -> Vect {
         self.velocity
     }
 
@@ -51,8 +52,8 @@ impl Patrol {
 
     /// Where the loop puts the body `t` seconds after its start, and its velocity there. A
     /// loop of no length, no speed or with anything not finite stays at its first point.
-    pub fn at(&self, t: f64) -> (Vec2, Vec2) {
-        let Some(&start) = self.points.first() else { return (Vec2::ZERO, Vec2::ZERO) };
+    pub fn at(&self, t: f64) -> (Vect, Vect) {
+        let Some(&start) = self.points.first() else { return (Vect::ZERO, Vect::ZERO) };
         let length = self.length();
         let speed = f64::from(self.speed);
         if !(length > 0.0
@@ -61,7 +62,7 @@ impl Patrol {
             && speed.is_finite()
             && t.is_finite())
         {
-            return (start, Vec2::ZERO);
+            return (start, Vect::ZERO);
         }
         let mut left = (speed * t).rem_euclid(length);
         let mut first = None;
@@ -78,11 +79,11 @@ impl Patrol {
             left -= d;
         }
         // Rounding left a little past the last corner: back at the start.
-        (start, first.unwrap_or(Vec2::ZERO) * self.speed)
+        (start, first.unwrap_or(Vect::ZERO) * self.speed)
     }
 
     /// The loop's segments, the closing one last.
-    fn segments(&self) -> impl Iterator<Item = (Vec2, Vec2)> + '_ {
+    fn segments(&self) -> impl Iterator<Item = (Vect, Vect)> + '_ {
         let n = self.points.len();
         (0..n).map(move |i| (self.points[i], self.points[(i + 1) % n]))
     }
@@ -112,7 +113,7 @@ pub(crate) fn drive_patrols(
         let (p, _) = patrol.at(end);
         let (_, during) = patrol.at((clock.time + end) / 2.0);
         let z = transform.translation.z;
-        transform.set_if_neq(Transform { translation: p.extend(z), ..*transform });
+        transform.set_if_neq(Transform { translation: translation_at(p, z), ..*transform });
         if patrol.velocity != during {
             patrol.velocity = during;
         }
@@ -134,48 +135,48 @@ impl Plugin for SwarmPatrolPlugin {
     }
 }
 
-#[cfg(test)]
+#[cfg(all(test, not(feature = "dim3")))]
 mod tests {
     use super::*;
 
     fn square() -> Patrol {
         let corners = [(0.0, 0.0), (100.0, 0.0), (100.0, 100.0), (0.0, 100.0)];
-        Patrol::new(corners.map(Vec2::from), 50.0)
+        Patrol::new(corners.map(Vect::from), 50.0)
     }
 
     #[test]
     fn a_patrol_goes_round_its_loop_at_its_speed() {
         let p = square();
         assert_eq!(p.length(), 400.0);
-        assert_eq!(p.at(0.0), (Vec2::ZERO, Vec2::new(50.0, 0.0)));
-        assert_eq!(p.at(1.0), (Vec2::new(50.0, 0.0), Vec2::new(50.0, 0.0)));
-        assert_eq!(p.at(3.0), (Vec2::new(100.0, 50.0), Vec2::new(0.0, 50.0)));
+        assert_eq!(p.at(0.0), (Vect::ZERO, Vect::new(50.0, 0.0)));
+        assert_eq!(p.at(1.0), (Vect::new(50.0, 0.0), Vect::new(50.0, 0.0)));
+        assert_eq!(p.at(3.0), (Vect::new(100.0, 50.0), Vect::new(0.0, 50.0)));
         // The closing side, then round again.
-        assert_eq!(p.at(7.0), (Vec2::new(0.0, 50.0), Vec2::new(0.0, -50.0)));
+        assert_eq!(p.at(7.0), (Vect::new(0.0, 50.0), Vect::new(0.0, -50.0)));
         assert_eq!(p.at(9.0), p.at(1.0));
         assert_eq!(p.at(8.0 * 1000.0 + 1.0), p.at(1.0));
     }
 
     #[test]
     fn one_point_goes_there_and_back() {
-        let p = Patrol::new([Vec2::ZERO, Vec2::new(0.0, 30.0)], 10.0);
-        assert_eq!(p.at(1.5), (Vec2::new(0.0, 15.0), Vec2::new(0.0, 10.0)));
-        assert_eq!(p.at(4.5), (Vec2::new(0.0, 15.0), Vec2::new(0.0, -10.0)));
+        let p = Patrol::new([Vect::ZERO, Vect::new(0.0, 30.0)], 10.0);
+        assert_eq!(p.at(1.5), (Vect::new(0.0, 15.0), Vect::new(0.0, 10.0)));
+        assert_eq!(p.at(4.5), (Vect::new(0.0, 15.0), Vect::new(0.0, -10.0)));
     }
 
     #[test]
     fn a_loop_that_cannot_move_stays_at_its_start() {
-        let start = Vec2::new(5.0, 6.0);
+        let start = Vect::new(5.0, 6.0);
         for p in [
             Patrol::new([start], 10.0),
             Patrol::new([start, start], 10.0),
-            Patrol::new([start, Vec2::ONE], 0.0),
-            Patrol::new([start, Vec2::ONE], f32::NAN),
-            Patrol::new([start, Vec2::new(f32::INFINITY, 0.0)], 10.0),
+            Patrol::new([start, Vect::ONE], 0.0),
+            Patrol::new([start, Vect::ONE], f32::NAN),
+            Patrol::new([start, Vect::new(f32::INFINITY, 0.0)], 10.0),
         ] {
-            assert_eq!(p.at(2.0), (start, Vec2::ZERO), "{p:?}");
+            assert_eq!(p.at(2.0), (start, Vect::ZERO), "{p:?}");
         }
-        assert_eq!(Patrol::new([], 1.0).at(1.0), (Vec2::ZERO, Vec2::ZERO));
-        assert_eq!(square().at(f64::NAN), (Vec2::ZERO, Vec2::ZERO));
+        assert_eq!(Patrol::new([], 1.0).at(1.0), (Vect::ZERO, Vect::ZERO));
+        assert_eq!(square().at(f64::NAN), (Vect::ZERO, Vect::ZERO));
     }
 }

@@ -15,16 +15,26 @@
 //! it last shortened that way by a robot radius. A robot home (within its swarm's home disc
 //! round the goal, [`home_radius`]) is never stalled.
 
+#[cfg(not(feature = "dim3"))]
+use crate::dim::NaVect;
+use crate::dim::Vect;
 use bevy::prelude::*;
 
+#[cfg(not(feature = "dim3"))]
 use super::contacts::StaticQuery;
+#[cfg(not(feature = "dim3"))]
 use super::geometry::GatheredSwarms;
+#[cfg(not(feature = "dim3"))]
 use super::obstacles::StaticShape;
+#[cfg(not(feature = "dim3"))]
 use super::routes::{KeptGrids, RoutedWorld, clearance, in_sight, search_area};
+#[cfg(not(feature = "dim3"))]
 use super::steering::Steerings;
-use super::{FormationTemplate, RoutingSettings, Steering, Swarm, SwarmClock, SwarmState};
+use super::{FormationTemplate, Swarm};
+#[cfg(not(feature = "dim3"))]
+use super::{RoutingSettings, Steering, SwarmClock, SwarmState};
+#[cfg(not(feature = "dim3"))]
 use crate::model::routing::{GridCache, Planned, plan_route_on};
-use nalgebra::Vector2;
 
 /// A robot's own way to its swarm's aim, where it has one: the points still to pass, next
 /// first. Empty while the robot follows its swarm's aim (the common case).
@@ -33,15 +43,15 @@ use nalgebra::Vector2;
 #[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct RobotRoute {
     /// The swarm aim the points lead to.
-    pub target: Option<Vec2>,
+    pub target: Option<Vect>,
     /// Points still to pass before the target, next first.
-    pub points: Vec<Vec2>,
+    pub points: Vec<Vect>,
 }
 
 impl RobotRoute {
     /// Where the robot's goal force pulls and the length of its way from there to the
     /// swarm's aim (`None` without a way of its own).
-    pub fn aim(&self) -> Option<(Vec2, f32)> {
+    pub fn aim(&self) -> Option<(Vect, f32)> {
         let (&first, target) = (self.points.first()?, self.target?);
         let mut beyond = 0.0;
         let mut last = first;
@@ -90,6 +100,7 @@ pub const STALL_SECONDS: f32 = 3.0;
 
 /// A robot that lost sight of its swarm's aim and found no way of its own tries again after
 /// this long.
+#[cfg(not(feature = "dim3"))]
 pub const RETRY_SECONDS: f32 = 1.0;
 
 /// Robots without a way of their own test their sight of the swarm's aim once every this
@@ -113,6 +124,7 @@ pub fn home_radius(swarm: &Swarm, n: usize, template: Option<&FormationTemplate>
 
 /// Plans, follows and drops the robots' own ways, and watches every robot's progress (runs
 /// after the swarms' routes, before the forces).
+#[cfg(not(feature = "dim3"))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn follow_robot_routes(
     swarms: Query<(&Swarm, &SwarmState, Option<&FormationTemplate>)>,
@@ -125,7 +137,7 @@ pub(crate) fn follow_robot_routes(
     timestep: Res<bevy_rapier2d::prelude::TimestepMode>,
     substeps: Res<super::PhysicsSubsteps>,
     world: Res<RoutedWorld>,
-    mut slots: Local<Vec<Vec2>>,
+    mut slots: Local<Vec<Vect>>,
     mut kept: Local<KeptGrids>,
 ) {
     // The grids of the ways planned round every collider, kept while none moves.
@@ -150,7 +162,7 @@ pub(crate) fn follow_robot_routes(
         }
         for (k, (&robot, p)) in gathered.entities.iter().zip(&gathered.positions).enumerate() {
             let Ok((mut route, mut progress)) = robots.get_mut(robot) else { continue };
-            let p = Vec2::new(p.x, p.y);
+            let p = Vect::new(p.x, p.y);
             let radius = gathered.bodies[k].0.max(1e-3);
             let wide = radius * (1.0 + margin);
             if world.changed && route.target.is_some() {
@@ -191,6 +203,7 @@ pub(crate) fn follow_robot_routes(
 
 /// The colliders a robot's way is judged by: its sight of the swarm's aim by the fixed ones
 /// (`seen`), its plans round `every` one (moving ones where they are now).
+#[cfg(not(feature = "dim3"))]
 struct Shapes<'a, 'w, 's> {
     seen: &'a [StaticShape],
     every: &'a [StaticShape],
@@ -201,13 +214,15 @@ struct Shapes<'a, 'w, 's> {
 
 /// Where a robot is headed: its swarm's aim, and its formation slot where the swarm holds
 /// one.
+#[cfg(not(feature = "dim3"))]
 #[derive(Clone, Copy)]
 struct Aims {
-    aim: Vec2,
-    slot: Option<Vec2>,
+    aim: Vect,
+    slot: Option<Vect>,
 }
 
 /// What [`steer`] did.
+#[cfg(not(feature = "dim3"))]
 enum Planning {
     /// Nothing to plan.
     NotNeeded,
@@ -220,16 +235,17 @@ enum Planning {
 /// `sight_due`) or the robot has stalled (at most once every [`STALL_SECONDS`]), and planned
 /// again when the swarm's aim has moved. A way to a hidden slot ends at the slot (the
 /// route's target stays the swarm's aim), so it is followed until the slot is in sight.
+#[cfg(not(feature = "dim3"))]
 fn steer(
     route: &mut RobotRoute,
-    p: Vec2,
+    p: Vect,
     Aims { aim, slot }: Aims,
     wide: f32,
     sight_due: bool,
     progress: &RobotProgress,
     around: &impl Surroundings,
 ) -> Planning {
-    let sees = |from: Vec2, to: Vec2| around.sees(from, to, wide);
+    let sees = |from: Vect, to: Vect| around.sees(from, to, wide);
     if route.target.is_some_and(|t| t.distance(aim) > wide) {
         // The swarm's aim moved on (a route point or waypoint passed): start again from it.
         *route = RobotRoute::default();
@@ -287,23 +303,24 @@ fn steer(
 /// Each robot's formation slot: `template` (one point a robot) laid over `positions` by the
 /// rigid motion of least squares (Kabsch's, in the plane a rotation angle from two sums),
 /// or by its mirror image where that fits better.
-fn fitted_slots(template: &[Vec2], positions: &[Vector2<f32>], out: &mut Vec<Vec2>) {
+#[cfg(not(feature = "dim3"))]
+fn fitted_slots(template: &[Vect], positions: &[NaVect], out: &mut Vec<Vect>) {
     let n = template.len().min(positions.len());
     if n == 0 {
         return;
     }
-    let robots = || positions[..n].iter().map(|p| Vec2::new(p.x, p.y));
-    let centre = robots().sum::<Vec2>() / n as f32;
-    let middle = template[..n].iter().sum::<Vec2>() / n as f32;
+    let robots = || positions[..n].iter().map(|p| Vect::new(p.x, p.y));
+    let centre = robots().sum::<Vect>() / n as f32;
+    let middle = template[..n].iter().sum::<Vect>() / n as f32;
     // Σ a·b and Σ a×b of the template's offsets `a` and the robots' `b`, and the same for
     // the template mirrored in its x axis: the best angle is the sums' `atan2`, and the fit
     // the better the longer the sums' vector.
-    let (mut turn, mut mirrored) = (Vec2::ZERO, Vec2::ZERO);
+    let (mut turn, mut mirrored) = (Vect::ZERO, Vect::ZERO);
     for (q, p) in template.iter().zip(robots()) {
         let (a, b) = (*q - middle, p - centre);
-        turn += Vec2::new(a.dot(b), a.perp_dot(b));
-        let m = Vec2::new(a.x, -a.y);
-        mirrored += Vec2::new(m.dot(b), m.perp_dot(b));
+        turn += Vect::new(a.dot(b), a.perp_dot(b));
+        let m = Vect::new(a.x, -a.y);
+        mirrored += Vect::new(m.dot(b), m.perp_dot(b));
     }
     let mirror = mirrored.length() > turn.length();
     let rotation = match mirror {
@@ -311,10 +328,10 @@ fn fitted_slots(template: &[Vec2], positions: &[Vector2<f32>], out: &mut Vec<Vec
         false => turn,
     }
     .try_normalize()
-    .unwrap_or(Vec2::X);
+    .unwrap_or(Vect::X);
     out.extend(template[..n].iter().map(|q| {
         let a = *q - middle;
-        let a = if mirror { Vec2::new(a.x, -a.y) } else { a };
+        let a = if mirror { Vect::new(a.x, -a.y) } else { a };
         centre + rotation.rotate(a)
     }));
 }
@@ -322,6 +339,7 @@ fn fitted_slots(template: &[Vec2], positions: &[Vector2<f32>], out: &mut Vec<Vec
 /// A robot's progress as [`steer`] reads it: without replanning on a stall
 /// ([`RoutingSettings::replan_on_stall`] off) it is never stalled there (the report's stall
 /// times still count).
+#[cfg(not(feature = "dim3"))]
 fn as_steered(progress: &RobotProgress, replan_on_stall: bool) -> RobotProgress {
     let stalled_for = if replan_on_stall { progress.stalled_for } else { 0.0 };
     RobotProgress { stalled_for, ..*progress }
@@ -329,22 +347,25 @@ fn as_steered(progress: &RobotProgress, replan_on_stall: bool) -> RobotProgress 
 
 /// Whether a robot has made no progress for [`STALL_SECONDS`] away from home, and has not
 /// planned in that time.
+#[cfg(not(feature = "dim3"))]
 fn stalled(progress: &RobotProgress) -> bool {
     !progress.home && progress.stalled_for >= STALL_SECONDS && progress.since_plan >= STALL_SECONDS
 }
 
 /// What a robot's way is judged by: its sight, and its planner.
+#[cfg(not(feature = "dim3"))]
 trait Surroundings {
     /// Whether a robot inflated by `wide` at `from` sees `to`.
-    fn sees(&self, from: Vec2, to: Vec2, wide: f32) -> bool;
+    fn sees(&self, from: Vect, to: Vect, wide: f32) -> bool;
     /// A way for one robot (inflated by `wide`) from `from` to `to`.
-    fn plan(&self, from: Vec2, to: Vec2, wide: f32) -> Planned;
+    fn plan(&self, from: Vect, to: Vect, wide: f32) -> Planned;
     /// Whether a robot inflated by `wide` fits at `at`.
-    fn free(&self, at: Vec2, wide: f32) -> bool;
+    fn free(&self, at: Vect, wide: f32) -> bool;
 }
 
+#[cfg(not(feature = "dim3"))]
 impl Surroundings for Shapes<'_, '_, '_> {
-    fn sees(&self, from: Vec2, to: Vec2, wide: f32) -> bool {
+    fn sees(&self, from: Vect, to: Vect, wide: f32) -> bool {
         // A segment whose box, grown by `wide`, meets no collider's box is in sight without
         // sampling it (every point of it is farther than `wide` from every collider): in
         // open space, and far from the walls, the test costs a few box comparisons.
@@ -354,20 +375,21 @@ impl Surroundings for Shapes<'_, '_, '_> {
         open || in_sight(from, to, wide, self.seen, self.statics)
     }
 
-    fn plan(&self, from: Vec2, to: Vec2, wide: f32) -> Planned {
+    fn plan(&self, from: Vect, to: Vect, wide: f32) -> Planned {
         let cell = wide / 1.6;
         let area = search_area(from, to, self.every, wide, cell);
-        let clearance = |q: Vec2| clearance(q, self.every, self.statics);
+        let clearance = |q: Vect| clearance(q, self.every, self.statics);
         let grids = &mut *self.grids.borrow_mut();
         plan_route_on(from, to, area, (wide, wide), cell, clearance, grids)
     }
 
-    fn free(&self, at: Vec2, wide: f32) -> bool {
+    fn free(&self, at: Vect, wide: f32) -> bool {
         clearance(at, self.every, self.statics) >= wide
     }
 }
 
 /// Advances a robot's progress watch by one step of `dt` with `remaining` way left.
+#[cfg(not(feature = "dim3"))]
 fn watch(progress: &mut RobotProgress, remaining: f32, home: bool, radius: f32, dt: f32) {
     progress.remaining = remaining;
     progress.home = home;
@@ -380,66 +402,67 @@ fn watch(progress: &mut RobotProgress, remaining: f32, home: bool, radius: f32, 
     }
 }
 
-#[cfg(test)]
+#[cfg(all(test, not(feature = "dim3")))]
 mod tests {
     use super::*;
+    use crate::dim::to_na;
 
     /// A bar from (−5, −100) to (5, 100), and a planner that goes round its top.
     struct Bar;
 
     impl Bar {
-        fn distance(p: Vec2) -> f32 {
-            ((p.abs() - Vec2::new(5.0, 100.0)).max(Vec2::ZERO)).length()
+        fn distance(p: Vect) -> f32 {
+            ((p.abs() - Vect::new(5.0, 100.0)).max(Vect::ZERO)).length()
         }
     }
 
     impl Surroundings for Bar {
-        fn sees(&self, from: Vec2, to: Vec2, wide: f32) -> bool {
+        fn sees(&self, from: Vect, to: Vect, wide: f32) -> bool {
             (0..=200).all(|k| Bar::distance(from.lerp(to, k as f32 / 200.0)) >= wide)
         }
 
-        fn plan(&self, from: Vec2, to: Vec2, wide: f32) -> Planned {
+        fn plan(&self, from: Vect, to: Vect, wide: f32) -> Planned {
             match self.sees(from, to, wide) {
                 true => Planned::Direct,
-                false => Planned::Via(vec![Vec2::new(0.0, 100.0 + 2.0 * wide)]),
+                false => Planned::Via(vec![Vect::new(0.0, 100.0 + 2.0 * wide)]),
             }
         }
 
-        fn free(&self, at: Vec2, wide: f32) -> bool {
+        fn free(&self, at: Vect, wide: f32) -> bool {
             Bar::distance(at) >= wide
         }
     }
 
-    fn steer_at(route: &mut RobotRoute, p: Vec2, slot: Option<Vec2>) -> Planning {
+    fn steer_at(route: &mut RobotRoute, p: Vect, slot: Option<Vect>) -> Planning {
         let aims = Aims { aim: AIM, slot };
         steer(route, p, aims, 10.0, true, &RobotProgress::default(), &Bar)
     }
 
     /// The swarm's aim, far below: in sight from both sides of the bar.
-    const AIM: Vec2 = Vec2::new(-30.0, -2000.0);
+    const AIM: Vect = Vect::new(-30.0, -2000.0);
 
     #[test]
     fn a_robot_that_sees_its_aim_but_not_its_slot_goes_round_to_the_slot() {
-        let (left, slot) = (Vec2::new(-30.0, 0.0), Vec2::new(30.0, 0.0));
+        let (left, slot) = (Vect::new(-30.0, 0.0), Vect::new(30.0, 0.0));
         let mut route = RobotRoute::default();
         assert!(matches!(steer_at(&mut route, left, Some(slot)), Planning::Planned(true)));
         // Round the bar's top to the slot; the way still leads on to the swarm's aim.
-        assert_eq!(route.points, vec![Vec2::new(0.0, 120.0), slot]);
+        assert_eq!(route.points, vec![Vect::new(0.0, 120.0), slot]);
         assert_eq!(route.target, Some(AIM));
         let (first, beyond) = route.aim().unwrap();
-        assert_eq!(first, Vec2::new(0.0, 120.0));
+        assert_eq!(first, Vect::new(0.0, 120.0));
         assert!((beyond - (120.0f32.hypot(30.0) + slot.distance(AIM))).abs() < 1e-2);
         // Followed until the slot is in sight (here from the bar's far side), then dropped.
         assert!(matches!(steer_at(&mut route, left, Some(slot)), Planning::NotNeeded));
         assert_eq!(route.points.len(), 2);
-        steer_at(&mut route, Vec2::new(20.0, 50.0), Some(slot));
+        steer_at(&mut route, Vect::new(20.0, 50.0), Some(slot));
         assert_eq!(route, RobotRoute::default());
     }
 
     #[test]
     fn a_slot_in_sight_inside_an_obstacle_or_none_needs_no_way() {
-        let left = Vec2::new(-30.0, 0.0);
-        for slot in [None, Some(Vec2::new(-30.0, 50.0)), Some(Vec2::new(0.0, 0.0))] {
+        let left = Vect::new(-30.0, 0.0);
+        for slot in [None, Some(Vect::new(-30.0, 50.0)), Some(Vect::new(0.0, 0.0))] {
             let mut route = RobotRoute::default();
             assert!(matches!(steer_at(&mut route, left, slot), Planning::NotNeeded), "{slot:?}");
             assert_eq!(route, RobotRoute::default());
@@ -452,7 +475,7 @@ mod tests {
     fn a_stalled_robot_plans_again_unless_replanning_on_a_stall_is_off() {
         let stuck =
             RobotProgress { stalled_for: STALL_SECONDS, since_plan: STALL_SECONDS, ..default() };
-        let (p, aim) = (Vec2::new(-30.0, 0.0), Vec2::new(30.0, 0.0));
+        let (p, aim) = (Vect::new(-30.0, 0.0), Vect::new(30.0, 0.0));
         for (replan, planned) in [(true, true), (false, false)] {
             let mut route = RobotRoute::default();
             let aims = Aims { aim, slot: None };
@@ -466,16 +489,16 @@ mod tests {
 
     #[test]
     fn slots_are_the_template_laid_over_the_swarm_turned_or_mirrored() {
-        let template = [(-40.0, 0.0), (0.0, 0.0), (40.0, 0.0), (0.0, 30.0)].map(Vec2::from);
-        let turn = Vec2::from_angle(0.7);
+        let template = [(-40.0, 0.0), (0.0, 0.0), (40.0, 0.0), (0.0, 30.0)].map(Vect::from);
+        let turn = Vect::from_angle(0.7);
         for mirror in [false, true] {
             let robots: Vec<_> = template
                 .iter()
-                .map(|&q| if mirror { Vec2::new(q.x, -q.y) } else { q })
-                .map(|q| turn.rotate(q) + Vec2::new(300.0, -120.0))
+                .map(|&q| if mirror { Vect::new(q.x, -q.y) } else { q })
+                .map(|q| turn.rotate(q) + Vect::new(300.0, -120.0))
                 .collect();
             // The robots a little off their places: the slots are still the template's.
-            let moved: Vec<_> = robots.iter().map(|p| Vector2::new(p.x, p.y)).collect();
+            let moved: Vec<_> = robots.iter().map(|&p| to_na(p)).collect();
             let mut slots = Vec::new();
             fitted_slots(&template, &moved, &mut slots);
             for (s, p) in slots.iter().zip(&robots) {

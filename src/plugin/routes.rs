@@ -1,16 +1,24 @@
 //! Where a swarm's goal force pulls: its waypoints in order, then its goal, each reached
 //! round the static colliders by a planned [`Route`] where the straight line is blocked.
 
+use crate::dim::Vect;
 use std::collections::VecDeque;
 
 use bevy::prelude::*;
 
+#[cfg(not(feature = "dim3"))]
 use super::Steering;
+#[cfg(not(feature = "dim3"))]
 use super::contacts::StaticQuery;
+#[cfg(not(feature = "dim3"))]
 use super::geometry::aim_along;
+#[cfg(not(feature = "dim3"))]
 use super::obstacles::{StaticShape, collect_statics};
+#[cfg(not(feature = "dim3"))]
 use super::steering::Steerings;
+#[cfg(not(feature = "dim3"))]
 use super::{Swarm, SwarmClock, SwarmState, SwarmSystems};
+#[cfg(not(feature = "dim3"))]
 use crate::model::routing::{GridCache, Planned, plan_route_on, seen_from};
 
 /// Points a swarm visits in order before its goal (a scene's `waypoints`, or the app's).
@@ -23,7 +31,7 @@ use crate::model::routing::{GridCache, Planned, plan_route_on, seen_from};
 #[derive(Component, Reflect, Debug, Clone, Default, PartialEq)]
 #[reflect(Component, Default)]
 #[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
-pub struct Waypoints(pub VecDeque<Vec2>);
+pub struct Waypoints(pub VecDeque<Vect>);
 
 /// The way the router planned round the static colliders to the swarm's current target (the
 /// next waypoint, or the goal): the points still to pass, next first. Empty where the
@@ -34,9 +42,9 @@ pub struct Waypoints(pub VecDeque<Vec2>);
 #[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct Route {
     /// The target this route leads to.
-    pub target: Option<Vec2>,
+    pub target: Option<Vect>,
     /// Points still to pass before the target, next first.
-    pub points: Vec<Vec2>,
+    pub points: Vec<Vect>,
     /// No path even one robot wide was found: the swarm heads straight for its target.
     pub blocked: bool,
 }
@@ -49,7 +57,7 @@ pub struct WaypointReached {
     #[event_target]
     pub swarm: Entity,
     /// The waypoint it passed.
-    pub point: Vec2,
+    pub point: Vect,
     /// Waypoints still ahead of it (the goal not counted).
     pub remaining: usize,
     /// The step after which it had passed it.
@@ -95,6 +103,7 @@ impl Default for RoutingSettings {
 /// This step's colliders as the router saw them (in entity order, for the robots' own ways
 /// too), the fixed ones routes were last planned round, and whether those changed this step
 /// (then every swarm's route and every robot's own way is planned again).
+#[cfg(not(feature = "dim3"))]
 #[derive(Resource, Default)]
 pub(crate) struct RoutedWorld {
     /// Every collider that is not a robot or a `Sensor` (empty while no route is planned).
@@ -111,12 +120,14 @@ pub(crate) struct RoutedWorld {
 
 /// The free grids a system's plans searched ([`GridCache`]), kept while the colliders they
 /// were built round stay as they are: plans round unchanged colliders are searches alone.
+#[cfg(not(feature = "dim3"))]
 #[derive(Default)]
 pub(crate) struct KeptGrids {
     round: Vec<StaticShape>,
     cache: GridCache,
 }
 
+#[cfg(not(feature = "dim3"))]
 impl KeptGrids {
     /// The grids for plans round `shapes`: those kept, unless `shapes` changed since.
     pub(crate) fn round(&mut self, shapes: &[StaticShape]) -> &mut GridCache {
@@ -139,6 +150,7 @@ pub const REPLAN_SECONDS: f64 = 1.0;
 /// [`follow_waypoints`](super::geometry::follow_waypoints) has set them along the waypoints
 /// alone). Routes go round the fixed colliders only: a moving one (a kinematic or dynamic
 /// body) is left to the obstacle force, and to the ways robots that stall behind it plan.
+#[cfg(not(feature = "dim3"))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn follow_routes(
     mut swarms: Query<(Entity, &Swarm, &mut SwarmState, &Waypoints, &mut Route)>,
@@ -228,9 +240,10 @@ pub(crate) fn follow_routes(
 
 /// The route for a swarm from `from` to `target`: inflated by its covering disc plus the
 /// margin, or squeezed to one robot plus the margin where nothing that wide connects.
+#[cfg(not(feature = "dim3"))]
 fn plan_for(
     state: &SwarmState,
-    (from, target): (Vec2, Vec2),
+    (from, target): (Vect, Vect),
     settings: &RoutingSettings,
     (shapes, statics, grids): (&[StaticShape], &StaticQuery, &mut GridCache),
 ) -> Planned {
@@ -239,30 +252,32 @@ fn plan_for(
     }
     let (wide, squeeze) = inflation(state, settings);
     let cell = (settings.cell_in_radii * state.robot_radius).max(1e-3);
-    let clearance = |p: Vec2| clearance(p, shapes, statics);
+    let clearance = |p: Vect| clearance(p, shapes, statics);
     let area = search_area(from, target, shapes, wide, cell);
     plan_route_on(from, target, area, (wide, squeeze), cell, clearance, grids)
 }
 
 /// The rectangle a plan from `from` to `target` searches: both ends and every collider's
 /// box, padded by twice the inflation `wide` and four cells.
+#[cfg(not(feature = "dim3"))]
 pub(super) fn search_area(
-    from: Vec2,
-    target: Vec2,
+    from: Vect,
+    target: Vect,
     shapes: &[StaticShape],
     wide: f32,
     cell: f32,
-) -> (Vec2, Vec2) {
+) -> (Vect, Vect) {
     let (mut min, mut max) = (from.min(target), from.max(target));
     for s in shapes {
         (min, max) = (min.min(s.mins), max.max(s.maxs));
     }
-    let pad = Vec2::splat(2.0 * wide + 4.0 * cell);
+    let pad = Vect::splat(2.0 * wide + 4.0 * cell);
     (min - pad, max + pad)
 }
 
 /// How far a swarm's path keeps from colliders: its covering disc plus the margin, and one
 /// robot plus the margin (where nothing wider connects).
+#[cfg(not(feature = "dim3"))]
 fn inflation(state: &SwarmState, settings: &RoutingSettings) -> (f32, f32) {
     let r = state.robot_radius.max(1e-3);
     let margin = settings.margin_in_radii.max(0.0) * r;
@@ -270,9 +285,10 @@ fn inflation(state: &SwarmState, settings: &RoutingSettings) -> (f32, f32) {
 }
 
 /// Whether a swarm at `a` sees `b` ([`seen_from`], sampled every quarter of `radius`).
+#[cfg(not(feature = "dim3"))]
 pub(super) fn in_sight(
-    a: Vec2,
-    b: Vec2,
+    a: Vect,
+    b: Vect,
     radius: f32,
     shapes: &[StaticShape],
     statics: &StaticQuery,
@@ -281,7 +297,8 @@ pub(super) fn in_sight(
 }
 
 /// The distance from `p` to the nearest static collider's surface (0 inside one).
-pub(super) fn clearance(p: Vec2, shapes: &[StaticShape], statics: &StaticQuery) -> f32 {
+#[cfg(not(feature = "dim3"))]
+pub(super) fn clearance(p: Vect, shapes: &[StaticShape], statics: &StaticQuery) -> f32 {
     let mut best = f32::INFINITY;
     for s in shapes {
         if s.box_distance(p) >= best {
@@ -295,6 +312,7 @@ pub(super) fn clearance(p: Vec2, shapes: &[StaticShape], statics: &StaticQuery) 
     best
 }
 
+#[cfg(not(feature = "dim3"))]
 schedule_plugin!(
     /// Waypoints, routes round static colliders and each robot's own way to its swarm's aim
     /// (in the `Geometry` set, after the geometry). Without it a swarm steers straight at its
@@ -302,6 +320,7 @@ schedule_plugin!(
     SwarmRoutingPlugin
 );
 
+#[cfg(not(feature = "dim3"))]
 impl Plugin for SwarmRoutingPlugin {
     fn build(&self, app: &mut App) {
         app.register_type::<Waypoints>()

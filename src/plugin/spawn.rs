@@ -1,6 +1,5 @@
+use crate::dim::{NaVect, Vect, from_planar, to_na, to_vect, translation};
 use bevy::prelude::*;
-
-use nalgebra::Vector2;
 
 use super::{FormationTemplate, MemberOf, Robot, Swarm, Waypoints};
 use crate::model::{Formation, SwarmControllers, assign_slots, formation_template};
@@ -24,7 +23,7 @@ pub struct SwarmSpec {
     /// The swarm's [`Name`].
     pub name: String,
     /// Its goal.
-    pub goal: Vec2,
+    pub goal: Vect,
     /// Its arrival radius.
     pub arrival_radius: f32,
     /// Its controllers.
@@ -32,16 +31,16 @@ pub struct SwarmSpec {
     /// The robot every member is.
     pub robot: Robot,
     /// Start positions, one robot each, in joining order.
-    pub positions: Vec<Vec2>,
+    pub positions: Vec<Vect>,
     /// Points to pass, in order, before the goal ([`Waypoints`]).
-    pub waypoints: Vec<Vec2>,
+    pub waypoints: Vec<Vect>,
     /// The formation to hold ([`FormationTemplate`]), if any.
     pub formation: Option<Formation>,
 }
 
 impl SwarmSpec {
     /// A swarm with the crate's default robot and controllers and no robots yet.
-    pub fn new(name: impl Into<String>, goal: Vec2) -> Self {
+    pub fn new(name: impl Into<String>, goal: Vect) -> Self {
         Self {
             name: name.into(),
             goal,
@@ -66,25 +65,24 @@ impl SwarmSpec {
         let formation = self.formation.as_ref()?;
         let n = self.positions.len();
         let desired = self.controllers.internal.desired_distance;
-        let template = formation_template(formation, n, desired);
+        let template: Vec<NaVect> =
+            formation_template(formation, n, desired).iter().map(from_planar).collect();
         if n == 0 || template.len() != n {
             return None;
         }
-        let at: Vec<Vector2<f32>> = self.positions.iter().map(|p| Vector2::new(p.x, p.y)).collect();
+        let at: Vec<NaVect> = self.positions.iter().map(|&p| to_na(p)).collect();
         let slots = assign_slots(&at, &template);
-        Some(FormationTemplate(
-            slots.iter().map(|&k| Vec2::new(template[k].x, template[k].y)).collect(),
-        ))
+        Some(FormationTemplate(slots.iter().map(|&k| to_vect(template[k])).collect()))
     }
 
     /// Sets the points to pass, in order, before the goal.
-    pub fn with_waypoints(mut self, waypoints: impl IntoIterator<Item = Vec2>) -> Self {
+    pub fn with_waypoints(mut self, waypoints: impl IntoIterator<Item = Vect>) -> Self {
         self.waypoints = waypoints.into_iter().collect();
         self
     }
 
     /// Sets the start positions (one robot each).
-    pub fn with_positions(mut self, positions: impl IntoIterator<Item = Vec2>) -> Self {
+    pub fn with_positions(mut self, positions: impl IntoIterator<Item = Vect>) -> Self {
         self.positions = positions.into_iter().collect();
         self
     }
@@ -116,8 +114,8 @@ impl SwarmSpec {
         (swarm, Name::new(self.name.clone()), Waypoints(self.waypoints.iter().copied().collect()))
     }
 
-    fn robot_at(&self, swarm: Entity, p: Vec2) -> impl Bundle {
-        (self.robot, MemberOf(swarm), Transform::from_xyz(p.x, p.y, 0.0))
+    fn robot_at(&self, swarm: Entity, p: Vect) -> impl Bundle {
+        (self.robot, MemberOf(swarm), Transform::from_translation(translation(p)))
     }
 }
 

@@ -2,10 +2,10 @@
 
 use std::time::{Duration, Instant};
 
+use crate::dim::rapier::prelude::PhysicsSet;
 use bevy::ecs::intern::Interned;
 use bevy::ecs::schedule::ScheduleLabel;
 use bevy::prelude::*;
-use bevy_rapier2d::prelude::PhysicsSet;
 
 use super::SwarmSystems;
 
