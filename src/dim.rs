@@ -9,6 +9,7 @@
 //! | [`NaVect`] | `Vector2<f32>` | `Vector3<f32>` |
 //! | [`DIM`] | 2 | 3 |
 //! | [`Cell`] | `[i32; 2]` | `[i32; 3]` |
+//! | [`Coords`] | `(f32, f32)` | `(f32, f32, f32)` |
 //! | `rapier` | `bevy_rapier2d` | `bevy_rapier3d` |
 
 use bevy::math::Vec3;
@@ -42,6 +43,15 @@ pub type DVect = bevy::math::DVec3;
 
 /// [`Vect`] as the model (nalgebra) takes it.
 pub type NaVect = SVector<f32, DIM>;
+
+/// A point as scene files and formations write it: `(x, y)` in the plane, `(x, y, z)` in
+/// space (`Vect::from` reads it).
+#[cfg(not(feature = "dim3"))]
+pub type Coords = (f32, f32);
+/// A point as scene files and formations write it: `(x, y)` in the plane, `(x, y, z)` in
+/// space (`Vect::from` reads it).
+#[cfg(feature = "dim3")]
+pub type Coords = (f32, f32, f32);
 
 /// A grid cell: one integer coordinate an axis.
 pub type Cell = [i32; DIM];
@@ -196,4 +206,22 @@ pub fn from_planar(p: &nalgebra::Vector2<f32>) -> NaVect {
     v[0] = p.x;
     v[1] = p.y;
     v
+}
+
+/// `p` as scene messages write it: `(x, y)` or `(x, y, z)`.
+pub fn show(p: Vect) -> String {
+    let parts: Vec<String> = p.to_array().iter().map(|c| c.to_string()).collect();
+    format!("({})", parts.join(", "))
+}
+
+/// `p` to one decimal: `(x.x, y.y)` or `(x.x, y.y, z.z)`.
+pub fn show_1(p: Vect) -> String {
+    let parts: Vec<String> = p.to_array().iter().map(|c| format!("{c:.1}")).collect();
+    format!("({})", parts.join(", "))
+}
+
+/// The box `0..size` as scene messages write it: `(0..w, 0..h)` or `(0..w, 0..h, 0..d)`.
+pub fn show_extent(size: Vect) -> String {
+    let parts: Vec<String> = size.to_array().iter().map(|c| format!("0..{c}")).collect();
+    format!("({})", parts.join(", "))
 }

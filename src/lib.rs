@@ -89,11 +89,7 @@ pub mod fuzzy;
 pub mod harness;
 pub mod model;
 pub mod plugin;
-// Planar only, for now: the 3-D build (`dim3`) has the plugin, the model and the harness
-// (docs/dimensions.md).
-#[cfg(not(feature = "dim3"))]
 pub mod report;
-#[cfg(not(feature = "dim3"))]
 pub mod scene;
 #[cfg(all(feature = "viewer", not(feature = "dim3")))]
 pub mod viewer;
@@ -121,7 +117,6 @@ pub mod prelude {
     };
     #[cfg(all(feature = "asset", not(feature = "dim3")))]
     pub use crate::scene::{PartOfScene, SceneParts, SwarmScenePlugin, SwarmSceneRoot};
-    #[cfg(not(feature = "dim3"))]
     pub use crate::scene::{SwarmScene, spawn_scene};
 }
 

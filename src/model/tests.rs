@@ -495,6 +495,7 @@ proptest! {
 
 // ---- formations ----
 
+#[cfg(not(feature = "dim3"))]
 fn nearest_pair(points: &[Vector2<f32>]) -> f32 {
     let mut nearest = f32::INFINITY;
     for i in 0..points.len() {
@@ -505,6 +506,8 @@ fn nearest_pair(points: &[Vector2<f32>]) -> f32 {
     nearest
 }
 
+// The plane's templates (the 3-D ones: bevy_fuzzy_swarm3d/tests/formations.rs).
+#[cfg(not(feature = "dim3"))]
 #[test]
 fn every_template_has_its_nearest_pair_at_the_desired_distance_and_is_centred() {
     let kinds = [
@@ -561,6 +564,7 @@ fn every_template_has_its_nearest_pair_at_the_desired_distance_and_is_centred() 
     assert_eq!((left, right), (3, 3));
 }
 
+#[cfg(not(feature = "dim3"))]
 #[test]
 fn slots_are_assigned_optimally_and_greedily_beyond_the_optimal_size() {
     // Robots exactly on a shuffled template (shifted) get their own points back.
@@ -584,6 +588,7 @@ fn slots_are_assigned_optimally_and_greedily_beyond_the_optimal_size() {
     assert_eq!(slots, (0..big.len()).collect::<Vec<_>>());
 }
 
+#[cfg(not(feature = "dim3"))]
 #[test]
 fn a_swarm_on_its_template_feels_no_internal_force_and_a_distorted_one_is_pulled_back() {
     let c = internal(PairSum::MeanAttraction);

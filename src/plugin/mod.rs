@@ -133,7 +133,6 @@ pub use contacts::{
     ContactKind, ContactLedger, ContactPhase, ContactSettings, ContactStarted, EpisodeRetention,
     SwarmContactsPlugin,
 };
-#[cfg(not(feature = "dim3"))]
 pub(crate) use forces::PARALLEL_PAIRS;
 pub use forces::SwarmForcesPlugin;
 pub use geometry::{SwarmArrived, SwarmGeometryPlugin};

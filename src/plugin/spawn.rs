@@ -1,4 +1,4 @@
-use crate::dim::{NaVect, Vect, from_planar, to_na, to_vect, translation};
+use crate::dim::{NaVect, Vect, to_na, to_vect, translation};
 use bevy::prelude::*;
 
 use super::{FormationTemplate, MemberOf, Robot, Swarm, Waypoints};
@@ -65,8 +65,7 @@ impl SwarmSpec {
         let formation = self.formation.as_ref()?;
         let n = self.positions.len();
         let desired = self.controllers.internal.desired_distance;
-        let template: Vec<NaVect> =
-            formation_template(formation, n, desired).iter().map(from_planar).collect();
+        let template = formation_template(formation, n, desired);
         if n == 0 || template.len() != n {
             return None;
         }

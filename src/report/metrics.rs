@@ -1,5 +1,6 @@
+use crate::dim::rapier::prelude::Velocity;
+use crate::dim::{DIM, Vect, position};
 use bevy::prelude::*;
-use bevy_rapier2d::prelude::Velocity;
 use serde::{Deserialize, Serialize};
 
 use super::recorder::{Recorder, Recording, SwarmSample};
@@ -138,13 +139,13 @@ pub struct LeftBehind {
     /// `swarm/index` (the robot's place in its swarm's joining order).
     pub robot: String,
     /// Where it was at the end.
-    pub position: [f32; 2],
+    pub position: [f32; DIM],
     /// How far from the goal.
     pub goal_distance: f32,
 }
 
 /// The robots of a swarm that are not home at the end.
-fn left_behind(world: &World, swarm: &str, goal: Vec2, members: &[Entity]) -> Vec<LeftBehind> {
+fn left_behind(world: &World, swarm: &str, goal: Vect, members: &[Entity]) -> Vec<LeftBehind> {
     let mut out = Vec::new();
     for (k, &robot) in members.iter().enumerate() {
         let (Some(progress), Some(t)) =
@@ -153,10 +154,10 @@ fn left_behind(world: &World, swarm: &str, goal: Vec2, members: &[Entity]) -> Ve
             continue;
         };
         if !progress.home {
-            let p = t.translation.truncate();
+            let p = position(t.translation);
             out.push(LeftBehind {
                 robot: format!("{swarm}/{k}"),
-                position: [p.x, p.y],
+                position: p.to_array(),
                 goal_distance: p.distance(goal),
             });
         }
@@ -172,9 +173,9 @@ fn final_shape_error(
     members: &[Entity],
     metrics: &SwarmMetrics,
 ) -> Option<f32> {
-    let positions: Vec<Vec2> = members
+    let positions: Vec<Vect> = members
         .iter()
-        .filter_map(|&r| world.get::<Transform>(r).map(|t| t.translation.truncate()))
+        .filter_map(|&r| world.get::<Transform>(r).map(|t| position(t.translation)))
         .collect();
     let template = world.get::<FormationTemplate>(swarm).filter(|t| t.0.len() == positions.len());
     let reference = match template {
@@ -397,7 +398,7 @@ pub fn run_scene_into(
         (names, goals),
         robots.iter().map(Vec::len).sum(),
     )?;
-    let states = |world: &World| -> Vec<Vec<(Vec2, Vec2)>> {
+    let states = |world: &World| -> Vec<Vec<(Vect, Vect)>> {
         robots
             .iter()
             .map(|swarm| {
@@ -406,8 +407,8 @@ pub fn run_scene_into(
                     .map(|&r| {
                         let p = world
                             .get::<Transform>(r)
-                            .map_or(Vec2::ZERO, |t| t.translation.truncate());
-                        let v = world.get::<Velocity>(r).map_or(Vec2::ZERO, |v| v.linear);
+                            .map_or(Vect::ZERO, |t| position(t.translation));
+                        let v = world.get::<Velocity>(r).map_or(Vect::ZERO, |v| v.linear);
                         (p, v)
                     })
                     .collect()

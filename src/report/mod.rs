@@ -19,7 +19,7 @@ pub use metrics::{
     RunOptions, RunOutput, RunSinks, SwarmReport, TimingSets, Timings, Verdict, fnv1a, run_scene,
     run_scene_into, run_scene_to,
 };
-pub use recorder::{METRICS_HEADER, Recording};
+pub use recorder::{METRICS_HEADER, Recording, TRAJECTORY_HEADER};
 
-#[cfg(test)]
+#[cfg(all(test, not(feature = "dim3")))]
 mod tests;

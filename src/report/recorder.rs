@@ -2,6 +2,7 @@
 //! and the plots get bounded, thinned copies of the paths and the series, so memory does
 //! not grow with the run's length.
 
+use crate::dim::{DIM, Vect};
 use std::io::{self, Write};
 
 use bevy::prelude::*;
@@ -57,6 +58,15 @@ pub(crate) fn set_field(field: &mut String, value: impl std::fmt::Display) {
     let _ = write!(field, "{value}");
 }
 
+/// The header of `trajectories.csv`: a row per robot and recorded step, its position and
+/// velocity (with `z` and `vz` in 3-D).
+#[cfg(not(feature = "dim3"))]
+pub const TRAJECTORY_HEADER: [&str; 7] = ["t", "swarm", "robot", "x", "y", "vx", "vy"];
+/// The header of `trajectories.csv`: a row per robot and recorded step, its position and
+/// velocity (with `z` and `vz` in 3-D).
+#[cfg(feature = "dim3")]
+pub const TRAJECTORY_HEADER: [&str; 9] = ["t", "swarm", "robot", "x", "y", "z", "vx", "vy", "vz"];
+
 /// `metrics.csv`'s columns: the time; the swarm; its smallest gap to another swarm's robot
 /// (empty before the first step and while fewer than two swarms have robots) and whether that
 /// gap was measured (`false`:
@@ -69,13 +79,13 @@ pub const METRICS_HEADER: [&str; 7] =
 #[derive(Debug, Clone)]
 pub struct Recording {
     /// Each swarm's robots' positions at the thinned recorded steps (swarm, robot, point).
-    pub paths: Vec<Vec<Vec<Vec2>>>,
+    pub paths: Vec<Vec<Vec<Vect>>>,
     /// `(t, positions per swarm)` at five evenly spaced times, for `snapshots.png`.
-    pub snapshots: Vec<(f32, Vec<Vec<Vec2>>)>,
+    pub snapshots: Vec<(f32, Vec<Vec<Vect>>)>,
     /// `(t, inter-swarm clearance, distortion per swarm)`, thinned.
     pub series: Vec<(f32, Option<f32>, Vec<f32>)>,
     /// Every robot's position and velocity after the last step (swarm, robot).
-    pub last: Vec<Vec<(Vec2, Vec2)>>,
+    pub last: Vec<Vec<(Vect, Vect)>>,
     /// Rows written to `trajectories.csv`.
     pub rows: u64,
 }
@@ -97,12 +107,12 @@ pub(crate) struct Recorder<'w> {
     /// `metrics.csv`: a row per recorded step and swarm.
     metrics: csv::Writer<&'w mut dyn Write>,
     /// The fields of the row being written, reused.
-    fields: [String; 7],
+    fields: [String; 3 + 2 * DIM],
     names: Vec<String>,
-    goals: Vec<Vec2>,
-    paths: Thinned<Vec<Vec<Vec2>>>,
+    goals: Vec<Vect>,
+    paths: Thinned<Vec<Vec<Vect>>>,
     series: Thinned<(f32, Option<f32>, Vec<f32>)>,
-    snapshots: Vec<(f32, Vec<Vec<Vec2>>)>,
+    snapshots: Vec<(f32, Vec<Vec<Vect>>)>,
     records: u64,
     rows: u64,
 }
@@ -113,11 +123,11 @@ impl<'w> Recorder<'w> {
     pub(crate) fn new(
         csv: &'w mut dyn Write,
         metrics: &'w mut dyn Write,
-        (names, goals): (Vec<String>, Vec<Vec2>),
+        (names, goals): (Vec<String>, Vec<Vect>),
         robots: usize,
     ) -> io::Result<Self> {
         let mut csv = csv_writer(csv);
-        csv.write_record(["t", "swarm", "robot", "x", "y", "vx", "vy"])?;
+        csv.write_record(TRAJECTORY_HEADER)?;
         let mut metrics = csv_writer(metrics);
         metrics.write_record(METRICS_HEADER)?;
         let per_path = (PATH_POINTS_IN_ALL / robots.max(1)).clamp(16, PATH_POINTS);
@@ -140,7 +150,7 @@ impl<'w> Recorder<'w> {
     pub(crate) fn record(
         &mut self,
         t: f32,
-        states: &[Vec<(Vec2, Vec2)>],
+        states: &[Vec<(Vect, Vect)>],
         clearance: Option<f32>,
         swarms: &[SwarmSample],
     ) -> io::Result<()> {
@@ -158,16 +168,17 @@ impl<'w> Recorder<'w> {
             set_field(&mut f[4], sample.distortion);
             let n = robots.len().max(1) as f32;
             let speed = robots.iter().map(|s| s.1.length()).sum::<f32>() / n;
-            let centroid = robots.iter().map(|s| s.0).sum::<Vec2>() / n;
+            let centroid = robots.iter().map(|s| s.0).sum::<Vect>() / n;
             set_field(&mut f[5], speed);
             set_field(&mut f[6], centroid.distance(*goal));
-            self.metrics.write_record(f.iter())?;
+            self.metrics.write_record(f[..METRICS_HEADER.len()].iter())?;
         }
         for (name, robots) in self.names.iter().zip(states) {
             set_field(&mut f[1], name);
             for (k, (p, v)) in robots.iter().enumerate() {
                 set_field(&mut f[2], k);
-                for (field, x) in f[3..].iter_mut().zip([p.x, p.y, v.x, v.y]) {
+                let values = p.to_array().into_iter().chain(v.to_array());
+                for (field, x) in f[3..].iter_mut().zip(values) {
                     set_field(field, x);
                 }
                 self.csv.write_record(f.iter())?;
@@ -184,7 +195,7 @@ impl<'w> Recorder<'w> {
     }
 
     /// A snapshot for `snapshots.png`.
-    pub(crate) fn snapshot(&mut self, t: f32, states: &[Vec<(Vec2, Vec2)>]) {
+    pub(crate) fn snapshot(&mut self, t: f32, states: &[Vec<(Vect, Vect)>]) {
         if self.snapshots.last().is_none_or(|(st, _)| *st != t) {
             let positions = states.iter().map(|r| r.iter().map(|s| s.0).collect()).collect();
             self.snapshots.push((t, positions));
@@ -192,11 +203,11 @@ impl<'w> Recorder<'w> {
     }
 
     /// The bounded copies, with the state after the last step.
-    pub(crate) fn finish(mut self, last: Vec<Vec<(Vec2, Vec2)>>) -> io::Result<Recording> {
+    pub(crate) fn finish(mut self, last: Vec<Vec<(Vect, Vect)>>) -> io::Result<Recording> {
         self.csv.flush()?;
         self.metrics.flush()?;
         let swarms = last.len();
-        let mut paths: Vec<Vec<Vec<Vec2>>> =
+        let mut paths: Vec<Vec<Vec<Vect>>> =
             last.iter().map(|r| vec![Vec::new(); r.len()]).collect();
         for sample in
             self.paths.samples.iter().chain(std::iter::once(

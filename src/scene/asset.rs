@@ -15,6 +15,7 @@
 //! }
 //! ```
 
+use crate::dim::Vect;
 use bevy::asset::io::Reader;
 use bevy::asset::{AssetLoader, LoadContext};
 use bevy::prelude::*;
@@ -108,17 +109,17 @@ pub struct SwarmSceneRoot {
     /// The scene.
     pub scene: Handle<SwarmScene>,
     /// Added to every position of the scene (starts, goals, waypoints, obstacles, walls).
-    pub offset: Vec2,
+    pub offset: Vect,
 }
 
 impl SwarmSceneRoot {
     /// A root for `scene`, in the file's coordinates.
     pub fn new(scene: Handle<SwarmScene>) -> Self {
-        Self { scene, offset: Vec2::ZERO }
+        Self { scene, offset: Vect::ZERO }
     }
 
     /// Shifts the whole scene by `offset`.
-    pub fn with_offset(mut self, offset: Vec2) -> Self {
+    pub fn with_offset(mut self, offset: Vect) -> Self {
         self.offset = offset;
         self
     }
@@ -148,7 +149,7 @@ impl SceneParts {
 #[derive(Component, Debug, Clone, Copy, PartialEq)]
 struct SpawnedScene {
     scene: AssetId<SwarmScene>,
-    offset: Vec2,
+    offset: Vect,
 }
 
 /// Spawns every root whose scene is loaded and not yet spawned as it says, and respawns

@@ -3,6 +3,9 @@
 
 use serde::{Deserialize, Serialize};
 
+#[cfg(feature = "dim3")]
+use super::space::{ObstacleSpec, Spawn};
+use crate::dim::Coords;
 use crate::fuzzy::FuzzySpec;
 use crate::model::{Formation, PairSum, Passing, SwarmGap};
 use crate::plugin::Steering;
@@ -133,20 +136,26 @@ pub enum ActuationSpec {
     Velocity,
 }
 
-/// The field: `size` (width, height) with the origin at the lower-left corner.
+/// The field: `size` (width, height; in 3-D width, depth, height) with the origin at the
+/// lower-left (bottom) corner.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct WorldSpec {
-    /// Width and height.
-    pub size: (f32, f32),
-    /// Adds the four bounds as walls (left out: the profile's, on for `Crate`, off for
-    /// `Paper`; a resolved scene always says).
+    /// Width and height (`(x, y, z)` extents in 3-D).
+    pub size: Coords,
+    /// Adds the four bounds as walls (in 3-D the six faces, ground and ceiling included;
+    /// left out: the profile's, on for `Crate`, off for `Paper`; a resolved scene always
+    /// says).
     pub walls: Option<bool>,
 }
 
 impl Default for WorldSpec {
     fn default() -> Self {
-        Self { size: (1200.0, 1200.0), walls: None }
+        #[cfg(not(feature = "dim3"))]
+        let size = (1200.0, 1200.0);
+        #[cfg(feature = "dim3")]
+        let size = (1200.0, 1200.0, 1200.0);
+        Self { size, walls: None }
     }
 }
 
@@ -296,10 +305,10 @@ pub struct SwarmFile {
     /// Start layout.
     pub spawn: Spawn,
     /// Goal position.
-    pub goal: (f32, f32),
+    pub goal: Coords,
     /// Points to pass, in order, before the goal.
     #[serde(default)]
-    pub waypoints: Vec<(f32, f32)>,
+    pub waypoints: Vec<Coords>,
     /// A shape to hold (`Ring`, `Line(angle: a)`, `Wedge(angle: a)`, `Lattice`,
     /// `Points([(x, y), …])`).
     #[serde(default)]
@@ -315,7 +324,8 @@ pub struct SwarmFile {
     pub controllers: ControllersSpec,
 }
 
-/// Start layouts.
+/// Start layouts (the plane's; space's are `Grid`, `Ball`, `Random`, `Points`, `Plane`).
+#[cfg(not(feature = "dim3"))]
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub enum Spawn {
@@ -344,7 +354,9 @@ pub enum Spawn {
     Points(Vec<(f32, f32)>),
 }
 
-/// An obstacle: fixed, or moving along a [`Motion`].
+/// An obstacle: fixed, or moving along a [`Motion`] (the plane's; space's are `Sphere`,
+/// `Box` and `Cylinder`).
+#[cfg(not(feature = "dim3"))]
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub enum ObstacleSpec {
@@ -376,6 +388,7 @@ pub enum ObstacleSpec {
     Polygon(Vec<(f32, f32)>, #[serde(default)] Motion),
 }
 
+#[cfg(not(feature = "dim3"))]
 impl ObstacleSpec {
     /// How it moves.
     pub fn motion(&self) -> &Motion {
@@ -413,7 +426,7 @@ pub enum Motion {
     /// ([`Patrol`](crate::plugin::Patrol)).
     Patrol {
         /// The corners of its loop after its start.
-        points: Vec<(f32, f32)>,
+        points: Vec<Coords>,
         /// Units a second along the loop.
         speed: f32,
     },

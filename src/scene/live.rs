@@ -34,10 +34,10 @@
 //! assert_eq!(app.world().resource::<SwarmClock>().step, 50);
 //! ```
 
+use crate::dim::rapier::plugin::RapierContextInitialization;
+use crate::dim::rapier::prelude::*;
 use bevy::ecs::schedule::SingleThreadedExecutor;
 use bevy::prelude::*;
-use bevy_rapier2d::plugin::RapierContextInitialization;
-use bevy_rapier2d::prelude::*;
 
 use super::{SwarmScene, spawn_scene};
 use crate::harness;

@@ -22,10 +22,13 @@
 mod asset;
 mod error;
 mod format;
+#[cfg(not(feature = "dim3"))]
 mod layout;
 mod live;
 mod resolve;
 mod resolved;
+#[cfg(feature = "dim3")]
+mod space;
 mod spawn;
 
 #[cfg(feature = "asset")]
@@ -33,11 +36,14 @@ pub use asset::{PartOfScene, SceneParts, SwarmSceneLoader, SwarmScenePlugin, Swa
 pub use error::{Problem, SceneError};
 pub use format::{
     ActuationSpec, AvoidanceSpec, ControllersSpec, GoalSpec, InternalSpec, Motion, NoiseSpec,
-    ObstacleSpec, PairSpec, Profile, RobotSpec, SceneFile, SensingSpec, Spawn, SwarmFile, TimeSpec,
-    WorldSpec,
+    PairSpec, Profile, RobotSpec, SceneFile, SensingSpec, SwarmFile, TimeSpec, WorldSpec,
 };
+#[cfg(not(feature = "dim3"))]
+pub use format::{ObstacleSpec, Spawn};
 pub use live::{LivePlayback, LiveScene, RestartScene, SwarmLiveScenePlugin, step_once};
 pub use resolve::{DEFAULT_MAX_ROBOTS, EditScene, ReadFile, SceneOptions, SceneSwarm, SwarmScene};
+#[cfg(feature = "dim3")]
+pub use space::{ObstacleSpec, Spawn};
 
 /// The old name of [`SwarmScene`] (it clashed with Bevy's `Scene` in glob imports).
 #[deprecated(since = "0.1.0", note = "renamed to `SwarmScene`")]

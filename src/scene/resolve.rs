@@ -3,11 +3,14 @@
 
 use std::path::Path;
 
-use bevy::math::Vec2;
+use crate::dim::{Coords, Vect, show, show_1, show_extent};
 
+#[cfg(not(feature = "dim3"))]
+use super::Motion;
+#[cfg(not(feature = "dim3"))]
 use super::layout;
 use super::{
-    ActuationSpec, ControllersSpec, Motion, ObstacleSpec, PairSpec, Problem, Profile, RobotSpec,
+    ActuationSpec, ControllersSpec, ObstacleSpec, PairSpec, Problem, Profile, RobotSpec,
     SceneError, SceneFile, SplitMix64, TimeSpec, WorldSpec,
 };
 use crate::fuzzy::FuzzySpec;
@@ -72,9 +75,9 @@ pub struct SceneSwarm {
     /// RGB colour.
     pub color: [u8; 3],
     /// Goal.
-    pub goal: Vec2,
+    pub goal: Vect,
     /// Points to pass, in order, before the goal.
-    pub waypoints: Vec<Vec2>,
+    pub waypoints: Vec<Vect>,
     /// The shape it holds, if any.
     pub formation: Option<Formation>,
     /// Arrival radius.
@@ -86,10 +89,10 @@ pub struct SceneSwarm {
     /// The start layout as the file gives it.
     pub spawn: super::Spawn,
     /// Start positions (the layout's, moved by the scene's `noise.start`).
-    pub positions: Vec<Vec2>,
+    pub positions: Vec<Vect>,
 }
 
-struct Checker<'a> {
+pub(crate) struct Checker<'a> {
     text: &'a str,
     problems: Vec<Problem>,
     /// Reads a controller file the scene names.
@@ -161,13 +164,25 @@ fn ron_options() -> ron::Options {
 impl Checker<'_> {
     /// Records a problem, locating `key` in the file (after `anchor`, the swarm's name, when
     /// given) to report a line.
-    fn problem(&mut self, anchor: Option<&str>, key: &str, field: String, message: String) {
+    pub(crate) fn problem(
+        &mut self,
+        anchor: Option<&str>,
+        key: &str,
+        field: String,
+        message: String,
+    ) {
         let start = anchor.and_then(|a| self.text.find(&format!("\"{a}\"")));
         self.problem_after(start, key, field, message);
     }
 
     /// Records a problem, locating `key` in the file after byte `start` (where given).
-    fn problem_after(&mut self, start: Option<usize>, key: &str, field: String, message: String) {
+    pub(crate) fn problem_after(
+        &mut self,
+        start: Option<usize>,
+        key: &str,
+        field: String,
+        message: String,
+    ) {
         let from = start.unwrap_or(0);
         // The field itself, not one whose name ends in it (`safe_distance:` for `distance`).
         let text = self.text;
@@ -191,7 +206,7 @@ impl Checker<'_> {
         }
     }
 
-    fn positive(&mut self, anchor: Option<&str>, path: &str, key: &str, value: f32) {
+    pub(crate) fn positive(&mut self, anchor: Option<&str>, path: &str, key: &str, value: f32) {
         if !value.is_finite() {
             self.problem(anchor, key, path.into(), format!("must be a finite number, got {value}"));
         } else if value <= 0.0 {
@@ -199,7 +214,7 @@ impl Checker<'_> {
         }
     }
 
-    fn finite(&mut self, anchor: Option<&str>, path: &str, key: &str, values: &[f32]) {
+    pub(crate) fn finite(&mut self, anchor: Option<&str>, path: &str, key: &str, values: &[f32]) {
         if let Some(v) = values.iter().find(|v| !v.is_finite()) {
             self.problem(anchor, key, path.into(), format!("must be finite numbers, got {v}"));
         }
@@ -384,6 +399,7 @@ fn parse_color(text: &str) -> Option<[u8; 3]> {
     Some([byte(0)?, byte(2)?, byte(4)?])
 }
 
+#[cfg(not(feature = "dim3"))]
 fn convex(points: &[(f32, f32)]) -> bool {
     let n = points.len();
     let mut sign = 0.0f32;
@@ -449,7 +465,7 @@ impl SwarmScene {
     /// of an obstacle or a wall, the force holds it off.
     fn held_off(&self, swarm: &SceneSwarm) -> Vec<String> {
         let (r, safe) = (swarm.robot.radius, swarm.controllers.obstacle.safe_distance);
-        let (w, h) = self.world.size;
+        let size = Vect::from(self.world.size);
         let points = std::iter::once(("goal".to_string(), swarm.goal)).chain(
             swarm.waypoints.iter().enumerate().map(|(k, &p)| (format!("waypoints[{k}]"), p)),
         );
@@ -462,16 +478,17 @@ impl SwarmScene {
                 .map(|(i, o)| (format!("obstacles[{i}]"), obstacle_gap(o, p)))
                 .collect();
             if self.world.has_walls() {
-                let wall = p.x.min(p.y).min(w - p.x).min(h - p.y);
+                let wall = p.min_element().min((size - p).min_element());
                 near.push(("the wall".to_string(), wall));
             }
             for (what, gap) in near {
                 if gap - r < safe {
                     out.push(format!(
-                        "warning: swarm \"{}\": its {field} ({}, {}) is {gap:.1} from {what}'s \
+                        "warning: swarm \"{}\": its {field} {} is {gap:.1} from {what}'s \
                          surface, closer than a robot's radius {r} plus the obstacle force's safe \
                          distance {safe}: a robot is held off it and cannot rest there",
-                        swarm.name, p.x, p.y
+                        swarm.name,
+                        show(p)
                     ));
                 }
             }
@@ -620,7 +637,10 @@ impl SwarmScene {
             .collect();
         let noise = check_noise(&f, &mut ck);
         let sensing = check_sensing(&f, &mut ck);
+        #[cfg(not(feature = "dim3"))]
         check_obstacles(&f.obstacles, &mut ck);
+        #[cfg(feature = "dim3")]
+        super::space::check_obstacles(&f.obstacles, &mut ck);
         check_goals_clear_of_obstacles(&swarms, &f.obstacles, &mut ck);
         check_spawn_overlaps(&swarms, &f.world, &f.obstacles, &mut ck);
         let swarms = jitter_starts(swarms, f.noise.start, f.seed);
@@ -709,18 +729,29 @@ fn jitter_starts(mut swarms: Vec<SceneSwarm>, radius: f32, seed: u64) -> Vec<Sce
     }
     let mut rng = SplitMix64::new(seed ^ 0x6a69_7474_6572);
     for p in swarms.iter_mut().flat_map(|s| s.positions.iter_mut()) {
-        let r = radius * rng.unit().sqrt();
-        let angle = std::f32::consts::TAU * rng.unit();
-        *p += Vec2::from_angle(angle) * r;
+        #[cfg(not(feature = "dim3"))]
+        {
+            let r = radius * rng.unit().sqrt();
+            let angle = std::f32::consts::TAU * rng.unit();
+            *p += Vect::from_angle(angle) * r;
+        }
+        // Uniform over the ball: a radius by volume, a direction uniform on the sphere.
+        #[cfg(feature = "dim3")]
+        {
+            let r = radius * rng.unit().cbrt();
+            let (z, angle) = (2.0 * rng.unit() - 1.0, std::f32::consts::TAU * rng.unit());
+            let across = (1.0 - z * z).max(0.0).sqrt();
+            *p += Vect::new(across * angle.cos(), across * angle.sin(), z) * r;
+        }
     }
     swarms
 }
 
 /// The scene's own fields: the world, the time, the name, the robot limit, the controller.
 fn check_header(f: &SceneFile, max_robots: usize, ck: &mut Checker) {
-    let (w, h) = f.world.size;
-    ck.positive(None, "world.size", "size", w);
-    ck.positive(None, "world.size", "size", h);
+    for extent in Vect::from(f.world.size).to_array() {
+        ck.positive(None, "world.size", "size", extent);
+    }
     ck.positive(None, "time.dt", "dt", f.time.dt);
     ck.positive(None, "time.duration", "duration", f.time.duration);
     if !(f.time.settle.is_finite() && f.time.settle >= 0.0) {
@@ -774,7 +805,7 @@ fn resolve_swarm(
     rng: &mut SplitMix64,
     ck: &mut Checker,
 ) -> SceneSwarm {
-    let (w, h) = f.world.size;
+    let size = Vect::from(f.world.size);
     let anchor = Some(s.name.as_str());
     let prefix = format!("swarms[{i}].");
     if s.name.trim().is_empty() {
@@ -819,24 +850,20 @@ fn resolve_swarm(
     {
         controllers.internal.desired_distance = crate::defaults::desired_distance(robot.radius);
     }
-    let mut inside = |point: Vec2, key: &str, path: String| {
-        ck.finite(anchor, &path, key, &[point.x, point.y]);
-        if point.is_finite() && !(0.0..=w).contains(&point.x) | !(0.0..=h).contains(&point.y) {
-            ck.problem(
-                anchor,
-                key,
-                path,
-                format!("({}, {}) is outside the world (0..{w}, 0..{h})", point.x, point.y),
-            );
+    let mut inside = |point: Vect, key: &str, path: String| {
+        ck.finite(anchor, &path, key, &point.to_array());
+        if point.is_finite() && !(point.cmpge(Vect::ZERO).all() && point.cmple(size).all()) {
+            let message = format!("{} is outside the world {}", show(point), show_extent(size));
+            ck.problem(anchor, key, path, message);
         }
         point
     };
-    let goal = inside(Vec2::from(s.goal), "goal", format!("{prefix}goal"));
-    let waypoints: Vec<Vec2> = s
+    let goal = inside(Vect::from(s.goal), "goal", format!("{prefix}goal"));
+    let waypoints: Vec<Vect> = s
         .waypoints
         .iter()
         .enumerate()
-        .map(|(k, &p)| inside(Vec2::from(p), "waypoints", format!("{prefix}waypoints[{k}]")))
+        .map(|(k, &p)| inside(Vect::from(p), "waypoints", format!("{prefix}waypoints[{k}]")))
         .collect();
     if let Some(formation) = &s.formation {
         let path = format!("{prefix}formation");
@@ -852,9 +879,7 @@ fn resolve_swarm(
                 points.len(),
                 s.robots
             )),
-            Formation::Points(points)
-                if points.iter().any(|p| !p.0.is_finite() || !p.1.is_finite()) =>
-            {
+            Formation::Points(points) if points.iter().any(|&p| !Vect::from(p).is_finite()) => {
                 Some("every point must be finite".into())
             }
             Formation::Points(points)
@@ -880,11 +905,15 @@ fn resolve_swarm(
             [0, 0, 0]
         }),
     };
+    #[cfg(feature = "dim3")]
+    let spawn_ok = super::space::check_spawn(&s.spawn, anchor, &prefix, ck);
+    #[cfg(not(feature = "dim3"))]
     let mut centred = |center: (f32, f32), key: &str, size: f32| {
         ck.finite(anchor, &format!("{prefix}spawn.center"), "center", &[center.0, center.1]);
         ck.positive(anchor, &format!("{prefix}spawn.{key}"), key, size);
         size.is_finite() && size > 0.0
     };
+    #[cfg(not(feature = "dim3"))]
     let spawn_ok = match &s.spawn {
         &super::Spawn::Grid { center, spacing } => centred(center, "spacing", spacing),
         &super::Spawn::Disc { center, radius } | &super::Spawn::Random { center, radius } => {
@@ -897,7 +926,11 @@ fn resolve_swarm(
         }
     };
     let positions = if spawn_ok && s.robots > 0 && s.robots <= max_robots && robot.radius > 0.0 {
-        match layout::positions(&s.spawn, s.robots, robot.radius, rng) {
+        #[cfg(not(feature = "dim3"))]
+        let positions = layout::positions(&s.spawn, s.robots, robot.radius, rng);
+        #[cfg(feature = "dim3")]
+        let positions = super::space::positions(&s.spawn, s.robots, robot.radius, rng);
+        match positions {
             Ok(p) => p,
             Err(message) => {
                 ck.problem(anchor, "spawn", format!("{prefix}spawn"), message);
@@ -922,6 +955,7 @@ fn resolve_swarm(
 }
 
 /// Every obstacle finite, of a positive size, a polygon convex, a patrol well formed.
+#[cfg(not(feature = "dim3"))]
 fn check_obstacles(obstacles: &[ObstacleSpec], ck: &mut Checker) {
     let mut patrols = 0;
     for (i, o) in obstacles.iter().enumerate() {
@@ -958,9 +992,15 @@ fn check_obstacles(obstacles: &[ObstacleSpec], ck: &mut Checker) {
 
 /// A patrol's points finite and at least one, its speed positive; `nth` is its place among
 /// the file's patrols, to find its line.
-fn check_patrol(points: &[(f32, f32)], speed: f32, path: &str, nth: usize, ck: &mut Checker) {
+pub(crate) fn check_patrol(
+    points: &[Coords],
+    speed: f32,
+    path: &str,
+    nth: usize,
+    ck: &mut Checker,
+) {
     let start = ck.text.match_indices("Patrol(").nth(nth).map(|(i, _)| i);
-    let flat: Vec<f32> = points.iter().flat_map(|p| [p.0, p.1]).collect();
+    let flat: Vec<f32> = points.iter().flat_map(|&p| Vect::from(p).to_array()).collect();
     if let Some(v) = flat.iter().find(|v| !v.is_finite()) {
         let message = format!("must be finite numbers, got {v}");
         ck.problem_after(start, "points", format!("{path}.points"), message);
@@ -991,7 +1031,7 @@ fn check_goals_clear_of_obstacles(
         );
         for (key, path, p) in points {
             if obstacles.iter().any(|o| obstacle_gap(o, p) < 0.0) {
-                let message = format!("({}, {}) is inside an obstacle", p.x, p.y);
+                let message = format!("{} is inside an obstacle", show(p));
                 ck.problem(Some(&swarm.name), key, path, message);
             }
         }
@@ -1018,9 +1058,9 @@ fn check_spawn_overlaps(
     obstacles: &[ObstacleSpec],
     ck: &mut Checker,
 ) {
-    let (w, h) = world.size;
+    let size = Vect::from(world.size);
     // Sort by x and sweep: only robots within two radii in x can overlap.
-    let mut all: Vec<(usize, usize, Vec2, f32)> = swarms
+    let mut all: Vec<(usize, usize, Vect, f32)> = swarms
         .iter()
         .enumerate()
         .flat_map(|(s, sw)| {
@@ -1033,7 +1073,7 @@ fn check_spawn_overlaps(
     for i in 0..all.len() {
         let (s, k, p, r) = all[i];
         let name = swarms[s].name.as_str();
-        if p.x - r < 0.0 || p.y - r < 0.0 || p.x + r > w || p.y + r > h {
+        if (p - r).cmplt(Vect::ZERO).any() || (p + r).cmpgt(size).any() {
             let what = if world.has_walls() {
                 "overlaps a wall or lies outside the world"
             } else {
@@ -1043,7 +1083,7 @@ fn check_spawn_overlaps(
                 Some(name),
                 "spawn",
                 format!("swarms[{s}].spawn"),
-                format!("robot {k} at ({:.1}, {:.1}) {what} (0..{w}, 0..{h})", p.x, p.y),
+                format!("robot {k} at {} {what} {}", show_1(p), show_extent(size)),
             );
             reported += 1;
         }
@@ -1053,17 +1093,24 @@ fn check_spawn_overlaps(
                     Some(name),
                     "spawn",
                     format!("swarms[{s}].spawn"),
-                    format!("robot {k} at ({:.1}, {:.1}) overlaps an obstacle", p.x, p.y),
+                    format!("robot {k} at {} overlaps an obstacle", show_1(p)),
                 );
                 reported += 1;
             }
         }
         for &(s2, k2, q, r2) in all[i + 1..].iter().take_while(|e| e.2.x - p.x < r + max_r) {
             if p.distance(q) < r + r2 {
-                ck.problem(Some(name), "spawn", format!("swarms[{s}].spawn"), format!(
-                    "robot {k} of \"{name}\" at ({:.1}, {:.1}) overlaps robot {k2} of \"{}\" at ({:.1}, {:.1})",
-                    p.x, p.y, swarms[s2].name, q.x, q.y
-                ));
+                ck.problem(
+                    Some(name),
+                    "spawn",
+                    format!("swarms[{s}].spawn"),
+                    format!(
+                        "robot {k} of \"{name}\" at {} overlaps robot {k2} of \"{}\" at {}",
+                        show_1(p),
+                        swarms[s2].name,
+                        show_1(q)
+                    ),
+                );
                 reported += 1;
             }
         }
@@ -1080,17 +1127,24 @@ fn check_spawn_overlaps(
 }
 
 /// Distance from `p` to an obstacle's boundary (negative inside).
-pub(crate) fn obstacle_gap(obstacle: &ObstacleSpec, p: Vec2) -> f32 {
+#[cfg(feature = "dim3")]
+pub(crate) fn obstacle_gap(obstacle: &ObstacleSpec, p: Vect) -> f32 {
+    obstacle.gap(p)
+}
+
+/// Distance from `p` to an obstacle's boundary (negative inside).
+#[cfg(not(feature = "dim3"))]
+pub(crate) fn obstacle_gap(obstacle: &ObstacleSpec, p: Vect) -> f32 {
     match obstacle {
-        &ObstacleSpec::Circle { center, radius, .. } => p.distance(Vec2::from(center)) - radius,
+        &ObstacleSpec::Circle { center, radius, .. } => p.distance(Vect::from(center)) - radius,
         &ObstacleSpec::Rect { center, size, angle, .. } => {
             if !angle.is_finite() {
                 // Reported as the obstacle's own problem; no gap to judge others by.
                 return f32::NAN;
             }
-            let local = Vec2::from_angle(-angle.to_radians()).rotate(p - Vec2::from(center));
-            let q = local.abs() - Vec2::from(size) / 2.0;
-            q.max(Vec2::ZERO).length() + q.x.max(q.y).min(0.0)
+            let local = Vect::from_angle(-angle.to_radians()).rotate(p - Vect::from(center));
+            let q = local.abs() - Vect::from(size) / 2.0;
+            q.max(Vect::ZERO).length() + q.x.max(q.y).min(0.0)
         }
         ObstacleSpec::Polygon(points, _) => {
             // Signed distance to a convex polygon: the largest signed edge distance, or the
@@ -1107,10 +1161,10 @@ pub(crate) fn obstacle_gap(obstacle: &ObstacleSpec, p: Vec2) -> f32 {
             let mut best = f32::INFINITY;
             let mut max_edge = f32::NEG_INFINITY;
             for i in 0..n {
-                let a = Vec2::from(points[i]);
-                let b = Vec2::from(points[(i + 1) % n]);
+                let a = Vect::from(points[i]);
+                let b = Vect::from(points[(i + 1) % n]);
                 let e = b - a;
-                let normal = Vec2::new(e.y, -e.x).normalize_or_zero() * orient;
+                let normal = Vect::new(e.y, -e.x).normalize_or_zero() * orient;
                 let d = (p - a).dot(normal);
                 max_edge = max_edge.max(d);
                 if d > 0.0 {
@@ -1125,7 +1179,7 @@ pub(crate) fn obstacle_gap(obstacle: &ObstacleSpec, p: Vec2) -> f32 {
     }
 }
 
-#[cfg(test)]
+#[cfg(all(test, not(feature = "dim3")))]
 mod tests {
     use super::SwarmScene;
 

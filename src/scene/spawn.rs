@@ -1,10 +1,12 @@
 use bevy::prelude::*;
-use bevy_rapier2d::prelude::*;
 
-use super::{Motion, ObstacleSpec, SwarmScene};
+use super::{Motion, SwarmScene};
+use crate::dim::rapier::prelude::*;
+use crate::dim::{Coords, Vect};
 use crate::plugin::{Obstacle, Patrol, RoutingSettings, SpawnSwarm, SwarmColor, SwarmSpec, Wall};
 
 /// Thickness of the wall boxes laid just outside the field.
+#[cfg(not(feature = "dim3"))]
 const WALL_THICKNESS: f32 = 50.0;
 
 /// Spawns a scene into `world`: walls, obstacles, then the swarms in file order. Returns the
@@ -37,7 +39,7 @@ pub fn spawn_scene(world: &mut World, scene: &SwarmScene) -> Vec<Entity> {
         routing.enabled = enabled;
         world.insert_resource(routing);
     }
-    for part in static_parts(scene, Vec2::ZERO) {
+    for part in static_parts(scene, Vect::ZERO) {
         let wall = part.wall;
         let (body, patrol) = part.body();
         let mut e = world.spawn(body);
@@ -50,7 +52,7 @@ pub fn spawn_scene(world: &mut World, scene: &SwarmScene) -> Vec<Entity> {
             e.insert(Obstacle)
         };
     }
-    swarm_specs(scene, Vec2::ZERO)
+    swarm_specs(scene, Vect::ZERO)
         .map(|(spec, color)| {
             let swarm = world.spawn_swarm(spec);
             world.entity_mut(swarm).insert(color);
@@ -70,6 +72,16 @@ pub(crate) struct StaticPart {
 }
 
 impl StaticPart {
+    /// A wall or an obstacle with its collider, pose and patrol.
+    pub(crate) fn new(
+        wall: bool,
+        collider: Collider,
+        transform: Transform,
+        patrol: Option<Patrol>,
+    ) -> Self {
+        Self { wall, collider, transform, patrol }
+    }
+
     /// Its name, body (fixed, or kinematic with its [`Patrol`]), collider and pose (the
     /// marker is the caller's to add).
     pub(crate) fn body(self) -> (impl Bundle, Option<Patrol>) {
@@ -82,8 +94,26 @@ impl StaticPart {
     }
 }
 
+/// How an obstacle whose reference point is at `reference` moves: a patrol from there
+/// through its points (shifted by `offset`), or none.
+pub(crate) fn patrol_of(motion: &Motion, reference: Coords, offset: Vect) -> Option<Patrol> {
+    match motion {
+        Motion::Fixed => None,
+        Motion::Patrol { points, speed } => {
+            let start = Vect::from(reference) + offset;
+            let corners = points.iter().map(|&p| Vect::from(p) + offset);
+            Some(Patrol::new(std::iter::once(start).chain(corners), *speed))
+        }
+    }
+}
+
+#[cfg(feature = "dim3")]
+pub(crate) use super::space::static_parts;
+
 /// The scene's walls (when it has them) and obstacles, shifted by `offset`.
+#[cfg(not(feature = "dim3"))]
 pub(crate) fn static_parts(scene: &SwarmScene, offset: Vec2) -> Vec<StaticPart> {
+    use super::ObstacleSpec;
     let mut parts = Vec::new();
     let at = |p: Vec2| Transform::from_translation((p + offset).extend(0.0));
     let (w, h) = scene.world.size;
@@ -96,18 +126,11 @@ pub(crate) fn static_parts(scene: &SwarmScene, offset: Vec2) -> Vec<StaticPart> 
             (Vec2::new(w + t / 2.0, h / 2.0), Vec2::new(t / 2.0, h / 2.0 + t)),
         ] {
             let collider = Collider::cuboid(half.x, half.y);
-            parts.push(StaticPart { wall: true, collider, transform: at(center), patrol: None });
+            parts.push(StaticPart::new(true, collider, at(center), None));
         }
     }
     for obstacle in &scene.obstacles {
-        let patrol = match obstacle.motion() {
-            Motion::Fixed => None,
-            Motion::Patrol { points, speed } => {
-                let start = Vec2::from(obstacle.reference()) + offset;
-                let corners = points.iter().map(|&p| Vec2::from(p) + offset);
-                Some(Patrol::new(std::iter::once(start).chain(corners), *speed))
-            }
-        };
+        let patrol = patrol_of(obstacle.motion(), obstacle.reference(), offset);
         let (collider, transform) = match obstacle {
             &ObstacleSpec::Circle { center, radius, .. } => {
                 (Collider::ball(radius), at(center.into()))
@@ -128,7 +151,7 @@ pub(crate) fn static_parts(scene: &SwarmScene, offset: Vec2) -> Vec<StaticPart> 
                 (collider, at(origin))
             }
         };
-        parts.push(StaticPart { wall: false, collider, transform, patrol });
+        parts.push(StaticPart::new(false, collider, transform, patrol));
     }
     parts
 }
@@ -137,7 +160,7 @@ pub(crate) fn static_parts(scene: &SwarmScene, offset: Vec2) -> Vec<StaticPart> 
 /// order.
 pub(crate) fn swarm_specs(
     scene: &SwarmScene,
-    offset: Vec2,
+    offset: Vect,
 ) -> impl Iterator<Item = (SwarmSpec, SwarmColor)> + '_ {
     scene.swarms.iter().map(move |s| {
         let spec = SwarmSpec {
