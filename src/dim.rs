@@ -225,3 +225,33 @@ pub fn show_extent(size: Vect) -> String {
     let parts: Vec<String> = size.to_array().iter().map(|c| format!("0..{c}")).collect();
     format!("({})", parts.join(", "))
 }
+
+/// No turn, as Rapier's queries take a shape's rotation: an angle of 0 in the plane, the
+/// identity quaternion in space.
+#[cfg(not(feature = "dim3"))]
+pub const NO_TURN: f32 = 0.0;
+/// No turn, as Rapier's queries take a shape's rotation: an angle of 0 in the plane, the
+/// identity quaternion in space.
+#[cfg(feature = "dim3")]
+pub const NO_TURN: bevy::math::Quat = bevy::math::Quat::IDENTITY;
+
+/// The horizontal part of `v`: itself in the plane, its `(x, y)` in space.
+#[inline]
+pub fn horizontal(v: Vect) -> bevy::math::Vec2 {
+    #[cfg(not(feature = "dim3"))]
+    return v;
+    #[cfg(feature = "dim3")]
+    return v.truncate();
+}
+
+/// `v` with its horizontal part replaced by `h` (its height kept, in space).
+#[inline]
+pub fn with_horizontal(v: Vect, h: bevy::math::Vec2) -> Vect {
+    #[cfg(not(feature = "dim3"))]
+    {
+        let _ = v;
+        h
+    }
+    #[cfg(feature = "dim3")]
+    return h.extend(v.z);
+}

@@ -101,8 +101,6 @@ pub mod prelude {
         AvoidanceController, GoalController, InternalController, ObstacleController, PairSum,
         Passing, SwarmControllers,
     };
-    #[cfg(not(feature = "dim3"))]
-    pub use crate::plugin::SwarmRoutingPlugin;
     pub use crate::plugin::{
         ActiveContacts, Actuation, Clearance, ContactCounts, ContactEnded, ContactEpisode,
         ContactEvent, ContactKind, ContactLedger, ContactPhase, ContactSettings, ContactStarted,
@@ -112,8 +110,8 @@ pub mod prelude {
         StepTimings, Swarm, SwarmActuationPlugin, SwarmArrived, SwarmClock, SwarmClockPlugin,
         SwarmColor, SwarmContactsPlugin, SwarmForcesPlugin, SwarmGeometryPlugin, SwarmMembers,
         SwarmMetrics, SwarmMetricsPlugin, SwarmOrcaPlugin, SwarmPatrolPlugin, SwarmPlugins,
-        SwarmSpec, SwarmState, SwarmSteering, SwarmSteeringPlugin, SwarmSystems,
-        SwarmTimingsPlugin, Wall, WaypointReached, Waypoints,
+        SwarmRoutingPlugin, SwarmSpec, SwarmState, SwarmSteering, SwarmSteeringPlugin,
+        SwarmSystems, SwarmTimingsPlugin, Wall, WaypointReached, Waypoints,
     };
     #[cfg(all(feature = "asset", not(feature = "dim3")))]
     pub use crate::scene::{PartOfScene, SceneParts, SwarmScenePlugin, SwarmSceneRoot};

@@ -238,3 +238,65 @@ fn positions_after(steps: usize) -> Vec<[u32; 3]> {
 fn two_runs_of_the_same_setup_give_bit_identical_positions() {
     assert_eq!(positions_after(600), positions_after(600));
 }
+
+/// A wall across the world at x = 500, from the ground to the ceiling, with a 140 m square
+/// window round (500, 600, 300) (and reaching far beyond the world either side); a swarm of four flies low from one side to the
+/// other, its straight line through the wall below and beside the window.
+fn wall_with_window(routing: bool) -> (SwarmTestApp, Entity) {
+    let mut sim = SwarmTestApp::new(DT);
+    let mut settings = sim.world().get_resource::<RoutingSettings>().copied().unwrap_or_default();
+    settings.enabled = routing;
+    sim.world_mut().insert_resource(settings);
+    for (center, size) in [
+        // The ground and the ceiling.
+        (Vec3::new(500.0, 600.0, -10.0), Vec3::new(1600.0, 4400.0, 20.0)),
+        (Vec3::new(500.0, 600.0, 610.0), Vec3::new(1600.0, 4400.0, 20.0)),
+        // The wall, far wider than the world either side of the window.
+        (Vec3::new(500.0, -235.0, 300.0), Vec3::new(20.0, 1530.0, 600.0)),
+        (Vec3::new(500.0, 1435.0, 300.0), Vec3::new(20.0, 1530.0, 600.0)),
+        (Vec3::new(500.0, 600.0, 115.0), Vec3::new(20.0, 140.0, 230.0)),
+        (Vec3::new(500.0, 600.0, 485.0), Vec3::new(20.0, 140.0, 230.0)),
+    ] {
+        sim.spawn_wall(center, size);
+    }
+    let swarm = sim.spawn_swarm(
+        SwarmSpec::new("through", Vec3::new(850.0, 300.0, 100.0)).with_positions(layer(
+            Vec3::new(150.0, 250.0, 120.0),
+            4,
+            40.0,
+        )),
+    );
+    (sim, swarm)
+}
+
+/// Runs `sim` for `seconds`; where the swarm's centroid crossed the plane x = 500.
+fn crossing_of_the_wall(sim: &mut SwarmTestApp, swarm: Entity, seconds: f32) -> Option<Vec3> {
+    let mut crossed = None;
+    for _ in 0..(seconds / DT) as usize {
+        let before = sim.state(swarm).centroid;
+        sim.step();
+        let after = sim.state(swarm).centroid;
+        if before.x < 500.0 && after.x >= 500.0 && crossed.is_none() {
+            crossed = Some(after);
+        }
+    }
+    crossed
+}
+
+#[test]
+fn a_route_through_a_window_takes_a_swarm_past_a_wall_it_would_stall_at() {
+    let (mut sim, swarm) = wall_with_window(true);
+    let crossed = crossing_of_the_wall(&mut sim, swarm, 150.0).expect("it crossed the wall");
+    assert_eq!(sim.ledger().counts.total(), 0, "{:?}", sim.ledger().episodes);
+    assert!(arrived(&sim, swarm), "{:?}", sim.state(swarm));
+    // Through the window (530..670 across, 230..370 up), not round the wall's ends.
+    assert!(
+        (530.0..670.0).contains(&crossed.y) && (230.0..370.0).contains(&crossed.z),
+        "{crossed}"
+    );
+    // Without routes the obstacle force holds it against the wall.
+    let (mut blind, swarm) = wall_with_window(false);
+    assert_eq!(crossing_of_the_wall(&mut blind, swarm, 150.0), None);
+    assert!(!arrived(&blind, swarm), "{:?}", blind.state(swarm));
+    assert!(blind.state(swarm).centroid.x < 500.0);
+}

@@ -52,6 +52,9 @@ pub fn load_model(
     seed: Option<u64>,
     sets: &[(String, Value)],
 ) -> Result<SwarmScene, String> {
+    if crate::space::dimension_of(path) == 3 {
+        return Err(crate::space::planar_only(path));
+    }
     let edit = |file: &mut SceneFile| {
         crate::sweep::apply_edits(file, sets)?;
         crate::sweep::apply_edits(file, &model.edits)

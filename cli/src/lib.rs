@@ -9,6 +9,8 @@
 //! - [`plots`]: the plots of a run and of a scene's fuzzy systems, PNG or SVG.
 //! - [`sweep`]: sweeps over seeds, controllers and scene fields, sharded for clusters, and their
 //!   merged summary.
+//! - [`space`]: 3-D scenes (`bevy_fuzzy_swarm3d`): which dimension a scene file is in, and a
+//!   3-D run's folder.
 //!
 //! The simulation itself (the plugin, scenes, headless runs and their [`Report`]) is
 //! `bevy_fuzzy_swarm`'s.
@@ -20,6 +22,7 @@
 
 pub mod ablation;
 pub mod plots;
+pub mod space;
 pub mod sweep;
 pub mod write;
 

@@ -28,8 +28,6 @@ mod formation;
 mod geometry;
 mod internal;
 mod obstacle;
-// A 2-D grid: the 3-D build has no routing yet (docs/dimensions.md).
-#[cfg(not(feature = "dim3"))]
 pub mod routing;
 
 pub(crate) use avoidance::surely_beyond_safe_distance;

@@ -141,9 +141,9 @@ pub use noise::Noise;
 pub use orca::{OrcaActuation, OrcaSettings, SwarmOrcaPlugin};
 pub use patrol::{Patrol, SwarmPatrolPlugin};
 pub use robot_routes::{RobotProgress, RobotRoute, SIGHT_EVERY, STALL_SECONDS, home_radius};
-#[cfg(not(feature = "dim3"))]
-pub use routes::SwarmRoutingPlugin;
-pub use routes::{REPLAN_SECONDS, Route, RoutingSettings, WaypointReached, Waypoints};
+pub use routes::{
+    REPLAN_SECONDS, Route, RoutingSettings, SwarmRoutingPlugin, WaypointReached, Waypoints,
+};
 pub use sensing::Sensing;
 pub use spawn::{SpawnSwarm, SwarmSpec};
 pub use steering::{Steering, SwarmSteering, SwarmSteeringPlugin};
@@ -224,17 +224,15 @@ impl SwarmPlugins {
 impl PluginGroup for SwarmPlugins {
     fn build(self) -> PluginGroupBuilder {
         let schedule = self.schedule;
-        let group = PluginGroupBuilder::start::<Self>()
+        PluginGroupBuilder::start::<Self>()
             .add(SwarmClockPlugin { schedule, substeps: self.substeps })
             .add(SwarmGeometryPlugin { schedule })
             .add(SwarmSteeringPlugin)
             .add(SwarmForcesPlugin { schedule })
             .add(SwarmOrcaPlugin { schedule })
             .add(SwarmActuationPlugin { schedule, actuation: self.actuation, sleep: self.sleep })
+            .add(SwarmRoutingPlugin { schedule })
             .add(SwarmPatrolPlugin { schedule })
-            .add(SwarmContactsPlugin { schedule });
-        #[cfg(not(feature = "dim3"))]
-        let group = group.add_after::<SwarmActuationPlugin>(SwarmRoutingPlugin { schedule });
-        group
+            .add(SwarmContactsPlugin { schedule })
     }
 }

@@ -1,12 +1,17 @@
-//! The baseline: ORCA (optimal reciprocal collision avoidance, via `dodgy_2d`) in place of
-//! the fuzzy inter-swarm avoidance.
+//! The baseline: ORCA (optimal reciprocal collision avoidance, via `dodgy_2d` in the plane
+//! and `dodgy_3d` in space) in place of the fuzzy inter-swarm avoidance.
 
 #[cfg(feature = "orca")]
-use crate::dim::Vect;
+use crate::dim::{Vect, position as position_of};
 #[cfg(feature = "orca")]
 use std::borrow::Cow;
 
-#[cfg(feature = "orca")]
+#[cfg(all(feature = "orca", not(feature = "dim3")))]
+use dodgy_2d as dodgy;
+#[cfg(all(feature = "orca", feature = "dim3"))]
+use dodgy_3d as dodgy;
+
+#[cfg(all(feature = "orca", not(feature = "dim3")))]
 use crate::dim::rapier::parry::math::Pose;
 #[cfg(feature = "orca")]
 use crate::dim::rapier::parry::shape::{Ball, Shape};
@@ -105,15 +110,19 @@ pub enum OrcaActuation {
 #[derive(Default)]
 pub(crate) struct OrcaScratch {
     /// Candidate neighbours with their squared distance.
-    neighbours: Vec<(f32, Entity, dodgy_2d::Agent)>,
-    /// The kept neighbours, nearest first, as `dodgy_2d` takes them.
-    agents: Vec<Cow<'static, dodgy_2d::Agent>>,
+    neighbours: Vec<(f32, Entity, dodgy::Agent)>,
+    /// The kept neighbours, nearest first, as `dodgy` takes them.
+    agents: Vec<Cow<'static, dodgy::Agent>>,
     hits: Vec<Entity>,
     commanded: Vec<(Entity, Vect)>,
-    /// The fixed colliders as ORCA polygons, each with its index in `shapes`.
-    obstacles: Vec<(usize, dodgy_2d::Obstacle)>,
+    /// The fixed colliders as ORCA polygons, each with its index in `shapes` (in space,
+    /// which has no ORCA obstacles, the fixed colliders' indices alone).
+    #[cfg(not(feature = "dim3"))]
+    obstacles: Vec<(usize, dodgy::Obstacle)>,
+    #[cfg(feature = "dim3")]
+    obstacles: Vec<(usize, ())>,
     /// The moving colliders as agents that do not give way, each with its index in `shapes`.
-    movers: Vec<(usize, dodgy_2d::Agent)>,
+    movers: Vec<(usize, dodgy::Agent)>,
     shapes: Vec<StaticShape>,
 }
 
@@ -121,12 +130,12 @@ pub(crate) struct OrcaScratch {
 /// (`avoidance_responsibility` 0): a ball as itself, any other shape as the disc round its
 /// bounding box.
 #[cfg(feature = "orca")]
-fn orca_mover(shape: &dyn Shape, s: &StaticShape) -> dodgy_2d::Agent {
+fn orca_mover(shape: &dyn Shape, s: &StaticShape) -> dodgy::Agent {
     let (position, radius) = match shape.as_ball() {
         Some(ball) => (s.pose.translation, ball.radius),
         None => ((s.mins + s.maxs) / 2.0, (s.maxs - s.mins).length() / 2.0),
     };
-    dodgy_2d::Agent {
+    dodgy::Agent {
         position: glam_29(position),
         velocity: glam_29(s.velocity),
         radius,
@@ -134,10 +143,27 @@ fn orca_mover(shape: &dyn Shape, s: &StaticShape) -> dodgy_2d::Agent {
     }
 }
 
+/// Space's stand-in for ORCA's obstacles (RVO2-3D has none): the point of a fixed
+/// collider's surface nearest the robot, as a still agent of no size that leaves the avoiding
+/// to the robot, so ORCA keeps the robot's velocity off the collider's tangent plane there.
+#[cfg(all(feature = "orca", feature = "dim3"))]
+fn orca_surface_point(shape: &dyn Shape, pose: &Pose3, at: Vect) -> dodgy::Agent {
+    let nearest = shape.project_point(pose, at, true).point;
+    dodgy::Agent {
+        position: glam_29(nearest),
+        velocity: dodgy::Vec3::ZERO,
+        radius: 0.0,
+        avoidance_responsibility: 0.0,
+    }
+}
+
+#[cfg(all(feature = "orca", feature = "dim3"))]
+use crate::dim::rapier::parry::math::Pose as Pose3;
+
 /// A static collider as a closed ORCA obstacle (vertices counter-clockwise, world frame):
 /// a ball as its circumscribed 16-gon, a cuboid or convex polygon as itself, any other shape
 /// as its bounding box.
-#[cfg(feature = "orca")]
+#[cfg(all(feature = "orca", not(feature = "dim3")))]
 fn orca_obstacle(shape: &dyn Shape, pose: &Pose, aabb: (Vect, Vect)) -> dodgy_2d::Obstacle {
     let local: Vec<Vect> = if let Some(ball) = shape.as_ball() {
         let sides = 16;
@@ -159,9 +185,22 @@ fn orca_obstacle(shape: &dyn Shape, pose: &Pose, aabb: (Vect, Vect)) -> dodgy_2d
     dodgy_2d::Obstacle::Closed { vertices }
 }
 
+/// A vector as `dodgy` takes it (its own glam).
+#[cfg(all(feature = "orca", not(feature = "dim3")))]
+fn glam_29(v: Vect) -> dodgy::Vec2 {
+    dodgy::Vec2::new(v.x, v.y)
+}
+
+/// A vector as `dodgy` takes it (its own glam).
+#[cfg(all(feature = "orca", feature = "dim3"))]
+fn glam_29(v: Vect) -> dodgy::Vec3 {
+    dodgy::Vec3::new(v.x, v.y, v.z)
+}
+
+/// `dodgy`'s vector as this crate's.
 #[cfg(feature = "orca")]
-fn glam_29(v: Vect) -> dodgy_2d::Vec2 {
-    dodgy_2d::Vec2::new(v.x, v.y)
+fn from_glam_29(v: impl Into<[f32; crate::dim::DIM]>) -> Vect {
+    Vect::from_array(v.into())
 }
 
 /// Replaces the commanded velocity of each robot ORCA steers ([`Steering::Orca`], the app's
@@ -210,33 +249,39 @@ pub(crate) fn choose_orca_velocities(
             if s.moving {
                 movers.push((k, orca_mover(shape, s)));
             } else {
+                #[cfg(not(feature = "dim3"))]
                 obstacles.push((k, orca_obstacle(shape, &s.pose, (s.mins, s.maxs))));
+                #[cfg(feature = "dim3")]
+                obstacles.push((k, ()));
             }
         }
     }
     let Ok(context) = context.single() else { return };
     let dt = super::control_dt(&timestep, *substeps);
-    let agent = |t: &Transform, v: &Velocity, r: &Robot, grow: f32| dodgy_2d::Agent {
-        position: glam_29(t.translation.truncate()),
+    let agent = |t: &Transform, v: &Velocity, r: &Robot, grow: f32| dodgy::Agent {
+        position: glam_29(position_of(t.translation)),
         velocity: glam_29(v.linear),
         radius: r.radius * grow,
         avoidance_responsibility: 1.0,
     };
     commanded.clear();
     // The obstacles within a robot's reach, borrowed for this run (one buffer for all robots).
-    let mut near: Vec<Cow<dodgy_2d::Obstacle>> = Vec::with_capacity(obstacles.len());
+    #[cfg(not(feature = "dim3"))]
+    let mut near: Vec<Cow<dodgy::Obstacle>> = Vec::with_capacity(obstacles.len());
     for (entity, transform, velocity, robot, forces) in robots.iter() {
         let Some(settings) = orca_of(entity) else { continue };
         let grow = 1.0 + settings.radius_margin.max(0.0);
-        let mut options = dodgy_2d::AvoidanceOptions {
-            obstacle_margin: 0.0,
+        let me = agent(transform, velocity, robot, grow);
+        #[cfg(not(feature = "dim3"))]
+        let options = dodgy::AvoidanceOptions {
+            // `dodgy_2d` keeps agents this far from obstacles (their radius is for agents only).
+            obstacle_margin: me.radius,
             time_horizon: settings.time_horizon,
             obstacle_time_horizon: settings.time_horizon_obst,
         };
-        let me = agent(transform, velocity, robot, grow);
-        // `dodgy_2d` keeps agents this far from obstacles (their radius is for agents only).
-        options.obstacle_margin = me.radius;
-        let position = transform.translation.truncate();
+        #[cfg(feature = "dim3")]
+        let options = dodgy::AvoidanceOptions { time_horizon: settings.time_horizon };
+        let position = position_of(transform.translation);
         let top_speed = orca_top_speed(robot, forces.commanded);
         // A robot senses no robot beyond its range (`Sensing::robot_range`).
         let reach = settings.neighbor_dist_for(robot, top_speed).min(sensing.robot_range);
@@ -245,7 +290,7 @@ pub(crate) fn choose_orca_velocities(
         if settings.max_neighbors > 0 && reach > 0.0 {
             let ball = Ball::new(reach);
             context.with_query_pipeline(QueryFilter::default(), |q| {
-                hits.extend(q.intersect_shape(position, 0.0, &ball));
+                hits.extend(q.intersect_shape(position, crate::dim::NO_TURN, &ball));
             });
         }
         for &other in hits.iter() {
@@ -254,7 +299,7 @@ pub(crate) fn choose_orca_velocities(
             }
             let Ok((_, t, v, r, _)) = robots.get(other) else { continue };
             // RVO2 counts a neighbour by its centre within the distance.
-            let d2 = t.translation.truncate().distance_squared(position);
+            let d2 = position_of(t.translation).distance_squared(position);
             if d2 >= reach * reach {
                 continue;
             }
@@ -279,22 +324,34 @@ pub(crate) fn choose_orca_velocities(
         );
         // The obstacles it could reach within their horizon (RVO2's range).
         let reach = settings.time_horizon_obst.max(0.0) * top_speed + me.radius;
-        near.clear();
-        near.extend(
-            obstacles
-                .iter()
-                .filter(|(k, _)| shapes[*k].box_distance(position) <= reach)
-                .map(|(_, o)| Cow::Borrowed(o)),
-        );
-        let v = me.compute_avoiding_velocity(
-            agents,
-            &near,
-            glam_29(forces.commanded),
-            top_speed,
-            dt,
-            &options,
-        );
-        let v = Vect::new(v.x, v.y);
+        let reachable =
+            obstacles.iter().filter(|(k, _)| shapes[*k].box_distance(position) <= reach);
+        #[cfg(not(feature = "dim3"))]
+        let v = {
+            near.clear();
+            near.extend(reachable.map(|(_, o)| Cow::Borrowed(o)));
+            me.compute_avoiding_velocity(
+                agents,
+                &near,
+                glam_29(forces.commanded),
+                top_speed,
+                dt,
+                &options,
+            )
+        };
+        // In space each reachable fixed collider is its nearest surface point.
+        #[cfg(feature = "dim3")]
+        let v = {
+            for (k, _) in reachable {
+                if let Ok((_, collider, ..)) = statics.get(shapes[*k].entity) {
+                    let point =
+                        orca_surface_point(collider.raw.as_ref(), &shapes[*k].pose, position);
+                    agents.push(Cow::Owned(point));
+                }
+            }
+            me.compute_avoiding_velocity(agents, glam_29(forces.commanded), top_speed, dt, &options)
+        };
+        let v = from_glam_29(v);
         commanded.push((entity, if v.is_finite() { v } else { Vect::ZERO }));
     }
     for &(entity, v) in commanded.iter() {

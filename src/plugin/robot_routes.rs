@@ -15,25 +15,16 @@
 //! it last shortened that way by a robot radius. A robot home (within its swarm's home disc
 //! round the goal, [`home_radius`]) is never stalled.
 
-#[cfg(not(feature = "dim3"))]
-use crate::dim::NaVect;
-use crate::dim::Vect;
+use crate::dim::{NaVect, Vect, horizontal, to_vect, with_horizontal};
 use bevy::prelude::*;
 
-#[cfg(not(feature = "dim3"))]
 use super::contacts::StaticQuery;
-#[cfg(not(feature = "dim3"))]
 use super::geometry::GatheredSwarms;
-#[cfg(not(feature = "dim3"))]
 use super::obstacles::StaticShape;
-#[cfg(not(feature = "dim3"))]
 use super::routes::{KeptGrids, RoutedWorld, clearance, in_sight, search_area};
-#[cfg(not(feature = "dim3"))]
 use super::steering::Steerings;
 use super::{FormationTemplate, Swarm};
-#[cfg(not(feature = "dim3"))]
 use super::{RoutingSettings, Steering, SwarmClock, SwarmState};
-#[cfg(not(feature = "dim3"))]
 use crate::model::routing::{GridCache, Planned, plan_route_on};
 
 /// A robot's own way to its swarm's aim, where it has one: the points still to pass, next
@@ -100,7 +91,6 @@ pub const STALL_SECONDS: f32 = 3.0;
 
 /// A robot that lost sight of its swarm's aim and found no way of its own tries again after
 /// this long.
-#[cfg(not(feature = "dim3"))]
 pub const RETRY_SECONDS: f32 = 1.0;
 
 /// Robots without a way of their own test their sight of the swarm's aim once every this
@@ -124,7 +114,6 @@ pub fn home_radius(swarm: &Swarm, n: usize, template: Option<&FormationTemplate>
 
 /// Plans, follows and drops the robots' own ways, and watches every robot's progress (runs
 /// after the swarms' routes, before the forces).
-#[cfg(not(feature = "dim3"))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn follow_robot_routes(
     swarms: Query<(&Swarm, &SwarmState, Option<&FormationTemplate>)>,
@@ -134,7 +123,7 @@ pub(crate) fn follow_robot_routes(
     settings: Res<RoutingSettings>,
     steerings: Steerings,
     clock: Res<SwarmClock>,
-    timestep: Res<bevy_rapier2d::prelude::TimestepMode>,
+    timestep: Res<crate::dim::rapier::prelude::TimestepMode>,
     substeps: Res<super::PhysicsSubsteps>,
     world: Res<RoutedWorld>,
     mut slots: Local<Vec<Vect>>,
@@ -162,7 +151,7 @@ pub(crate) fn follow_robot_routes(
         }
         for (k, (&robot, p)) in gathered.entities.iter().zip(&gathered.positions).enumerate() {
             let Ok((mut route, mut progress)) = robots.get_mut(robot) else { continue };
-            let p = Vect::new(p.x, p.y);
+            let p = to_vect(*p);
             let radius = gathered.bodies[k].0.max(1e-3);
             let wide = radius * (1.0 + margin);
             if world.changed && route.target.is_some() {
@@ -203,7 +192,6 @@ pub(crate) fn follow_robot_routes(
 
 /// The colliders a robot's way is judged by: its sight of the swarm's aim by the fixed ones
 /// (`seen`), its plans round `every` one (moving ones where they are now).
-#[cfg(not(feature = "dim3"))]
 struct Shapes<'a, 'w, 's> {
     seen: &'a [StaticShape],
     every: &'a [StaticShape],
@@ -214,7 +202,6 @@ struct Shapes<'a, 'w, 's> {
 
 /// Where a robot is headed: its swarm's aim, and its formation slot where the swarm holds
 /// one.
-#[cfg(not(feature = "dim3"))]
 #[derive(Clone, Copy)]
 struct Aims {
     aim: Vect,
@@ -222,7 +209,6 @@ struct Aims {
 }
 
 /// What [`steer`] did.
-#[cfg(not(feature = "dim3"))]
 enum Planning {
     /// Nothing to plan.
     NotNeeded,
@@ -235,7 +221,6 @@ enum Planning {
 /// `sight_due`) or the robot has stalled (at most once every [`STALL_SECONDS`]), and planned
 /// again when the swarm's aim has moved. A way to a hidden slot ends at the slot (the
 /// route's target stays the swarm's aim), so it is followed until the slot is in sight.
-#[cfg(not(feature = "dim3"))]
 fn steer(
     route: &mut RobotRoute,
     p: Vect,
@@ -302,25 +287,25 @@ fn steer(
 
 /// Each robot's formation slot: `template` (one point a robot) laid over `positions` by the
 /// rigid motion of least squares (Kabsch's, in the plane a rotation angle from two sums),
-/// or by its mirror image where that fits better.
-#[cfg(not(feature = "dim3"))]
+/// or by its mirror image where that fits better. In space the fit turns the template about
+/// the vertical only (the same sums over the horizontal parts; heights keep their offsets).
 fn fitted_slots(template: &[Vect], positions: &[NaVect], out: &mut Vec<Vect>) {
     let n = template.len().min(positions.len());
     if n == 0 {
         return;
     }
-    let robots = || positions[..n].iter().map(|p| Vect::new(p.x, p.y));
+    let robots = || positions[..n].iter().map(|&p| to_vect(p));
     let centre = robots().sum::<Vect>() / n as f32;
     let middle = template[..n].iter().sum::<Vect>() / n as f32;
     // Σ a·b and Σ a×b of the template's offsets `a` and the robots' `b`, and the same for
     // the template mirrored in its x axis: the best angle is the sums' `atan2`, and the fit
     // the better the longer the sums' vector.
-    let (mut turn, mut mirrored) = (Vect::ZERO, Vect::ZERO);
+    let (mut turn, mut mirrored) = (Vec2::ZERO, Vec2::ZERO);
     for (q, p) in template.iter().zip(robots()) {
-        let (a, b) = (*q - middle, p - centre);
-        turn += Vect::new(a.dot(b), a.perp_dot(b));
-        let m = Vect::new(a.x, -a.y);
-        mirrored += Vect::new(m.dot(b), m.perp_dot(b));
+        let (a, b) = (horizontal(*q - middle), horizontal(p - centre));
+        turn += Vec2::new(a.dot(b), a.perp_dot(b));
+        let m = Vec2::new(a.x, -a.y);
+        mirrored += Vec2::new(m.dot(b), m.perp_dot(b));
     }
     let mirror = mirrored.length() > turn.length();
     let rotation = match mirror {
@@ -328,18 +313,18 @@ fn fitted_slots(template: &[Vect], positions: &[NaVect], out: &mut Vec<Vect>) {
         false => turn,
     }
     .try_normalize()
-    .unwrap_or(Vect::X);
+    .unwrap_or(Vec2::X);
     out.extend(template[..n].iter().map(|q| {
         let a = *q - middle;
-        let a = if mirror { Vect::new(a.x, -a.y) } else { a };
-        centre + rotation.rotate(a)
+        let flat = horizontal(a);
+        let flat = if mirror { Vec2::new(flat.x, -flat.y) } else { flat };
+        centre + with_horizontal(a, rotation.rotate(flat))
     }));
 }
 
 /// A robot's progress as [`steer`] reads it: without replanning on a stall
 /// ([`RoutingSettings::replan_on_stall`] off) it is never stalled there (the report's stall
 /// times still count).
-#[cfg(not(feature = "dim3"))]
 fn as_steered(progress: &RobotProgress, replan_on_stall: bool) -> RobotProgress {
     let stalled_for = if replan_on_stall { progress.stalled_for } else { 0.0 };
     RobotProgress { stalled_for, ..*progress }
@@ -347,13 +332,11 @@ fn as_steered(progress: &RobotProgress, replan_on_stall: bool) -> RobotProgress 
 
 /// Whether a robot has made no progress for [`STALL_SECONDS`] away from home, and has not
 /// planned in that time.
-#[cfg(not(feature = "dim3"))]
 fn stalled(progress: &RobotProgress) -> bool {
     !progress.home && progress.stalled_for >= STALL_SECONDS && progress.since_plan >= STALL_SECONDS
 }
 
 /// What a robot's way is judged by: its sight, and its planner.
-#[cfg(not(feature = "dim3"))]
 trait Surroundings {
     /// Whether a robot inflated by `wide` at `from` sees `to`.
     fn sees(&self, from: Vect, to: Vect, wide: f32) -> bool;
@@ -363,7 +346,6 @@ trait Surroundings {
     fn free(&self, at: Vect, wide: f32) -> bool;
 }
 
-#[cfg(not(feature = "dim3"))]
 impl Surroundings for Shapes<'_, '_, '_> {
     fn sees(&self, from: Vect, to: Vect, wide: f32) -> bool {
         // A segment whose box, grown by `wide`, meets no collider's box is in sight without
@@ -389,7 +371,6 @@ impl Surroundings for Shapes<'_, '_, '_> {
 }
 
 /// Advances a robot's progress watch by one step of `dt` with `remaining` way left.
-#[cfg(not(feature = "dim3"))]
 fn watch(progress: &mut RobotProgress, remaining: f32, home: bool, radius: f32, dt: f32) {
     progress.remaining = remaining;
     progress.home = home;

@@ -6,19 +6,12 @@ use std::collections::VecDeque;
 
 use bevy::prelude::*;
 
-#[cfg(not(feature = "dim3"))]
 use super::Steering;
-#[cfg(not(feature = "dim3"))]
 use super::contacts::StaticQuery;
-#[cfg(not(feature = "dim3"))]
 use super::geometry::aim_along;
-#[cfg(not(feature = "dim3"))]
 use super::obstacles::{StaticShape, collect_statics};
-#[cfg(not(feature = "dim3"))]
 use super::steering::Steerings;
-#[cfg(not(feature = "dim3"))]
 use super::{Swarm, SwarmClock, SwarmState, SwarmSystems};
-#[cfg(not(feature = "dim3"))]
 use crate::model::routing::{GridCache, Planned, plan_route_on, seen_from};
 
 /// Points a swarm visits in order before its goal (a scene's `waypoints`, or the app's).
@@ -103,7 +96,6 @@ impl Default for RoutingSettings {
 /// This step's colliders as the router saw them (in entity order, for the robots' own ways
 /// too), the fixed ones routes were last planned round, and whether those changed this step
 /// (then every swarm's route and every robot's own way is planned again).
-#[cfg(not(feature = "dim3"))]
 #[derive(Resource, Default)]
 pub(crate) struct RoutedWorld {
     /// Every collider that is not a robot or a `Sensor` (empty while no route is planned).
@@ -120,14 +112,12 @@ pub(crate) struct RoutedWorld {
 
 /// The free grids a system's plans searched ([`GridCache`]), kept while the colliders they
 /// were built round stay as they are: plans round unchanged colliders are searches alone.
-#[cfg(not(feature = "dim3"))]
 #[derive(Default)]
 pub(crate) struct KeptGrids {
     round: Vec<StaticShape>,
     cache: GridCache,
 }
 
-#[cfg(not(feature = "dim3"))]
 impl KeptGrids {
     /// The grids for plans round `shapes`: those kept, unless `shapes` changed since.
     pub(crate) fn round(&mut self, shapes: &[StaticShape]) -> &mut GridCache {
@@ -150,7 +140,6 @@ pub const REPLAN_SECONDS: f64 = 1.0;
 /// [`follow_waypoints`](super::geometry::follow_waypoints) has set them along the waypoints
 /// alone). Routes go round the fixed colliders only: a moving one (a kinematic or dynamic
 /// body) is left to the obstacle force, and to the ways robots that stall behind it plan.
-#[cfg(not(feature = "dim3"))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn follow_routes(
     mut swarms: Query<(Entity, &Swarm, &mut SwarmState, &Waypoints, &mut Route)>,
@@ -240,7 +229,6 @@ pub(crate) fn follow_routes(
 
 /// The route for a swarm from `from` to `target`: inflated by its covering disc plus the
 /// margin, or squeezed to one robot plus the margin where nothing that wide connects.
-#[cfg(not(feature = "dim3"))]
 fn plan_for(
     state: &SwarmState,
     (from, target): (Vect, Vect),
@@ -259,7 +247,6 @@ fn plan_for(
 
 /// The rectangle a plan from `from` to `target` searches: both ends and every collider's
 /// box, padded by twice the inflation `wide` and four cells.
-#[cfg(not(feature = "dim3"))]
 pub(super) fn search_area(
     from: Vect,
     target: Vect,
@@ -277,7 +264,6 @@ pub(super) fn search_area(
 
 /// How far a swarm's path keeps from colliders: its covering disc plus the margin, and one
 /// robot plus the margin (where nothing wider connects).
-#[cfg(not(feature = "dim3"))]
 fn inflation(state: &SwarmState, settings: &RoutingSettings) -> (f32, f32) {
     let r = state.robot_radius.max(1e-3);
     let margin = settings.margin_in_radii.max(0.0) * r;
@@ -285,7 +271,6 @@ fn inflation(state: &SwarmState, settings: &RoutingSettings) -> (f32, f32) {
 }
 
 /// Whether a swarm at `a` sees `b` ([`seen_from`], sampled every quarter of `radius`).
-#[cfg(not(feature = "dim3"))]
 pub(super) fn in_sight(
     a: Vect,
     b: Vect,
@@ -297,7 +282,6 @@ pub(super) fn in_sight(
 }
 
 /// The distance from `p` to the nearest static collider's surface (0 inside one).
-#[cfg(not(feature = "dim3"))]
 pub(super) fn clearance(p: Vect, shapes: &[StaticShape], statics: &StaticQuery) -> f32 {
     let mut best = f32::INFINITY;
     for s in shapes {
@@ -312,7 +296,6 @@ pub(super) fn clearance(p: Vect, shapes: &[StaticShape], statics: &StaticQuery) 
     best
 }
 
-#[cfg(not(feature = "dim3"))]
 schedule_plugin!(
     /// Waypoints, routes round static colliders and each robot's own way to its swarm's aim
     /// (in the `Geometry` set, after the geometry). Without it a swarm steers straight at its
@@ -320,7 +303,6 @@ schedule_plugin!(
     SwarmRoutingPlugin
 );
 
-#[cfg(not(feature = "dim3"))]
 impl Plugin for SwarmRoutingPlugin {
     fn build(&self, app: &mut App) {
         app.register_type::<Waypoints>()

@@ -144,8 +144,21 @@ pub struct LeftBehind {
     pub goal_distance: f32,
 }
 
-/// The robots of a swarm that are not home at the end.
-fn left_behind(world: &World, swarm: &str, goal: Vect, members: &[Entity]) -> Vec<LeftBehind> {
+/// The robots of a swarm that are not home at the end: in the plane as their progress watch
+/// (the routing plugin's) last judged; in space, which has no routing yet, those farther from
+/// the goal than the swarm's home radius ([`home_radius`](crate::plugin::home_radius)).
+fn left_behind(
+    world: &World,
+    (swarm, name): (Entity, &str),
+    goal: Vect,
+    members: &[Entity],
+) -> Vec<LeftBehind> {
+    #[cfg(feature = "dim3")]
+    let home = world.get::<crate::plugin::Swarm>(swarm).map_or(f32::INFINITY, |s| {
+        crate::plugin::home_radius(s, members.len(), world.get::<FormationTemplate>(swarm))
+    });
+    #[cfg(not(feature = "dim3"))]
+    let _ = swarm;
     let mut out = Vec::new();
     for (k, &robot) in members.iter().enumerate() {
         let (Some(progress), Some(t)) =
@@ -153,10 +166,17 @@ fn left_behind(world: &World, swarm: &str, goal: Vect, members: &[Entity]) -> Ve
         else {
             continue;
         };
-        if !progress.home {
+        #[cfg(feature = "dim3")]
+        let at_home = {
+            let _ = progress;
+            position(t.translation).distance(goal) <= home
+        };
+        #[cfg(not(feature = "dim3"))]
+        let at_home = progress.home;
+        if !at_home {
             let p = position(t.translation);
             out.push(LeftBehind {
-                robot: format!("{swarm}/{k}"),
+                robot: format!("{name}/{k}"),
                 position: p.to_array(),
                 goal_distance: p.distance(goal),
             });
@@ -510,7 +530,7 @@ pub fn run_scene_into(
             max_speed: metrics.max_speed,
             contacts: ledger.swarm_counts(entity),
             max_stall: metrics.max_stall,
-            left_behind: left_behind(world, &spec.name, spec.goal, members),
+            left_behind: left_behind(world, (entity, &spec.name), spec.goal, members),
         });
     }
     let c = ledger.counts;

@@ -32,17 +32,19 @@ pub fn run(Args { scenes, set, max_robots }: Args) -> ExitCode {
     };
     let mut bad = false;
     for path in &scenes {
-        match load_set(path, None, max_robots, &sets) {
-            Ok(scene) => {
-                for w in scene.warnings() {
+        // (warnings, swarms, robots, "3-D, " for a scene in space)
+        let checked = match fuzzy_swarm_cli::space::dimension_of(path) {
+            3 => fuzzy_swarm_cli::space::load(path, None, max_robots, &sets)
+                .map(|s| (s.warnings(), s.swarms.len(), s.robot_count(), "3-D, ")),
+            _ => load_set(path, None, max_robots, &sets)
+                .map(|s| (s.warnings(), s.swarms.len(), s.robot_count(), "")),
+        };
+        match checked {
+            Ok((warnings, swarms, robots, space)) => {
+                for w in warnings {
                     eprintln!("{}: {w}", path.display());
                 }
-                println!(
-                    "{}: ok ({} swarms, {} robots)",
-                    path.display(),
-                    scene.swarms.len(),
-                    scene.robot_count()
-                )
+                println!("{}: ok ({space}{swarms} swarms, {robots} robots)", path.display())
             }
             Err(e) => {
                 eprintln!("{e}");

@@ -8,6 +8,7 @@ use bevy_fuzzy_swarm::report::{
     CONTROLLER_NAMES, CompareRow, compare_markdown, compare_row, parse_controller,
 };
 use bevy_fuzzy_swarm::scene::DEFAULT_MAX_ROBOTS;
+use bevy_fuzzy_swarm3d::report as space;
 use fuzzy_swarm_cli::ablation::{ablation_markdown, ablation_row, load_model, models};
 use fuzzy_swarm_cli::write_files;
 
@@ -74,9 +75,15 @@ pub fn run(
     if let Some(profile) = &profile {
         sets.insert(0, profile_edit(profile));
     }
+    // Either dimension's scenes (the world's size says which), every one loaded first.
     let mut loaded = Vec::new();
     for path in &scenes {
-        match load_set(path, seed, DEFAULT_MAX_ROBOTS, &sets) {
+        let scene = match fuzzy_swarm_cli::space::dimension_of(path) {
+            3 => fuzzy_swarm_cli::space::load(path, seed, DEFAULT_MAX_ROBOTS, &sets)
+                .map(Scene::Space),
+            _ => load_set(path, seed, DEFAULT_MAX_ROBOTS, &sets).map(Scene::Plane),
+        };
+        match scene {
             Ok(scene) => loaded.push((stem_of(path), scene)),
             Err(e) => {
                 eprintln!("{e}");
@@ -87,8 +94,16 @@ pub fn run(
     let mut rows = Vec::new();
     for (stem, scene) in &loaded {
         for name in &controllers {
-            let Some(controller) = parse_controller(name) else { continue };
-            let row = compare_row(stem, scene, controller);
+            let row = match scene {
+                Scene::Plane(scene) => {
+                    let Some(controller) = parse_controller(name) else { continue };
+                    compare_row(stem, scene, controller)
+                }
+                Scene::Space(scene) => {
+                    let Some(controller) = space::parse_controller(name) else { continue };
+                    fuzzy_swarm_cli::space::plane_row(space::compare_row(stem, scene, controller))
+                }
+            };
             if !quiet {
                 println!(
                     "{stem} / {name}: {} (inter {}, intra {}, obstacle {}, wall {})",
@@ -103,6 +118,12 @@ pub fn run(
         }
     }
     write(&rows, &compare_markdown(&rows), &out, force, strict, quiet)
+}
+
+/// A scene to compare in: the plane's or space's.
+enum Scene {
+    Plane(bevy_fuzzy_swarm::scene::SwarmScene),
+    Space(bevy_fuzzy_swarm3d::scene::SwarmScene),
 }
 
 /// Every scene under every model of the ablation, in that order (every scene and model is

@@ -32,6 +32,10 @@ pub struct Args {
 
 /// Writes `controllers.csv`, `controllers.png` (and the exports) and prints each system.
 pub fn run(Args { scene: path, out, force, export, plot_format }: Args) -> ExitCode {
+    if fuzzy_swarm_cli::space::dimension_of(&path) == 3 {
+        eprintln!("{}", fuzzy_swarm_cli::space::planar_only(&path));
+        return ExitCode::from(2);
+    }
     let scene = match SwarmScene::load(&path) {
         Ok(scene) => scene,
         Err(e) => {

@@ -23,13 +23,17 @@ fn load(path: &Path, seed: Option<u64>, max_robots: usize) -> Result<SwarmScene,
     load_set(path, seed, max_robots, &[])
 }
 
-/// Loads a scene with `--set` edits (field path, value) applied before it is validated.
+/// Loads a planar scene with `--set` edits (field path, value) applied before it is
+/// validated; a 3-D scene is refused by name (`run` and `check` load those themselves).
 fn load_set(
     path: &Path,
     seed: Option<u64>,
     max_robots: usize,
     sets: &[(String, serde_json::Value)],
 ) -> Result<SwarmScene, String> {
+    if fuzzy_swarm_cli::space::dimension_of(path) == 3 {
+        return Err(fuzzy_swarm_cli::space::planar_only(path));
+    }
     let edit = |file: &mut SceneFile| fuzzy_swarm_cli::sweep::apply_edits(file, sets);
     let options = SceneOptions { max_robots, seed, edit: Some(&edit), read: None };
     SwarmScene::load_with(path, &options).map_err(|e| e.to_string())

@@ -5,8 +5,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::OnceLock;
 
-use bevy_fuzzy_swarm::report::{CONTROLLER_NAMES, RunOptions, parse_controller};
+use bevy_fuzzy_swarm::report::{self as plane, CONTROLLER_NAMES};
 use bevy_fuzzy_swarm::scene::DEFAULT_MAX_ROBOTS;
+use bevy_fuzzy_swarm3d::report as space;
 use fuzzy_swarm_cli::plots::PlotFormat;
 use fuzzy_swarm_cli::{WriteOptions, run_and_write};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -109,7 +110,6 @@ pub fn run(
         .flatten()
         .map(|name| format!("-{name}"))
         .collect::<String>();
-    let controller = controller.as_deref().and_then(parse_controller);
     if let Some(d) = duration.filter(|d| !(d.is_finite() && *d > 0.0)) {
         eprintln!("error: --duration must be a positive number of seconds, got {d}");
         return ExitCode::from(2);
@@ -128,13 +128,17 @@ pub fn run(
     let mut loaded = Vec::new();
     let mut bad = false;
     for path in &scenes {
-        match load_set(path, seed, max_robots, &sets) {
+        let scene = match fuzzy_swarm_cli::space::dimension_of(path) {
+            3 => fuzzy_swarm_cli::space::load(path, seed, max_robots, &sets).map(Loaded::Space),
+            _ => load_set(path, seed, max_robots, &sets).map(Loaded::Plane),
+        };
+        match scene {
             Ok(scene) => {
                 for w in scene.warnings() {
                     eprintln!("{}: {w}", path.display());
                 }
-                let steps = (f64::from(duration.unwrap_or(scene.time.duration))
-                    / f64::from(scene.time.dt))
+                let steps = (f64::from(duration.unwrap_or(scene.time().duration))
+                    / f64::from(scene.time().dt))
                 .round();
                 if steps > max_steps as f64 {
                     eprintln!(
@@ -169,31 +173,89 @@ pub fn run(
             );
             bar.set_message(stem.clone());
         }
-        let options = RunOptions {
-            duration,
-            progress: show_bar.then_some(progress as fn(u64, u64)),
-            stop: Some(&STOP),
-            timings,
-            controller,
-            threads,
-            routing: None,
-        };
-        let written =
-            run_and_write(&out, &stem, WriteOptions { force, plot_format }, &scene, &options);
-        if let Some(bar) = BAR.get() {
-            bar.finish_and_clear();
+        let write = WriteOptions { force, plot_format };
+        let progress = show_bar.then_some(progress as fn(u64, u64));
+        // The same options and the same lines for either dimension (their types are each
+        // crate's own).
+        macro_rules! run_and_report {
+            ($report:ident, $run_and_write:path, $scene:expr) => {{
+                let scene = $scene;
+                let options = $report::RunOptions {
+                    duration,
+                    progress,
+                    stop: Some(&STOP),
+                    timings,
+                    controller: controller.as_deref().and_then($report::parse_controller),
+                    threads,
+                    routing: None,
+                };
+                let written = $run_and_write(&out, &stem, write, scene, &options);
+                if let Some(bar) = BAR.get() {
+                    bar.finish_and_clear();
+                }
+                let (dir, run) = match written {
+                    Ok(done) => done,
+                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {
+                        eprintln!("interrupted: {} was not written", out.join(&stem).display());
+                        return ExitCode::from(130);
+                    }
+                    Err(e) => {
+                        eprintln!("error: cannot write the outputs of {}: {e}", path.display());
+                        return ExitCode::from(2);
+                    }
+                };
+                failed |= !report_run!(scene, run, dir, quiet);
+            }};
         }
-        let (dir, run) = match written {
-            Ok(done) => done,
-            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {
-                eprintln!("interrupted: {} was not written", out.join(&stem).display());
-                return ExitCode::from(130);
+        match &scene {
+            Loaded::Plane(scene) => run_and_report!(plane, run_and_write, scene),
+            Loaded::Space(scene) => {
+                run_and_report!(space, fuzzy_swarm_cli::space::run_and_write, scene)
             }
-            Err(e) => {
-                eprintln!("error: cannot write the outputs of {}: {e}", path.display());
-                return ExitCode::from(2);
+        }
+    }
+    if strict && failed { ExitCode::from(1) } else { ExitCode::SUCCESS }
+}
+
+/// A scene of either dimension, loaded and validated.
+enum Loaded {
+    /// A planar scene (`bevy_fuzzy_swarm`).
+    Plane(bevy_fuzzy_swarm::scene::SwarmScene),
+    /// A 3-D scene (`bevy_fuzzy_swarm3d`).
+    Space(bevy_fuzzy_swarm3d::scene::SwarmScene),
+}
+
+impl Loaded {
+    fn warnings(&self) -> Vec<String> {
+        match self {
+            Loaded::Plane(s) => s.warnings(),
+            Loaded::Space(s) => s.warnings(),
+        }
+    }
+
+    fn time(&self) -> bevy_fuzzy_swarm::scene::TimeSpec {
+        match self {
+            Loaded::Plane(s) => s.time,
+            Loaded::Space(s) => {
+                let t = s.time;
+                bevy_fuzzy_swarm::scene::TimeSpec {
+                    dt: t.dt,
+                    substeps: t.substeps,
+                    duration: t.duration,
+                    settle: t.settle,
+                    record_every: t.record_every,
+                }
             }
-        };
+        }
+    }
+}
+
+/// Prints a run's timings (when measured), each swarm's line and the verdict (unless
+/// `--quiet`); evaluates to whether it passed. Either dimension's run: the reports have the
+/// same fields.
+macro_rules! report_run {
+    ($scene:expr, $run:expr, $dir:expr, $quiet:expr) => {{
+        let (scene, run, dir, quiet) = ($scene, &$run, &$dir, $quiet);
         if let Some(t) = &run.timings
             && !quiet
         {
@@ -212,7 +274,6 @@ pub fn run(
             );
         }
         let v = &run.report.verdict;
-        failed |= !v.passed;
         if !quiet {
             for s in &run.report.swarms {
                 println!(
@@ -234,11 +295,10 @@ pub fn run(
                 );
                 for r in &s.left_behind {
                     println!(
-                        "{}:   left behind: {} at ({:.1}, {:.1}), {:.1} from the goal (longest stall {:.1} s)",
+                        "{}:   left behind: {} at ({}), {:.1} from the goal (longest stall {:.1} s)",
                         scene.name,
                         r.robot,
-                        r.position[0],
-                        r.position[1],
+                        r.position.map(|c| format!("{c:.1}")).join(", "),
                         r.goal_distance,
                         s.max_stall
                     );
@@ -251,6 +311,7 @@ pub fn run(
                 dir.display()
             );
         }
-    }
-    if strict && failed { ExitCode::from(1) } else { ExitCode::SUCCESS }
+        v.passed
+    }};
 }
+use report_run;

@@ -11,8 +11,10 @@ use bevy_fuzzy_swarm::scene::{Motion, ObstacleSpec, SwarmScene};
 use plotters::prelude::*;
 
 mod controllers;
+mod space;
 
 pub use controllers::plot_controllers;
+pub use space::plot_trajectories_3d;
 
 pub(crate) const FONT: &str = "sans-serif";
 static REGISTER_FONT: Once = Once::new();
@@ -308,18 +310,36 @@ where
 /// `metrics.png`: the minimum inter-swarm clearance and each swarm's formation distortion
 /// over time.
 pub fn plot_metrics(path: &Path, scene: &SwarmScene, run: &RunOutput) -> PlotResult {
-    on_canvas!(path, (900, 700), metrics(scene, run))
+    let swarms: Vec<(String, [u8; 3])> =
+        scene.swarms.iter().map(|s| (s.name.clone(), s.color)).collect();
+    plot_metrics_series(path, &swarms, &run.recording.series)
 }
 
-fn metrics<DB: DrawingBackend>(root: Canvas<DB>, scene: &SwarmScene, run: &RunOutput) -> PlotResult
+/// [`plot_metrics`] of any run: its swarms' names and colours, and its recorded
+/// `(t, clearance, distortion per swarm)` series (a 3-D run's too).
+pub fn plot_metrics_series(
+    path: &Path,
+    swarms: &[(String, [u8; 3])],
+    series: &Series,
+) -> PlotResult {
+    on_canvas!(path, (900, 700), metrics(swarms, series))
+}
+
+/// A run's recorded `(t, inter-swarm clearance, distortion per swarm)`.
+pub type Series = [(f32, Option<f32>, Vec<f32>)];
+
+fn metrics<DB: DrawingBackend>(
+    root: Canvas<DB>,
+    swarms: &[(String, [u8; 3])],
+    series: &Series,
+) -> PlotResult
 where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE)?;
     let (top, bottom) = root.split_vertically(350);
-    let t_end = run.recording.series.last().map_or(1.0, |s| s.0).max(1e-3);
-    let clearance: Vec<(f32, f32)> =
-        run.recording.series.iter().filter_map(|s| s.1.map(|c| (s.0, c))).collect();
+    let t_end = series.last().map_or(1.0, |s| s.0).max(1e-3);
+    let clearance: Vec<(f32, f32)> = series.iter().filter_map(|s| s.1.map(|c| (s.0, c))).collect();
     let c_max = clearance.iter().map(|c| c.1).fold(1.0f32, f32::max).min(1e6);
     let c_min = clearance.iter().map(|c| c.1).fold(0.0f32, f32::min).max(-1e6);
     let mut chart = ChartBuilder::on(&top)
@@ -332,13 +352,7 @@ where
     chart.draw_series(LineSeries::new(clearance, BLACK.stroke_width(2)))?;
     chart.draw_series(LineSeries::new([(0.0, 0.0), (t_end, 0.0)], RED.stroke_width(1)))?;
 
-    let d_max = run
-        .recording
-        .series
-        .iter()
-        .flat_map(|s| s.2.iter().copied())
-        .fold(0.05f32, f32::max)
-        .min(1e6);
+    let d_max = series.iter().flat_map(|s| s.2.iter().copied()).fold(0.05f32, f32::max).min(1e6);
     let mut chart = ChartBuilder::on(&bottom)
         .caption(
             "formation distortion (RMS, relative to the shape at the settling time)",
@@ -349,15 +363,15 @@ where
         .y_label_area_size(50)
         .build_cartesian_2d(0f32..t_end, 0f32..d_max * 1.05)?;
     chart.configure_mesh().label_style((FONT, 12)).x_desc("time (s)").draw()?;
-    let (named, rest) = legend_entries(scene.swarms.len(), "swarms");
-    for (s, swarm) in scene.swarms.iter().enumerate() {
-        let c = color(swarm.color);
+    let (named, rest) = legend_entries(swarms.len(), "swarms");
+    for (s, (name, rgb)) in swarms.iter().enumerate() {
+        let c = color(*rgb);
         let line = chart.draw_series(LineSeries::new(
-            run.recording.series.iter().filter_map(|x| x.2.get(s).map(|&d| (x.0, d))),
+            series.iter().filter_map(|x| x.2.get(s).map(|&d| (x.0, d))),
             c.stroke_width(2),
         ))?;
         if s < named {
-            line.label(swarm.name.clone())
+            line.label(name.clone())
                 .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], c.stroke_width(2)));
         }
     }

@@ -252,6 +252,11 @@ impl Sweep {
             let stem =
                 path.file_stem().map_or("scene".into(), |s| s.to_string_lossy().into_owned());
             let needle = scene.to_string_lossy().into_owned();
+            // A 3-D scene: sweeps take planar scenes only so far.
+            if crate::space::dimension_of(&path) == 3 {
+                problems.add(&needle, format!("scenes[{i}]"), crate::space::planar_only(&path));
+                continue;
+            }
             // A file that cannot be read or parsed, once, without trying the values on it.
             if let Err(e) = Self::scene_with(&path, None, &[])
                 && e.problems.iter().all(|p| p.field.is_empty())
@@ -398,9 +403,10 @@ pub fn profile_edit(profile: Profile) -> (String, serde_json::Value) {
 
 /// Sets each `(path, value)` in a parsed scene file: the path names fields by their scene-file
 /// names, list items by index (`swarms.1.robots`) or all of them (`swarms.*.robots`), and an
-/// enum's fields under its variant (`swarms.0.spawn.Grid.spacing`).
-pub fn apply_edits(
-    file: &mut SceneFile,
+/// enum's fields under its variant (`swarms.0.spawn.Grid.spacing`). Any scene file type: the
+/// plane's `SceneFile` or space's (`bevy_fuzzy_swarm3d`).
+pub fn apply_edits<F: Serialize + serde::de::DeserializeOwned>(
+    file: &mut F,
     edits: &[(String, serde_json::Value)],
 ) -> Result<(), String> {
     if edits.is_empty() {

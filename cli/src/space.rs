@@ -1,0 +1,167 @@
+//! 3-D scenes on the command line: which dimension a scene file is in (its world's size says),
+//! and a 3-D scene's run into its output folder, with `bevy_fuzzy_swarm3d` (the same crate
+//! built in space: docs/dimensions.md).
+//!
+//! `run`, `check` and `compare` take 3-D scenes; `sweep`, `controllers` and `view` refuse
+//! them by name for now.
+
+use std::fs;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+use bevy_fuzzy_swarm3d::report::{RunOptions, RunOutput, RunSinks, run_scene_into};
+use bevy_fuzzy_swarm3d::scene::{SceneFile, SceneOptions, SwarmScene};
+use serde::Deserialize;
+
+use crate::plots::{PlotResult, plot_metrics_series, plot_trajectories_3d};
+use crate::{WriteOptions, write_files};
+
+/// Just enough of a scene file to see its world's size: every other field is skipped.
+#[derive(Deserialize)]
+struct Probe {
+    #[serde(default)]
+    world: Option<ProbeWorld>,
+}
+
+#[derive(Deserialize)]
+struct ProbeWorld {
+    #[serde(default)]
+    size: Option<ron::Value>,
+}
+
+/// How many coordinates a scene's world has: 3 where its `world.size` has three, else 2 (a
+/// file without a world, or one that does not parse: the plane's loader then says why).
+pub fn dimension_of_text(text: &str) -> usize {
+    let options = ron::Options::default()
+        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+        .with_default_extension(ron::extensions::Extensions::UNWRAP_VARIANT_NEWTYPES);
+    let size = options.from_str::<Probe>(text).ok().and_then(|p| p.world?.size);
+    match size {
+        Some(ron::Value::Seq(items)) if items.len() == 3 => 3,
+        _ => 2,
+    }
+}
+
+/// [`dimension_of_text`] of a scene file (2 where it cannot be read: the loader says why).
+pub fn dimension_of(path: &Path) -> usize {
+    fs::read_to_string(path).map_or(2, |text| dimension_of_text(&text))
+}
+
+/// Loads and validates a 3-D scene with `--seed` and `--set` edits, as the plane's loader does.
+pub fn load(
+    path: &Path,
+    seed: Option<u64>,
+    max_robots: usize,
+    sets: &[(String, serde_json::Value)],
+) -> Result<SwarmScene, String> {
+    let edit = |file: &mut SceneFile| crate::sweep::apply_edits(file, sets);
+    let options = SceneOptions { max_robots, seed, edit: Some(&edit), read: None };
+    SwarmScene::load_with(path, &options).map_err(|e| e.to_string())
+}
+
+/// Runs a 3-D scene and writes its folder `out/stem` as the plane's runs do: report.json,
+/// trajectories.csv (with `z`), metrics.csv, scene.resolved.ron, trajectories (top and side
+/// views) and metrics plots, timings.json when asked for.
+pub fn run_and_write(
+    out: &Path,
+    stem: &str,
+    write: WriteOptions,
+    scene: &SwarmScene,
+    options: &RunOptions,
+) -> std::io::Result<(PathBuf, RunOutput)> {
+    let mut result = None;
+    let dir = write_files(out, stem, write.force, |dir| {
+        fs::write(dir.join("scene.resolved.ron"), options.played(scene).to_ron())?;
+        let mut csv = BufWriter::new(fs::File::create(dir.join("trajectories.csv"))?);
+        let mut metrics = BufWriter::new(fs::File::create(dir.join("metrics.csv"))?);
+        let sinks = RunSinks { trajectories: &mut csv, metrics: &mut metrics };
+        let mut run = run_scene_into(scene, options, sinks)?;
+        drop((csv, metrics));
+        if run.interrupted {
+            return Err(std::io::Error::new(std::io::ErrorKind::Interrupted, "interrupted"));
+        }
+        run.report.provenance.git_commit = crate::GIT_COMMIT.map(str::to_owned);
+        let json = serde_json::to_string_pretty(&run.report).map_err(std::io::Error::other)?;
+        fs::write(dir.join("report.json"), json + "\n")?;
+        let plot = |name: &str, draw: &dyn Fn(&Path) -> PlotResult| {
+            let name = format!("{name}.{}", write.plot_format.extension());
+            draw(&dir.join(&name)).map_err(|e| std::io::Error::other(format!("{name}: {e}")))
+        };
+        plot("trajectories", &|path| plot_trajectories_3d(path, scene, &run))?;
+        let swarms: Vec<(String, [u8; 3])> =
+            scene.swarms.iter().map(|s| (s.name.clone(), s.color)).collect();
+        plot("metrics", &|path| plot_metrics_series(path, &swarms, &run.recording.series))?;
+        if let Some(timings) = &run.timings {
+            let json = serde_json::to_string_pretty(timings).map_err(std::io::Error::other)?;
+            fs::write(dir.join("timings.json"), json + "\n")?;
+        }
+        result = Some(run);
+        Ok(())
+    })?;
+    match result {
+        Some(run) => Ok((dir, run)),
+        None => Err(std::io::Error::other("the run produced nothing")),
+    }
+}
+
+/// A 3-D run's row of `compare` as the table takes it (the two crates' rows have the same
+/// fields, none of them a position).
+pub fn plane_row(
+    row: bevy_fuzzy_swarm3d::report::CompareRow,
+) -> bevy_fuzzy_swarm::report::CompareRow {
+    let bevy_fuzzy_swarm3d::report::CompareRow {
+        scene,
+        controller,
+        passed,
+        inter,
+        intra,
+        obstacle,
+        wall,
+        min_clearance,
+        min_clearance_exact,
+        arrived_at,
+        max_formation_distortion,
+        mean_path_length,
+        steps_per_second,
+    } = row;
+    bevy_fuzzy_swarm::report::CompareRow {
+        scene,
+        controller,
+        passed,
+        inter,
+        intra,
+        obstacle,
+        wall,
+        min_clearance,
+        min_clearance_exact,
+        arrived_at,
+        max_formation_distortion,
+        mean_path_length,
+        steps_per_second,
+    }
+}
+
+/// The error a command that takes only planar scenes gives for a 3-D one.
+pub fn planar_only(path: &Path) -> String {
+    format!(
+        "error: {}: a 3-D scene (its world's size has three coordinates): this command takes \
+         planar scenes only so far; `run`, `check` and `compare` take both",
+        path.display()
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::dimension_of_text;
+
+    #[test]
+    fn the_world_size_says_the_dimension() {
+        assert_eq!(dimension_of_text("(name: \"a\", swarms: [])"), 2);
+        assert_eq!(dimension_of_text("(name: \"a\", world: (size: (10.0, 10.0)), swarms: [])"), 2);
+        let space = "(name: \"a\", world: (size: (10.0, 10.0, 5.0), walls: true), \
+                     swarms: [(name: \"s\", robots: 1, spawn: Grid(center: (1.0, 1.0, 1.0), spacing: 4.0), goal: (9.0, 9.0, 1.0))])";
+        assert_eq!(dimension_of_text(space), 3);
+        // Unreadable text is the plane loader's to report.
+        assert_eq!(dimension_of_text("(name: "), 2);
+    }
+}
