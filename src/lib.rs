@@ -113,7 +113,7 @@ pub mod prelude {
         SwarmRoutingPlugin, SwarmSpec, SwarmState, SwarmSteering, SwarmSteeringPlugin,
         SwarmSystems, SwarmTimingsPlugin, Wall, WaypointReached, Waypoints,
     };
-    #[cfg(all(feature = "asset", not(feature = "dim3")))]
+    #[cfg(feature = "asset")]
     pub use crate::scene::{PartOfScene, SceneParts, SwarmScenePlugin, SwarmSceneRoot};
     pub use crate::scene::{SwarmScene, spawn_scene};
 }

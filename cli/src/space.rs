@@ -6,15 +6,15 @@
 //! them by name for now.
 
 use std::fs;
-use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use bevy_fuzzy_swarm3d::report::{RunOptions, RunOutput, RunSinks, run_scene_into};
 use bevy_fuzzy_swarm3d::scene::{SceneFile, SceneOptions, SwarmScene};
 use serde::Deserialize;
 
+use crate::WriteOptions;
 use crate::plots::{PlotResult, plot_metrics_series, plot_trajectories_3d};
-use crate::{WriteOptions, write_files};
+use crate::write::write_run;
 
 /// Just enough of a scene file to see its world's size: every other field is skipped.
 #[derive(Deserialize)]
@@ -69,76 +69,39 @@ pub fn run_and_write(
     scene: &SwarmScene,
     options: &RunOptions,
 ) -> std::io::Result<(PathBuf, RunOutput)> {
-    let mut result = None;
-    let dir = write_files(out, stem, write.force, |dir| {
-        fs::write(dir.join("scene.resolved.ron"), options.played(scene).to_ron())?;
-        let mut csv = BufWriter::new(fs::File::create(dir.join("trajectories.csv"))?);
-        let mut metrics = BufWriter::new(fs::File::create(dir.join("metrics.csv"))?);
-        let sinks = RunSinks { trajectories: &mut csv, metrics: &mut metrics };
-        let mut run = run_scene_into(scene, options, sinks)?;
-        drop((csv, metrics));
-        if run.interrupted {
-            return Err(std::io::Error::new(std::io::ErrorKind::Interrupted, "interrupted"));
-        }
-        run.report.provenance.git_commit = crate::GIT_COMMIT.map(str::to_owned);
-        let json = serde_json::to_string_pretty(&run.report).map_err(std::io::Error::other)?;
-        fs::write(dir.join("report.json"), json + "\n")?;
-        let plot = |name: &str, draw: &dyn Fn(&Path) -> PlotResult| {
-            let name = format!("{name}.{}", write.plot_format.extension());
-            draw(&dir.join(&name)).map_err(|e| std::io::Error::other(format!("{name}: {e}")))
-        };
-        plot("trajectories", &|path| plot_trajectories_3d(path, scene, &run))?;
-        let swarms: Vec<(String, [u8; 3])> =
-            scene.swarms.iter().map(|s| (s.name.clone(), s.color)).collect();
-        plot("metrics", &|path| plot_metrics_series(path, &swarms, &run.recording.series))?;
-        if let Some(timings) = &run.timings {
-            let json = serde_json::to_string_pretty(timings).map_err(std::io::Error::other)?;
-            fs::write(dir.join("timings.json"), json + "\n")?;
-        }
-        result = Some(run);
-        Ok(())
-    })?;
-    match result {
-        Some(run) => Ok((dir, run)),
-        None => Err(std::io::Error::other("the run produced nothing")),
-    }
+    write_run(
+        out,
+        (stem, write.force),
+        options.played(scene).to_ron(),
+        |trajectories, metrics| run_scene_into(scene, options, RunSinks { trajectories, metrics }),
+        |run| run.interrupted,
+        |dir, run| {
+            run.report.provenance.git_commit = crate::GIT_COMMIT.map(str::to_owned);
+            let json = serde_json::to_string_pretty(&run.report).map_err(std::io::Error::other)?;
+            fs::write(dir.join("report.json"), json + "\n")?;
+            let plot = |name: &str, draw: &dyn Fn(&Path) -> PlotResult| {
+                let name = format!("{name}.{}", write.plot_format.extension());
+                draw(&dir.join(&name)).map_err(|e| std::io::Error::other(format!("{name}: {e}")))
+            };
+            plot("trajectories", &|path| plot_trajectories_3d(path, scene, run))?;
+            let swarms: Vec<(String, [u8; 3])> =
+                scene.swarms.iter().map(|s| (s.name.clone(), s.color)).collect();
+            plot("metrics", &|path| plot_metrics_series(path, &swarms, &run.recording.series))?;
+            if let Some(timings) = &run.timings {
+                let json = serde_json::to_string_pretty(timings).map_err(std::io::Error::other)?;
+                fs::write(dir.join("timings.json"), json + "\n")?;
+            }
+            Ok(())
+        },
+    )
 }
 
-/// A 3-D run's row of `compare` as the table takes it (the two crates' rows have the same
-/// fields, none of them a position).
+/// A 3-D run's row of `compare` as the table takes it: the two crates' rows have the same
+/// fields, none of them a position, so the one reads as the other.
 pub fn plane_row(
     row: bevy_fuzzy_swarm3d::report::CompareRow,
-) -> bevy_fuzzy_swarm::report::CompareRow {
-    let bevy_fuzzy_swarm3d::report::CompareRow {
-        scene,
-        controller,
-        passed,
-        inter,
-        intra,
-        obstacle,
-        wall,
-        min_clearance,
-        min_clearance_exact,
-        arrived_at,
-        max_formation_distortion,
-        mean_path_length,
-        steps_per_second,
-    } = row;
-    bevy_fuzzy_swarm::report::CompareRow {
-        scene,
-        controller,
-        passed,
-        inter,
-        intra,
-        obstacle,
-        wall,
-        min_clearance,
-        min_clearance_exact,
-        arrived_at,
-        max_formation_distortion,
-        mean_path_length,
-        steps_per_second,
-    }
+) -> serde_json::Result<bevy_fuzzy_swarm::report::CompareRow> {
+    serde_json::from_value(serde_json::to_value(row)?)
 }
 
 /// The error a command that takes only planar scenes gives for a 3-D one.

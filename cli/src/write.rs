@@ -54,24 +54,47 @@ pub fn run_and_write(
     scene: &SwarmScene,
     options: &RunOptions,
 ) -> std::io::Result<(PathBuf, RunOutput)> {
+    write_run(
+        out,
+        (stem, write.force),
+        options.played(scene).to_ron(),
+        |trajectories, metrics| run_scene_into(scene, options, RunSinks { trajectories, metrics }),
+        |run| run.interrupted,
+        |dir, run| {
+            run.report.provenance.git_commit = crate::GIT_COMMIT.map(str::to_owned);
+            write_rest(dir, scene, run, write.plot_format)
+        },
+    )
+}
+
+/// A run's folder `out/stem` (replacing files it wrote before, others only when `force`),
+/// for either dimension's runs: `scene.resolved.ron` (`resolved`), `trajectories.csv` and
+/// `metrics.csv` as `run` streams them, then, unless `interrupted` says the run was stopped
+/// (an `Interrupted` error, nothing published), whatever `rest` writes beside them.
+pub fn write_run<R>(
+    out: &Path,
+    (stem, force): (&str, bool),
+    resolved: String,
+    run: impl FnOnce(&mut dyn std::io::Write, &mut dyn std::io::Write) -> std::io::Result<R>,
+    interrupted: impl Fn(&R) -> bool,
+    rest: impl FnOnce(&Path, &mut R) -> std::io::Result<()>,
+) -> std::io::Result<(PathBuf, R)> {
     let mut result = None;
-    let dir = write_files(out, stem, write.force, |dir| {
-        fs::write(dir.join("scene.resolved.ron"), options.played(scene).to_ron())?;
+    let dir = write_files(out, stem, force, |dir| {
+        fs::write(dir.join("scene.resolved.ron"), resolved)?;
         let mut csv = BufWriter::new(fs::File::create(dir.join("trajectories.csv"))?);
         let mut metrics = BufWriter::new(fs::File::create(dir.join("metrics.csv"))?);
-        let sinks = RunSinks { trajectories: &mut csv, metrics: &mut metrics };
-        let mut run = run_scene_into(scene, options, sinks)?;
+        let mut done = run(&mut csv, &mut metrics)?;
         drop((csv, metrics));
-        if run.interrupted {
+        if interrupted(&done) {
             return Err(std::io::Error::new(std::io::ErrorKind::Interrupted, "interrupted"));
         }
-        run.report.provenance.git_commit = crate::GIT_COMMIT.map(str::to_owned);
-        write_rest(dir, scene, &run, write.plot_format)?;
-        result = Some(run);
+        rest(dir, &mut done)?;
+        result = Some(done);
         Ok(())
     })?;
     match result {
-        Some(run) => Ok((dir, run)),
+        Some(done) => Ok((dir, done)),
         None => Err(std::io::Error::other("the run produced nothing")),
     }
 }

@@ -1,6 +1,6 @@
 //! `fuzzy-swarm compare`: every controller on every scene, side by side.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::{RunOptions, run_scene};
 use crate::plugin::{OrcaActuation, OrcaSettings, Steering};
@@ -36,7 +36,7 @@ pub fn controller_name(controller: &Steering) -> &'static str {
 }
 
 /// One row of the comparison: one scene run with one controller.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct CompareRow {
     /// Scene file stem.
     pub scene: String,

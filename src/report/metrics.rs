@@ -354,7 +354,8 @@ pub fn run_scene_to(
 
 /// Where a run streams its recorded steps (every `time.record_every` steps, and the last).
 pub struct RunSinks<'a> {
-    /// `trajectories.csv`: `t,swarm,robot,x,y,vx,vy`, a row per robot.
+    /// `trajectories.csv`: [`TRAJECTORY_HEADER`](super::TRAJECTORY_HEADER)'s columns, a row
+    /// per robot.
     pub trajectories: &'a mut dyn std::io::Write,
     /// `metrics.csv`: a row per swarm ([`METRICS_HEADER`](super::METRICS_HEADER) names the
     /// columns).

@@ -35,24 +35,17 @@ pub(crate) fn positions(
         }
         &Spawn::Random { center, radius: disc } => {
             let min = 3.0 * radius;
-            let mut placed: Vec<Vec2> = Vec::with_capacity(n);
-            let mut tries = 0usize;
-            while placed.len() < n {
-                tries += 1;
-                if tries > 2_000 * n.max(1) {
-                    return Err(format!(
-                        "cannot place {n} robots at least {min} apart (three radii) in a disc of radius {disc}: \
-                         make the disc larger"
-                    ));
-                }
+            let draw = || {
                 let r = disc * rng.unit().sqrt();
                 let a = std::f32::consts::TAU * rng.unit();
-                let p = Vec2::from(center) + Vec2::new(a.cos(), a.sin()) * r;
-                if placed.iter().all(|q| q.distance(p) >= min) {
-                    placed.push(p);
-                }
-            }
-            Ok(placed)
+                Some(Vec2::from(center) + Vec2::new(a.cos(), a.sin()) * r)
+            };
+            super::place_apart(n, min, draw).ok_or_else(|| {
+                format!(
+                    "cannot place {n} robots at least {min} apart (three radii) in a disc of radius {disc}: \
+                     make the disc larger"
+                )
+            })
         }
         Spawn::Points(points) => {
             if points.len() != n {

@@ -50,6 +50,29 @@ pub use space::{ObstacleSpec, Spawn};
 pub type Scene = SwarmScene;
 pub use spawn::spawn_scene;
 
+/// `n` points at least `min` apart: each a draw of `draw` (`None`: a draw thrown away),
+/// kept where it keeps `min` from every point kept before it; `None` after 2,000 draws a
+/// point (the `Random` layouts of both dimensions).
+pub(crate) fn place_apart(
+    n: usize,
+    min: f32,
+    mut draw: impl FnMut() -> Option<crate::dim::Vect>,
+) -> Option<Vec<crate::dim::Vect>> {
+    let mut placed: Vec<crate::dim::Vect> = Vec::with_capacity(n);
+    let mut tries = 0usize;
+    while placed.len() < n {
+        tries += 1;
+        if tries > 2_000 * n.max(1) {
+            return None;
+        }
+        let Some(p) = draw() else { continue };
+        if placed.iter().all(|q| q.distance(p) >= min) {
+            placed.push(p);
+        }
+    }
+    Some(placed)
+}
+
 /// A deterministic 64-bit generator (SplitMix64) for seeded spawns.
 #[derive(Debug, Clone)]
 pub(crate) struct SplitMix64(u64);

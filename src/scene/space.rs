@@ -195,26 +195,17 @@ pub(crate) fn positions(
         }
         &Spawn::Random { center, radius: ball } => {
             let min = 3.0 * radius;
-            let mut placed: Vec<Vec3> = Vec::with_capacity(n);
-            let mut tries = 0usize;
-            while placed.len() < n {
-                tries += 1;
-                if tries > 2_000 * n.max(1) {
-                    return Err(format!(
-                        "cannot place {n} robots at least {min} apart (three radii) in a ball of radius {ball}: \
-                         make the ball larger"
-                    ));
-                }
+            // Uniform in the ball: points of the cube round it, those outside it thrown away.
+            let draw = || {
                 let p = Vec3::new(rng.unit(), rng.unit(), rng.unit()) * 2.0 - Vec3::ONE;
-                if p.length_squared() > 1.0 {
-                    continue;
-                }
-                let p = Vec3::from(center) + p * ball;
-                if placed.iter().all(|q| q.distance(p) >= min) {
-                    placed.push(p);
-                }
-            }
-            Ok(placed)
+                (p.length_squared() <= 1.0).then(|| Vec3::from(center) + p * ball)
+            };
+            super::place_apart(n, min, draw).ok_or_else(|| {
+                format!(
+                    "cannot place {n} robots at least {min} apart (three radii) in a ball of radius {ball}: \
+                     make the ball larger"
+                )
+            })
         }
         Spawn::Points(points) => {
             if points.len() != n {

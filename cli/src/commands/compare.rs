@@ -101,7 +101,14 @@ pub fn run(
                 }
                 Scene::Space(scene) => {
                     let Some(controller) = space::parse_controller(name) else { continue };
-                    fuzzy_swarm_cli::space::plane_row(space::compare_row(stem, scene, controller))
+                    let row = space::compare_row(stem, scene, controller);
+                    match fuzzy_swarm_cli::space::plane_row(row) {
+                        Ok(row) => row,
+                        Err(e) => {
+                            eprintln!("error: {stem}: {e}");
+                            return ExitCode::from(2);
+                        }
+                    }
                 }
             };
             if !quiet {

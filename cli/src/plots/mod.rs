@@ -129,6 +129,26 @@ fn legend_rest<DB: DrawingBackend>(
     Ok(())
 }
 
+/// Closes a legend: the line for the series not named ([`legend_rest`]), then the box of
+/// labels in `font` points.
+fn finish_legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<
+        'a,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf32, plotters::coord::types::RangedCoordf32>,
+    >,
+    rest: Option<String>,
+    font: u32,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    legend_rest(chart, rest)?;
+    chart
+        .configure_series_labels()
+        .label_font((FONT, font))
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+}
+
 fn color(c: [u8; 3]) -> RGBColor {
     RGBColor(c[0], c[1], c[2])
 }
@@ -251,13 +271,7 @@ where
                 .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], c.filled()));
         }
     }
-    legend_rest(&mut chart, rest)?;
-    chart
-        .configure_series_labels()
-        .label_font((FONT, 14))
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
+    finish_legend(&mut chart, rest, 14)?;
     root.present()?;
     Ok(())
 }
@@ -375,13 +389,7 @@ where
                 .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], c.stroke_width(2)));
         }
     }
-    legend_rest(&mut chart, rest)?;
-    chart
-        .configure_series_labels()
-        .label_font((FONT, 13))
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
+    finish_legend(&mut chart, rest, 13)?;
     root.present()?;
     Ok(())
 }

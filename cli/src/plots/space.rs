@@ -9,7 +9,7 @@ use bevy_fuzzy_swarm3d::scene::{Motion, ObstacleSpec, SwarmScene};
 use plotters::prelude::*;
 
 use super::{
-    Canvas, FONT, PlotResult, color, field_canvas, label_count, legend_entries, legend_rest,
+    Canvas, FONT, PlotResult, color, field_canvas, finish_legend, label_count, legend_entries,
     on_canvas, star,
 };
 
@@ -132,13 +132,7 @@ where
         }
     }
     if legend {
-        legend_rest(&mut chart, rest)?;
-        chart
-            .configure_series_labels()
-            .label_font((FONT, 13))
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()?;
+        finish_legend(&mut chart, rest, 13)?;
     }
     Ok(())
 }
