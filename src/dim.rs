@@ -165,10 +165,10 @@ pub fn right_of(v: Vect, speed: f32) -> Vect {
     #[cfg(not(feature = "dim3"))]
     return Vect::new(v.y, -v.x) / speed;
     #[cfg(feature = "dim3")]
-    return Vect::new(v.y, -v.x, 0.0).try_normalize().unwrap_or_else(|| {
+    {
         let _ = speed;
-        Vect::X
-    });
+        Vect::new(v.y, -v.x, 0.0).try_normalize().unwrap_or(Vect::X)
+    }
 }
 
 /// `v` in `f64` (exact).
