@@ -140,7 +140,7 @@ impl SwarmMembers {
     }
 }
 
-/// A robot: a rotation-locked dynamic disc driven by its swarm's fuzzy forces.
+/// A robot: a rotation-locked dynamic disc (a ball in 3-D) driven by its swarm's fuzzy forces.
 ///
 /// Spawning `(Robot { .. }, MemberOf(swarm), Transform)` is enough: the rigid body, a
 /// `Collider::ball(radius)` with the given mass, zero gravity, an [`ExternalImpulse`] (the
@@ -167,7 +167,7 @@ impl SwarmMembers {
 )]
 #[cfg_attr(feature = "serialize", derive(serde::Serialize, serde::Deserialize))]
 pub struct Robot {
-    /// Radius of the robot's disc.
+    /// Radius of the robot's disc (ball, in 3-D).
     pub radius: f32,
     /// Mass of the robot.
     pub mass: f32,
