@@ -130,7 +130,7 @@ fn swarms_straight_above_one_another_step_aside_and_swap_altitudes() {
     let ledger = sim.ledger();
     assert_eq!(ledger.counts.total(), 0, "episodes: {:?}", ledger.episodes);
     assert!(arrived(&sim, climbing) && arrived(&sim, descending));
-    // The vertical normal's tangent is ±y: they passed side by side along y.
+    // Each ended at the other's altitude.
     let (a, b) = (sim.state(climbing), sim.state(descending));
     assert!(a.centroid.z > 700.0 && b.centroid.z < 300.0, "{a:?} {b:?}");
 }

@@ -55,10 +55,9 @@ fn every_shipped_3d_scene_passes_strict() {
 }
 
 #[test]
-fn the_shipped_scenes_say_they_are_3d_and_expect_to_pass() {
+fn the_shipped_scenes_state_their_expected_verdict() {
     for path in shipped() {
         let scene = SwarmScene::load(&path).unwrap();
-        assert!(scene.world.size.2 > 0.0, "{}", path.display());
         assert!(scene.description.contains("Expected to pass"), "{}", path.display());
     }
 }

@@ -14,7 +14,7 @@ use serde::Deserialize;
 
 use crate::WriteOptions;
 use crate::plots::{PlotResult, plot_metrics_series, plot_trajectories_3d};
-use crate::write::write_run;
+use crate::write::{write_json, write_run};
 
 /// Just enough of a scene file to see its world's size: every other field is skipped.
 #[derive(Deserialize)]
@@ -77,8 +77,7 @@ pub fn run_and_write(
         |run| run.interrupted,
         |dir, run| {
             run.report.provenance.git_commit = crate::GIT_COMMIT.map(str::to_owned);
-            let json = serde_json::to_string_pretty(&run.report).map_err(std::io::Error::other)?;
-            fs::write(dir.join("report.json"), json + "\n")?;
+            write_json(dir, "report.json", &run.report)?;
             let plot = |name: &str, draw: &dyn Fn(&Path) -> PlotResult| {
                 let name = format!("{name}.{}", write.plot_format.extension());
                 draw(&dir.join(&name)).map_err(|e| std::io::Error::other(format!("{name}: {e}")))
@@ -88,8 +87,7 @@ pub fn run_and_write(
                 scene.swarms.iter().map(|s| (s.name.clone(), s.color)).collect();
             plot("metrics", &|path| plot_metrics_series(path, &swarms, &run.recording.series))?;
             if let Some(timings) = &run.timings {
-                let json = serde_json::to_string_pretty(timings).map_err(std::io::Error::other)?;
-                fs::write(dir.join("timings.json"), json + "\n")?;
+                write_json(dir, "timings.json", timings)?;
             }
             Ok(())
         },

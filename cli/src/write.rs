@@ -173,8 +173,7 @@ fn write_rest(
     run: &RunOutput,
     format: PlotFormat,
 ) -> std::io::Result<()> {
-    let json = serde_json::to_string_pretty(&run.report).map_err(std::io::Error::other)?;
-    fs::write(dir.join("report.json"), json + "\n")?;
+    write_json(dir, "report.json", &run.report)?;
     let plot = |name: &str, f: fn(&Path, &SwarmScene, &RunOutput) -> PlotResult| {
         let name = format!("{name}.{}", format.extension());
         f(&dir.join(&name), scene, run).map_err(|e| std::io::Error::other(format!("{name}: {e}")))
@@ -183,8 +182,14 @@ fn write_rest(
     plot("snapshots", plot_snapshots)?;
     plot("metrics", plot_metrics)?;
     if let Some(timings) = &run.timings {
-        let json = serde_json::to_string_pretty(timings).map_err(std::io::Error::other)?;
-        fs::write(dir.join("timings.json"), json + "\n")?;
+        write_json(dir, "timings.json", timings)?;
     }
     Ok(())
+}
+
+/// Writes `value` as pretty JSON, a newline after it, to `dir/name` (a run's `report.json` and
+/// `timings.json`, of either dimension).
+pub fn write_json(dir: &Path, name: &str, value: &impl serde::Serialize) -> std::io::Result<()> {
+    let json = serde_json::to_string_pretty(value).map_err(std::io::Error::other)?;
+    fs::write(dir.join(name), json + "\n")
 }

@@ -112,8 +112,9 @@ impl ObstacleSpec {
         }
     }
 
-    /// A box's turn: yaw about z, then pitch about y, then roll about x.
-    fn rotation(rotation: Coords) -> Quat {
+    /// A box's turn from its `rotation: (yaw, pitch, roll)` in degrees: yaw about z, then
+    /// pitch about y, then roll about x.
+    pub fn turn(rotation: Coords) -> Quat {
         let (yaw, pitch, roll) = rotation;
         Quat::from_euler(EulerRot::ZYX, yaw.to_radians(), pitch.to_radians(), roll.to_radians())
     }
@@ -124,7 +125,7 @@ impl ObstacleSpec {
         match *self {
             Self::Sphere { center, radius, .. } => p.distance(Vec3::from(center)) - radius,
             Self::Box { center, size, rotation, .. } => {
-                let local = Self::rotation(rotation).inverse() * (p - Vec3::from(center));
+                let local = Self::turn(rotation).inverse() * (p - Vec3::from(center));
                 let q = local.abs() - Vec3::from(size) / 2.0;
                 q.max(Vec3::ZERO).length() + q.max_element().min(0.0)
             }
@@ -145,7 +146,7 @@ impl ObstacleSpec {
             }
             Self::Box { center, size, rotation, .. } => (
                 Collider::cuboid(size.0 / 2.0, size.1 / 2.0, size.2 / 2.0),
-                Transform::from_translation(center.into()).with_rotation(Self::rotation(rotation)),
+                Transform::from_translation(center.into()).with_rotation(Self::turn(rotation)),
             ),
             // Rapier's cylinders stand along y: a quarter turn about x stands it along z.
             Self::Cylinder { center, radius, height, .. } => (

@@ -137,9 +137,8 @@ pub fn run(
                 for w in scene.warnings() {
                     eprintln!("{}: {w}", path.display());
                 }
-                let steps = (f64::from(duration.unwrap_or(scene.time().duration))
-                    / f64::from(scene.time().dt))
-                .round();
+                let (scene_duration, dt) = scene.duration_and_dt();
+                let steps = (f64::from(duration.unwrap_or(scene_duration)) / f64::from(dt)).round();
                 if steps > max_steps as f64 {
                     eprintln!(
                         "{}: {steps} physics steps (duration / dt) is more than the limit of {max_steps}; \
@@ -233,19 +232,11 @@ impl Loaded {
         }
     }
 
-    fn time(&self) -> bevy_fuzzy_swarm::scene::TimeSpec {
+    /// The scene's duration and step, which the step limit is checked against.
+    fn duration_and_dt(&self) -> (f32, f32) {
         match self {
-            Loaded::Plane(s) => s.time,
-            Loaded::Space(s) => {
-                let t = s.time;
-                bevy_fuzzy_swarm::scene::TimeSpec {
-                    dt: t.dt,
-                    substeps: t.substeps,
-                    duration: t.duration,
-                    settle: t.settle,
-                    record_every: t.record_every,
-                }
-            }
+            Loaded::Plane(s) => (s.time.duration, s.time.dt),
+            Loaded::Space(s) => (s.time.duration, s.time.dt),
         }
     }
 }

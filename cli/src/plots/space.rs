@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use bevy::math::{Quat, Vec2, Vec3};
+use bevy::math::{Vec2, Vec3};
 use bevy_fuzzy_swarm3d::report::RunOutput;
 use bevy_fuzzy_swarm3d::scene::{Motion, ObstacleSpec, SwarmScene};
 use plotters::prelude::*;
@@ -164,13 +164,7 @@ fn outlines(obstacle: &ObstacleSpec, view: View) -> Vec<Vec<(f32, f32)>> {
             }
         }
         ObstacleSpec::Box { center, size, rotation, .. } => {
-            let (yaw, pitch, roll) = rotation;
-            let turn = Quat::from_euler(
-                bevy::math::EulerRot::ZYX,
-                yaw.to_radians(),
-                pitch.to_radians(),
-                roll.to_radians(),
-            );
+            let turn = ObstacleSpec::turn(rotation);
             let half = Vec3::from(size) / 2.0;
             let corner = |s: [f32; 3]| view.of(Vec3::from(center) + turn * (Vec3::from(s) * half));
             // Each face: the corners with one axis fixed at ±1, in order round the face.
