@@ -4,8 +4,10 @@
 
 use std::path::Path;
 
-use bevy_fuzzy_swarm::report::{CompareRow, compare_row};
-use bevy_fuzzy_swarm::scene::{Profile, SceneFile, SceneOptions, SwarmScene};
+use bevy_fuzzy_swarm::report::CompareRow;
+use bevy_fuzzy_swarm::scene::{DEFAULT_MAX_ROBOTS, Profile};
+
+use crate::scene::AnyScene;
 use serde_json::{Value, json};
 
 /// One model of the ablation: its label in the table and the scene fields it sets.
@@ -45,28 +47,22 @@ pub fn models() -> Vec<Model> {
 }
 
 /// Loads `path` as `model` has it: `sets` (a command line's `--set`) and then the model's
-/// fields set over the file's, then validated.
+/// fields set over the file's, then validated; a scene of either dimension.
 pub fn load_model(
     path: &Path,
     model: &Model,
     seed: Option<u64>,
     sets: &[(String, Value)],
-) -> Result<SwarmScene, String> {
-    if crate::space::dimension_of(path) == 3 {
-        return Err(crate::space::planar_only(path));
-    }
-    let edit = |file: &mut SceneFile| {
-        crate::sweep::apply_edits(file, sets)?;
-        crate::sweep::apply_edits(file, &model.edits)
-    };
-    let options = SceneOptions { seed, edit: Some(&edit), ..SceneOptions::default() };
-    SwarmScene::load_with(path, &options).map_err(|e| e.to_string())
+) -> Result<AnyScene, String> {
+    let edits: Vec<(String, Value)> = sets.iter().chain(&model.edits).cloned().collect();
+    AnyScene::load(path, seed, DEFAULT_MAX_ROBOTS, &edits).map_err(|e| e.to_string())
 }
 
 /// Runs `scene` (loaded for `model`) with its own controller; the row's `controller` is the
 /// model's label.
-pub fn ablation_row(stem: &str, scene: &SwarmScene, model: &Model) -> CompareRow {
-    CompareRow { controller: model.label.to_string(), ..compare_row(stem, scene, scene.controller) }
+pub fn ablation_row(stem: &str, scene: &AnyScene, model: &Model) -> Result<CompareRow, String> {
+    let row = scene.compare_row(stem, "scene")?;
+    Ok(CompareRow { controller: model.label.to_string(), ..row })
 }
 
 /// `compare.md` of an ablation: a row a scene and model, with what passed, how many swarms

@@ -9,6 +9,7 @@
 //! - [`plots`]: the plots of a run and of a scene's fuzzy systems, PNG or SVG.
 //! - [`sweep`]: sweeps over seeds, controllers and scene fields, sharded for clusters, and their
 //!   merged summary.
+//! - [`scene`]: a scene file of either dimension, loaded by the crate of its dimension.
 //! - [`space`]: 3-D scenes (`bevy_fuzzy_swarm3d`): which dimension a scene file is in, and a
 //!   3-D run's folder.
 //!
@@ -22,6 +23,7 @@
 
 pub mod ablation;
 pub mod plots;
+pub mod scene;
 pub mod space;
 pub mod sweep;
 pub mod write;

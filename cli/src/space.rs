@@ -2,14 +2,14 @@
 //! and a 3-D scene's run into its output folder, with `bevy_fuzzy_swarm3d` (the same crate
 //! built in space: docs/dimensions.md).
 //!
-//! `run`, `check` and `compare` take 3-D scenes; `sweep`, `controllers` and `view` refuse
-//! them by name for now.
+//! `run`, `check`, `compare`, `controllers` and `sweep` take 3-D scenes
+//! ([`AnyScene`](crate::scene::AnyScene)); `view` refuses them by name for now.
 
 use std::fs;
 use std::path::{Path, PathBuf};
 
 use bevy_fuzzy_swarm3d::report::{RunOptions, RunOutput, RunSinks, run_scene_into};
-use bevy_fuzzy_swarm3d::scene::{SceneFile, SceneOptions, SwarmScene};
+use bevy_fuzzy_swarm3d::scene::SwarmScene;
 use serde::Deserialize;
 
 use crate::WriteOptions;
@@ -47,18 +47,6 @@ pub fn dimension_of(path: &Path) -> usize {
     fs::read_to_string(path).map_or(2, |text| dimension_of_text(&text))
 }
 
-/// Loads and validates a 3-D scene with `--seed` and `--set` edits, as the plane's loader does.
-pub fn load(
-    path: &Path,
-    seed: Option<u64>,
-    max_robots: usize,
-    sets: &[(String, serde_json::Value)],
-) -> Result<SwarmScene, String> {
-    let edit = |file: &mut SceneFile| crate::sweep::apply_edits(file, sets);
-    let options = SceneOptions { max_robots, seed, edit: Some(&edit), read: None };
-    SwarmScene::load_with(path, &options).map_err(|e| e.to_string())
-}
-
 /// Runs a 3-D scene and writes its folder `out/stem` as the plane's runs do: report.json,
 /// trajectories.csv (with `z`), metrics.csv, scene.resolved.ron, trajectories (top and side
 /// views) and metrics plots, timings.json when asked for.
@@ -94,19 +82,55 @@ pub fn run_and_write(
     )
 }
 
-/// A 3-D run's row of `compare` as the table takes it: the two crates' rows have the same
-/// fields, none of them a position, so the one reads as the other.
-pub fn plane_row(
-    row: bevy_fuzzy_swarm3d::report::CompareRow,
-) -> serde_json::Result<bevy_fuzzy_swarm::report::CompareRow> {
-    serde_json::from_value(serde_json::to_value(row)?)
+/// A 3-D scene's fuzzy systems in the plane's types, for `controllers`' table and picture (a
+/// fuzzy system does not depend on the dimension; each crate has its own types). A curve's
+/// peaks and consequents are copied, so it evaluates to the same bits; a `.fis` / `.fll`
+/// system it was compiled from is carried through its own `.fll` text, which reads back to
+/// a system that evaluates as it does (`systems_round_trip_through_both_formats`).
+pub fn plane_curves(
+    curves: &[bevy_fuzzy_swarm3d::report::ControllerCurve],
+) -> Result<Vec<bevy_fuzzy_swarm::report::ControllerCurve>, String> {
+    use bevy_fuzzy_swarm::fuzzy::{ImportedSystem, Peaks};
+    let curve = |c: &bevy_fuzzy_swarm3d::report::ControllerCurve| {
+        let peaks = Peaks::new(c.peaks.input().to_vec(), c.peaks.output().to_vec())
+            .map_err(|e| format!("{} {}: {e}", c.owner, c.system))?;
+        let peaks = match c.peaks.source() {
+            Some(system) => {
+                let file = format!("{}.fll", system.name);
+                let back = ImportedSystem::parse(&system.to_fll(), file)
+                    .map_err(|e| format!("{} {}: {e}", c.owner, c.system))?;
+                peaks.with_source(back)
+            }
+            None => peaks,
+        };
+        Ok(bevy_fuzzy_swarm::report::ControllerCurve {
+            owner: c.owner.clone(),
+            system: c.system,
+            peaks,
+        })
+    };
+    curves.iter().map(curve).collect()
+}
+
+/// A 3-D scene's errors as the plane's type holds them (the same fields: file, and each
+/// problem's line, column, field and message), for the commands that list both.
+pub fn plane_error(
+    e: bevy_fuzzy_swarm3d::scene::SceneError,
+) -> bevy_fuzzy_swarm::scene::SceneError {
+    let problems = e.problems.into_iter().map(|p| bevy_fuzzy_swarm::scene::Problem {
+        line: p.line,
+        column: p.column,
+        field: p.field,
+        message: p.message,
+    });
+    bevy_fuzzy_swarm::scene::SceneError { file: e.file, problems: problems.collect() }
 }
 
 /// The error a command that takes only planar scenes gives for a 3-D one.
 pub fn planar_only(path: &Path) -> String {
     format!(
         "error: {}: a 3-D scene (its world's size has three coordinates): this command takes \
-         planar scenes only so far; `run`, `check` and `compare` take both",
+         planar scenes only so far; `run`, `check`, `compare`, `controllers` and `sweep` take both",
         path.display()
     )
 }

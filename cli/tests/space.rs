@@ -1,5 +1,5 @@
-//! 3-D scenes through the `fuzzy-swarm` binary: `run` and `check` take them (the world's
-//! size says the dimension), the other commands refuse them by name.
+//! 3-D scenes through the `fuzzy-swarm` binary: `run`, `check`, `compare`, `controllers` and
+//! `sweep` take them (the world's size says the dimension); `view` refuses them by name.
 
 use std::path::{Path, PathBuf};
 use std::process::Output;
@@ -164,20 +164,131 @@ fn compare_tabulates_3d_and_planar_scenes_together() {
 }
 
 #[test]
-fn the_planar_only_commands_refuse_a_3d_scene_by_name() {
+fn the_ablation_runs_a_3d_scene_under_each_model() {
+    let dir = temp("ablation");
+    let level = write(&dir, "level.ron", &crossing(0.0));
+    let out = dir.join("table");
+    let o =
+        run(&["compare", level.to_str().unwrap(), "--profiles", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let rows: Vec<serde_json::Value> =
+        serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap();
+    let models: Vec<&str> = rows.iter().map(|r| r["controller"].as_str().unwrap()).collect();
+    assert_eq!(models.len(), 8, "{models:?}");
+    assert_eq!(&models[..2], ["paper", "crate"]);
+    let crate_row = &rows[1];
+    assert_eq!(crate_row["passed"], true, "{crate_row}");
+    // The paper's law and the crate's are different runs of the same two drones.
+    assert_ne!(rows[0]["min_clearance"], crate_row["min_clearance"], "{rows:?}");
+}
+
+#[test]
+fn a_3d_scene_has_the_same_fuzzy_systems_as_the_plane_and_imports_them() {
+    let dir = temp("controllers");
+    let out = dir.join("out");
+    let controllers = |scene: &Path, stem: &str| {
+        let o = run(&[
+            "controllers",
+            scene.to_str().unwrap(),
+            "--export",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", text(&o));
+        (text(&o), std::fs::read_to_string(out.join(stem).join("controllers.csv")).unwrap())
+    };
+    // The crate profile's defaults, in the plane and in space: the same systems.
+    let (_, plane) = controllers(&support::repo("scenes/three_swarms.ron"), "three_swarms");
+    let space_scene = support::repo("bevy_fuzzy_swarm3d/scenes/three_swarms.ron");
+    let (_, space) = controllers(&space_scene, "three_swarms");
+    assert_eq!(plane, space);
+    // A 3-D scene whose goal system is a MATLAB `.fis`: drawn from its file's sets.
+    std::fs::create_dir_all(dir.join("controllers")).unwrap();
+    let fis = support::repo("scenes/controllers/goal_mamdani.fis");
+    std::fs::copy(&fis, dir.join("controllers/goal_mamdani.fis")).unwrap();
+    let imported = write(
+        &dir,
+        "imported.ron",
+        &crossing(0.0).replacen(
+            "time: (duration: 80.0),",
+            "time: (duration: 80.0), controllers: (goal: (sets: Fis(\"controllers/goal_mamdani.fis\"))),",
+            1,
+        ),
+    );
+    let (printed, _) = controllers(&imported, "imported");
+    assert!(printed.contains("scene: goal from `"), "{printed}");
+    assert!(printed.contains("Mamdani"), "{printed}");
+    assert!(out.join("imported/controllers.png").is_file());
+    assert!(out.join("imported/scene-goal.fis").is_file());
+}
+
+#[test]
+fn a_sweep_runs_3d_and_planar_scenes_and_merges_their_shards() {
+    let dir = temp("sweep");
+    write(&dir, "level.ron", &crossing(0.0));
+    // The same crossing in the plane, under the same stem in another folder: the summary
+    // names the two by their paths.
+    std::fs::create_dir_all(dir.join("plane")).unwrap();
+    let flat = crossing(0.0)
+        .replace("(1000.0, 1000.0, 600.0)", "(1000.0, 1000.0)")
+        .replace(", 300.0)", ")")
+        .replace(", 300)", ")");
+    write(&dir, "plane/level.ron", &flat);
+    // The second duration is too short to arrive: the drones' reports list them left
+    // behind, at three coordinates.
+    let sweep = write(
+        &dir,
+        "sweep.ron",
+        "(name: \"drones\", scenes: [\"level.ron\", \"plane/level.ron\"], seeds: [1, 2], \
+         controllers: [Fuzzy, GoalOnly], vary: { \"time.duration\": [150.0, 20.0] })",
+    );
+    let (whole, shards) = (dir.join("whole"), dir.join("shards"));
+    let o = run(&["sweep", sweep.to_str().unwrap(), "--out", whole.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    for shard in ["0/2", "1/2"] {
+        let (sweep, shards) = (sweep.to_str().unwrap(), shards.to_str().unwrap());
+        let o = run(&["sweep", sweep, "--shard", shard, "--out", shards]);
+        assert!(o.status.success(), "{}", text(&o));
+    }
+    let o = run(&["merge", shards.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let read = |d: &Path, f: &str| std::fs::read_to_string(d.join(f)).unwrap();
+    assert_eq!(read(&whole, "summary.csv"), read(&shards, "summary.csv"));
+    let summary: serde_json::Value = serde_json::from_str(&read(&whole, "summary.json")).unwrap();
+    assert_eq!(summary["missing"], serde_json::json!([]), "{summary}");
+    assert!(summary["unreadable"].as_array().is_none_or(Vec::is_empty), "{summary}");
+    let rows = summary["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2 * 2 * 2 * 2);
+    let runs = |scene: &str, controller: &str, duration: &str| {
+        rows.iter()
+            .filter(|r| r["scene"] == scene && r["controller"] == controller)
+            .filter(|r| r["values"][0] == duration)
+            .collect::<Vec<_>>()
+    };
+    let drones = |controller: &str, duration: &str| runs("level.ron", controller, duration);
+    // In space as in the plane: the fuzzy forces keep the level crossing apart, the goal
+    // force alone makes one contact, and 20 s is too short for anyone.
+    assert!(drones("fuzzy", "150.0").iter().all(|r| r["passed"] == true), "{rows:?}");
+    assert!(drones("none", "150.0").iter().all(|r| r["inter"] == 1), "{rows:?}");
+    assert!(drones("fuzzy", "20.0").iter().all(|r| r["all_arrived"] == false), "{rows:?}");
+    let short = read(&whole, "cells/0002-level-fuzzy-s1-v1.json");
+    let report: serde_json::Value = serde_json::from_str(&short).unwrap();
+    let position = &report["swarms"][0]["left_behind"][0]["position"];
+    assert_eq!(position.as_array().map(Vec::len), Some(3), "{report}");
+    assert_eq!(drones("fuzzy", "150.0").len(), 2, "{rows:?}");
+    // The planar scene's cells are planar runs beside them, the same verdicts.
+    let flat = |controller: &str| runs("plane/level.ron", controller, "150.0");
+    assert!(flat("fuzzy").iter().all(|r| r["passed"] == true), "{rows:?}");
+    assert!(flat("none").iter().all(|r| r["inter"] == 1), "{rows:?}");
+    assert_eq!(flat("fuzzy").len(), 2, "{rows:?}");
+}
+
+#[test]
+fn the_viewer_refuses_a_3d_scene_by_name() {
     let dir = temp("refuse");
     let scene = write(&dir, "space.ron", &crossing(40.0));
-    let out = dir.join("out");
-    for args in [
-        vec!["compare", scene.to_str().unwrap(), "--profiles", "--out", out.to_str().unwrap()],
-        vec!["controllers", scene.to_str().unwrap(), "--out", out.to_str().unwrap()],
-    ] {
-        let o = run(&args);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o));
-        let t = text(&o);
-        assert!(
-            t.contains("space.ron") && t.contains("a 3-D scene") && t.contains("take both"),
-            "{t}"
-        );
-    }
+    let o = run(&["view", scene.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let t = text(&o);
+    assert!(t.contains("space.ron") && t.contains("a 3-D scene"), "{t}");
 }

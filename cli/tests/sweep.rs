@@ -6,6 +6,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+use fuzzy_swarm_cli::scene::AnyScene;
 use fuzzy_swarm_cli::sweep::Sweep;
 
 mod support;
@@ -429,10 +430,10 @@ fn the_shipped_sweep_expands_to_its_64_cells_in_the_documented_order() {
     assert_eq!(ids[16], "0016-three_swarms-orca-s0-v0", "then the controllers");
     assert_eq!(ids[63], "0063-swarms_4-orca-s7-v1", "scenes slowest");
     // Cell 8's scene: seed 0, the second safe distance on every swarm, the fuzzy controller.
-    let scene = sweep.scene(8).unwrap();
+    let Ok(AnyScene::Plane(scene)) = sweep.scene(8) else { panic!("a planar scene") };
     assert_eq!(scene.seed, 0);
     assert!(scene.swarms.iter().all(|s| s.controllers.avoidance.safe_distance == 110.0));
-    let orca = sweep.scene(16).unwrap();
+    let Ok(AnyScene::Plane(orca)) = sweep.scene(16) else { panic!("a planar scene") };
     assert!(matches!(orca.controller, bevy_fuzzy_swarm::plugin::Steering::Orca(_)));
     assert!(orca.swarms.iter().all(|s| s.controllers.avoidance.safe_distance == 70.0));
 }

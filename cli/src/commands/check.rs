@@ -5,7 +5,9 @@ use std::process::ExitCode;
 
 use bevy_fuzzy_swarm::scene::DEFAULT_MAX_ROBOTS;
 
-use super::{load_set, parse_sets};
+use fuzzy_swarm_cli::scene::AnyScene;
+
+use super::parse_sets;
 
 /// `check`'s arguments.
 #[derive(clap::Args)]
@@ -32,18 +34,12 @@ pub fn run(Args { scenes, set, max_robots }: Args) -> ExitCode {
     };
     let mut bad = false;
     for path in &scenes {
-        // (warnings, swarms, robots, "3-D, " for a scene in space)
-        let checked = match fuzzy_swarm_cli::space::dimension_of(path) {
-            3 => fuzzy_swarm_cli::space::load(path, None, max_robots, &sets)
-                .map(|s| (s.warnings(), s.swarms.len(), s.robot_count(), "3-D, ")),
-            _ => load_set(path, None, max_robots, &sets)
-                .map(|s| (s.warnings(), s.swarms.len(), s.robot_count(), "")),
-        };
-        match checked {
-            Ok((warnings, swarms, robots, space)) => {
-                for w in warnings {
+        match AnyScene::load(path, None, max_robots, &sets) {
+            Ok(scene) => {
+                for w in scene.warnings() {
                     eprintln!("{}: {w}", path.display());
                 }
+                let ((swarms, robots), space) = (scene.counts(), scene.dimension_label());
                 println!("{}: ok ({space}{swarms} swarms, {robots} robots)", path.display())
             }
             Err(e) => {

@@ -4,15 +4,13 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use bevy_fuzzy_swarm::report::{
-    CONTROLLER_NAMES, CompareRow, compare_markdown, compare_row, parse_controller,
-};
+use bevy_fuzzy_swarm::report::{CONTROLLER_NAMES, CompareRow, compare_markdown};
 use bevy_fuzzy_swarm::scene::DEFAULT_MAX_ROBOTS;
-use bevy_fuzzy_swarm3d::report as space;
 use fuzzy_swarm_cli::ablation::{ablation_markdown, ablation_row, load_model, models};
+use fuzzy_swarm_cli::scene::AnyScene;
 use fuzzy_swarm_cli::write_files;
 
-use super::{load_set, parse_sets, profile_edit, stem_of};
+use super::{parse_sets, profile_edit, stem_of};
 
 /// `compare`'s arguments.
 #[derive(clap::Args)]
@@ -78,12 +76,7 @@ pub fn run(
     // Either dimension's scenes (the world's size says which), every one loaded first.
     let mut loaded = Vec::new();
     for path in &scenes {
-        let scene = match fuzzy_swarm_cli::space::dimension_of(path) {
-            3 => fuzzy_swarm_cli::space::load(path, seed, DEFAULT_MAX_ROBOTS, &sets)
-                .map(Scene::Space),
-            _ => load_set(path, seed, DEFAULT_MAX_ROBOTS, &sets).map(Scene::Plane),
-        };
-        match scene {
+        match AnyScene::load(path, seed, DEFAULT_MAX_ROBOTS, &sets) {
             Ok(scene) => loaded.push((stem_of(path), scene)),
             Err(e) => {
                 eprintln!("{e}");
@@ -94,21 +87,11 @@ pub fn run(
     let mut rows = Vec::new();
     for (stem, scene) in &loaded {
         for name in &controllers {
-            let row = match scene {
-                Scene::Plane(scene) => {
-                    let Some(controller) = parse_controller(name) else { continue };
-                    compare_row(stem, scene, controller)
-                }
-                Scene::Space(scene) => {
-                    let Some(controller) = space::parse_controller(name) else { continue };
-                    let row = space::compare_row(stem, scene, controller);
-                    match fuzzy_swarm_cli::space::plane_row(row) {
-                        Ok(row) => row,
-                        Err(e) => {
-                            eprintln!("error: {stem}: {e}");
-                            return ExitCode::from(2);
-                        }
-                    }
+            let row = match scene.compare_row(stem, name) {
+                Ok(row) => row,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(2);
                 }
             };
             if !quiet {
@@ -125,12 +108,6 @@ pub fn run(
         }
     }
     write(&rows, &compare_markdown(&rows), &out, force, strict, quiet)
-}
-
-/// A scene to compare in: the plane's or space's.
-enum Scene {
-    Plane(bevy_fuzzy_swarm::scene::SwarmScene),
-    Space(bevy_fuzzy_swarm3d::scene::SwarmScene),
 }
 
 /// Every scene under every model of the ablation, in that order (every scene and model is
@@ -150,7 +127,7 @@ fn ablation(
     }
     let mut rows = Vec::new();
     for (stem, model, scene) in &loaded {
-        let row = ablation_row(stem, scene, model);
+        let row = ablation_row(stem, scene, model)?;
         if !quiet {
             let verdict = if row.passed { "passed" } else { "not passed" };
             println!("{stem} / {}: {verdict}", model.label);

@@ -5,8 +5,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use bevy_fuzzy_swarm::report::{controllers_csv, export_controllers, scene_controllers};
-use bevy_fuzzy_swarm::scene::SwarmScene;
+use bevy_fuzzy_swarm::scene::DEFAULT_MAX_ROBOTS;
 use fuzzy_swarm_cli::plots::{PlotFormat, plot_controllers};
+use fuzzy_swarm_cli::scene::AnyScene;
 use fuzzy_swarm_cli::write_files;
 
 use super::stem_of;
@@ -32,18 +33,23 @@ pub struct Args {
 
 /// Writes `controllers.csv`, `controllers.png` (and the exports) and prints each system.
 pub fn run(Args { scene: path, out, force, export, plot_format }: Args) -> ExitCode {
-    if fuzzy_swarm_cli::space::dimension_of(&path) == 3 {
-        eprintln!("{}", fuzzy_swarm_cli::space::planar_only(&path));
-        return ExitCode::from(2);
-    }
-    let scene = match SwarmScene::load(&path) {
-        Ok(scene) => scene,
+    // Either dimension's scene: a 3-D one's systems in the plane's types.
+    let curves = match AnyScene::load(&path, None, DEFAULT_MAX_ROBOTS, &[]) {
+        Ok(AnyScene::Plane(scene)) => Ok(scene_controllers(&scene)),
+        Ok(AnyScene::Space(scene)) => {
+            let curves = bevy_fuzzy_swarm3d::report::scene_controllers(&scene);
+            fuzzy_swarm_cli::space::plane_curves(&curves)
+                .map_err(|e| format!("error: {}: {e}", path.display()))
+        }
+        Err(e) => Err(e.to_string()),
+    };
+    let curves = match curves {
+        Ok(curves) => curves,
         Err(e) => {
             eprintln!("{e}");
             return ExitCode::from(2);
         }
     };
-    let curves = scene_controllers(&scene);
     let stem = stem_of(&path);
     let written = write_files(&out, &stem, force, |dir| {
         std::fs::write(dir.join("controllers.csv"), controllers_csv(&curves))?;

@@ -9,10 +9,11 @@ use bevy_fuzzy_swarm::report::{self as plane, CONTROLLER_NAMES};
 use bevy_fuzzy_swarm::scene::DEFAULT_MAX_ROBOTS;
 use bevy_fuzzy_swarm3d::report as space;
 use fuzzy_swarm_cli::plots::PlotFormat;
+use fuzzy_swarm_cli::scene::AnyScene;
 use fuzzy_swarm_cli::{WriteOptions, run_and_write};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use super::{STOP, load_set, parse_sets, profile_edit, stem_of};
+use super::{STOP, parse_sets, profile_edit, stem_of};
 
 /// The most physics steps one run may take unless `--max-steps` allows more.
 const DEFAULT_MAX_STEPS: u64 = 10_000_000;
@@ -128,11 +129,7 @@ pub fn run(
     let mut loaded = Vec::new();
     let mut bad = false;
     for path in &scenes {
-        let scene = match fuzzy_swarm_cli::space::dimension_of(path) {
-            3 => fuzzy_swarm_cli::space::load(path, seed, max_robots, &sets).map(Loaded::Space),
-            _ => load_set(path, seed, max_robots, &sets).map(Loaded::Plane),
-        };
-        match scene {
+        match AnyScene::load(path, seed, max_robots, &sets) {
             Ok(scene) => {
                 for w in scene.warnings() {
                     eprintln!("{}: {w}", path.display());
@@ -207,38 +204,13 @@ pub fn run(
             }};
         }
         match &scene {
-            Loaded::Plane(scene) => run_and_report!(plane, run_and_write, scene),
-            Loaded::Space(scene) => {
+            AnyScene::Plane(scene) => run_and_report!(plane, run_and_write, scene),
+            AnyScene::Space(scene) => {
                 run_and_report!(space, fuzzy_swarm_cli::space::run_and_write, scene)
             }
         }
     }
     if strict && failed { ExitCode::from(1) } else { ExitCode::SUCCESS }
-}
-
-/// A scene of either dimension, loaded and validated.
-enum Loaded {
-    /// A planar scene (`bevy_fuzzy_swarm`).
-    Plane(bevy_fuzzy_swarm::scene::SwarmScene),
-    /// A 3-D scene (`bevy_fuzzy_swarm3d`).
-    Space(bevy_fuzzy_swarm3d::scene::SwarmScene),
-}
-
-impl Loaded {
-    fn warnings(&self) -> Vec<String> {
-        match self {
-            Loaded::Plane(s) => s.warnings(),
-            Loaded::Space(s) => s.warnings(),
-        }
-    }
-
-    /// The scene's duration and step, which the step limit is checked against.
-    fn duration_and_dt(&self) -> (f32, f32) {
-        match self {
-            Loaded::Plane(s) => (s.time.duration, s.time.dt),
-            Loaded::Space(s) => (s.time.duration, s.time.dt),
-        }
-    }
 }
 
 /// Prints a run's timings (when measured), each swarm's line and the verdict (unless

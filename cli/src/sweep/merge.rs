@@ -1,21 +1,20 @@
 //! `fuzzy-swarm merge DIR`: the cells' reports into one summary, the same bytes however the
 //! sweep was sharded.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
 use super::plan::Cell;
-use super::run::{Plan, SWEEP_SCHEMA_VERSION, cell_report};
+use super::run::{CellReport, Plan, SWEEP_SCHEMA_VERSION, cell_report};
 use crate::plots::PlotFormat;
-use bevy_fuzzy_swarm::report::{Report, fnv1a};
 
 /// One cell's row of `summary.csv` (and `summary.json`'s `cells`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SummaryRow {
     /// The cell's id.
     pub id: String,
-    /// Scene file stem.
+    /// Scene file stem (the path the sweep file gives where two scenes share a stem).
     pub scene: String,
     /// Seed the run used.
     pub seed: u64,
@@ -79,7 +78,7 @@ impl Stats {
 /// The runs of one scene × controller × varied values, over seeds.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Group {
-    /// Scene file stem.
+    /// Scene file stem (the path the sweep file gives where two scenes share a stem).
     pub scene: String,
     /// Controller name.
     pub controller: String,
@@ -143,18 +142,14 @@ pub fn wilson_interval(k: usize, n: usize) -> [f64; 2] {
     [(center - half).max(0.0), (center + half).min(1.0)]
 }
 
-/// The digest of what a run produced: FNV-1a of its report as JSON with the seed and the
-/// provenance (which names the seed through the scene's digest) left out.
-pub fn outcome_digest(report: &Report) -> String {
-    let mut value = serde_json::to_value(report).expect("a report is JSON");
-    if let Some(map) = value.as_object_mut() {
-        map.remove("seed");
-        map.remove("provenance");
-    }
-    format!("{:016x}", fnv1a(value.to_string().as_bytes()))
+/// The scene's name in the summary: its file's stem, or the path the sweep file gives it where
+/// another of the sweep's scenes has the same stem (a drone scene beside the planar one).
+fn scene_label(plan: &Plan, cell: &Cell) -> String {
+    let shared = plan.cells.iter().any(|c| c.stem == cell.stem && c.scene != cell.scene);
+    if shared { cell.scene.display().to_string() } else { cell.stem.clone() }
 }
 
-fn row(cell: &Cell, report: &Report) -> SummaryRow {
+fn row(cell: &Cell, scene: String, report: &CellReport) -> SummaryRow {
     let v = &report.verdict;
     let last_arrival = report
         .swarms
@@ -164,7 +159,7 @@ fn row(cell: &Cell, report: &Report) -> SummaryRow {
         .flatten();
     SummaryRow {
         id: cell.id.clone(),
-        scene: cell.stem.clone(),
+        scene,
         seed: report.seed,
         controller: cell.controller.name().into(),
         values: cell.values.iter().map(|(_, v)| v.clone()).collect(),
@@ -177,7 +172,7 @@ fn row(cell: &Cell, report: &Report) -> SummaryRow {
         min_clearance: report.min_clearance.as_ref().map(|c| c.value),
         min_clearance_exact: report.min_clearance.as_ref().is_some_and(|c| c.exact),
         last_arrival,
-        outcome: outcome_digest(report),
+        outcome: report.outcome.clone(),
     }
 }
 
@@ -201,7 +196,13 @@ pub fn summarize(dir: &Path) -> std::io::Result<Summary> {
     }
     let mut rows = Vec::new();
     let (mut missing, mut unreadable) = (Vec::new(), Vec::new());
+    // Each scene's label once (the first cell of each scene file: cells of one scene are
+    // consecutive).
+    let mut label = (PathBuf::new(), String::new());
     for cell in &plan.cells {
+        if label.0 != cell.scene {
+            label = (cell.scene.clone(), scene_label(&plan, cell));
+        }
         match cell_report(dir, &cell.id) {
             Ok(Some(report)) if report.provenance.scene_hash != cell.scene_hash => {
                 missing.push(cell.id.clone());
@@ -228,7 +229,7 @@ pub fn summarize(dir: &Path) -> std::io::Result<Summary> {
                     plan.build
                 ));
             }
-            Ok(Some(report)) => rows.push(row(cell, &report)),
+            Ok(Some(report)) => rows.push(row(cell, label.1.clone(), &report)),
             Ok(None) => missing.push(cell.id.clone()),
             Err(e) => {
                 missing.push(cell.id.clone());

@@ -14,6 +14,9 @@
 //! )
 //! ```
 //!
+//! The scenes may be planar or 3-D (the world's size says which: [`AnyScene`](crate::scene::AnyScene)); a scene is
+//! named in the summary by its stem, or by its path where two of the sweep's scenes share one.
+//!
 //! A varied field is a path through the scene file's fields as they are named there
 //! (`time.duration`, `robot.radius`, `swarms.1.robots`, every swarm with `swarms.*.robots`, an
 //! enum's fields under its variant: `swarms.0.spawn.Grid.spacing`); every combination of the
@@ -37,4 +40,7 @@ pub use merge::{
     Group, Merged, Stats, Summary, SummaryRow, merge, summarize, summary_csv, wilson_interval,
 };
 pub use plan::{Cell, Shard, Sweep, SweepController, SweepError, apply_edits, profile_edit};
-pub use run::{Plan, SWEEP_SCHEMA_VERSION, ShardRun, cell_report, cell_report_path, finished};
+pub use run::{
+    CellClearance, CellReport, CellSwarm, Plan, SWEEP_SCHEMA_VERSION, ShardRun, cell_report,
+    cell_report_path, finished, outcome_digest,
+};

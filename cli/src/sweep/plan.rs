@@ -6,8 +6,9 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use bevy_fuzzy_swarm::plugin::Steering;
-use bevy_fuzzy_swarm::report::{Provenance, RunOptions};
-use bevy_fuzzy_swarm::scene::{Problem, Profile, SceneError, SceneFile, SceneOptions, SwarmScene};
+use bevy_fuzzy_swarm::scene::{DEFAULT_MAX_ROBOTS, Problem, Profile, SceneError};
+
+use crate::scene::AnyScene;
 
 /// A sweep file as serde reads it (RON).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -112,7 +113,7 @@ pub struct Cell {
     /// Each varied field and its value here, as RON text, in the sweep file's order.
     pub values: Vec<(String, String)>,
     /// The digest of the scene this cell runs, resolved with its seed, values and controller
-    /// ([`Provenance::scene_hash`]): a shard that finds another is refused, and `merge` sets
+    /// ([`AnyScene::scene_hash`]): a shard that finds another is refused, and `merge` sets
     /// aside a cell report of another.
     pub scene_hash: String,
 }
@@ -252,11 +253,6 @@ impl Sweep {
             let stem =
                 path.file_stem().map_or("scene".into(), |s| s.to_string_lossy().into_owned());
             let needle = scene.to_string_lossy().into_owned();
-            // A 3-D scene: sweeps take planar scenes only so far.
-            if crate::space::dimension_of(&path) == 3 {
-                problems.add(&needle, format!("scenes[{i}]"), crate::space::planar_only(&path));
-                continue;
-            }
             // A file that cannot be read or parsed, once, without trying the values on it.
             if let Err(e) = Self::scene_with(&path, None, &[])
                 && e.problems.iter().all(|p| p.field.is_empty())
@@ -339,8 +335,7 @@ impl Sweep {
     /// controller, as the report's provenance hashes it.
     fn hash_scenes(&mut self) -> Result<(), SweepError> {
         for k in 0..self.cells.len() {
-            let scene = self.scene(k)?;
-            self.cells[k].scene_hash = Provenance::of(&scene, &RunOptions::default()).scene_hash;
+            self.cells[k].scene_hash = self.scene(k)?.scene_hash();
         }
         Ok(())
     }
@@ -372,25 +367,20 @@ impl Sweep {
     }
 
     /// The scene of cell `index`, its seed and varied fields applied and validated.
-    pub fn scene(&self, index: usize) -> Result<SwarmScene, SceneError> {
+    pub fn scene(&self, index: usize) -> Result<AnyScene, SceneError> {
         let mut scene =
             Self::scene_with(&self.paths[index], self.cells[index].seed, &self.edits[index])?;
-        if let Some(controller) = self.cells[index].controller.controller() {
-            scene.controller = controller;
-        }
+        scene.set_controller(self.cells[index].controller.name());
         Ok(scene)
     }
 
+    /// The scene at `path` with `seed` and `edits`, loaded in its dimension and validated.
     fn scene_with(
         path: &Path,
         seed: Option<u64>,
         edits: &[(String, serde_json::Value)],
-    ) -> Result<SwarmScene, SceneError> {
-        let edit = |file: &mut SceneFile| apply_edits(file, edits);
-        SwarmScene::load_with(
-            path,
-            &SceneOptions { seed, edit: Some(&edit), ..SceneOptions::default() },
-        )
+    ) -> Result<AnyScene, SceneError> {
+        AnyScene::load(path, seed, DEFAULT_MAX_ROBOTS, edits)
     }
 }
 
@@ -523,6 +513,7 @@ impl Shard {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use bevy_fuzzy_swarm::scene::SceneFile;
 
     fn file() -> SceneFile {
         let text = r#"(name: "t", swarms: [

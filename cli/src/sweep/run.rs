@@ -4,8 +4,11 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
 use super::plan::{Cell, Shard, Sweep};
-use bevy_fuzzy_swarm::report::{REPORT_SCHEMA_VERSION, Report, RunOptions, run_scene};
+use bevy_fuzzy_swarm::report::{Provenance, REPORT_SCHEMA_VERSION, Report, Verdict, fnv1a};
 
 /// `DIR/plan.json`: the sweep's name, varied fields and every cell (what `merge` reads).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -87,21 +90,89 @@ pub fn cell_report_path(out: &Path, id: &str) -> PathBuf {
     out.join("cells").join(format!("{id}.json"))
 }
 
+/// What the summary reads of a cell's report, in either dimension (a planar run's
+/// `report.json` or a 3-D one's: they differ only in the positions of robots left behind).
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+pub struct CellReport {
+    /// The report's format version.
+    pub schema_version: u32,
+    /// The seed the run used.
+    pub seed: u64,
+    /// Its verdict.
+    pub verdict: Verdict,
+    /// Each swarm's arrival.
+    pub swarms: Vec<CellSwarm>,
+    /// The smallest inter-swarm clearance.
+    pub min_clearance: Option<CellClearance>,
+    /// What produced it.
+    pub provenance: Provenance,
+    /// [`outcome_digest`] of the report.
+    #[serde(skip)]
+    pub outcome: String,
+}
+
+/// A swarm of a [`CellReport`].
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+pub struct CellSwarm {
+    /// When it arrived (`None`: never).
+    pub arrived_at: Option<f32>,
+}
+
+/// The clearance of a [`CellReport`].
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+pub struct CellClearance {
+    /// The smallest gap.
+    pub value: f32,
+    /// `false` where it is a lower bound.
+    pub exact: bool,
+}
+
+impl CellReport {
+    /// Reads a report of type `R` (the plane's or space's) from `text`.
+    fn read<R: Serialize + DeserializeOwned>(text: &str) -> serde_json::Result<CellReport> {
+        let report: R = serde_json::from_str(text)?;
+        let outcome = outcome_digest(&report);
+        let mut read: CellReport = serde_json::from_value(serde_json::to_value(&report)?)?;
+        read.outcome = outcome;
+        Ok(read)
+    }
+}
+
+/// The digest of what a run produced: FNV-1a of its report (either dimension's) as JSON with
+/// the seed and the provenance (which names the seed through the scene's digest) left out.
+pub fn outcome_digest<R: Serialize>(report: &R) -> String {
+    let mut value = serde_json::to_value(report).expect("a report is JSON");
+    if let Some(map) = value.as_object_mut() {
+        map.remove("seed");
+        map.remove("provenance");
+    }
+    format!("{:016x}", fnv1a(value.to_string().as_bytes()))
+}
+
 /// The report of a finished cell, if it is there and readable.
-pub fn finished(out: &Path, id: &str) -> Option<Report> {
+pub fn finished(out: &Path, id: &str) -> Option<CellReport> {
     cell_report(out, id).ok().flatten()
 }
 
 /// The report of cell `id`: `None` where it has none yet, an error naming the file where
 /// its file cannot be read, is not a report (corrupt or truncated) or is of another schema.
-pub fn cell_report(out: &Path, id: &str) -> Result<Option<Report>, String> {
+/// A planar report is read as one first, then a 3-D one (a 3-D report whose every robot
+/// arrived reads as either, to the same digest); where neither reads, the error is the one
+/// that got further into the file.
+pub fn cell_report(out: &Path, id: &str) -> Result<Option<CellReport>, String> {
     let path = cell_report_path(out, id);
     let text = match std::fs::read_to_string(&path) {
         Ok(text) => text,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
         Err(e) => return Err(format!("{}: {e}", path.display())),
     };
-    let report: Report = serde_json::from_str(&text)
+    let report = CellReport::read::<Report>(&text)
+        .or_else(|plane| {
+            CellReport::read::<bevy_fuzzy_swarm3d::report::Report>(&text).map_err(|space| {
+                let reach = |e: &serde_json::Error| (e.line(), e.column());
+                if reach(&space) > reach(&plane) { space } else { plane }
+            })
+        })
         .map_err(|e| format!("{}: not a report: {e}", path.display()))?;
     if report.schema_version != REPORT_SCHEMA_VERSION {
         return Err(format!(
@@ -212,13 +283,9 @@ impl Sweep {
     ) -> Result<bool, String> {
         let cell = &self.cells[index];
         let scene = self.scene(index).map_err(|e| e.to_string())?;
-        let options = RunOptions { threads: Some(1), stop, ..RunOptions::default() };
-        let mut run = run_scene(&scene, &options);
-        if run.interrupted {
-            return Ok(false);
-        }
-        run.report.provenance.git_commit = crate::GIT_COMMIT.map(str::to_owned);
-        let json = serde_json::to_string_pretty(&run.report).map_err(|e| e.to_string())? + "\n";
+        let report = scene.report_json(stop, crate::GIT_COMMIT.map(str::to_owned));
+        let Some(json) = report else { return Ok(false) };
+        let json = json.map_err(|e| e.to_string())? + "\n";
         write_atomic(&cell_report_path(out, &cell.id), &json)
             .map_err(|e| format!("cannot write its report: {e}"))?;
         Ok(true)
