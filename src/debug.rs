@@ -16,6 +16,11 @@
 //! as arrows; and a ring that grows and fades where a true contact starts (red between swarms,
 //! orange within one, yellow against obstacles and walls).
 //!
+//! In space (`bevy_fuzzy_swarm3d`, its `debug` feature) the same things are drawn in 3-D:
+//! robots, swarm radii and contact flashes as spheres (three great circles each), the goal's
+//! star level with the goal, routes and force arrows in space, and balls, boxes and cylinders
+//! as wire frames turned as their bodies are.
+//!
 //! ```no_run
 //! use bevy::prelude::*;
 //! use bevy_fuzzy_swarm::debug::{SwarmDebugPlugin, SwarmDebugSettings, SwarmGizmos};
@@ -47,9 +52,8 @@ use bevy::color::palettes::css;
 use bevy::gizmos::GizmoPlugin;
 use bevy::prelude::*;
 
-use bevy_rapier2d::geometry::ColliderView;
-use bevy_rapier2d::prelude::Collider;
-
+use crate::dim::rapier::prelude::Collider;
+use crate::dim::{Vect, position, with_horizontal};
 use crate::plugin::{
     ContactKind, ContactStarted, MemberOf, Obstacle, Robot, RobotForces, Route, Swarm, SwarmClock,
     SwarmColor, SwarmState, Wall,
@@ -201,21 +205,7 @@ fn draw_fixed_bodies(
     }
     for (collider, transform, is_wall) in &bodies {
         let color = if is_wall { WALL } else { OBSTACLE };
-        let placed = transform.compute_transform();
-        let angle = placed.rotation.to_euler(EulerRot::ZYX).0;
-        let at = Isometry2d::new(placed.translation.truncate(), Rot2::radians(angle));
-        match collider.as_unscaled_typed_shape() {
-            ColliderView::Ball(ball) => {
-                gizmos.circle_2d(at, ball.radius(), color);
-            }
-            ColliderView::Cuboid(cuboid) => {
-                gizmos.rect_2d(at, 2.0 * cuboid.half_extents(), color);
-            }
-            ColliderView::ConvexPolygon(polygon) => {
-                gizmos.lineloop_2d(polygon.points().map(|p| at.transform_point(p)), color);
-            }
-            _ => {}
-        }
+        pen::outline(&mut gizmos, collider, transform, color);
     }
 }
 
@@ -229,7 +219,8 @@ fn draw_robots(
         return;
     }
     for (transform, robot, member) in &robots {
-        gizmos.circle_2d(transform.translation().truncate(), robot.radius, colors.get(member.0));
+        let at = position(transform.translation());
+        pen::ring(&mut gizmos, at, robot.radius, colors.get(member.0), pen::RESOLUTION);
     }
 }
 
@@ -247,19 +238,23 @@ fn draw_swarms(
         }
         let color = colors.get(entity);
         if settings.swarms {
-            gizmos.circle_2d(state.centroid, state.radius, color.with_alpha(0.7)).resolution(96);
-            gizmos.cross_2d(state.centroid, state.robot_radius.max(4.0), color);
+            pen::ring(&mut gizmos, state.centroid, state.radius, color.with_alpha(0.7), 96);
+            pen::cross(&mut gizmos, state.centroid, state.robot_radius.max(4.0), color);
             if state.arrived_at.is_some() {
-                gizmos.circle_2d(state.centroid, state.radius + 6.0, Color::WHITE.with_alpha(0.5));
+                let (radius, white) = (state.radius + 6.0, Color::WHITE.with_alpha(0.5));
+                pen::ring(&mut gizmos, state.centroid, radius, white, pen::RESOLUTION);
             }
         }
         if settings.goals {
-            let star = star_points(star_radius(state.robot_radius));
-            gizmos.lineloop_2d(star.into_iter().map(|p| p + swarm.goal), Color::WHITE);
+            // Flat, level with the goal in space.
+            let star = star_points(star_radius(state.robot_radius)).into_iter();
+            let star =
+                star.map(|p| with_horizontal(swarm.goal, p + crate::dim::horizontal(swarm.goal)));
+            pen::lineloop(&mut gizmos, star, Color::WHITE);
         }
         if settings.routes && !route.points.is_empty() {
             let way = std::iter::once(state.centroid).chain(route.points.iter().copied());
-            gizmos.linestrip_2d(way.chain(route.target), color.with_alpha(0.5));
+            pen::linestrip(&mut gizmos, way.chain(route.target), color.with_alpha(0.5));
         }
     }
 }
@@ -273,13 +268,13 @@ fn draw_forces(
         return;
     }
     for (transform, forces, robot) in &robots {
-        let p = transform.translation().truncate();
+        let p = position(transform.translation());
         for (force, color) in
             [(forces.internal, INTERNAL), (forces.goal, GOAL), (forces.swarm, SWARM)]
         {
             let tip = force * settings.force_scale;
             if tip.length() > 0.5 {
-                gizmos.arrow_2d(p, p + tip, color).with_tip_length(robot.radius);
+                pen::arrow(&mut gizmos, p, p + tip, color, robot.radius);
             }
         }
     }
@@ -287,7 +282,7 @@ fn draw_forces(
 
 /// A contact that started, flashing for [`SwarmDebugSettings::flash_seconds`].
 struct Flash {
-    at: Vec2,
+    at: Vect,
     radius: f32,
     kind: ContactKind,
     since: f32,
@@ -321,10 +316,10 @@ fn flash_contacts(
             continue;
         }
         let Ok((transform, robot)) = robots.get(contact.robot) else { continue };
-        let p = transform.translation().truncate();
+        let p = position(transform.translation());
         let at = robots
             .get(contact.other)
-            .map_or(p, |(other, _)| (p + other.translation().truncate()) / 2.0);
+            .map_or(p, |(other, _)| (p + position(other.translation())) / 2.0);
         flashes.0.push(Flash { at, radius: robot.radius, kind: contact.kind, since: now });
     }
     flashes.0.retain(|f| settings.contacts && now - f.since < settings.flash_seconds);
@@ -336,7 +331,110 @@ fn flash_contacts(
             ContactKind::Obstacle | ContactKind::Wall => css::YELLOW,
         };
         let radius = flash.radius * (1.5 + 3.0 * age);
-        gizmos.circle_2d(flash.at, radius, Color::from(color).with_alpha(1.0 - age));
-        gizmos.circle_2d(flash.at, radius * 0.7, Color::WHITE.with_alpha(1.0 - age));
+        let fade = 1.0 - age;
+        let (color, white) = (Color::from(color).with_alpha(fade), Color::WHITE.with_alpha(fade));
+        pen::ring(&mut gizmos, flash.at, radius, color, pen::RESOLUTION);
+        pen::ring(&mut gizmos, flash.at, radius * 0.7, white, pen::RESOLUTION);
+    }
+}
+
+/// The gizmo calls that differ with the dimension: in the plane a ring is a circle and an
+/// outline a polygon; in space a ring is a sphere (three great circles) and an outline the
+/// collider's wire frame.
+mod pen {
+    use bevy::prelude::*;
+
+    use super::SwarmGizmos;
+    use crate::dim::Vect;
+    use crate::dim::rapier::geometry::ColliderView;
+    use crate::dim::rapier::prelude::Collider;
+
+    type Pen<'a, 'w, 's> = &'a mut Gizmos<'w, 's, SwarmGizmos>;
+
+    /// Bevy's own circle resolution.
+    pub(super) const RESOLUTION: u32 = 32;
+
+    pub(super) fn ring(g: Pen, at: Vect, radius: f32, color: impl Into<Color>, resolution: u32) {
+        #[cfg(not(feature = "dim3"))]
+        g.circle_2d(at, radius, color).resolution(resolution);
+        #[cfg(feature = "dim3")]
+        g.sphere(at, radius, color).resolution(resolution);
+    }
+
+    pub(super) fn cross(g: Pen, at: Vect, half: f32, color: impl Into<Color>) {
+        #[cfg(not(feature = "dim3"))]
+        g.cross_2d(at, half, color);
+        #[cfg(feature = "dim3")]
+        g.cross(at, half, color);
+    }
+
+    pub(super) fn lineloop(
+        g: Pen,
+        points: impl IntoIterator<Item = Vect>,
+        color: impl Into<Color>,
+    ) {
+        #[cfg(not(feature = "dim3"))]
+        g.lineloop_2d(points, color);
+        #[cfg(feature = "dim3")]
+        g.lineloop(points, color);
+    }
+
+    pub(super) fn linestrip(
+        g: Pen,
+        points: impl IntoIterator<Item = Vect>,
+        color: impl Into<Color>,
+    ) {
+        #[cfg(not(feature = "dim3"))]
+        g.linestrip_2d(points, color);
+        #[cfg(feature = "dim3")]
+        g.linestrip(points, color);
+    }
+
+    pub(super) fn arrow(g: Pen, from: Vect, to: Vect, color: impl Into<Color>, tip: f32) {
+        #[cfg(not(feature = "dim3"))]
+        g.arrow_2d(from, to, color).with_tip_length(tip);
+        #[cfg(feature = "dim3")]
+        g.arrow(from, to, color).with_tip_length(tip);
+    }
+
+    /// A fixed body's outline: balls, boxes and convex polygons (other shapes are not drawn).
+    #[cfg(not(feature = "dim3"))]
+    pub(super) fn outline(g: Pen, collider: &Collider, at: &GlobalTransform, color: Srgba) {
+        let placed = at.compute_transform();
+        let angle = placed.rotation.to_euler(EulerRot::ZYX).0;
+        let at = Isometry2d::new(placed.translation.truncate(), Rot2::radians(angle));
+        match collider.as_unscaled_typed_shape() {
+            ColliderView::Ball(ball) => {
+                g.circle_2d(at, ball.radius(), color);
+            }
+            ColliderView::Cuboid(cuboid) => {
+                g.rect_2d(at, 2.0 * cuboid.half_extents(), color);
+            }
+            ColliderView::ConvexPolygon(polygon) => {
+                g.lineloop_2d(polygon.points().map(|p| at.transform_point(p)), color);
+            }
+            _ => {}
+        }
+    }
+
+    /// A fixed body's wire frame: balls, boxes and cylinders, turned as the body is (other
+    /// shapes are not drawn).
+    #[cfg(feature = "dim3")]
+    pub(super) fn outline(g: Pen, collider: &Collider, at: &GlobalTransform, color: Srgba) {
+        let placed = at.compute_transform();
+        let at = Isometry3d::new(placed.translation, placed.rotation);
+        match collider.as_unscaled_typed_shape() {
+            ColliderView::Ball(ball) => {
+                g.sphere(at, ball.radius(), color);
+            }
+            ColliderView::Cuboid(cuboid) => {
+                g.cube(placed.with_scale(2.0 * cuboid.half_extents()), color);
+            }
+            ColliderView::Cylinder(cylinder) => {
+                let shape = Cylinder::new(cylinder.radius(), 2.0 * cylinder.half_height());
+                g.primitive_3d(&shape, at, color).resolution(RESOLUTION);
+            }
+            _ => {}
+        }
     }
 }

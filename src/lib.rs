@@ -81,7 +81,7 @@
 // `unsafe` only in `model::dispatch` (runtime AVX2 dispatch; its reason is written there).
 #![deny(unsafe_code)]
 
-#[cfg(all(feature = "debug", not(feature = "dim3")))]
+#[cfg(feature = "debug")]
 pub mod debug;
 pub mod defaults;
 pub mod dim;
