@@ -3,7 +3,8 @@
 //! antipode and no two bodies ever touch.
 //!
 //! As in RVO2-3D's loop, the run stops at the first step after which every agent is within
-//! its radius of its goal at once.
+//! its radius of its goal at once (stricter than the scene's `--strict` verdict, whose
+//! arrival radius is the goal controller's).
 
 use bevy::prelude::*;
 use bevy_fuzzy_swarm3d::harness::{headless_app, step_app};
@@ -12,61 +13,49 @@ use bevy_fuzzy_swarm3d::plugin::{
 };
 use bevy_fuzzy_swarm3d::scene::{SwarmScene, spawn_scene};
 
-/// `Sphere.cc`: 812 agents of radius 1.5 on a sphere of radius 100 (rings 0.1 rad apart,
-/// `⌈r / 2.5⌉` agents on a ring of radius `r`), each bound for the antipode; time step
-/// 0.125, neighbour distance 15, 10 neighbours, time horizon 10, maximum speed 2. Moved by
-/// +150.
+/// The shipped scene `scenes/rvo2/sphere.ron`: `Sphere.cc`'s 812 agents of radius 1.5 on a
+/// sphere of radius 100 (rings 0.1 rad apart, `⌈r / 2.5⌉` agents on a ring of radius `r`),
+/// each bound for the antipode; time step 0.125, ORCA with neighbour distance 15, 10
+/// neighbours, time horizon 10, maximum speed 2. Moved by +150.
 ///
-/// One departure: `Sphere.cc` steps round a ring by `2π / (r / 2.5)`, so its last agent
-/// stops short of the first by the fraction of `r / 2.5` — on three rings 2.7 apart, which
-/// overlaps two radii of 1.5 (RVO2-3D lets agents start overlapping; the scene check
-/// refuses it). Here the ring's agents are spread evenly, `2π / ⌈r / 2.5⌉` apart: the same
-/// count on every ring.
+/// One departure (the file says it too): `Sphere.cc` steps round a ring by `2π / (r / 2.5)`,
+/// so its last agent stops short of the first by the fraction of `r / 2.5` — on three rings
+/// 2.7 apart, which overlaps two radii of 1.5 (RVO2-3D lets agents start overlapping; the
+/// scene check refuses it). There the ring's agents are spread evenly, `2π / ⌈r / 2.5⌉`
+/// apart: the same count on every ring.
 fn sphere() -> SwarmScene {
-    let mut agents = Vec::new();
-    let mut i = 0usize;
-    while (i as f32) < 5.0 * std::f32::consts::TAU {
-        let (z, r) = (100.0 * (i as f32 / 10.0).cos(), 100.0 * (i as f32 / 10.0).sin());
-        // `Sphere.cc`'s `j < r / 2.5`: as many agents as that loop adds.
-        let n = (r / 2.5).ceil().max(0.0) as usize;
-        for j in 0..n {
-            let a = j as f32 * std::f32::consts::TAU / n as f32;
-            agents.push(Vec3::new(r * a.cos(), r * a.sin(), z));
-        }
-        i += 1;
-    }
-    let swarms: Vec<String> = agents
-        .iter()
-        .enumerate()
-        .map(|(k, p)| {
-            let (at, goal) = (Vec3::splat(150.0) + *p, Vec3::splat(150.0) - *p);
-            format!(
-                "(name: \"a{k}\", robots: 1, spawn: Points([({}, {}, {})]), goal: ({}, {}, {})),",
-                at.x, at.y, at.z, goal.x, goal.y, goal.z
-            )
-        })
-        .collect();
-    // The goal force is RVO2's preferred velocity: unit speed towards the goal, the distance
-    // itself within one unit.
-    let text = format!(
-        "(name: \"rvo2-3d-sphere\", world: (size: (300.0, 300.0, 300.0), walls: false),
-          time: (dt: 0.125, duration: 2000.0),
-          robot: (radius: 1.5, max_speed: 2.0),
-          controllers: (goal: (sets: Peaks(input: [0.0, 1.0], output: [0.0, 1.0]))),
-          swarms: [{}])",
-        swarms.join("\n")
-    );
-    SwarmScene::parse(&text, "rvo2-3d-sphere.ron").unwrap()
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/rvo2/sphere.ron");
+    SwarmScene::load(path).unwrap_or_else(|e| panic!("{e}"))
 }
 
 #[test]
-fn rvo2_3d_sphere_has_its_812_agents() {
-    assert_eq!(sphere().swarms.len(), 812);
+fn the_shipped_sphere_is_rvo2_3ds_layout() {
+    let scene = sphere();
+    assert_eq!(scene.swarms.len(), 812);
+    let center = Vec3::splat(150.0);
+    let mut starts = Vec::new();
+    for swarm in &scene.swarms {
+        let start = swarm.positions[0];
+        // On the sphere of radius 100, bound for the antipode (the file's 3 decimals).
+        assert!((start.distance(center) - 100.0).abs() < 0.01, "{}: {start}", swarm.name);
+        assert!((start + swarm.goal - 2.0 * center).length() < 0.01, "{}", swarm.name);
+        starts.push(start);
+    }
+    // Rings 0.1 rad apart from the top: `cos` of every agent's polar angle is a ring's.
+    let rings: Vec<f32> = (0..32).map(|i| 100.0 * (i as f32 / 10.0).cos()).collect();
+    for p in &starts {
+        let z = p.z - 150.0;
+        assert!(rings.iter().any(|r| (r - z).abs() < 0.01), "{p} on no ring");
+    }
+    assert!(matches!(scene.controller, Steering::Orca(_)), "{:?}", scene.controller);
+    let robot = &scene.swarms[0].robot;
+    assert_eq!((scene.time.dt, robot.radius, robot.max_speed), (0.125, 1.5, 2.0));
 }
 
 #[test]
 fn rvo2_3d_sphere_every_agent_arrives_without_a_contact() {
     let scene = sphere();
+    // RVO2-3D's settings, as the scene file chooses them.
     let orca = OrcaSettings {
         neighbor_dist: Some(15.0),
         max_neighbors: 10,
@@ -74,9 +63,10 @@ fn rvo2_3d_sphere_every_agent_arrives_without_a_contact() {
         time_horizon_obst: 10.0,
         ..OrcaSettings::default()
     };
+    assert_eq!(scene.controller, Steering::Orca(orca));
     let mut app = headless_app(scene.time.dt, scene.time.substeps, SwarmPlugins::default());
     let swarms = spawn_scene(app.world_mut(), &scene);
-    app.world_mut().insert_resource(Steering::Orca(orca));
+    app.world_mut().insert_resource(scene.controller);
     app.finish();
     app.cleanup();
     let robots: Vec<(Entity, Vec3)> = swarms
