@@ -205,8 +205,18 @@ fn draw_fixed_bodies(
     }
     for (collider, transform, is_wall) in &bodies {
         let color = if is_wall { WALL } else { OBSTACLE };
-        pen::outline(&mut gizmos, collider, transform, color);
+        outline_body(&mut gizmos, collider, transform, color);
     }
+}
+
+/// A fixed body's outline (a wire frame in space) in the overlay's group.
+pub(crate) fn outline_body(
+    gizmos: &mut Gizmos<SwarmGizmos>,
+    collider: &Collider,
+    at: &GlobalTransform,
+    color: Srgba,
+) {
+    pen::outline(gizmos, collider, at, color);
 }
 
 fn draw_robots(

@@ -91,7 +91,7 @@ pub mod model;
 pub mod plugin;
 pub mod report;
 pub mod scene;
-#[cfg(all(feature = "viewer", not(feature = "dim3")))]
+#[cfg(feature = "viewer")]
 pub mod viewer;
 
 /// The types a Bevy app needs: `use bevy_fuzzy_swarm::prelude::*;`.

@@ -1,5 +1,5 @@
-//! 3-D scenes through the `fuzzy-swarm` binary: `run`, `check`, `compare`, `controllers` and
-//! `sweep` take them (the world's size says the dimension); `view` refuses them by name.
+//! 3-D scenes through the `fuzzy-swarm` binary: every command takes them (the world's size
+//! says the dimension; the window's test is `tests/viewer.rs`).
 
 use std::path::{Path, PathBuf};
 use std::process::Output;
@@ -112,11 +112,15 @@ fn strict_passes_apart_and_fails_when_the_drones_meet_without_avoidance() {
 #[test]
 fn check_validates_3d_scenes_and_names_their_problems() {
     let dir = temp("check");
-    let mut shipped: Vec<PathBuf> = std::fs::read_dir(support::repo("bevy_fuzzy_swarm3d/scenes"))
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .collect();
+    // The shipped 3-D scenes and RVO2-3D's Sphere (`scenes/rvo2/`).
+    let ron_in = |dir: &str| {
+        let entries = std::fs::read_dir(support::repo(dir)).unwrap().map(|e| e.unwrap().path());
+        entries.filter(|p| p.extension().is_some_and(|e| e == "ron")).collect::<Vec<PathBuf>>()
+    };
+    let mut shipped = ron_in("bevy_fuzzy_swarm3d/scenes");
+    shipped.extend(ron_in("bevy_fuzzy_swarm3d/scenes/rvo2"));
     shipped.sort();
+    assert!(shipped.iter().any(|p| p.ends_with("rvo2/sphere.ron")), "{shipped:?}");
     let mut args = vec!["check".to_string()];
     args.extend(shipped.iter().map(|p| p.display().to_string()));
     let o = support::fuzzy_swarm().args(&args).output().unwrap();
@@ -283,12 +287,20 @@ fn a_sweep_runs_3d_and_planar_scenes_and_merges_their_shards() {
     assert_eq!(flat("fuzzy").len(), 2, "{rows:?}");
 }
 
+/// Without the window (`viewer`), `view` says how to get it, for a 3-D scene as for a planar
+/// one (with it, `tests/viewer.rs` opens the 3-D viewer).
+#[cfg(not(feature = "viewer"))]
 #[test]
-fn the_viewer_refuses_a_3d_scene_by_name() {
-    let dir = temp("refuse");
+fn view_without_the_window_says_how_to_build_it_for_a_3d_scene_too() {
+    let dir = temp("view");
     let scene = write(&dir, "space.ron", &crossing(40.0));
     let o = run(&["view", scene.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     let t = text(&o);
-    assert!(t.contains("space.ron") && t.contains("a 3-D scene"), "{t}");
+    assert!(t.contains("built without its window") && t.contains("viewer"), "{t}");
+    // A bad 3-D scene is still refused at its line and field first.
+    let bad = write(&dir, "bad.ron", &crossing(0.0).replace("robots: 1", "robots: 0"));
+    let o = run(&["view", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("bad.ron") && text(&o).contains("swarms[0].robots"), "{}", text(&o));
 }

@@ -249,3 +249,66 @@ fn the_screenshot_shows_walls_and_obstacles_in_their_colours() {
     }
     assert!(walls_seen >= 2, "only {walls_seen} walls inside the window");
 }
+
+/// Two swarms of drones, one above the other's start, and a tower behind them as the
+/// camera sees them (it looks from the south-west, from above). No walls: their wire frames
+/// would cross the drones on the screen.
+const DRONES: &str = r##"(name: "drones-view", world: (size: (1000.0, 1000.0, 600.0), walls: false),
+    time: (duration: 60.0), robot: (radius: 15.0),
+    swarms: [
+        (name: "low", robots: 4, spawn: Grid(center: (300.0, 300.0, 100.0), spacing: 50.0),
+         goal: (700.0, 300.0, 100.0), color: "#d62728"),
+        (name: "high", robots: 4, spawn: Grid(center: (300.0, 300.0, 400.0), spacing: 50.0),
+         goal: (300.0, 700.0, 400.0), color: "#1f77b4"),
+    ],
+    obstacles: [Cylinder(center: (850.0, 850.0, 150.0), radius: 50.0, height: 300.0)],
+)"##;
+
+#[test]
+fn a_3d_scene_shows_its_drones_and_goals_in_perspective_where_the_runner_has_them() {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("viewer");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene_file = dir.join("drones_view.ron");
+    std::fs::write(&scene_file, DRONES).unwrap();
+    let (image, info) = take_screenshot_of(scene_file.to_str().unwrap(), 1.0, "drones_view");
+    assert_eq!(info["steps"], 50);
+    // The state the window ends in is the headless runner's, in space.
+    let scene = bevy_fuzzy_swarm3d::scene::SwarmScene::load(&scene_file).unwrap();
+    let options =
+        bevy_fuzzy_swarm3d::report::RunOptions { duration: Some(1.0), ..Default::default() };
+    let run = bevy_fuzzy_swarm3d::report::run_scene(&scene, &options);
+    let runner: Vec<[f32; 3]> =
+        run.recording.last.iter().flatten().map(|s| s.0.to_array()).collect();
+    let swarms = info["swarms"].as_array().unwrap();
+    let window: Vec<[f32; 3]> = swarms
+        .iter()
+        .flat_map(|s| s["robots"].as_array().unwrap().iter())
+        .map(|r| [0, 1, 2].map(|k| r[0][k].as_f64().unwrap() as f32))
+        .collect();
+    assert_eq!(window, runner);
+    // Each drone a ball in its swarm's colour at its pixel; each goal's star too.
+    let mut middles = Vec::new();
+    for swarm in swarms {
+        let (name, color) = (swarm["name"].as_str().unwrap(), rgb(&swarm["color"]));
+        let r = swarm["radius_px"].as_f64().unwrap() as f32;
+        assert!(r >= 3.0, "{name}: drones {r} px across");
+        let robots = swarm["robots"].as_array().unwrap();
+        let inside = [Vec2::ZERO, Vec2::new(0.4, 0.0), Vec2::new(-0.4, 0.0), Vec2::new(0.0, 0.4)];
+        let filled = robots
+            .iter()
+            .map(|robot| xy(&robot[1]))
+            .filter(|&p| inside.iter().all(|&d| close(pixel(&image, p + d * r), color, 12)))
+            .count();
+        assert!(filled == robots.len(), "{name}: {filled} of {} drones in {color:?}", robots.len());
+        let goal = xy(&swarm["goal_px"]);
+        assert!(close(pixel(&image, goal), color, 12), "{name}: goal {:?}", pixel(&image, goal));
+        let n = robots.len() as f32;
+        middles.push(robots.iter().map(|robot| xy(&robot[1])).sum::<Vec2>() / n);
+    }
+    // `+z` is up: the high swarm, 300 m above the low one's start, is higher on the screen
+    // (pixel y points down), and the view looks down on the field from the south-west.
+    assert!(middles[1].y + 50.0 < middles[0].y, "low at {}, high at {}", middles[0], middles[1]);
+    // Above the field's far edge: the window's backdrop.
+    let sky = pixel(&image, Vec2::new(1275.0, 5.0));
+    assert!(sky.0.iter().all(|&c| c < 40), "the top corner is {sky:?}");
+}

@@ -29,9 +29,9 @@
 //! # Scheduling
 //!
 //! The plugins run in Rapier's schedule (`PostUpdate` unless you move both with
-//! [`SwarmPlugins::in_schedule`] / [`RapierPhysicsPlugin::in_schedule`](bevy_rapier2d::plugin::RapierPhysicsPlugin::in_schedule)), in the chained
+//! [`SwarmPlugins::in_schedule`] / [`RapierPhysicsPlugin::in_schedule`](crate::dim::rapier::plugin::RapierPhysicsPlugin::in_schedule)), in the chained
 //! [`SwarmSystems`] sets: `Geometry`, `Forces` and `Actuate` before
-//! [`PhysicsSet::SyncBackend`](bevy_rapier2d::plugin::PhysicsSet::SyncBackend), `Clock` and `Contacts` after [`PhysicsSet::Writeback`](bevy_rapier2d::plugin::PhysicsSet::Writeback), then
+//! [`PhysicsSet::SyncBackend`](crate::dim::rapier::plugin::PhysicsSet::SyncBackend), `Clock` and `Contacts` after [`PhysicsSet::Writeback`](crate::dim::rapier::plugin::PhysicsSet::Writeback), then
 //! `Metrics`. With `TimestepMode::Fixed` every run of that schedule is one physics step of
 //! `dt`.
 //!

@@ -11,6 +11,7 @@ use serde::Serialize;
 use super::visuals::{FIELD, OBSTACLE, WALL};
 use super::{SwarmViewerPlugin, ViewerCamera, ViewerField};
 use crate::debug::{SwarmColors, star_radius};
+use crate::dim::{DIM, Vect, position, translation};
 use crate::plugin::{Robot, Swarm, SwarmMembers, SwarmState};
 use crate::scene::{LivePlayback, LiveScene, SwarmLiveScenePlugin, SwarmScene};
 
@@ -49,7 +50,7 @@ impl Default for ViewOptions {
 /// [`SwarmLiveScenePlugin`] and drawn by [`SwarmViewerPlugin`]. Call `.run()` on it.
 pub fn view_app(scene: SwarmScene, options: &ViewOptions) -> App {
     let mut app = App::new();
-    let (w, h) = scene.world.size;
+    let size = crate::dim::Vect::from(scene.world.size);
     let title = format!("fuzzy-swarm: {}", scene.name);
     let mut live = SwarmLiveScenePlugin::new(scene);
     if let Some(steps) = options.steps {
@@ -69,7 +70,7 @@ pub fn view_app(scene: SwarmScene, options: &ViewOptions) -> App {
         viewer.overlay.forces = options.show_forces;
         viewer
     })
-    .insert_resource(ViewerField { min: Vec2::ZERO, max: Vec2::new(w, h) });
+    .insert_resource(ViewerField { min: crate::dim::Vect::ZERO, max: size });
     let mut time = Time::<Virtual>::default();
     time.set_relative_speed(options.speed);
     if options.paused {
@@ -138,7 +139,7 @@ struct ScreenshotInfo {
     wall: [u8; 3],
     obstacle: [u8; 3],
     /// The pixel of the world's origin, and pixels per world unit (world y points up, pixel
-    /// y down).
+    /// y down; in space, along x at the origin: a perspective's scale changes with depth).
     origin_px: [f32; 2],
     px_per_unit: f32,
     swarms: Vec<SwarmPixels>,
@@ -148,10 +149,10 @@ struct ScreenshotInfo {
 struct SwarmPixels {
     name: String,
     color: [u8; 3],
-    /// Robot radius in pixels.
+    /// Robot radius in pixels (in space, at the swarm's first robot).
     radius_px: f32,
     /// Each robot: world position, then its pixel (x right, y down).
-    robots: Vec<([f32; 2], [f32; 2])>,
+    robots: Vec<([f32; DIM], [f32; 2])>,
     goal_px: [f32; 2],
     star_radius_px: f32,
 }
@@ -161,12 +162,19 @@ fn screenshot_info(world: &mut World) -> ScreenshotInfo {
     let scale_factor = windows.single(world).map_or(1.0, |w| w.scale_factor());
     let mut cameras = world.query_filtered::<(&Camera, &GlobalTransform), With<ViewerCamera>>();
     let (camera, camera_at) = cameras.single(world).expect("the viewer's camera");
-    let to_px = |p: Vec2| {
+    let to_px = |p: Vect| {
         camera
-            .world_to_viewport(camera_at, p.extend(0.0))
+            .world_to_viewport(camera_at, translation(p))
             .map_or([f32::NAN; 2], |v| [v.x * scale_factor, v.y * scale_factor])
     };
-    let px_per_unit = to_px(Vec2::X)[0] - to_px(Vec2::ZERO)[0];
+    let px_per_unit = to_px(Vect::X)[0] - to_px(Vect::ZERO)[0];
+    // Pixels per world unit at `p`, across the view (the same everywhere in the plane).
+    let px_per_unit_at = |_p: Vect| -> f32 {
+        #[cfg(not(feature = "dim3"))]
+        return px_per_unit;
+        #[cfg(feature = "dim3")]
+        return Vec2::from(to_px(_p)).distance(Vec2::from(to_px(_p + camera_at.right().as_vec3())));
+    };
     let colors = world.resource::<SwarmColors>();
     let mut swarms = Vec::new();
     for &swarm in &world.resource::<LiveScene>().swarms {
@@ -181,19 +189,22 @@ fn screenshot_info(world: &mut World) -> ScreenshotInfo {
             .iter()
             .filter_map(|&r| world.get::<Transform>(r))
             .map(|t| {
-                let p = t.translation.truncate();
+                let p = position(t.translation);
                 (p.to_array(), to_px(p))
             })
             .collect();
-        let radius =
-            members.robots().first().and_then(|&r| world.get::<Robot>(r)).map_or(0.0, |r| r.radius);
+        let first = members.robots().first();
+        let radius = first.and_then(|&r| world.get::<Robot>(r)).map_or(0.0, |r| r.radius);
+        let at = first.and_then(|&r| world.get::<Transform>(r)).map(|t| position(t.translation));
+        let px_per_unit = px_per_unit_at(at.unwrap_or(Vect::ZERO));
+        let star_px_per_unit = px_per_unit_at(spec.goal);
         swarms.push(SwarmPixels {
             name: entity.get::<Name>().map_or(String::new(), |n| n.to_string()),
             color: colors.get(swarm).to_srgba().to_u8_array_no_alpha(),
             radius_px: radius * px_per_unit,
             robots,
             goal_px: to_px(spec.goal),
-            star_radius_px: star_radius(state.robot_radius) * px_per_unit,
+            star_radius_px: star_radius(state.robot_radius) * star_px_per_unit,
         });
     }
     ScreenshotInfo {
@@ -202,7 +213,7 @@ fn screenshot_info(world: &mut World) -> ScreenshotInfo {
         field: FIELD.to_srgba().to_u8_array_no_alpha(),
         wall: WALL.to_srgba().to_u8_array_no_alpha(),
         obstacle: OBSTACLE.to_srgba().to_u8_array_no_alpha(),
-        origin_px: to_px(Vec2::ZERO),
+        origin_px: to_px(Vect::ZERO),
         px_per_unit,
         swarms,
     }

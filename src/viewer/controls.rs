@@ -1,18 +1,15 @@
-//! Keys, mouse and the camera: pause, step, speed, restart, toggles, pan and zoom.
+//! Keys and the camera's controls: pause, step, speed, restart, toggles; the camera is
+//! panned and zoomed in the plane (`pan`), orbited in space (`orbit`).
 
-use bevy::input::mouse::{AccumulatedMouseMotion, AccumulatedMouseScroll, MouseScrollUnit};
 use bevy::prelude::*;
-use bevy::window::PrimaryWindow;
 
-use super::hud::HUD_WIDTH;
-use super::visuals::ViewerField;
 use super::{ViewerSettings, ViewerSystems};
 use crate::debug::SwarmDebugSettings;
-use crate::plugin::{Robot, Swarm};
 use crate::scene::{RestartScene, step_once};
 
 /// The camera the viewer pans and zooms (spawned by the plugin unless told not to; put it on
-/// your own `Camera2d` to have the viewer drive that one).
+/// your own `Camera2d` to have the viewer drive that one; in space, a `Camera3d` with a
+/// `ViewerOrbit`).
 #[derive(Component, Debug, Default)]
 pub struct ViewerCamera {
     /// The camera has been fitted to the field (or the swarms) once.
@@ -38,7 +35,8 @@ pub struct ViewerControls {
     pub toggle_forces: Vec<KeyCode>,
     /// The help overlay on / off.
     pub toggle_help: Vec<KeyCode>,
-    /// Drag with this button to pan (`None`: no panning).
+    /// Drag with this button to pan (`None`: no panning); in space, to orbit the focus (with
+    /// Shift held, to move it).
     pub pan: Option<MouseButton>,
     /// The wheel zooms about the cursor.
     pub zoom: bool,
@@ -98,7 +96,11 @@ impl ViewerControls {
             }
         }
         if let Some(button) = self.pan {
-            lines.push((format!("drag {button:?}").to_lowercase(), "pan"));
+            #[cfg(not(feature = "dim3"))]
+            let what = "pan";
+            #[cfg(feature = "dim3")]
+            let what = "orbit (Shift: move)";
+            lines.push((format!("drag {button:?}").to_lowercase(), what));
         }
         if self.zoom {
             lines.push(("wheel".to_string(), "zoom"));
@@ -135,15 +137,35 @@ const SPEEDS: (f32, f32) = (1.0 / 16.0, 64.0);
 
 pub(super) fn plugin(spawn_camera: bool) -> impl Fn(&mut App) {
     move |app: &mut App| {
-        if spawn_camera {
-            app.add_systems(Startup, |mut commands: Commands| {
-                commands.spawn((Camera2d, ViewerCamera::default(), Name::new("viewer camera")));
-            });
+        #[cfg(not(feature = "dim3"))]
+        {
+            use super::pan::{frame_camera, pan_and_zoom};
+            if spawn_camera {
+                app.add_systems(Startup, |mut commands: Commands| {
+                    commands.spawn((Camera2d, ViewerCamera::default(), Name::new("viewer camera")));
+                });
+            }
+            app.add_systems(
+                Update,
+                (keys, pan_and_zoom, frame_camera).chain().in_set(ViewerSystems::Input),
+            );
         }
-        app.add_message::<RestartScene>().add_systems(
-            Update,
-            (keys, pan_and_zoom, frame_camera).chain().in_set(ViewerSystems::Input),
-        );
+        #[cfg(feature = "dim3")]
+        {
+            use super::orbit::{
+                frame_camera, orbit_and_zoom, place_camera, spawn_camera_and_light,
+            };
+            if spawn_camera {
+                app.add_systems(Startup, spawn_camera_and_light);
+            }
+            app.register_type::<super::orbit::ViewerOrbit>().add_systems(
+                Update,
+                (keys, orbit_and_zoom, frame_camera, place_camera)
+                    .chain()
+                    .in_set(ViewerSystems::Input),
+            );
+        }
+        app.add_message::<RestartScene>();
     }
 }
 
@@ -180,84 +202,4 @@ fn keys(
     if pressed(&controls.toggle_help) {
         settings.show_help = !settings.show_help;
     }
-}
-
-/// The world point under a window position, for a camera at `camera` with `scale`.
-fn world_at(camera: Vec2, scale: f32, cursor: Vec2, window: Vec2) -> Vec2 {
-    let offset = cursor - window / 2.0;
-    camera + Vec2::new(offset.x, -offset.y) * scale
-}
-
-fn pan_and_zoom(
-    controls: Res<ViewerControls>,
-    buttons: Res<ButtonInput<MouseButton>>,
-    motion: Res<AccumulatedMouseMotion>,
-    scroll: Res<AccumulatedMouseScroll>,
-    window: Query<&Window, With<PrimaryWindow>>,
-    mut camera: Query<(&mut Transform, &mut Projection), With<ViewerCamera>>,
-) {
-    let Ok((mut transform, mut projection)) = camera.single_mut() else { return };
-    let Projection::Orthographic(ortho) = projection.as_mut() else { return };
-    if controls.pan.is_some_and(|b| buttons.pressed(b)) && motion.delta != Vec2::ZERO {
-        transform.translation.x -= motion.delta.x * ortho.scale;
-        transform.translation.y += motion.delta.y * ortho.scale;
-    }
-    let lines = match scroll.unit {
-        MouseScrollUnit::Line => scroll.delta.y,
-        MouseScrollUnit::Pixel => scroll.delta.y / 40.0,
-    };
-    if controls.zoom && lines != 0.0 {
-        let new_scale = (ortho.scale * 0.85f32.powf(lines)).clamp(1e-3, 1e3);
-        // Keep the point under the cursor where it is.
-        if let Ok(window) = window.single()
-            && let Some(cursor) = window.cursor_position()
-        {
-            let size = window.size();
-            let camera = transform.translation.truncate();
-            let anchor = world_at(camera, ortho.scale, cursor, size);
-            let moved = world_at(camera, new_scale, cursor, size);
-            transform.translation += (anchor - moved).extend(0.0);
-        }
-        ortho.scale = new_scale;
-    }
-}
-
-/// Fits the field (or, without a [`ViewerField`], the swarms and their goals) in the window
-/// once, right of the HUD's column, with a margin.
-fn frame_camera(
-    field: Option<Res<ViewerField>>,
-    window: Query<&Window, With<PrimaryWindow>>,
-    mut camera: Query<(&mut ViewerCamera, &mut Transform, &mut Projection)>,
-    robots: Query<&Transform, (With<Robot>, Without<ViewerCamera>)>,
-    swarms: Query<&Swarm>,
-) {
-    let Ok((mut viewer, mut transform, mut projection)) = camera.single_mut() else { return };
-    let Ok(window) = window.single() else { return };
-    if viewer.framed {
-        return;
-    }
-    let (min, max) = match field {
-        Some(field) => (field.min, field.max),
-        None => {
-            let points = robots
-                .iter()
-                .map(|t| t.translation.truncate())
-                .chain(swarms.iter().map(|s| s.goal));
-            let Some((min, max)) = points.fold(None, |acc: Option<(Vec2, Vec2)>, p| {
-                Some(acc.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))))
-            }) else {
-                return;
-            };
-            (min - 50.0, max + 50.0)
-        }
-    };
-    let Projection::Orthographic(ortho) = projection.as_mut() else { return };
-    let margin = 20.0;
-    let size = (max - min).max(Vec2::ONE);
-    let room = (window.size() - Vec2::new(HUD_WIDTH + 2.0 * margin, 2.0 * margin)).max(Vec2::ONE);
-    ortho.scale = (size / room).max_element();
-    // The room's middle is HUD_WIDTH / 2 right of the window's.
-    let center = (min + max) / 2.0 - Vec2::new(HUD_WIDTH / 2.0 * ortho.scale, 0.0);
-    transform.translation = center.extend(transform.translation.z);
-    viewer.framed = true;
 }

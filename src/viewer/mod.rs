@@ -8,6 +8,12 @@
 //! fading trails, per-robot force vectors (internal, goal, swarm), a flash where a true
 //! contact starts, and a HUD (simulated time, steps per second, contacts by kind, arrivals).
 //!
+//! In space (`bevy_fuzzy_swarm3d`, its `viewer` feature) the same viewer draws in 3-D:
+//! robots as balls (unlit, in their swarm's colour), the field's box as its floor, walls as
+//! wire frames, obstacles (balls, boxes, cylinders) lit by a sun and an ambient light, goal stars level
+//! with their goals, the overlay's spheres and trails in space, seen by a perspective camera
+//! that orbits the field's middle (`ViewerOrbit`, `+z` up).
+//!
 //! The overlay (rings, goals, routes, forces, contact flashes) is [`SwarmDebugPlugin`]'s,
 //! in its gizmo group [`SwarmGizmos`](crate::debug::SwarmGizmos); the viewer adds the filled
 //! discs, the field, the trails, the HUD, the camera and the controls.
@@ -23,8 +29,8 @@
 //! | → | one physics step (also while paused) |
 //! | + / − | simulation speed × 2 / ÷ 2 (1/16× to 64×) |
 //! | R | restart the scene (with [`SwarmLiveScenePlugin`](crate::scene::SwarmLiveScenePlugin)) |
-//! | drag (left button) | pan |
-//! | wheel | zoom about the cursor |
+//! | drag (left button) | pan (in space: orbit the focus; with Shift: move it) |
+//! | wheel | zoom about the cursor (in space: nearer to or farther from the focus) |
 //! | F | force vectors on / off |
 //! | H | this help |
 //!
@@ -55,7 +61,11 @@
 mod app;
 mod controls;
 mod hud;
+#[cfg(feature = "dim3")]
+mod orbit;
 mod overlays;
+#[cfg(not(feature = "dim3"))]
+mod pan;
 mod visuals;
 
 use bevy::prelude::*;
@@ -64,12 +74,15 @@ use crate::debug::{SwarmDebugPlugin, SwarmDebugSettings, SwarmDebugSystems};
 
 pub use app::{ViewOptions, view_app};
 pub use controls::{ViewerCamera, ViewerControls};
+#[cfg(feature = "dim3")]
+pub use orbit::ViewerOrbit;
 pub use visuals::ViewerField;
 
 /// Draws the swarms of the app it is added to (see the [module docs](self)).
 #[derive(Debug, Clone)]
 pub struct SwarmViewerPlugin {
-    /// Spawn a 2-D camera ([`ViewerCamera`]) framing the field; off when the app has its own.
+    /// Spawn a camera ([`ViewerCamera`]) framing the field (in space a `Camera3d` with a
+    /// `ViewerOrbit`, and a sun and ambient light); off when the app has its own.
     pub spawn_camera: bool,
     /// The settings the viewer starts with.
     pub settings: ViewerSettings,

@@ -6,12 +6,13 @@ use bevy::prelude::*;
 
 use super::{ViewerSettings, ViewerSystems};
 use crate::debug::{SwarmColors, SwarmGizmos};
+use crate::dim::{Vect, position};
 use crate::plugin::{MemberOf, Robot, SwarmClock};
 
 /// Where a robot has been: a point every [`ViewerSettings::trail_every`] steps or more (one a
 /// frame at most), none older than `trail_points × trail_every` steps.
 #[derive(Component, Default)]
-pub(crate) struct Trail(VecDeque<(u64, Vec2)>);
+pub(crate) struct Trail(VecDeque<(u64, Vect)>);
 
 pub(super) fn plugin(app: &mut App) {
     app.add_systems(Update, (record_trails, draw_trails).chain().in_set(ViewerSystems::Draw));
@@ -33,7 +34,7 @@ fn record_trails(
     *last = Some(clock.step);
     let span = settings.trail_points as u64 * every;
     for (entity, transform, trail) in &mut robots {
-        let point = (clock.step, transform.translation.truncate());
+        let point = (clock.step, position(transform.translation));
         match trail {
             Some(mut trail) => {
                 if restarted {
@@ -64,10 +65,14 @@ fn draw_trails(
             continue;
         }
         let color = colors.get(member.0);
-        let now = (clock.step, transform.translation.truncate());
-        gizmos.linestrip_gradient_2d(trail.0.iter().copied().chain([now]).map(|(step, p)| {
+        let now = (clock.step, position(transform.translation));
+        let points = trail.0.iter().copied().chain([now]).map(|(step, p)| {
             let age = clock.step.saturating_sub(step) as f32 / span;
             (p, color.with_alpha(0.5 * (1.0 - age).max(0.0)))
-        }));
+        });
+        #[cfg(not(feature = "dim3"))]
+        gizmos.linestrip_gradient_2d(points);
+        #[cfg(feature = "dim3")]
+        gizmos.linestrip_gradient(points);
     }
 }

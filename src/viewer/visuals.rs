@@ -6,12 +6,50 @@ use bevy::asset::RenderAssetUsages;
 use bevy::ecs::system::SystemParam;
 use bevy::mesh::{Indices, PrimitiveTopology};
 use bevy::prelude::*;
-use bevy_rapier2d::geometry::ColliderView;
-use bevy_rapier2d::prelude::Collider;
 
 use super::ViewerSystems;
 use crate::debug::{SwarmColors, star_points, star_radius};
+use crate::dim::Vect;
+use crate::dim::rapier::geometry::ColliderView;
+use crate::dim::rapier::prelude::Collider;
 use crate::plugin::{MemberOf, Obstacle, Robot, Swarm, SwarmState, Wall};
+
+/// What the plane draws with: flat meshes and flat colours, layered by depth.
+#[cfg(not(feature = "dim3"))]
+mod kind {
+    use bevy::prelude::*;
+    /// A mesh on screen.
+    pub(super) type MeshOn = Mesh2d;
+    /// Its material.
+    pub(super) type Material = ColorMaterial;
+    /// A material on screen.
+    pub(super) type MaterialOn = MeshMaterial2d<ColorMaterial>;
+    pub(super) fn material(color: Color, _lit: bool) -> Material {
+        ColorMaterial::from_color(color)
+    }
+}
+
+/// What space draws with: lit meshes (robots and goals unlit, in their swarm's colour).
+#[cfg(feature = "dim3")]
+mod kind {
+    use bevy::prelude::*;
+    /// A mesh on screen.
+    pub(super) type MeshOn = Mesh3d;
+    /// Its material.
+    pub(super) type Material = StandardMaterial;
+    /// A material on screen.
+    pub(super) type MaterialOn = MeshMaterial3d<StandardMaterial>;
+    pub(super) fn material(color: Color, lit: bool) -> Material {
+        StandardMaterial {
+            base_color: color,
+            unlit: !lit,
+            perceptual_roughness: 0.8,
+            cull_mode: None,
+            ..default()
+        }
+    }
+}
+use kind::{Material, MaterialOn, MeshOn};
 
 /// Behind everything (the window's clear colour).
 pub(crate) const BACKDROP: Color = Color::srgb_u8(0x0e, 0x11, 0x16);
@@ -21,43 +59,53 @@ pub(crate) const WALL: Color = Color::srgb_u8(0x5c, 0x66, 0x75);
 pub(crate) const OBSTACLE: Color = Color::srgb_u8(0x8b, 0x93, 0xa0);
 
 /// Depths (2-D draws in z order): floor, obstacles, goals, robots.
+#[cfg(not(feature = "dim3"))]
 const Z_FIELD: f32 = -10.0;
+#[cfg(not(feature = "dim3"))]
 const Z_OBSTACLE: f32 = -2.0;
+#[cfg(not(feature = "dim3"))]
 const Z_GOAL: f32 = -1.0;
 
-/// The rectangle the scene plays in: drawn as the floor and framed by the camera. Without it
-/// the camera frames the robots and goals it first sees.
+/// `p` where it is drawn: at depth `z` in the plane, where it is in space.
+fn drawn_at(p: Vect, _z: f32) -> Vec3 {
+    #[cfg(not(feature = "dim3"))]
+    return p.extend(_z);
+    #[cfg(feature = "dim3")]
+    return p;
+}
+
+/// The rectangle the scene plays in (a box in space: its floor is drawn at its lowest `z`):
+/// drawn as the floor and framed by the camera. Without it the camera frames the robots and
+/// goals it first sees.
 #[derive(Resource, Debug, Clone, Copy, PartialEq)]
 pub struct ViewerField {
     /// Lower-left corner.
-    pub min: Vec2,
+    pub min: Vect,
     /// Upper-right corner.
-    pub max: Vec2,
+    pub max: Vect,
 }
 
 /// Meshes and materials shared by every entity drawn with them.
 #[derive(Resource, Default)]
 struct Shapes {
     discs: HashMap<u32, Handle<Mesh>>,
-    materials: HashMap<[u8; 4], Handle<ColorMaterial>>,
+    materials: HashMap<([u8; 4], bool), Handle<Material>>,
 }
 
 impl Shapes {
     fn disc(&mut self, meshes: &mut Assets<Mesh>, radius: f32) -> Handle<Mesh> {
-        self.discs
-            .entry(radius.to_bits())
-            .or_insert_with(|| meshes.add(Circle::new(radius).mesh().resolution(48)))
-            .clone()
+        self.discs.entry(radius.to_bits()).or_insert_with(|| meshes.add(round_mesh(radius))).clone()
     }
 
     fn material(
         &mut self,
-        materials: &mut Assets<ColorMaterial>,
+        materials: &mut Assets<Material>,
         color: Color,
-    ) -> Handle<ColorMaterial> {
+        lit: bool,
+    ) -> Handle<Material> {
         self.materials
-            .entry(color.to_srgba().to_u8_array())
-            .or_insert_with(|| materials.add(ColorMaterial::from_color(color)))
+            .entry((color.to_srgba().to_u8_array(), lit))
+            .or_insert_with(|| materials.add(kind::material(color, lit)))
             .clone()
     }
 }
@@ -66,7 +114,7 @@ impl Shapes {
 #[derive(SystemParam)]
 struct Paint<'w> {
     meshes: ResMut<'w, Assets<Mesh>>,
-    materials: ResMut<'w, Assets<ColorMaterial>>,
+    materials: ResMut<'w, Assets<Material>>,
     shapes: ResMut<'w, Shapes>,
 }
 
@@ -79,8 +127,14 @@ impl Paint<'_> {
         self.meshes.add(mesh)
     }
 
-    fn material(&mut self, color: Color) -> MeshMaterial2d<ColorMaterial> {
-        MeshMaterial2d(self.shapes.material(&mut self.materials, color))
+    /// A flat colour (robots, goals).
+    fn material(&mut self, color: Color) -> MaterialOn {
+        MaterialOn::from(self.shapes.material(&mut self.materials, color, false))
+    }
+
+    /// A colour the lights shade in space (the floor, walls and obstacles; flat in the plane).
+    fn lit(&mut self, color: Color) -> MaterialOn {
+        MaterialOn::from(self.shapes.material(&mut self.materials, color, true))
     }
 }
 
@@ -114,6 +168,8 @@ pub(super) fn plugin(app: &mut App) {
             .chain()
             .in_set(ViewerSystems::Draw),
     );
+    #[cfg(feature = "dim3")]
+    app.add_systems(Update, outline_walls.in_set(ViewerSystems::Draw));
 }
 
 #[derive(Component)]
@@ -134,12 +190,17 @@ fn draw_field(
     }
     let size = field.max - field.min;
     let center = (field.min + field.max) / 2.0;
+    #[cfg(not(feature = "dim3"))]
+    let at = Transform::from_xyz(center.x, center.y, Z_FIELD);
+    // In space: the box's floor.
+    #[cfg(feature = "dim3")]
+    let at = Transform::from_xyz(center.x, center.y, field.min.z);
     commands.spawn((
         Floor,
         Name::new("field"),
-        Mesh2d(paint.mesh(Rectangle::new(size.x, size.y))),
-        paint.material(FIELD),
-        Transform::from_xyz(center.x, center.y, Z_FIELD),
+        MeshOn::from(paint.mesh(Rectangle::new(size.x, size.y))),
+        paint.lit(FIELD),
+        at,
     ));
 }
 
@@ -148,30 +209,77 @@ fn draw_field(
 fn draw_fixed_bodies(mut commands: Commands, bodies: UndrawnBodies, mut paint: Paint) {
     for (entity, collider, transform, is_wall) in &bodies {
         commands.entity(entity).insert(Drawn);
-        let mesh = match collider.as_unscaled_typed_shape() {
-            ColliderView::Ball(ball) => paint.disc(ball.radius()),
-            ColliderView::Cuboid(cuboid) => {
-                let half = cuboid.half_extents();
-                paint.mesh(Rectangle::new(2.0 * half.x, 2.0 * half.y))
-            }
-            ColliderView::ConvexPolygon(polygon) => {
-                let points: Vec<Vec2> = polygon.points().collect();
-                let center = points.iter().copied().sum::<Vec2>() / points.len().max(1) as f32;
-                paint.mesh(fan_mesh(center, &points))
-            }
-            _ => continue,
-        };
+        // In space the walls would box the scene in: they are wire frames (`outline_walls`).
+        if cfg!(feature = "dim3") && is_wall {
+            continue;
+        }
+        let Some(mesh) = body_mesh(collider, &mut paint) else { continue };
         let color = if is_wall { WALL } else { OBSTACLE };
         let mut at = *transform;
-        at.translation.z = Z_OBSTACLE;
+        at.translation = drawn_at(crate::dim::position(at.translation), OBSTACLE_DEPTH);
         commands.spawn((
             BodyShape(entity),
             Name::new(if is_wall { "wall shape" } else { "obstacle shape" }),
-            Mesh2d(mesh),
-            paint.material(color),
+            MeshOn::from(mesh),
+            paint.lit(color),
             at,
         ));
     }
+}
+
+/// Walls in space, as wire frames in the wall colour: the world's six faces, filled, would
+/// hide what they enclose.
+#[cfg(feature = "dim3")]
+fn outline_walls(
+    mut gizmos: Gizmos<crate::debug::SwarmGizmos>,
+    walls: Query<(&Collider, &GlobalTransform), With<Wall>>,
+) {
+    for (collider, at) in &walls {
+        crate::debug::outline_body(&mut gizmos, collider, at, WALL.to_srgba());
+    }
+}
+
+#[cfg(not(feature = "dim3"))]
+const OBSTACLE_DEPTH: f32 = Z_OBSTACLE;
+#[cfg(feature = "dim3")]
+const OBSTACLE_DEPTH: f32 = 0.0;
+
+/// A body's filled shape: in the plane balls, boxes and convex polygons; in space balls,
+/// boxes and cylinders (other shapes are not drawn).
+fn body_mesh(collider: &Collider, paint: &mut Paint) -> Option<Handle<Mesh>> {
+    Some(match collider.as_unscaled_typed_shape() {
+        ColliderView::Ball(ball) => paint.disc(ball.radius()),
+        #[cfg(not(feature = "dim3"))]
+        ColliderView::Cuboid(cuboid) => {
+            let half = cuboid.half_extents();
+            paint.mesh(Rectangle::new(2.0 * half.x, 2.0 * half.y))
+        }
+        #[cfg(not(feature = "dim3"))]
+        ColliderView::ConvexPolygon(polygon) => {
+            let points: Vec<Vec2> = polygon.points().collect();
+            let center = points.iter().copied().sum::<Vec2>() / points.len().max(1) as f32;
+            paint.mesh(fan_mesh(center, &points))
+        }
+        #[cfg(feature = "dim3")]
+        ColliderView::Cuboid(cuboid) => {
+            let size = 2.0 * cuboid.half_extents();
+            paint.mesh(Cuboid::new(size.x, size.y, size.z))
+        }
+        #[cfg(feature = "dim3")]
+        ColliderView::Cylinder(cylinder) => {
+            let height = 2.0 * cylinder.half_height();
+            paint.mesh(Cylinder::new(cylinder.radius(), height).mesh().resolution(48))
+        }
+        _ => return None,
+    })
+}
+
+/// A robot's shape of `radius`: a disc in the plane, a ball in space.
+fn round_mesh(radius: f32) -> Mesh {
+    #[cfg(not(feature = "dim3"))]
+    return Circle::new(radius).mesh().resolution(48).into();
+    #[cfg(feature = "dim3")]
+    return Sphere::new(radius).mesh().uv(32, 16);
 }
 
 /// The drawn shape of a wall or obstacle.
@@ -186,11 +294,9 @@ fn move_body_shapes(
 ) {
     for (shape, mut at) in &mut shapes {
         if let Ok(body) = bodies.get(shape.0) {
-            let z = at.translation.z;
-            at.set_if_neq(Transform {
-                translation: body.translation.truncate().extend(z),
-                ..*body
-            });
+            let depth = at.translation.z;
+            let translation = drawn_at(crate::dim::position(body.translation), depth);
+            at.set_if_neq(Transform { translation, ..*body });
         }
     }
 }
@@ -216,7 +322,7 @@ fn draw_robots(
     for (entity, robot, member) in &robots {
         commands.entity(entity).insert((
             Drawn,
-            Mesh2d(paint.disc(robot.radius)),
+            MeshOn::from(paint.disc(robot.radius)),
             paint.material(colors.get(member.0)),
         ));
     }
@@ -233,7 +339,7 @@ fn place_goal_stars(
     for (star, goal_of, mut transform) in &mut stars {
         match swarms.get(goal_of.0) {
             Ok((_, swarm, _)) => {
-                transform.translation = swarm.goal.extend(Z_GOAL);
+                transform.translation = drawn_at(swarm.goal, GOAL_DEPTH);
                 starred.push(goal_of.0);
             }
             Err(_) => commands.entity(star).despawn(),
@@ -247,12 +353,17 @@ fn place_goal_stars(
         commands.spawn((
             GoalStar(entity),
             Name::new("goal"),
-            Mesh2d(paint.mesh(fan_mesh(Vec2::ZERO, &points))),
+            MeshOn::from(paint.mesh(fan_mesh(Vec2::ZERO, &points))),
             paint.material(colors.get(entity)),
-            Transform::from_translation(swarm.goal.extend(Z_GOAL)),
+            Transform::from_translation(drawn_at(swarm.goal, GOAL_DEPTH)),
         ));
     }
 }
+
+#[cfg(not(feature = "dim3"))]
+const GOAL_DEPTH: f32 = Z_GOAL;
+#[cfg(feature = "dim3")]
+const GOAL_DEPTH: f32 = 0.0;
 
 /// A triangle fan from `center` over `outline` (which must be star-shaped about `center`:
 /// a convex polygon about its centroid, the star about its middle).

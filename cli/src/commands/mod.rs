@@ -1,10 +1,11 @@
 //! One module per command; each has its arguments (`Args`) and `run`, which returns the exit
-//! code. What several commands share is here: loading scenes with `--set` edits, and Ctrl-C.
+//! code. What several commands share is here: `--set` edits, profiles, and Ctrl-C (scenes of
+//! either dimension load through `fuzzy_swarm_cli::scene::AnyScene`).
 
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
-use bevy_fuzzy_swarm::scene::{Profile, SceneFile, SceneOptions, SwarmScene};
+use bevy_fuzzy_swarm::scene::Profile;
 
 pub mod check;
 pub mod compare;
@@ -17,27 +18,6 @@ pub mod view;
 /// Set by Ctrl-C: a run stops after the current step and writes nothing; a sweep stops after
 /// its running cells.
 pub static STOP: AtomicBool = AtomicBool::new(false);
-
-/// Loads and validates a scene, with its seed replaced when `seed` is given.
-fn load(path: &Path, seed: Option<u64>, max_robots: usize) -> Result<SwarmScene, String> {
-    load_set(path, seed, max_robots, &[])
-}
-
-/// Loads a planar scene with `--set` edits (field path, value) applied before it is
-/// validated; a 3-D scene is refused by name (`run` and `check` load those themselves).
-fn load_set(
-    path: &Path,
-    seed: Option<u64>,
-    max_robots: usize,
-    sets: &[(String, serde_json::Value)],
-) -> Result<SwarmScene, String> {
-    if fuzzy_swarm_cli::space::dimension_of(path) == 3 {
-        return Err(fuzzy_swarm_cli::space::planar_only(path));
-    }
-    let edit = |file: &mut SceneFile| fuzzy_swarm_cli::sweep::apply_edits(file, sets);
-    let options = SceneOptions { max_robots, seed, edit: Some(&edit), read: None };
-    SwarmScene::load_with(path, &options).map_err(|e| e.to_string())
-}
 
 /// `--set PATH=VALUE` arguments as field paths and values (RON, as a sweep's `vary` takes).
 fn parse_sets(sets: &[String]) -> Result<Vec<(String, serde_json::Value)>, String> {

@@ -1,12 +1,12 @@
-//! `fuzzy-swarm view`: a scene in a window, when the binary is built with `viewer`.
+//! `fuzzy-swarm view`: a scene in a window, when the binary is built with `viewer`; a 3-D
+//! scene in the 3-D viewer (an orbiting camera).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use bevy_fuzzy_swarm::report::{CONTROLLER_NAMES, parse_controller};
-use bevy_fuzzy_swarm::scene::{DEFAULT_MAX_ROBOTS, SwarmScene};
-
-use super::load;
+use bevy_fuzzy_swarm::report::CONTROLLER_NAMES;
+use bevy_fuzzy_swarm::scene::DEFAULT_MAX_ROBOTS;
+use fuzzy_swarm_cli::scene::AnyScene;
 
 /// `view`'s arguments.
 #[derive(clap::Args)]
@@ -53,9 +53,9 @@ fn parse_window(text: &str) -> Result<(u32, u32), String> {
     }
 }
 
-/// Loads the scene with the overrides and opens the window.
+/// Loads the scene (either dimension's) with the overrides and opens the window.
 pub fn run(args: Args) -> ExitCode {
-    let mut scene = match load(&args.scene, args.seed, args.max_robots) {
+    let mut scene = match AnyScene::load(&args.scene, args.seed, args.max_robots, &[]) {
         Ok(scene) => scene,
         Err(e) => {
             eprintln!("{e}");
@@ -67,10 +67,13 @@ pub fn run(args: Args) -> ExitCode {
             eprintln!("error: --duration must be a positive number of seconds, got {d}");
             return ExitCode::from(2);
         }
-        scene.time.duration = d;
+        match &mut scene {
+            AnyScene::Plane(s) => s.time.duration = d,
+            AnyScene::Space(s) => s.time.duration = d,
+        }
     }
-    if let Some(controller) = args.controller.as_deref().and_then(parse_controller) {
-        scene.controller = controller;
+    if let Some(controller) = &args.controller {
+        scene.set_controller(controller);
     }
     if !(args.speed.is_finite() && args.speed > 0.0) {
         eprintln!("error: --speed must be a positive number, got {}", args.speed);
@@ -80,24 +83,39 @@ pub fn run(args: Args) -> ExitCode {
 }
 
 #[cfg(feature = "viewer")]
-fn open_window(scene: SwarmScene, args: Args) -> ExitCode {
-    use bevy_fuzzy_swarm::viewer::{ViewOptions, view_app};
-    let options = ViewOptions {
-        steps: None,
-        speed: args.speed,
-        paused: args.paused,
-        show_forces: args.forces,
-        window: args.window,
-        screenshot: args.screenshot,
+fn open_window(scene: AnyScene, args: Args) -> ExitCode {
+    // The same options for either dimension's viewer (their types are each crate's own).
+    macro_rules! options {
+        ($viewer:path) => {{
+            use $viewer as viewer;
+            viewer::ViewOptions {
+                steps: None,
+                speed: args.speed,
+                paused: args.paused,
+                show_forces: args.forces,
+                window: args.window,
+                screenshot: args.screenshot.clone(),
+            }
+        }};
+    }
+    let exit = match scene {
+        AnyScene::Plane(scene) => {
+            let options = options!(bevy_fuzzy_swarm::viewer);
+            bevy_fuzzy_swarm::viewer::view_app(scene, &options).run()
+        }
+        AnyScene::Space(scene) => {
+            let options = options!(bevy_fuzzy_swarm3d::viewer);
+            bevy_fuzzy_swarm3d::viewer::view_app(scene, &options).run()
+        }
     };
-    match view_app(scene, &options).run() {
+    match exit {
         bevy::app::AppExit::Success => ExitCode::SUCCESS,
         bevy::app::AppExit::Error(_) => ExitCode::FAILURE,
     }
 }
 
 #[cfg(not(feature = "viewer"))]
-fn open_window(_scene: SwarmScene, _args: Args) -> ExitCode {
+fn open_window(_scene: AnyScene, _args: Args) -> ExitCode {
     eprintln!(
         "error: this fuzzy-swarm was built without its window; rebuild it with the viewer \
          feature: cargo run --release --features viewer -- view SCENE"
