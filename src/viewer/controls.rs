@@ -3,8 +3,11 @@
 
 use bevy::prelude::*;
 
+use super::visuals::ViewerField;
 use super::{ViewerSettings, ViewerSystems};
 use crate::debug::SwarmDebugSettings;
+use crate::dim::{Vect, position};
+use crate::plugin::{Robot, Swarm};
 use crate::scene::{RestartScene, step_once};
 
 /// The camera the viewer pans and zooms (spawned by the plugin unless told not to; put it on
@@ -202,4 +205,26 @@ fn keys(
     if pressed(&controls.toggle_help) {
         settings.show_help = !settings.show_help;
     }
+}
+
+/// The robots a camera frames when the app has no [`ViewerField`].
+pub(super) type FramedRobots<'w, 's> =
+    Query<'w, 's, &'static Transform, (With<Robot>, Without<ViewerCamera>)>;
+
+/// What the camera frames once: the field, or the box round the robots and goals it first
+/// sees with 50 units to spare (`None` while there are none).
+pub(super) fn framed_box(
+    field: Option<&ViewerField>,
+    robots: &FramedRobots,
+    swarms: &Query<&Swarm>,
+) -> Option<(Vect, Vect)> {
+    if let Some(field) = field {
+        return Some((field.min, field.max));
+    }
+    let points =
+        robots.iter().map(|t| position(t.translation)).chain(swarms.iter().map(|s| s.goal));
+    let (min, max) = points.fold(None, |acc: Option<(Vect, Vect)>, p| {
+        Some(acc.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))))
+    })?;
+    Some((min - 50.0, max + 50.0))
 }

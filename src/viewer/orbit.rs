@@ -8,9 +8,9 @@ use bevy::prelude::*;
 use bevy::window::PrimaryWindow;
 
 use super::ViewerCamera;
-use super::controls::ViewerControls;
+use super::controls::{FramedRobots, ViewerControls, framed_box};
 use super::visuals::ViewerField;
-use crate::plugin::{Robot, Swarm};
+use crate::plugin::Swarm;
 
 /// Where the viewer's camera in space looks from: a point on a sphere about `focus`.
 #[derive(Component, Debug, Clone, Copy, PartialEq, Reflect)]
@@ -102,7 +102,7 @@ pub(super) fn orbit_and_zoom(
 pub(super) fn frame_camera(
     field: Option<Res<ViewerField>>,
     mut camera: Query<(&mut ViewerCamera, &mut ViewerOrbit, &mut Projection)>,
-    robots: Query<&Transform, (With<Robot>, Without<ViewerCamera>)>,
+    robots: FramedRobots,
     swarms: Query<&Swarm>,
     window: Query<&Window, With<PrimaryWindow>>,
 ) {
@@ -110,18 +110,7 @@ pub(super) fn frame_camera(
     if viewer.framed || window.is_empty() {
         return;
     }
-    let (min, max) = match field {
-        Some(field) => (field.min, field.max),
-        None => {
-            let points = robots.iter().map(|t| t.translation).chain(swarms.iter().map(|s| s.goal));
-            let Some((min, max)) = points.fold(None, |acc: Option<(Vec3, Vec3)>, p| {
-                Some(acc.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))))
-            }) else {
-                return;
-            };
-            (min - 50.0, max + 50.0)
-        }
-    };
+    let Some((min, max)) = framed_box(field.as_deref(), &robots, &swarms) else { return };
     let Projection::Perspective(perspective) = projection.as_mut() else { return };
     let radius = ((max - min).length() / 2.0).max(1.0);
     orbit.focus = (min + max) / 2.0;

@@ -6,10 +6,10 @@ use bevy::prelude::*;
 use bevy::window::PrimaryWindow;
 
 use super::ViewerCamera;
-use super::controls::ViewerControls;
+use super::controls::{FramedRobots, ViewerControls, framed_box};
 use super::hud::HUD_WIDTH;
 use super::visuals::ViewerField;
-use crate::plugin::{Robot, Swarm};
+use crate::plugin::Swarm;
 
 /// The world point under a window position, for a camera at `camera` with `scale`.
 fn world_at(camera: Vec2, scale: f32, cursor: Vec2, window: Vec2) -> Vec2 {
@@ -57,7 +57,7 @@ pub(super) fn frame_camera(
     field: Option<Res<ViewerField>>,
     window: Query<&Window, With<PrimaryWindow>>,
     mut camera: Query<(&mut ViewerCamera, &mut Transform, &mut Projection)>,
-    robots: Query<&Transform, (With<Robot>, Without<ViewerCamera>)>,
+    robots: FramedRobots,
     swarms: Query<&Swarm>,
 ) {
     let Ok((mut viewer, mut transform, mut projection)) = camera.single_mut() else { return };
@@ -65,21 +65,7 @@ pub(super) fn frame_camera(
     if viewer.framed {
         return;
     }
-    let (min, max) = match field {
-        Some(field) => (field.min, field.max),
-        None => {
-            let points = robots
-                .iter()
-                .map(|t| t.translation.truncate())
-                .chain(swarms.iter().map(|s| s.goal));
-            let Some((min, max)) = points.fold(None, |acc: Option<(Vec2, Vec2)>, p| {
-                Some(acc.map_or((p, p), |(lo, hi)| (lo.min(p), hi.max(p))))
-            }) else {
-                return;
-            };
-            (min - 50.0, max + 50.0)
-        }
-    };
+    let Some((min, max)) = framed_box(field.as_deref(), &robots, &swarms) else { return };
     let Projection::Orthographic(ortho) = projection.as_mut() else { return };
     let margin = 20.0;
     let size = (max - min).max(Vec2::ONE);
