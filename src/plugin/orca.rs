@@ -124,6 +124,11 @@ pub(crate) struct OrcaScratch {
     /// The moving colliders as agents that do not give way, each with its index in `shapes`.
     movers: Vec<(usize, dodgy::Agent)>,
     shapes: Vec<StaticShape>,
+    /// Each robot's search radius at the last step: a little beyond its farthest kept
+    /// neighbour, where this step's search starts.
+    searched: bevy::ecs::entity::EntityHashMap<f32>,
+    /// This step's, which replace them (a robot gone leaves nothing behind).
+    searching: bevy::ecs::entity::EntityHashMap<f32>,
 }
 
 /// A moving collider as an ORCA agent that leaves all the avoiding to the robots
@@ -229,8 +234,17 @@ pub(crate) fn choose_orca_velocities(
     sensing: Res<super::Sensing>,
     mut scratch: Local<OrcaScratch>,
 ) {
-    let OrcaScratch { neighbours, agents, hits, commanded, obstacles, movers, shapes } =
-        &mut *scratch;
+    let OrcaScratch {
+        neighbours,
+        agents,
+        hits,
+        commanded,
+        obstacles,
+        movers,
+        shapes,
+        searched,
+        searching,
+    } = &mut *scratch;
     if !steerings.any(|s| matches!(s, Steering::Orca(_))) {
         return;
     }
@@ -285,33 +299,36 @@ pub(crate) fn choose_orca_velocities(
         let top_speed = orca_top_speed(robot, forces.commanded);
         // A robot senses no robot beyond its range (`Sensing::robot_range`).
         let reach = settings.neighbor_dist_for(robot, top_speed).min(sensing.robot_range);
-        neighbours.clear();
-        hits.clear();
-        if settings.max_neighbors > 0 && reach > 0.0 {
-            let ball = Ball::new(reach);
+        // The `max_neighbors` nearest robots within `reach`, from a ball a little beyond the
+        // last step's farthest kept neighbour (a few radii at first).
+        let first = searched.get(&entity).copied().unwrap_or(8.0 * robot.radius);
+        let k = settings.max_neighbors;
+        let radius = nearest_within(first, reach, k, neighbours, |radius, found| {
+            hits.clear();
+            let ball = Ball::new(radius);
             context.with_query_pipeline(QueryFilter::default(), |q| {
                 hits.extend(q.intersect_shape(position, crate::dim::NO_TURN, &ball));
             });
-        }
-        for &other in hits.iter() {
-            if other == entity {
-                continue;
+            for &other in hits.iter() {
+                if other == entity {
+                    continue;
+                }
+                let Ok((_, t, v, r, _)) = robots.get(other) else { continue };
+                // RVO2 counts a neighbour by its centre within the distance.
+                let d2 = position_of(t.translation).distance_squared(position);
+                if d2 >= radius * radius {
+                    continue;
+                }
+                let mut a = agent(t, v, r, grow);
+                if a.position == me.position {
+                    let away = if other > entity { 1e-3 } else { -1e-3 };
+                    a.position.x += away;
+                }
+                found.push((d2, other, a));
             }
-            let Ok((_, t, v, r, _)) = robots.get(other) else { continue };
-            // RVO2 counts a neighbour by its centre within the distance.
-            let d2 = position_of(t.translation).distance_squared(position);
-            if d2 >= reach * reach {
-                continue;
-            }
-            let mut a = agent(t, v, r, grow);
-            if a.position == me.position {
-                let away = if other > entity { 1e-3 } else { -1e-3 };
-                a.position.x += away;
-            }
-            neighbours.push((d2, other, a));
-        }
-        neighbours.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        neighbours.truncate(settings.max_neighbors);
+        });
+        let farthest = neighbours.last().map_or(radius, |n| n.0.sqrt());
+        searching.insert(entity, 1.1 * farthest + 0.5 * robot.radius);
         agents.clear();
         agents.extend(neighbours.drain(..).map(|(.., a)| Cow::Owned(a)));
         // Moving colliders within the neighbour distance of their surface, besides the
@@ -354,12 +371,46 @@ pub(crate) fn choose_orca_velocities(
         let v = from_glam_29(v);
         commanded.push((entity, if v.is_finite() { v } else { Vect::ZERO }));
     }
+    std::mem::swap(searched, searching);
+    searching.clear();
     for &(entity, v) in commanded.iter() {
         if let Ok((.., mut forces)) = robots.get_mut(entity) {
             forces.swarm = v - forces.commanded;
             forces.commanded = v;
         }
     }
+}
+
+/// The `k` nearest robots within `reach` of a robot into `found`, nearest first (ties by
+/// entity), as RVO2's tree search narrows to them. `gather(radius, found)` puts every robot
+/// whose centre lies within `radius` of it (squared distance below `radius²`), and no other,
+/// with that squared distance. The search starts at a ball of `start` (kept within
+/// `[reach / 64, reach]`) and doubles it until it holds `k` robots or is `reach` wide: every
+/// robot left out is no nearer than all those found, so the nearest within the ball are the
+/// nearest within `reach`, whatever the start. Returns the last radius searched.
+#[cfg(feature = "orca")]
+pub(crate) fn nearest_within<T>(
+    start: f32,
+    reach: f32,
+    k: usize,
+    found: &mut Vec<(f32, Entity, T)>,
+    mut gather: impl FnMut(f32, &mut Vec<(f32, Entity, T)>),
+) -> f32 {
+    let mut radius = start.max(reach / 64.0).min(reach);
+    found.clear();
+    if k > 0 && reach > 0.0 {
+        loop {
+            found.clear();
+            gather(radius, found);
+            if found.len() >= k || radius >= reach {
+                break;
+            }
+            radius = (radius * 2.0).min(reach);
+        }
+    }
+    found.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    found.truncate(k);
+    radius
 }
 
 /// Built without the `orca` feature: ORCA cannot run; chosen anyway (by the app: scenes
@@ -388,5 +439,66 @@ impl Plugin for SwarmOrcaPlugin {
                 .in_set(SwarmSystems::Forces)
                 .after(super::forces::compute_forces),
         );
+    }
+}
+
+#[cfg(all(test, feature = "orca"))]
+mod tests {
+    use bevy::prelude::Entity;
+
+    use super::nearest_within;
+    use crate::dim::Vect;
+
+    /// The narrowing search keeps what a search of the whole neighbour distance keeps: the
+    /// `k` nearest by squared distance, ties by entity, for lattices (many ties) and
+    /// scattered crowds, sparse and dense, whatever ball it starts from.
+    #[test]
+    fn the_narrowing_search_finds_the_nearest_the_whole_distance_finds() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut unit = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        for case in 0..240usize {
+            let n = 1 + case % 57;
+            let spread = [15.0, 80.0, 600.0][case % 3];
+            let points: Vec<(Entity, Vect)> = (0..n)
+                .map(|i| {
+                    let p = match case % 4 {
+                        // A lattice about the robot: equal distances in fours.
+                        0 => {
+                            let side = (n as f32).sqrt().ceil() as usize;
+                            let at = |c: usize| (c as f32 - side as f32 / 2.0) * spread / 4.0;
+                            let mut p = Vect::splat(at(i % side));
+                            p[1] = at(i / side);
+                            p
+                        }
+                        _ => (Vect::splat(unit()) - Vect::splat(0.5)) * 2.0 * spread,
+                    };
+                    (Entity::from_raw_u32(n as u32 - i as u32).unwrap(), p)
+                })
+                .collect();
+            let gather = |radius: f32, found: &mut Vec<(f32, Entity, ())>| {
+                for &(e, p) in &points {
+                    let d2 = p.length_squared();
+                    if d2 < radius * radius {
+                        found.push((d2, e, ()));
+                    }
+                }
+            };
+            let (reach, k) = ([10.0, 50.0, 300.0][case / 3 % 3], [1, 4, 10][case / 9 % 3]);
+            let mut whole = Vec::new();
+            gather(reach, &mut whole);
+            whole.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            whole.truncate(k);
+            for start in [0.0, 0.5, 6.0, 40.0, 1e6] {
+                let mut found = Vec::new();
+                let radius = nearest_within(start, reach, k, &mut found, gather);
+                assert_eq!(found, whole, "case {case}, start {start}");
+                assert!(radius <= reach && radius >= reach / 64.0, "{radius}");
+            }
+        }
     }
 }
