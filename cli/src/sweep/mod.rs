@@ -41,6 +41,6 @@ pub use merge::{
 };
 pub use plan::{Cell, Shard, Sweep, SweepController, SweepError, apply_edits, profile_edit};
 pub use run::{
-    CellClearance, CellReport, CellSwarm, Plan, SWEEP_SCHEMA_VERSION, ShardRun, cell_report,
-    cell_report_path, finished, outcome_digest,
+    CellReport, CellSwarm, Plan, SWEEP_SCHEMA_VERSION, ShardRun, cell_report, cell_report_path,
+    finished, outcome_digest,
 };

@@ -8,7 +8,9 @@ use serde::Serialize;
 use serde::de::DeserializeOwned;
 
 use super::plan::{Cell, Shard, Sweep};
-use bevy_fuzzy_swarm::report::{Provenance, REPORT_SCHEMA_VERSION, Report, Verdict, fnv1a};
+use bevy_fuzzy_swarm::report::{
+    ClearanceReport, Provenance, REPORT_SCHEMA_VERSION, Report, Verdict, fnv1a,
+};
 
 /// `DIR/plan.json`: the sweep's name, varied fields and every cell (what `merge` reads).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -102,8 +104,8 @@ pub struct CellReport {
     pub verdict: Verdict,
     /// Each swarm's arrival.
     pub swarms: Vec<CellSwarm>,
-    /// The smallest inter-swarm clearance.
-    pub min_clearance: Option<CellClearance>,
+    /// The smallest inter-swarm clearance (no position in it: the same in either dimension).
+    pub min_clearance: Option<ClearanceReport>,
     /// What produced it.
     pub provenance: Provenance,
     /// [`outcome_digest`] of the report.
@@ -118,30 +120,23 @@ pub struct CellSwarm {
     pub arrived_at: Option<f32>,
 }
 
-/// The clearance of a [`CellReport`].
-#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
-pub struct CellClearance {
-    /// The smallest gap.
-    pub value: f32,
-    /// `false` where it is a lower bound.
-    pub exact: bool,
-}
-
 impl CellReport {
     /// Reads a report of type `R` (the plane's or space's) from `text`.
     fn read<R: Serialize + DeserializeOwned>(text: &str) -> serde_json::Result<CellReport> {
-        let report: R = serde_json::from_str(text)?;
-        let outcome = outcome_digest(&report);
-        let mut read: CellReport = serde_json::from_value(serde_json::to_value(&report)?)?;
-        read.outcome = outcome;
-        Ok(read)
+        let value = serde_json::to_value(serde_json::from_str::<R>(text)?)?;
+        let outcome = digest_of(value.clone());
+        Ok(CellReport { outcome, ..serde_json::from_value(value)? })
     }
 }
 
 /// The digest of what a run produced: FNV-1a of its report (either dimension's) as JSON with
 /// the seed and the provenance (which names the seed through the scene's digest) left out.
 pub fn outcome_digest<R: Serialize>(report: &R) -> String {
-    let mut value = serde_json::to_value(report).expect("a report is JSON");
+    digest_of(serde_json::to_value(report).expect("a report is JSON"))
+}
+
+/// [`outcome_digest`] of a report already as JSON.
+fn digest_of(mut value: serde_json::Value) -> String {
     if let Some(map) = value.as_object_mut() {
         map.remove("seed");
         map.remove("provenance");
