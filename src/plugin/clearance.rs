@@ -47,6 +47,16 @@ pub(crate) struct ClearanceGrid {
     ordered_touches: Vec<((u32, u32), Touch)>,
     /// Each disc's smallest gap met by [`ClearanceGrid::pairs_by_nearest`].
     met_by_disc: Vec<Option<Met>>,
+    /// The entries' sort keys, their order (places before the sort) at the last sort, and the
+    /// entries before it ([`ClearanceGrid::sort_by_cell`]).
+    keys: Vec<(u64, u32)>,
+    sorted: Vec<u32>,
+    spare: Vec<GridEntry>,
+    /// The swarms of the ledger's last clearances as [`ClearanceGrid::keep_swarm_minima`]
+    /// last sorted them, their places in that order, and the swarms it adds to the map.
+    sorted_for: Vec<Entity>,
+    by_swarm: Vec<u32>,
+    new_swarms: Vec<(Entity, Clearance)>,
     /// Whether [`ClearanceGrid::pairs_by_nearest`] runs whatever the crowd (tests compare
     /// the two passes).
     #[cfg(test)]
@@ -169,8 +179,7 @@ impl ClearanceGrid {
         for entry in &mut self.entries {
             entry.cell = cell_of(entry.position);
         }
-        // Stable sort: equal cells keep swarm and joining order, so ties resolve the same way.
-        self.entries.sort_by_key(|e| e.cell);
+        self.sort_by_cell();
         self.found.clear();
         self.found.resize(self.discs.len(), None);
         self.best = match self.fine_cell(cell) {
@@ -188,7 +197,32 @@ impl ClearanceGrid {
         };
     }
 
-    /// The cells of a finer grid for [`ClearanceGrid::pairs_by_nearest`] (about two robots a
+    /// Sorts the entries by cell, equal cells in swarm and joining order (so ties resolve the
+    /// same way): the keys (cell, place) are sorted, not the entries, starting from last step's
+    /// order (nearly sorted: few robots change cells between steps). Keys are unique, so
+    /// whatever the start, the order is the same.
+    fn sort_by_cell(&mut self) {
+        // `(x, y)` in order: each flipped at its sign bit to sort as unsigned.
+        let flip = |v: i32| u64::from(v as u32 ^ 0x8000_0000);
+        let key = |(x, y): (i32, i32)| (flip(x) << 32) | flip(y);
+        let n = self.entries.len();
+        let entries = &self.entries;
+        self.keys.clear();
+        match self.sorted.len() == n {
+            true => {
+                self.keys.extend(self.sorted.iter().map(|&i| (key(entries[i as usize].cell), i)))
+            }
+            false => self.keys.extend(entries.iter().zip(0..).map(|(e, i)| (key(e.cell), i))),
+        }
+        self.keys.sort_unstable();
+        self.sorted.clear();
+        self.sorted.extend(self.keys.iter().map(|&(_, i)| i));
+        self.spare.clear();
+        self.spare.extend(self.sorted.iter().map(|&i| entries[i as usize]));
+        std::mem::swap(&mut self.entries, &mut self.spare);
+    }
+
+    /// The cells of a finer grid for [`ClearanceGrid::pairs_by_nearest`] (about a robot a
     /// cell) and the box of the robots, for a crowd dense in the grid's `cell`s; `None` where
     /// [`ClearanceGrid::pairs_by_cells`] is as cheap, or something is not finite.
     fn fine_cell(&self, cell: f32) -> Option<(f32, Vect, Vect)> {
@@ -204,7 +238,7 @@ impl ClearanceGrid {
         // Robots an occupied cell of the grid (the entries are sorted by cell).
         let cells = 1 + self.entries.windows(2).filter(|w| w[0].cell != w[1].cell).count();
         let dense = n as f32 / cells as f32;
-        let fine = cell / (dense / 2.0).sqrt().floor().clamp(2.0, 8.0);
+        let fine = cell / dense.sqrt().floor().clamp(2.0, 8.0);
         let (lo, hi) =
             self.entries.iter().fold((Vect::INFINITY, Vect::NEG_INFINITY), |(lo, hi), e| {
                 (lo.min(e.position), hi.max(e.position))
@@ -306,10 +340,12 @@ impl ClearanceGrid {
                 // square roots are skipped (not where the gap wanted is an overlap's).
                 let beyond = (wanted + e.radius + max_radius) * (1.0 + 1e-5) + slack;
                 let far = if beyond > 0.0 { beyond * beyond } else { f32::INFINITY };
-                self.fine.for_each_in_ring(cell, ring, |k| {
+                self.fine.for_each_in_ring(cell, ring, |k, at| {
+                    if e.position.distance_squared(at) > far || k == i {
+                        return;
+                    }
                     let o = &entries[k];
-                    if k == i || o.swarm == e.swarm || e.position.distance_squared(o.position) > far
-                    {
+                    if o.swarm == e.swarm {
                         return;
                     }
                     // As the grid's pass computes it: the earlier entry first.
@@ -413,7 +449,7 @@ impl ClearanceGrid {
 
     /// Writes what [`ClearanceGrid::measure`] found into the ledger: this step's clearance,
     /// and the smallest so far, of all and of each swarm.
-    pub(crate) fn record(&self, ledger: &mut ContactLedger, step: u64, time: f32) {
+    pub(crate) fn record(&mut self, ledger: &mut ContactLedger, step: u64, time: f32) {
         // One disc for each swarm with robots this step.
         ledger.last_swarm_clearance.clear();
         if self.discs.len() < 2 {
@@ -430,15 +466,40 @@ impl ClearanceGrid {
         let now = clearance(self.best);
         ledger.last_clearance = Some(now);
         Clearance::keep_smaller(&mut ledger.min_clearance, now);
-        for (d, &found) in self.discs.iter().zip(&self.found) {
-            let swarm = d.swarm;
-            let c = clearance(found);
-            ledger.last_swarm_clearance.push((swarm, c));
-            let slot = ledger.swarm_min_clearance.entry(swarm).or_insert(c);
-            if c.value < slot.value {
-                *slot = c;
+        let found = self.discs.iter().zip(&self.found).map(|(d, &f)| (d.swarm, clearance(f)));
+        ledger.last_swarm_clearance.extend(found);
+        self.keep_swarm_minima(ledger);
+    }
+
+    /// Keeps each swarm's smallest clearance of the run: the map is walked once, in step with
+    /// this step's clearances sorted by swarm (the order is kept while the swarms are the
+    /// same), instead of a lookup a swarm; swarms new to the map are added after.
+    fn keep_swarm_minima(&mut self, ledger: &mut ContactLedger) {
+        let now = &ledger.last_swarm_clearance;
+        let same = self.sorted_for.len() == now.len()
+            && self.sorted_for.iter().zip(now).all(|(&s, &(swarm, _))| s == swarm);
+        if !same {
+            self.sorted_for.clear();
+            self.sorted_for.extend(now.iter().map(|&(swarm, _)| swarm));
+            self.by_swarm.clear();
+            self.by_swarm.extend(0..now.len() as u32);
+            self.by_swarm.sort_unstable_by_key(|&k| now[k as usize].0);
+        }
+        let mut kept = ledger.swarm_min_clearance.iter_mut().peekable();
+        self.new_swarms.clear();
+        for &k in &self.by_swarm {
+            let (swarm, c) = now[k as usize];
+            while kept.next_if(|(s, _)| **s < swarm).is_some() {}
+            match kept.peek_mut() {
+                Some((s, slot)) if **s == swarm => {
+                    if c.value < slot.value {
+                        **slot = c;
+                    }
+                }
+                _ => self.new_swarms.push((swarm, c)),
             }
         }
+        ledger.swarm_min_clearance.extend(self.new_swarms.drain(..));
     }
 }
 
@@ -469,6 +530,44 @@ mod tests {
         assert_eq!(ledger.swarm_min_clearance[&swarms[1]].robots, first);
         let last = Some(ordered(robots[3], robots[4]));
         assert_eq!(ledger.swarm_min_clearance[&swarms[4]].robots, last);
+    }
+
+    /// Each swarm's smallest clearance of the run is kept from step to step while swarms come,
+    /// go and change places in the query's order, and a swarm the app took out of the map
+    /// comes back with this step's clearance.
+    #[test]
+    fn each_swarms_smallest_clearance_is_kept_as_swarms_come_and_go() {
+        let mut world = World::new();
+        let swarms: Vec<Entity> = (0..4).map(|_| world.spawn_empty().id()).collect();
+        let robots: Vec<Entity> = (0..4).map(|_| world.spawn_empty().id()).collect();
+        let (mut grid, mut ledger) = (ClearanceGrid::default(), ContactLedger::default());
+        // One-robot swarms `(k, x)` on the x axis, radius 5, measured in the order given.
+        let mut step = |at: &[(usize, f32)], ledger: &mut ContactLedger| {
+            let one = |&(k, x): &(usize, f32)| {
+                (swarms[k], 100.0, std::iter::once((robots[k], Vect::new(x, 0.0), 5.0)))
+            };
+            grid.measure(&ContactSettings::default(), at.iter().map(one));
+            grid.record(ledger, 1, 0.02);
+        };
+        let minima = |ledger: &ContactLedger| -> Vec<(usize, f32)> {
+            let index = |e: &Entity| swarms.iter().position(|s| s == e).unwrap();
+            let mut m: Vec<_> =
+                ledger.swarm_min_clearance.iter().map(|(e, c)| (index(e), c.value)).collect();
+            m.sort_by_key(|&(k, _)| k);
+            m
+        };
+        // Gaps 10 and 20.
+        step(&[(0, 0.0), (1, 20.0), (2, 50.0)], &mut ledger);
+        assert_eq!(minima(&ledger), [(0, 10.0), (1, 10.0), (2, 20.0)]);
+        // The third closes to a gap of 4, the first drops out, the order turns round.
+        step(&[(2, 34.0), (1, 20.0)], &mut ledger);
+        assert_eq!(minima(&ledger), [(0, 10.0), (1, 4.0), (2, 4.0)]);
+        // Wider again (minima kept), a fourth joins, and the app forgot the second.
+        ledger.swarm_min_clearance.remove(&swarms[1]);
+        step(&[(3, -60.0), (1, 20.0), (2, 80.0)], &mut ledger);
+        assert_eq!(minima(&ledger), [(0, 10.0), (1, 50.0), (2, 4.0), (3, 70.0)]);
+        let last: Vec<Entity> = ledger.last_swarm_clearance.iter().map(|&(e, _)| e).collect();
+        assert_eq!(last, [swarms[3], swarms[1], swarms[2]]);
     }
 
     proptest::proptest! {

@@ -13,9 +13,12 @@ pub(crate) struct DenseGrid {
     width: i32,
     height: i32,
     /// The points of cell `c` (`x + y · width`): `slots[starts[c]..starts[c + 1]]`, as the
-    /// points' indices in the order given.
+    /// points' indices in the order given, each beside its point (a ring's candidates are
+    /// measured without a lookup).
     starts: Vec<u32>,
-    slots: Vec<u32>,
+    slots: Vec<(u32, Vect)>,
+    /// The points as given (scratch for the sort).
+    points: Vec<Vect>,
     /// Each point's cell (scratch for the sort).
     cells: Vec<u32>,
 }
@@ -42,16 +45,20 @@ impl DenseGrid {
         (self.origin, self.cell, self.width, self.height) =
             (lo, cell, span.x as i32, span.y as i32);
         let count = self.width as usize * self.height as usize;
-        let mut cells = std::mem::take(&mut self.cells);
+        let (mut cells, mut at) =
+            (std::mem::take(&mut self.cells), std::mem::take(&mut self.points));
+        at.clear();
+        at.extend(points);
         cells.clear();
-        cells.extend(points.map(|p| {
+        cells.extend(at.iter().map(|&p| {
             let (x, y) = self.cell_of(p);
             (x + y * self.width) as u32
         }));
-        self.slots.resize(cells.len(), 0);
+        self.slots.resize(cells.len(), (0, Vect::ZERO));
         let slots = &mut self.slots;
-        counting_sort(cells.iter().copied(), count, &mut self.starts, |i, k| slots[k] = i as u32);
-        self.cells = cells;
+        let place = |i: usize, k: usize| slots[k] = (i as u32, at[i]);
+        counting_sort(cells.iter().copied(), count, &mut self.starts, place);
+        (self.cells, self.points) = (cells, at);
     }
 
     /// The cell holding `p` (clamped into the grid: a point lies within `ε |p|` of its cell).
@@ -66,13 +73,14 @@ impl DenseGrid {
         ring <= x.max(self.width - 1 - x).max(y).max(self.height - 1 - y)
     }
 
-    /// Calls `visit(i)` for every point (index as given) in the cells `ring` cells from `cell`
-    /// ([`DenseGrid::cell_of`]): the cell itself for `ring` 0, else the square round it.
+    /// Calls `visit(i, p)` for every point `p` (index `i` as given) in the cells `ring` cells
+    /// from `cell` ([`DenseGrid::cell_of`]): the cell itself for `ring` 0, else the square
+    /// round it.
     pub(crate) fn for_each_in_ring(
         &self,
         (cx, cy): (i32, i32),
         ring: i32,
-        mut visit: impl FnMut(usize),
+        mut visit: impl FnMut(usize, Vect),
     ) {
         let mut row = |y: i32, x0: i32, x1: i32| {
             if (0..self.height).contains(&y) {
@@ -80,7 +88,7 @@ impl DenseGrid {
                 if x0 <= x1 {
                     let from = self.starts[(x0 + y * self.width) as usize] as usize;
                     let to = self.starts[(x1 + y * self.width) as usize + 1] as usize;
-                    self.slots[from..to].iter().for_each(|&i| visit(i as usize));
+                    self.slots[from..to].iter().for_each(|&(i, p)| visit(i as usize, p));
                 }
             }
         };
@@ -121,7 +129,8 @@ mod tests {
             let mut ring = 0;
             let at = grid.cell_of(q);
             while grid.has_ring(at, ring) {
-                grid.for_each_in_ring(at, ring, |i| {
+                grid.for_each_in_ring(at, ring, |i, p| {
+                    assert_eq!(p, points[i]);
                     seen[i] += 1;
                     // At least `ring − 1` cells away (a little less for the rounding).
                     let least = (ring - 1).max(0) as f32 * cell * (1.0 - 1e-5) - 1e-3;

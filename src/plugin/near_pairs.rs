@@ -129,6 +129,7 @@ impl Node {
 /// Offers every pair of swarms of nodes `a` and `b` (of every two swarms of `a` where they are
 /// the same node) that the nodes' bounds do not rule out, each once.
 fn join(
+    items: &[Item],
     nodes: &[Node],
     order: &[u32],
     (a, b): (usize, usize),
@@ -146,9 +147,9 @@ fn join(
             }
         } else {
             let (l, r) = children(a);
-            join(nodes, order, (l, l), weight, offer);
-            join(nodes, order, (l, r), weight, offer);
-            join(nodes, order, (r, r), weight, offer);
+            join(items, nodes, order, (l, l), weight, offer);
+            join(items, nodes, order, (l, r), weight, offer);
+            join(items, nodes, order, (r, r), weight, offer);
         }
         return;
     }
@@ -156,21 +157,26 @@ fn join(
         return;
     }
     match (x.is_leaf(), y.is_leaf()) {
+        // Each swarm of one leaf is tested against the other leaf's bounds first (a node of
+        // one swarm, the same test, so no candidate is lost): two leaves that may meet
+        // usually do so at a few of their swarms.
         (true, true) => {
             for &p in swarms(x) {
-                swarms(y).iter().for_each(|&q| offer(p, q));
+                if Node::of(items, &[p]).may_meet(y, weight) {
+                    swarms(y).iter().for_each(|&q| offer(p, q));
+                }
             }
         }
         // The larger node (or the one that is not a leaf) is split.
         (false, _) if y.is_leaf() || x.end - x.start >= y.end - y.start => {
             let (l, r) = children(a);
-            join(nodes, order, (l, b), weight, offer);
-            join(nodes, order, (r, b), weight, offer);
+            join(items, nodes, order, (l, b), weight, offer);
+            join(items, nodes, order, (r, b), weight, offer);
         }
         _ => {
             let (l, r) = children(b);
-            join(nodes, order, (a, l), weight, offer);
-            join(nodes, order, (a, r), weight, offer);
+            join(items, nodes, order, (a, l), weight, offer);
+            join(items, nodes, order, (a, r), weight, offer);
         }
     }
 }
@@ -245,7 +251,7 @@ impl NearPairs {
         let (order, nodes, kept) = (&self.order, &self.nodes, &mut self.kept);
         if !nodes.is_empty() {
             let mut pair = |a: u32, b: u32| offer(a as usize, b as usize, kept);
-            join(nodes, order, (0, 0), w, &mut pair);
+            join(items, nodes, order, (0, 0), w, &mut pair);
         }
         for (i, &a) in self.wide.iter().enumerate() {
             for &b in self.order.iter().chain(&self.wide[i + 1..]) {

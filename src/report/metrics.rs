@@ -463,12 +463,23 @@ pub fn run_scene_into(
         let t = (step as f64 * f64::from(scene.time.dt)) as f32;
         if record {
             let ledger = world.resource::<ContactLedger>();
-            let gaps: std::collections::HashMap<Entity, (f32, bool)> =
-                ledger.last_swarm_clearance.iter().map(|(e, c)| (*e, (c.value, c.exact))).collect();
+            // The ledger's clearances are in its query's order, usually the scene's: read in
+            // place where they are, through a map otherwise.
+            let last = &ledger.last_swarm_clearance;
+            let in_order = last.len() == swarm_entities.len()
+                && last.iter().zip(&swarm_entities).all(|((e, _), s)| e == s);
+            let gaps: std::collections::HashMap<Entity, (f32, bool)> = match in_order {
+                true => Default::default(),
+                false => last.iter().map(|(e, c)| (*e, (c.value, c.exact))).collect(),
+            };
             let samples: Vec<SwarmSample> = swarm_entities
                 .iter()
-                .map(|&e| SwarmSample {
-                    clearance: gaps.get(&e).copied(),
+                .enumerate()
+                .map(|(k, &e)| SwarmSample {
+                    clearance: match in_order {
+                        true => Some((last[k].1.value, last[k].1.exact)),
+                        false => gaps.get(&e).copied(),
+                    },
                     distortion: world.get::<SwarmMetrics>(e).map_or(0.0, |m| m.distortion),
                 })
                 .collect();
