@@ -112,15 +112,15 @@ pub(crate) fn compute_forces(
         !robots_now.positions.is_empty() && swarms.contains(*entity)
     }));
     let live_swarms = || live.iter().map(|&k| (this_step[k].0, &this_step[k].1));
+    // Each live swarm's components, looked up once (as `discs`).
+    let looked_up: Vec<(&Swarm, &SwarmState)> =
+        live_swarms().map(|(entity, _)| swarms.get(entity).expect("a live swarm")).collect();
     discs.clear();
-    discs.extend(live_swarms().map(|(entity, _)| {
-        let (.., state) = swarms.get(entity).expect("a live swarm");
-        SwarmDisc {
-            centroid: to_na(state.centroid),
-            radius: state.radius,
-            robot_radius: state.robot_radius,
-            velocity: to_na(state.velocity),
-        }
+    discs.extend(looked_up.iter().map(|&(_, state)| SwarmDisc {
+        centroid: to_na(state.centroid),
+        radius: state.radius,
+        robot_radius: state.robot_radius,
+        velocity: to_na(state.velocity),
     }));
     owners.clear();
     owners.extend(live_swarms().map(|(entity, robots)| (entity, robots.positions.len())));
@@ -136,10 +136,8 @@ pub(crate) fn compute_forces(
     reaches.clear();
     match fuzzy {
         true => {
-            let controllers: Vec<_> = live_swarms()
-                .map(|(entity, _)| &swarms.get(entity).expect("a live swarm").0.controllers)
-                .map(|c| &c.avoidance)
-                .collect();
+            let controllers: Vec<_> =
+                looked_up.iter().map(|(swarm, _)| &swarm.controllers.avoidance).collect();
             let widest = AvoidanceReach::widest(controllers.iter().copied());
             // Perceived discs stray from the true ones: six σ of the centroid, and of the
             // velocity through the closing-speed term, on each axis of both swarms.
@@ -172,6 +170,8 @@ pub(crate) fn compute_forces(
     }
 
     per_swarm.resize_with(count, SwarmWork::default);
+    // Most apps have no formations or robots' own ways: their lookups are then skipped.
+    let (any_formation, any_own_route) = (!formations.is_empty(), !own_routes.is_empty());
     let mut pairs = 0usize;
     for ((entity, robots_now), work) in live_swarms().zip(per_swarm.iter_mut()) {
         let n = robots_now.positions.len();
@@ -180,13 +180,17 @@ pub(crate) fn compute_forces(
         work.internal.resize(n, NaVect::zeros());
         // A formation's template, while the swarm has one robot per point (else empty).
         work.template.clear();
-        if let Some(t) = formations.get(entity).ok().filter(|t| t.0.len() == n) {
+        let template = any_formation.then(|| formations.get(entity).ok()).flatten();
+        if let Some(t) = template.filter(|t| t.0.len() == n) {
             work.template.extend(t.0.iter().map(|&p| to_na(p)));
         }
         // The robots with a way of their own (most have none).
         work.own_aims.clear();
-        let own =
-            robots_now.entities.iter().map(|&r| own_routes.get(r).ok().and_then(RobotRoute::aim));
+        let own_aim = |&r: &Entity| match any_own_route {
+            true => own_routes.get(r).ok().and_then(RobotRoute::aim),
+            false => None,
+        };
+        let own = robots_now.entities.iter().map(own_aim);
         work.own_aims.extend(own.map(|a| a.map(|(aim, beyond)| (to_na(aim), beyond))));
         pairs += n * n.saturating_sub(1) / 2;
     }
@@ -194,12 +198,11 @@ pub(crate) fn compute_forces(
     let perceived =
         noise.perceives().then_some(Perceived { noise: *noise, step: clock.step, owners });
     let shared = &Shared { discs, near, shapes, statics: &statics, perceived, sensing: *sensing };
-    let jobs = live_swarms().zip(per_swarm.iter_mut()).zip(avoidance.iter_mut()).enumerate().map(
-        |(index, (((entity, robots), work), avoidance))| {
-            let (swarm, state) = swarms.get(entity).expect("a live swarm");
+    let jobs = live_swarms().zip(&looked_up).zip(per_swarm.iter_mut()).zip(avoidance.iter_mut());
+    let jobs =
+        jobs.enumerate().map(|(index, ((((_, robots), &(swarm, state)), work), avoidance))| {
             SwarmJob { swarm, state, index, avoidance, robots, work }
-        },
-    );
+        });
     let robots_now: usize = live_swarms().map(|(_, r)| r.positions.len()).sum();
     let work = pairs + AVOIDANCE_PAIR_WORK * near.len() + ROBOT_WORK * robots_now;
     match ComputeTaskPool::try_get().filter(|p| p.thread_num() > 1 && work >= PARALLEL_PAIRS) {
