@@ -136,9 +136,8 @@ pub(crate) fn compute_forces(
     reaches.clear();
     match fuzzy {
         true => {
-            let controllers: Vec<_> =
-                looked_up.iter().map(|(swarm, _)| &swarm.controllers.avoidance).collect();
-            let widest = AvoidanceReach::widest(controllers.iter().copied());
+            let controller = |k: usize| &looked_up[k].0.controllers.avoidance;
+            let widest = AvoidanceReach::widest((0..count).map(controller));
             // Perceived discs stray from the true ones: six σ of the centroid, and of the
             // velocity through the closing-speed term, on each axis of both swarms.
             let stray = match noise.perceives() {
@@ -153,7 +152,7 @@ pub(crate) fn compute_forces(
                 reach: widest.reach(d, c) + stray,
                 motion: to_vect(d.velocity),
             };
-            reaches.extend(discs.iter().zip(controllers.iter().copied()).map(item));
+            reaches.extend(discs.iter().zip((0..count).map(controller)).map(item));
             near.find(reaches, widest.weight(), |a, b| {
                 if stray > 0.0 {
                     // The exact test reads the true discs; each swarm sees perceived ones.
@@ -161,8 +160,8 @@ pub(crate) fn compute_forces(
                 }
                 let (da, db) = (&discs[a], &discs[b]);
                 [
-                    !model::surely_beyond_safe_distance(da, db, controllers[a]),
-                    !model::surely_beyond_safe_distance(db, da, controllers[b]),
+                    !model::surely_beyond_safe_distance(da, db, controller(a)),
+                    !model::surely_beyond_safe_distance(db, da, controller(b)),
                 ]
             });
         }
