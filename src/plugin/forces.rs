@@ -169,8 +169,6 @@ pub(crate) fn compute_forces(
     }
 
     per_swarm.resize_with(count, SwarmWork::default);
-    // Most apps have no formations or robots' own ways: their lookups are then skipped.
-    let (any_formation, any_own_route) = (!formations.is_empty(), !own_routes.is_empty());
     let mut pairs = 0usize;
     for ((entity, robots_now), work) in live_swarms().zip(per_swarm.iter_mut()) {
         let n = robots_now.positions.len();
@@ -179,17 +177,13 @@ pub(crate) fn compute_forces(
         work.internal.resize(n, NaVect::zeros());
         // A formation's template, while the swarm has one robot per point (else empty).
         work.template.clear();
-        let template = any_formation.then(|| formations.get(entity).ok()).flatten();
-        if let Some(t) = template.filter(|t| t.0.len() == n) {
+        if let Some(t) = formations.get(entity).ok().filter(|t| t.0.len() == n) {
             work.template.extend(t.0.iter().map(|&p| to_na(p)));
         }
         // The robots with a way of their own (most have none).
         work.own_aims.clear();
-        let own_aim = |&r: &Entity| match any_own_route {
-            true => own_routes.get(r).ok().and_then(RobotRoute::aim),
-            false => None,
-        };
-        let own = robots_now.entities.iter().map(own_aim);
+        let own =
+            robots_now.entities.iter().map(|&r| own_routes.get(r).ok().and_then(RobotRoute::aim));
         work.own_aims.extend(own.map(|a| a.map(|(aim, beyond)| (to_na(aim), beyond))));
         pairs += n * n.saturating_sub(1) / 2;
     }

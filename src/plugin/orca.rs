@@ -399,13 +399,11 @@ pub(crate) fn nearest_within<T>(
     let mut radius = start.max(reach / 64.0).min(reach);
     found.clear();
     if k > 0 && reach > 0.0 {
-        loop {
+        gather(radius, found);
+        while found.len() < k && radius < reach {
+            radius = (radius * 2.0).min(reach);
             found.clear();
             gather(radius, found);
-            if found.len() >= k || radius >= reach {
-                break;
-            }
-            radius = (radius * 2.0).min(reach);
         }
     }
     found.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
